@@ -1,0 +1,46 @@
+// Reiner–Riwlin: a yield-stress fluid between coaxial cylinders (inner radius R1 turning at ω,
+// outer radius R2, height H, no end effects), with the partially sheared (plug) case. The second
+// conversion of `concal fit`, as the ICAR instrument uses it (validation-references.md §2).
+//
+// With τ(r) = T/(2πHr²) and γ̇ = −r dω/dr, ω = ∫_{R1}^{R2} γ̇(τ(r))/r dr = ∫_{τ2}^{τ1} γ̇(τ)/(2τ) dτ
+// (Krieger's form, τ1 = τ(R1), τ2 = τ(R2)); material with τ ≤ τy does not shear, so the sheared
+// gap ends at Rp = √(T/(2πHτy)) when Rp < R2.
+#pragma once
+
+#include "concal/analytic/rheology.hpp"
+#include "concal/analytic/vane.hpp"
+
+namespace concal::analytic {
+
+struct CoaxialGeometry {
+  double inner_radius_m;
+  double outer_radius_m;
+  double height_m;
+};
+
+// The vane treated as the inner cylinder: R1 = D/2, R2 = Dt/2, H = h.
+CoaxialGeometry coaxial_from_vane(const VaneGeometry& vane);
+void validate(const CoaxialGeometry& geometry);
+
+// Shear stress at radius r for a torque T: T/(2πHr²).
+double rr_stress_Pa(const CoaxialGeometry& g, double torque_Nm, double radius_m);
+
+// Bingham in closed form (validation-references.md §2): fully sheared while τ(R2) ≥ τy,
+// ω = (T/(4πHμp))(1/R1² − 1/R2²) − (τy/μp) ln(R2/R1); otherwise Rp replaces R2.
+double rr_bingham_speed_rad_s(const CoaxialGeometry& g, double tau_y_Pa, double mu_p_Pas,
+                              double torque_Nm);
+
+// Any law: ω(T) by quadrature of the inverse flow curve (numerical inverse for Papanastasiou).
+double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, double torque_Nm);
+
+// T(ω): the torque that turns the inner cylinder at ω, by a bracketed root search of ω(T).
+double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s);
+
+// The sheared radius for a torque: min(R2, √(T/(2πHτy))).
+double rr_sheared_radius_m(const CoaxialGeometry& g, double tau_y_Pa, double torque_Nm);
+
+// Shear rate at R1 for a Newtonian fluid, 2ωR2²/(R2² − R1²): the conventional rate label of a
+// coaxial point when no model is assumed.
+double rr_newtonian_inner_shear_rate_s(const CoaxialGeometry& g, double omega_rad_s);
+
+}  // namespace concal::analytic

@@ -1,0 +1,124 @@
+#include "concal/analytic/rheology.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "concal/analytic/errors.hpp"
+
+namespace concal::analytic {
+
+std::string_view to_string(ModelKind kind) {
+  switch (kind) {
+    case ModelKind::newtonian:
+      return "newtonian";
+    case ModelKind::bingham:
+      return "bingham";
+    case ModelKind::herschel_bulkley:
+      return "herschel-bulkley";
+    case ModelKind::modified_bingham:
+      return "modified-bingham";
+    case ModelKind::hbp:
+      return "hbp";
+    case ModelKind::bi_viscosity:
+      return "bi-viscosity";
+  }
+  return "unknown";
+}
+
+std::optional<ModelKind> model_kind_from_string(std::string_view name) {
+  for (ModelKind kind : kAllModelKinds) {
+    if (to_string(kind) == name) return kind;
+  }
+  if (name == "hb") return ModelKind::herschel_bulkley;
+  if (name == "papanastasiou") return ModelKind::hbp;
+  return std::nullopt;
+}
+
+std::array<NamedValue, 4> named_parameters(const RheologyLaw<double>& law, int* count) {
+  // Values in the order of each model's `params` list.
+  std::array<double, 4> values{};
+  switch (law.kind) {
+    case ModelKind::newtonian:
+      values = {law.mu, 0, 0, 0};
+      break;
+    case ModelKind::bingham:
+      values = {law.tau_y_Pa, law.mu, 0, 0};
+      break;
+    case ModelKind::herschel_bulkley:
+      values = {law.tau_y_Pa, law.mu, law.n, 0};
+      break;
+    case ModelKind::modified_bingham:
+      values = {law.tau_y_Pa, law.mu, law.c_Pas2, 0};
+      break;
+    case ModelKind::hbp:
+      values = {law.tau_y_Pa, law.mu, law.n, law.m_s};
+      break;
+    case ModelKind::bi_viscosity:
+      values = {law.tau_y_Pa, law.mu, law.mu_max_Pas, 0};
+      break;
+  }
+  std::array<NamedValue, 4> out{};
+  visit(law, [&](const auto& model) {
+    const auto& params = std::decay_t<decltype(model)>::params;
+    *count = static_cast<int>(params.size());
+    for (std::size_t i = 0; i < params.size(); ++i) out[i] = {params[i].key, values[i]};
+    return 0;
+  });
+  return out;
+}
+
+namespace {
+
+void require(bool ok, ModelKind kind, std::string_view key, double value, std::string_view rule) {
+  if (ok) return;
+  throw InvalidParameter(fmt::format("{}: {} = {} is invalid: it must be {}", to_string(kind), key,
+                                     value, rule));
+}
+
+bool finite(double x) { return std::isfinite(x); }
+
+}  // namespace
+
+void validate(const RheologyLaw<double>& law) {
+  const ModelKind k = law.kind;
+  if (k == ModelKind::newtonian) {
+    require(finite(law.mu) && law.mu > 0, k, "mu_Pas", law.mu, "finite and > 0");
+    return;
+  }
+  require(finite(law.tau_y_Pa) && law.tau_y_Pa >= 0, k, "tau_y_Pa", law.tau_y_Pa,
+          "finite and >= 0");
+  require(finite(law.shear_rate_floor_s) && law.shear_rate_floor_s > 0, k, "shear_rate_floor_s",
+          law.shear_rate_floor_s, "finite and > 0");
+  switch (k) {
+    case ModelKind::bingham:
+      require(finite(law.mu) && law.mu > 0, k, "mu_p_Pas", law.mu, "finite and > 0");
+      break;
+    case ModelKind::herschel_bulkley:
+      require(finite(law.mu) && law.mu > 0, k, "K_Pasn", law.mu, "finite and > 0");
+      require(finite(law.n) && law.n >= 0.1 && law.n <= 3, k, "n", law.n, "in [0.1, 3]");
+      break;
+    case ModelKind::modified_bingham:
+      require(finite(law.mu) && law.mu > 0, k, "mu_p_Pas", law.mu, "finite and > 0");
+      require(finite(law.c_Pas2) && law.c_Pas2 >= 0, k, "c_Pas2", law.c_Pas2,
+              "finite and >= 0 (use herschel-bulkley for shear thinning)");
+      break;
+    case ModelKind::hbp:
+      require(finite(law.mu) && law.mu > 0, k, "mu_Pasn", law.mu, "finite and > 0");
+      require(finite(law.n) && law.n >= 0.1 && law.n <= 3, k, "n", law.n, "in [0.1, 3]");
+      require(finite(law.m_s) && law.m_s > 0, k, "m_s", law.m_s, "finite and > 0");
+      break;
+    case ModelKind::bi_viscosity:
+      require(finite(law.mu) && law.mu > 0, k, "mu_p_Pas", law.mu, "finite and > 0");
+      require(finite(law.mu_max_Pas) && law.mu_max_Pas > law.mu, k, "mu_max_Pas", law.mu_max_Pas,
+              fmt::format("finite and > mu_p_Pas ({})", law.mu));
+      break;
+    case ModelKind::newtonian:
+      break;
+  }
+}
+
+double yield_stress_Pa(const RheologyLaw<double>& law) {
+  return law.kind == ModelKind::newtonian ? 0.0 : law.tau_y_Pa;
+}
+
+}  // namespace concal::analytic

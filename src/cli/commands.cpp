@@ -1,0 +1,277 @@
+#include "commands.hpp"
+
+#include <fmt/format.h>
+#include <numbers>
+
+#include "atomic_file.hpp"
+#include "concal/analytic/errors.hpp"
+#include "concal/fit/raw_log.hpp"
+#include "concal/solver/device.hpp"
+#include "report.hpp"
+
+namespace concal::cli {
+
+using nlohmann::json;
+
+namespace {
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) fmt::print(stderr, "concal: warning: {}\n", w);
+}
+
+// Plateau points from a raw log, or straight from a point table with --points.
+struct Points {
+  std::vector<fit::PlateauPoint> points;
+  std::optional<fit::PlateauPoint> breakdown;
+  int transient_samples = 0;
+  std::vector<std::string> warnings;
+};
+
+Points load_points(const std::string& path, bool already_points, const fit::FilterOptions& filter) {
+  Points out;
+  if (already_points) {
+    const fit::RawLog table = fit::read_point_table(path);
+    out.warnings = table.warnings;
+    for (std::size_t i = 0; i < table.size(); ++i) {
+      fit::PlateauPoint p;
+      p.speed_rps = table.speed_rps[i];
+      p.torque_Nm = table.torque_Nm[i];
+      p.samples_kept = 1;
+      p.first_line = p.last_line = table.line[i];
+      out.points.push_back(p);
+    }
+    return out;
+  }
+  const fit::RawLog log = fit::read_raw_log(path);
+  fit::FilterResult filtered = fit::filter_plateaus(log, filter);
+  out.points = std::move(filtered.points);
+  out.breakdown = filtered.breakdown;
+  out.transient_samples = filtered.transient_samples;
+  out.warnings = log.warnings;
+  out.warnings.insert(out.warnings.end(), filtered.warnings.begin(), filtered.warnings.end());
+  if (out.points.empty()) {
+    throw InputError(fmt::format(
+        "{}: no speed plateau found (a plateau is at least {} s at a constant speed above {} "
+        "rev/s); check the speed column or --min-plateau-s",
+        path, filter.min_plateau_s, filter.min_speed_rps));
+  }
+  return out;
+}
+
+fit::FitSetup make_setup(const FitArgs& args) {
+  fit::FitSetup setup;
+  setup.conversion = *fit::conversion_from_string(args.conversion);
+  setup.geometry = resolve_geometry(args.geometry);
+  setup.paper_constants = args.paper_constants;
+  setup.robust_loss = args.robust;
+  setup.hbp_m_s = args.hbp_m_s;
+  setup.bi_viscosity_critical_rate_s = args.critical_rate_s;
+  if (setup.paper_constants && setup.conversion != fit::Conversion::six_region) {
+    throw InputError("--paper-constants applies to the six-region conversion only");
+  }
+  return setup;
+}
+
+std::vector<analytic::ModelKind> requested_models(const std::string& name) {
+  if (name == "all") return fit::fittable_models();
+  return {*analytic::model_kind_from_string(name)};
+}
+
+}  // namespace
+
+void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "Fit rheology models to a raw vane-rheometer log (time, speed, torque)");
+  cmd->add_option("log", args.log, "Raw log CSV (or a point table with --points)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--points", args.points_only,
+                "The input is already plateau points (speed, torque per row): skip filtering");
+  cmd->add_option("--model", args.model, "Model to fit")
+      ->check(CLI::IsMember({"all", "bingham", "herschel-bulkley", "modified-bingham", "hbp",
+                             "bi-viscosity"}))
+      ->capture_default_str();
+  cmd->add_option("--conversion", args.conversion, "Torque model of the geometry")
+      ->check(CLI::IsMember({"six-region", "reiner-riwlin"}))
+      ->capture_default_str();
+  cmd->add_flag("--paper-constants", args.paper_constants,
+                "Convert stresses with the paper's printed 199.0551 Pa/N·m and 4.3938 1/s per "
+                "rev/s (to reproduce its tables; the fits are unaffected)");
+  cmd->add_flag("--robust", args.robust, "Cauchy loss: down-weight outlying plateau points");
+  cmd->add_option("--hbp-m-s", args.hbp_m_s,
+                  "Papanastasiou m [s] held fixed (default: ln(100)/slowest nominal rate)");
+  cmd->add_option("--critical-rate-s", args.critical_rate_s,
+                  "Bi-viscosity critical shear rate [1/s] (default: 1 % of the slowest rate)");
+  cmd->add_option("--json", args.json_out, "Write the full result as JSON (atomically)");
+  cmd->add_option("--csv", args.csv_out, "Write the points and model predictions as CSV");
+  cmd->add_flag("-q,--quiet", args.quiet, "Print nothing but warnings and errors");
+  add_geometry_options(*cmd, args.geometry);
+  add_filter_options(*cmd, args.filter);
+  cmd->callback([&run, &args] { run = [&args] { return run_fit(args); }; });
+}
+
+int run_fit(const FitArgs& args) {
+  const fit::FitSetup setup = make_setup(args);
+  const fit::FilterOptions filter = resolve_filter(args.filter);
+  Points loaded = load_points(args.log, args.points_only, filter);
+  fit::FitReport report = fit::fit_models(loaded.points, requested_models(args.model), setup);
+
+  std::vector<std::string> warnings = loaded.warnings;
+  warnings.insert(warnings.end(), report.warnings.begin(), report.warnings.end());
+  if (!args.quiet) {
+    fmt::print("concal fit {}: {} plateau point(s){}\n\n", args.log, loaded.points.size(),
+               loaded.breakdown ? fmt::format(", breakdown at {:.3f} rev/s excluded",
+                                              loaded.breakdown->speed_rps)
+                                : "");
+    print_points_table(loaded.points, setup);
+    print_fit_table(report, setup);
+  }
+  print_warnings(warnings);
+
+  if (!args.json_out.empty()) {
+    json out;
+    out["concal_version"] = CONCAL_VERSION;
+    out["input"] = args.log;
+    out["conversion"] = conversion_json(setup);
+    out["filter"] = {{"window_s", filter.window_s},
+                     {"min_plateau_s", filter.min_plateau_s},
+                     {"spike_threshold", filter.spike_threshold},
+                     {"breakdown_s", filter.breakdown_s ? json(*filter.breakdown_s) : json("auto")},
+                     {"transient_samples", loaded.transient_samples}};
+    out["points"] = points_json(loaded.points, setup);
+    out["breakdown"] = loaded.breakdown ? points_json({*loaded.breakdown}, setup)[0] : json(nullptr);
+    out["fits"] = json::array();
+    for (const auto& f : report.fits) out["fits"].push_back(fit_json(f));
+    out["recommended_model"] =
+        report.recommended ? json(analytic::to_string(*report.recommended)) : json(nullptr);
+    out["recommendation_reason"] = report.recommendation_reason;
+    if (report.apparent) {
+      const auto& a = *report.apparent;
+      out["apparent"] = {{"paper_constants", a.paper_constants},
+                         {"stress_per_torque_Pa_per_Nm", a.stress_per_torque_Pa_per_Nm},
+                         {"tau0_Pa", a.tau0_Pa},
+                         {"K_app_Pa_per_rpsn", a.K_app_Pa_per_rpsn},
+                         {"n", a.n},
+                         {"bingham_rate_per_speed_s", a.bingham_rate_per_speed_s},
+                         {"bingham_tau0_Pa", a.bingham_tau0_Pa},
+                         {"bingham_mu_Pas", a.bingham_mu_Pas},
+                         {"valid", a.valid}};
+    }
+    out["warnings"] = warnings;
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
+  }
+  if (!args.csv_out.empty()) {
+    write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
+  }
+  return 0;
+}
+
+void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "filter", "Find the speed plateaus of a raw log and write one point per plateau");
+  cmd->add_option("log", args.log, "Raw log CSV")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", args.output, "Points CSV to write (atomically)");
+  cmd->add_option("--json", args.json_out, "Write the points as JSON (atomically)");
+  cmd->add_option("--conversion", args.conversion, "Conversion for the stress column")
+      ->check(CLI::IsMember({"six-region", "reiner-riwlin"}))
+      ->capture_default_str();
+  cmd->add_flag("--paper-constants", args.paper_constants, "Use the paper's printed constants");
+  add_geometry_options(*cmd, args.geometry);
+  add_filter_options(*cmd, args.filter);
+  cmd->callback([&run, &args] { run = [&args] { return run_filter(args); }; });
+}
+
+int run_filter(const FilterCommandArgs& args) {
+  fit::FitSetup setup;
+  setup.conversion = *fit::conversion_from_string(args.conversion);
+  setup.geometry = resolve_geometry(args.geometry);
+  setup.paper_constants = args.paper_constants;
+  const Points loaded = load_points(args.log, false, resolve_filter(args.filter));
+  print_points_table(loaded.points, setup);
+  if (loaded.breakdown) {
+    fmt::print("  breakdown (excluded): {:.4f} rev/s, {:.5f} N·m\n", loaded.breakdown->speed_rps,
+               loaded.breakdown->torque_Nm);
+  }
+  print_warnings(loaded.warnings);
+  if (!args.output.empty()) write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
+  if (!args.json_out.empty()) {
+    json out = {{"input", args.log},
+                {"conversion", conversion_json(setup)},
+                {"points", points_json(loaded.points, setup)},
+                {"warnings", loaded.warnings}};
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
+  }
+  return 0;
+}
+
+void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "convert", "Convert torque and speed to shear stress and shear rate for a geometry");
+  cmd->add_option("table", args.table, "CSV with speed and torque columns (e.g. `filter` output)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--torque-Nm", args.torque_Nm, "A single torque [N·m]");
+  cmd->add_option("--speed-rps", args.speed_rps, "A single speed [rev/s]");
+  cmd->add_option("--conversion", args.conversion, "Conversion")
+      ->check(CLI::IsMember({"six-region", "reiner-riwlin"}))
+      ->capture_default_str();
+  cmd->add_flag("--paper-constants", args.paper_constants, "Use the paper's printed constants");
+  cmd->add_option("-o,--output", args.output, "CSV to write (atomically)");
+  add_geometry_options(*cmd, args.geometry);
+  cmd->callback([&run, &args] { run = [&args] { return run_convert(args); }; });
+}
+
+int run_convert(const ConvertArgs& args) {
+  fit::FitSetup setup;
+  setup.conversion = *fit::conversion_from_string(args.conversion);
+  setup.geometry = resolve_geometry(args.geometry);
+  setup.paper_constants = args.paper_constants;
+  if (setup.paper_constants && setup.conversion != fit::Conversion::six_region) {
+    throw InputError("--paper-constants applies to the six-region conversion only");
+  }
+  std::vector<double> speed, torque;
+  if (!args.table.empty()) {
+    const fit::RawLog table = fit::read_point_table(args.table);
+    speed = table.speed_rps;
+    torque = table.torque_Nm;
+    print_warnings(table.warnings);
+  } else if (args.torque_Nm && args.speed_rps) {
+    speed = {*args.speed_rps};
+    torque = {*args.torque_Nm};
+  } else {
+    throw InputError("convert: give a table file, or both --torque-Nm and --speed-rps");
+  }
+  const json constants = conversion_json(setup);
+  fmt::print("{}\n", constants.dump(2));
+  std::string csv = "speed_rps,torque_Nm,shear_stress_Pa,shear_rate_s\n";
+  fmt::print("{:>10} {:>12} {:>14} {:>12}\n", "speed_rps", "torque_Nm", "shear_stress_Pa",
+             "shear_rate_s");
+  for (std::size_t i = 0; i < speed.size(); ++i) {
+    const ConvertedPoint c = convert_point(setup, speed[i], torque[i]);
+    fmt::print("{:>10.4f} {:>12.6f} {:>14.4f} {:>12.5f}\n", speed[i], torque[i], c.shear_stress_Pa,
+               c.shear_rate_s);
+    csv += fmt::format("{:.8g},{:.8g},{:.8g},{:.8g}\n", speed[i], torque[i], c.shear_stress_Pa,
+                       c.shear_rate_s);
+  }
+  if (!args.output.empty()) write_file_atomically(args.output, csv);
+  return 0;
+}
+
+void add_info_command(CLI::App& app, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand("info", "Version, build configuration and visible GPUs");
+  cmd->callback([&run] {
+    run = [] {
+      fmt::print("concal {}\n", CONCAL_VERSION);
+      fmt::print("CUDA backend built: {}\n", solver::built_with_cuda() ? "yes" : "no");
+      std::string why;
+      const auto devices = solver::cuda_devices(&why);
+      if (devices.empty()) fmt::print("GPUs: none ({})\n", why.empty() ? "no device" : why);
+      for (const auto& d : devices) {
+        fmt::print("GPU: {} (compute {}.{}, {:.1f} GiB, {} SMs)\n", d.name, d.compute_major,
+                   d.compute_minor, d.memory_GiB, d.multiprocessors);
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace concal::cli

@@ -1,0 +1,54 @@
+// The subcommands of `concal`. Each registers its options on the CLI11 app and, when chosen,
+// sets `run` to its body; main() calls it inside one error handler.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "options.hpp"
+
+namespace concal::cli {
+
+struct FitArgs {
+  std::string log;
+  bool points_only = false;
+  std::string model = "all";
+  std::string conversion = "six-region";
+  bool paper_constants = false;
+  bool robust = false;
+  double hbp_m_s = 0;
+  double critical_rate_s = 0;
+  std::string json_out, csv_out;
+  bool quiet = false;
+  GeometryArgs geometry;
+  FilterArgs filter;
+};
+
+struct FilterCommandArgs {
+  std::string log, output, json_out;
+  std::string conversion = "six-region";
+  bool paper_constants = false;
+  GeometryArgs geometry;
+  FilterArgs filter;
+};
+
+struct ConvertArgs {
+  std::string table, output;
+  std::optional<double> torque_Nm, speed_rps;
+  std::string conversion = "six-region";
+  bool paper_constants = false;
+  GeometryArgs geometry;
+};
+
+void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);
+void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<int()>& run);
+void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>& run);
+void add_info_command(CLI::App& app, std::function<int()>& run);
+
+int run_fit(const FitArgs& args);
+int run_filter(const FilterCommandArgs& args);
+int run_convert(const ConvertArgs& args);
+
+}  // namespace concal::cli

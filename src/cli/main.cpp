@@ -1,0 +1,39 @@
+// concal: calibrate fresh-concrete rheology. Each subcommand lives in commands.cpp; see
+// ARCHITECTURE.md for the path from here to each module.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "concal/analytic/errors.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"concal: fresh-concrete rheology from vane logs, virtual tests and calibration"};
+  app.set_version_flag("--version", CONCAL_VERSION);
+  app.require_subcommand(1);
+
+  std::function<int()> run;
+  concal::cli::FitArgs fit_args;
+  concal::cli::FilterCommandArgs filter_args;
+  concal::cli::ConvertArgs convert_args;
+  concal::cli::add_fit_command(app, fit_args, run);
+  concal::cli::add_filter_command(app, filter_args, run);
+  concal::cli::add_convert_command(app, convert_args, run);
+  concal::cli::add_info_command(app, run);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return run();
+  } catch (const concal::InputError& e) {
+    fmt::print(stderr, "concal: error: {}\n", e.what());
+  } catch (const concal::InvalidParameter& e) {
+    fmt::print(stderr, "concal: error: {}\n", e.what());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "concal: internal error: {}\n", e.what());
+    return 3;
+  }
+  return 1;
+}

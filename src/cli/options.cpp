@@ -1,0 +1,120 @@
+#include "options.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "concal/analytic/errors.hpp"
+
+namespace concal::cli {
+
+void add_geometry_options(CLI::App& app, GeometryArgs& args) {
+  app.add_option("--geometry", args.file, "Vane geometry file (TOML, keys as the options below)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--vane-diameter-m", args.vane_diameter_m, "Vane diameter D [m] (seed: 0.127)");
+  app.add_option("--vane-height-m", args.vane_height_m, "Vane height h [m] (seed: 0.127)");
+  app.add_option("--depth-below-m", args.depth_below_m,
+                 "Material depth below the vane z1 [m] (seed: 0.114)");
+  app.add_option("--depth-above-m", args.depth_above_m,
+                 "Material depth above the vane z2 [m] (seed: 0.114)");
+  app.add_option("--container-diameter-m", args.container_diameter_m,
+                 "Container diameter Dt [m] (seed: 0.38)");
+}
+
+analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::VaneGeometry g) {
+  toml::table table;
+  try {
+    table = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  struct Key {
+    const char* name;
+    double* target;
+  };
+  const Key keys[] = {{"vane_diameter_m", &g.vane_diameter_m},
+                      {"vane_height_m", &g.vane_height_m},
+                      {"depth_below_m", &g.depth_below_m},
+                      {"depth_above_m", &g.depth_above_m},
+                      {"container_diameter_m", &g.container_diameter_m}};
+  for (auto&& [key, node] : table) {
+    const auto line = node.source().begin.line;
+    const Key* match = nullptr;
+    for (const Key& k : keys) {
+      if (key.str() == k.name) match = &k;
+    }
+    if (!match) {
+      std::string known;
+      for (const Key& k : keys) known += (known.empty() ? "" : ", ") + std::string(k.name);
+      throw InputError(fmt::format("{}:{}: unknown key '{}'; known keys: {}", path, line,
+                                   key.str(), known));
+    }
+    const auto value = node.value<double>();
+    if (!value) {
+      throw InputError(fmt::format("{}:{}: {} must be a number (metres)", path, line, key.str()));
+    }
+    *match->target = *value;
+  }
+  try {
+    analytic::validate(g);
+  } catch (const InvalidParameter& e) {
+    throw InputError(fmt::format("{}: {}", path, e.what()));
+  }
+  return g;
+}
+
+analytic::VaneGeometry resolve_geometry(const GeometryArgs& args) {
+  analytic::VaneGeometry g = analytic::seed_vane_geometry();
+  if (!args.file.empty()) g = read_geometry_file(args.file, g);
+  if (args.vane_diameter_m) g.vane_diameter_m = *args.vane_diameter_m;
+  if (args.vane_height_m) g.vane_height_m = *args.vane_height_m;
+  if (args.depth_below_m) g.depth_below_m = *args.depth_below_m;
+  if (args.depth_above_m) g.depth_above_m = *args.depth_above_m;
+  if (args.container_diameter_m) g.container_diameter_m = *args.container_diameter_m;
+  analytic::validate(g);
+  return g;
+}
+
+void add_filter_options(CLI::App& app, FilterArgs& args) {
+  fit::FilterOptions& o = args.options;
+  app.add_option("--window-s", o.window_s, "Seconds kept at the end of each plateau")
+      ->capture_default_str();
+  app.add_option("--min-plateau-s", o.min_plateau_s,
+                 "Shortest constant-speed stretch counted as a plateau [s]")
+      ->capture_default_str();
+  app.add_option("--settle-s", o.settle_s,
+                 "Seconds always skipped at the start of a short plateau")
+      ->capture_default_str();
+  app.add_option("--speed-tolerance-rps", o.speed_tolerance_rps,
+                 "Absolute speed band of a plateau [rev/s]")
+      ->capture_default_str();
+  app.add_option("--spike-threshold", o.spike_threshold,
+                 "Hampel threshold k: reject |T - median| > k*1.4826*MAD")
+      ->capture_default_str();
+  args.breakdown = "auto";
+  app.add_option("--breakdown-s", args.breakdown,
+                 "Pre-shear to exclude: seconds from the start of rotation, or 'auto'")
+      ->capture_default_str();
+}
+
+fit::FilterOptions resolve_filter(const FilterArgs& args) {
+  fit::FilterOptions o = args.options;
+  if (args.breakdown != "auto") {
+    try {
+      std::size_t used = 0;
+      o.breakdown_s = std::stod(args.breakdown, &used);
+      if (used != args.breakdown.size()) throw std::invalid_argument("trailing");
+    } catch (const std::exception&) {
+      throw InputError(fmt::format("--breakdown-s: '{}' is neither 'auto' nor a number of seconds",
+                                   args.breakdown));
+    }
+  }
+  try {
+    fit::validate(o);
+  } catch (const InvalidParameter& e) {
+    throw InputError(e.what());
+  }
+  return o;
+}
+
+}  // namespace concal::cli

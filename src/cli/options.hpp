@@ -1,0 +1,36 @@
+// Command-line options shared by the subcommands: vane geometry and plateau filtering.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+
+#include "concal/analytic/vane.hpp"
+#include "concal/fit/plateaus.hpp"
+
+namespace concal::cli {
+
+struct GeometryArgs {
+  std::string file;  // --geometry FILE (TOML)
+  std::optional<double> vane_diameter_m, vane_height_m, depth_below_m, depth_above_m,
+      container_diameter_m;
+};
+
+void add_geometry_options(CLI::App& app, GeometryArgs& args);
+
+// The seed's geometry, then the file's values, then single options on top; validated.
+analytic::VaneGeometry resolve_geometry(const GeometryArgs& args);
+
+// Reads a geometry TOML file (flat keys vane_diameter_m, vane_height_m, depth_below_m,
+// depth_above_m, container_diameter_m; any subset). Errors name the file, line and key.
+analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::VaneGeometry base);
+
+struct FilterArgs {
+  fit::FilterOptions options;
+  std::string breakdown;  // "auto" or seconds
+};
+
+void add_filter_options(CLI::App& app, FilterArgs& args);
+fit::FilterOptions resolve_filter(const FilterArgs& args);
+
+}  // namespace concal::cli

@@ -1,0 +1,187 @@
+#include "report.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "concal/analytic/reiner_riwlin.hpp"
+
+namespace concal::cli {
+
+using nlohmann::json;
+
+ConvertedPoint convert_point(const fit::FitSetup& setup, double speed_rps, double torque_Nm) {
+  if (setup.conversion == fit::Conversion::six_region) {
+    const auto conv = setup.paper_constants ? analytic::paper_conversion()
+                                            : analytic::six_region_conversion(setup.geometry);
+    return {conv.stress_per_torque_Pa_per_Nm * torque_Nm, conv.bingham_rate_per_speed_s * speed_rps};
+  }
+  const auto g = analytic::coaxial_from_vane(setup.geometry);
+  return {analytic::rr_stress_Pa(g, torque_Nm, g.inner_radius_m),
+          analytic::rr_newtonian_inner_shear_rate_s(g, 2.0 * std::numbers::pi * speed_rps)};
+}
+
+json conversion_json(const fit::FitSetup& setup) {
+  const auto& g = setup.geometry;
+  json out;
+  out["conversion"] = fit::to_string(setup.conversion);
+  out["geometry"] = {{"vane_diameter_m", g.vane_diameter_m},
+                     {"vane_height_m", g.vane_height_m},
+                     {"depth_below_m", g.depth_below_m},
+                     {"depth_above_m", g.depth_above_m},
+                     {"container_diameter_m", g.container_diameter_m},
+                     {"gap_m", g.gap_m()}};
+  if (setup.conversion == fit::Conversion::six_region) {
+    const auto derived = analytic::six_region_conversion(g);
+    const auto paper = analytic::paper_conversion();
+    out["paper_constants"] = setup.paper_constants;
+    out["shear_stress"] = "shear_stress_Pa = stress_per_torque * torque (seed Eq. 43)";
+    out["shear_rate"] = "shear_rate_s = bingham_rate_per_speed * speed (seed Eq. 45)";
+    out["stress_per_torque_Pa_per_Nm"] = setup.paper_constants
+                                             ? paper.stress_per_torque_Pa_per_Nm
+                                             : derived.stress_per_torque_Pa_per_Nm;
+    out["bingham_rate_per_speed_s"] = setup.paper_constants ? paper.bingham_rate_per_speed_s
+                                                            : derived.bingham_rate_per_speed_s;
+    out["derived_stress_per_torque_Pa_per_Nm"] = derived.stress_per_torque_Pa_per_Nm;
+    out["derived_bingham_rate_per_speed_s"] = derived.bingham_rate_per_speed_s;
+    out["paper_stress_per_torque_Pa_per_Nm"] = paper.stress_per_torque_Pa_per_Nm;
+    out["paper_bingham_rate_per_speed_s"] = paper.bingham_rate_per_speed_s;
+    out["paper_over_derived_stress"] =
+        paper.stress_per_torque_Pa_per_Nm / derived.stress_per_torque_Pa_per_Nm;
+  } else {
+    const auto c = analytic::coaxial_from_vane(g);
+    out["inner_radius_m"] = c.inner_radius_m;
+    out["outer_radius_m"] = c.outer_radius_m;
+    out["height_m"] = c.height_m;
+    out["shear_stress"] = "shear_stress_Pa = torque / (2 pi H R1^2), the stress at the vane";
+    out["shear_rate"] = "shear_rate_s = 2 omega R2^2 / (R2^2 - R1^2), Newtonian rate at R1";
+  }
+  return out;
+}
+
+json points_json(const std::vector<fit::PlateauPoint>& points, const fit::FitSetup& setup) {
+  json out = json::array();
+  for (const auto& p : points) {
+    const ConvertedPoint c = convert_point(setup, p.speed_rps, p.torque_Nm);
+    out.push_back({{"speed_rps", p.speed_rps},
+                   {"speed_sd_rps", p.speed_sd_rps},
+                   {"torque_Nm", p.torque_Nm},
+                   {"torque_sd_Nm", p.torque_sd_Nm},
+                   {"torque_se_Nm", p.torque_se_Nm},
+                   {"samples_kept", p.samples_kept},
+                   {"samples_rejected", p.samples_rejected},
+                   {"shear_stress_Pa", c.shear_stress_Pa},
+                   {"shear_rate_s", c.shear_rate_s},
+                   {"steady", p.steady},
+                   {"drift_Nm", p.drift_Nm},
+                   {"plateau_start_s", p.plateau_start_s},
+                   {"window_start_s", p.window_start_s},
+                   {"window_end_s", p.plateau_end_s},
+                   {"first_line", p.first_line},
+                   {"last_line", p.last_line}});
+  }
+  return out;
+}
+
+json fit_json(const fit::ModelFit& f) {
+  json params = json::object(), ci = json::object(), fixed = json::array(),
+       derived = json::array(), at_bound = json::array();
+  for (const auto& p : f.params) {
+    params[p.key] = p.value;
+    ci[p.key] = p.ci95 ? json::array({(*p.ci95)[0], (*p.ci95)[1]}) : json(nullptr);
+    if (p.fixed) fixed.push_back(p.key);
+    if (p.derived) derived.push_back(p.key);
+    if (p.at_bound) at_bound.push_back(p.key);
+  }
+  json out = {{"model", analytic::to_string(f.model)},
+              {"params", params},
+              {"ci95", ci},
+              {"fixed", fixed},
+              {"derived", derived},
+              {"at_bound", at_bound},
+              {"unidentifiable", f.unidentifiable},
+              {"rmse_Nm", f.rmse_Nm},
+              {"r2", f.r2},
+              {"aic", f.aic},
+              {"aicc", f.aicc ? json(*f.aicc) : json(nullptr)},
+              {"points", f.points},
+              {"free_params", f.free_params},
+              {"converged", f.converged},
+              {"message", f.message},
+              {"notes", f.notes},
+              {"predicted_torque_Nm", f.predicted_torque_Nm}};
+  return out;
+}
+
+std::string points_csv(const std::vector<fit::PlateauPoint>& points, const fit::FitSetup& setup,
+                       const std::vector<fit::ModelFit>& fits) {
+  std::string out =
+      "speed_rps,torque_Nm,torque_sd_Nm,samples_kept,samples_rejected,steady,shear_stress_Pa,"
+      "shear_rate_s,window_start_s,window_end_s";
+  for (const auto& f : fits) out += fmt::format(",predicted_{}_Nm", analytic::to_string(f.model));
+  out += "\n";
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const ConvertedPoint c = convert_point(setup, p.speed_rps, p.torque_Nm);
+    out += fmt::format("{:.6g},{:.8g},{:.6g},{},{},{},{:.8g},{:.6g},{:.6g},{:.6g}", p.speed_rps,
+                       p.torque_Nm, p.torque_sd_Nm, p.samples_kept, p.samples_rejected,
+                       p.steady ? "true" : "false", c.shear_stress_Pa, c.shear_rate_s,
+                       p.window_start_s, p.plateau_end_s);
+    for (const auto& f : fits) {
+      out += i < f.predicted_torque_Nm.size() ? fmt::format(",{:.8g}", f.predicted_torque_Nm[i])
+                                              : std::string(",");
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+void print_points_table(const std::vector<fit::PlateauPoint>& points, const fit::FitSetup& setup) {
+  fmt::print("Plateau points ({} conversion{}):\n", fit::to_string(setup.conversion),
+             setup.paper_constants ? ", paper's constants" : "");
+  fmt::print("  {:>9} {:>22} {:>6} {:>8} {:>11} {:>10}  {}\n", "speed", "torque ± sd", "kept",
+             "rejected", "stress", "rate", "steady");
+  fmt::print("  {:>9} {:>22} {:>6} {:>8} {:>11} {:>10}\n", "[rev/s]", "[N·m]", "", "", "[Pa]",
+             "[1/s]");
+  for (const auto& p : points) {
+    const ConvertedPoint c = convert_point(setup, p.speed_rps, p.torque_Nm);
+    fmt::print("  {:>9.4f} {:>12.5f} ± {:<7.5f} {:>6} {:>8} {:>11.2f} {:>10.4f}  {}\n", p.speed_rps,
+               p.torque_Nm, p.torque_sd_Nm, p.samples_kept, p.samples_rejected, c.shear_stress_Pa,
+               c.shear_rate_s, p.steady ? "yes" : "NO (drift)");
+  }
+}
+
+void print_fit_table(const fit::FitReport& report, const fit::FitSetup& setup) {
+  fmt::print("\nFits in torque space through the {} forward model (95 % intervals):\n",
+             fit::to_string(setup.conversion));
+  for (const auto& f : report.fits) {
+    const bool recommended = report.recommended && *report.recommended == f.model;
+    fmt::print("  {}{}  RMSE {:.4g} N·m  R² {:.5f}  AIC {:.2f}{}{}\n", analytic::to_string(f.model),
+               recommended ? " (recommended)" : "", f.rmse_Nm, f.r2, f.aic,
+               f.aicc ? fmt::format("  AICc {:.2f}", *f.aicc) : "",
+               f.converged ? "" : "  NOT CONVERGED");
+    for (const auto& p : f.params) {
+      std::string interval = p.fixed     ? "(fixed)"
+                             : p.derived ? "(derived)"
+                             : p.ci95    ? fmt::format("[{:.4g}, {:.4g}]", (*p.ci95)[0], (*p.ci95)[1])
+                             : p.identifiable ? "(no interval)"
+                                              : "(not identifiable)";
+      fmt::print("      {:<22} {:>12.5g}  {}{}\n", p.key, p.value, interval,
+                 p.at_bound ? "  at bound" : "");
+    }
+    for (const auto& note : f.notes) fmt::print("      note: {}\n", note);
+  }
+  if (report.recommended) fmt::print("\nRecommended: {}\n", report.recommendation_reason);
+  if (report.apparent && report.apparent->valid) {
+    const auto& a = *report.apparent;
+    fmt::print(
+        "\nPaper-style apparent parameters (seed Eq. 42, tau = T * {:.4f} Pa/N·m{}):\n"
+        "  tau = tau0 + K(n)·N^n:     tau0 {:.4g} Pa, K(n) {:.4g} Pa/(rev/s)^n, n {:.4g}\n"
+        "  tau = tau0 + mu·gamma_B:   tau0 {:.4g} Pa, mu {:.4g} Pa·s (gamma_B = {:.4f}·N)\n",
+        a.stress_per_torque_Pa_per_Nm, a.paper_constants ? ", the paper's constant" : "",
+        a.tau0_Pa, a.K_app_Pa_per_rpsn, a.n, a.bingham_tau0_Pa, a.bingham_mu_Pas,
+        a.bingham_rate_per_speed_s);
+  }
+}
+
+}  // namespace concal::cli

@@ -1,0 +1,13 @@
+# The SPH-DEM solver. CUDA code lives only in cuda/*.cu, built as its own static library.
+if(CONCAL_HAVE_CUDA)
+  add_library(concal_solver_cuda STATIC cuda/device_query.cu)
+  target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(concal_solver_cuda PUBLIC CUDA::cudart_static)
+  set_target_properties(concal_solver_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_library(concal_solver INTERFACE)
+  target_link_libraries(concal_solver INTERFACE concal_solver_cuda)
+else()
+  add_library(concal_solver STATIC device_none.cpp)
+  target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(concal_solver PRIVATE concal_warnings)
+endif()
