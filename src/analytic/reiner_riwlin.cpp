@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <numbers>
 
+#include "concal/analytic/dual.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/quadrature.hpp"
 
@@ -80,74 +81,89 @@ double inverse_flow_curve(const Model& model, double tau) {
   }
 }
 
-// Stress at which γ̇(τ) is not smooth (τy where flow starts, τc of bi-viscosity), or −1.
-double kink_stress_Pa(const RheologyLaw<double>& law) {
-  switch (law.kind) {
-    case ModelKind::bingham:
-    case ModelKind::herschel_bulkley:
-    case ModelKind::modified_bingham:
-      return law.tau_y_Pa;
-    case ModelKind::bi_viscosity:
-      return BiViscosity<double>{law.tau_y_Pa, law.mu, law.mu_max_Pas}.critical_stress_Pa();
-    default:
-      return -1.0;
-  }
+// Shear rate at which τ(γ̇) is not smooth inside the gap (bi-viscosity's γ̇_c), or −1.
+double kink_rate_s(const RheologyLaw<double>& law) {
+  if (law.kind != ModelKind::bi_viscosity) return -1.0;
+  return BiViscosity<double>{law.tau_y_Pa, law.mu, law.mu_max_Pas}.critical_shear_rate_s();
+}
+
+// The law in dual numbers, so one evaluation of its stress template gives τ and dτ/dγ̇.
+RheologyLaw<Dual> to_dual(const RheologyLaw<double>& law) {
+  RheologyLaw<Dual> out;
+  out.kind = law.kind;
+  out.tau_y_Pa = Dual(law.tau_y_Pa);
+  out.mu = Dual(law.mu);
+  out.n = Dual(law.n);
+  out.m_s = Dual(law.m_s);
+  out.mu_max_Pas = Dual(law.mu_max_Pas);
+  out.c_Pas2 = Dual(law.c_Pas2);
+  out.shear_rate_floor_s = Dual(law.shear_rate_floor_s);
+  return out;
 }
 
 }  // namespace
 
+// ω = ∫_{τ2}^{τ1} γ̇(τ)/(2τ) dτ, integrated over the shear rate instead (τ = τ(γ̇), dτ = τ'dγ̇):
+// ω = ∫_{γ̇(τ2)}^{γ̇(τ1)} γ̇·τ'(γ̇)/(2τ(γ̇)) dγ̇. Only the two end rates need the inverse flow curve
+// (a Newton solve for Papanastasiou), and the plug (γ̇ = 0 where τ ≤ τy) is the lower limit 0.
 double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, double torque_Nm) {
   if (!(torque_Nm > 0)) return 0.0;
   const double tau1 = rr_stress_Pa(g, torque_Nm, g.inner_radius_m);
   const double tau2 = rr_stress_Pa(g, torque_Nm, g.outer_radius_m);
   return visit(law, [&](const auto& model) {
-    auto integrand = [&](double tau) { return inverse_flow_curve(model, tau) / (2.0 * tau); };
-    const double kink = kink_stress_Pa(law);
-    const bool yield_law = law.kind == ModelKind::bingham ||
-                           law.kind == ModelKind::herschel_bulkley ||
-                           law.kind == ModelKind::modified_bingham;
-    double lo = tau2;
-    if (yield_law) {
-      if (tau1 <= kink) return 0.0;
-      lo = std::max(tau2, kink);  // the plug (τ ≤ τy) does not shear
+    const double rate1 = inverse_flow_curve(model, tau1);
+    const double rate2 = inverse_flow_curve(model, tau2);
+    if (!(rate1 > rate2)) return 0.0;
+    const RheologyLaw<Dual> dual_law = to_dual(law);
+    auto integrand = [&](double rate) {
+      const Dual tau = stress(dual_law, Dual(rate, 1.0));
+      return rate * tau.d / (2.0 * tau.v);
+    };
+    const double kink = kink_rate_s(law);
+    if (kink > rate2 && kink < rate1) {
+      return integrate(integrand, rate2, kink) + integrate(integrand, kink, rate1);
     }
-    if (kink > lo && kink < tau1) return integrate(integrand, lo, kink) + integrate(integrand, kink, tau1);
-    return integrate(integrand, lo, tau1);
+    return integrate(integrand, rate2, rate1);
   });
 }
 
 double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s) {
   if (!(omega_rad_s > 0)) return 0.0;
-  auto residual = [&](double torque) { return rr_speed_rad_s(g, law, torque) - omega_rad_s; };
-  // Lower bracket: the torque at which the inner wall just yields (ω = 0 there).
-  const double area_lever = 2.0 * std::numbers::pi * g.height_m * g.inner_radius_m * g.inner_radius_m;
-  double lo = yield_stress_Pa(law) * area_lever;
-  double hi = std::max(lo, 1e-12) * 2.0 + 1e-9;
-  while (residual(hi) < 0) {
+  const double lever = 2.0 * std::numbers::pi * g.height_m;
+  const double r1 = g.inner_radius_m, r2 = g.outer_radius_m;
+  // dω/dT = (γ̇(τ1) − γ̇(τ2))/(2T): the Leibniz rule on the τ-form of ω(T).
+  auto rates = [&](double torque, double* rate1, double* rate2) {
+    visit(law, [&](const auto& model) {
+      *rate1 = inverse_flow_curve(model, torque / (lever * r1 * r1));
+      *rate2 = inverse_flow_curve(model, torque / (lever * r2 * r2));
+      return 0;
+    });
+  };
+  // Bracket: ω(lo) ≤ ω target < ω(hi). Yield laws do not turn below T = 2πH R1² τy.
+  const bool yield_law = law.kind == ModelKind::bingham || law.kind == ModelKind::herschel_bulkley ||
+                         law.kind == ModelKind::modified_bingham;
+  double lo = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
+  double hi = std::max(2.0 * lo, 1e-6);
+  while (rr_speed_rad_s(g, law, hi) < omega_rad_s) {
     lo = hi;
     hi *= 2.0;
     if (hi > 1e30) throw InvalidParameter("reiner-riwlin: no torque reaches the requested speed");
   }
-  // Illinois regula falsi on [lo, hi]: superlinear and never leaves the bracket.
-  double f_lo = residual(lo), f_hi = residual(hi);
-  int side = 0;
-  for (int iteration = 0; iteration < 200 && hi - lo > 1e-14 * hi; ++iteration) {
-    const double x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-    const double f = residual(x);
-    if (std::abs(f) <= 1e-14 * omega_rad_s) return x;
-    if (f < 0) {
-      lo = x;
-      f_lo = f;
-      if (side == -1) f_hi *= 0.5;
-      side = -1;
-    } else {
-      hi = x;
-      f_hi = f;
-      if (side == 1) f_lo *= 0.5;
-      side = 1;
-    }
+  // Newton on T, kept inside the bracket (bisection when a step leaves it).
+  double torque = 0.5 * (lo + hi);
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    const double f = rr_speed_rad_s(g, law, torque) - omega_rad_s;
+    if (std::abs(f) <= 1e-13 * omega_rad_s) return torque;
+    if (f < 0) lo = torque; else hi = torque;
+    double rate1 = 0, rate2 = 0;
+    rates(torque, &rate1, &rate2);
+    const double slope = (rate1 - rate2) / (2.0 * torque);
+    double next = slope > 0 ? torque - f / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (hi - lo <= 1e-15 * hi) return next;
+    torque = next;
   }
-  return 0.5 * (lo + hi);
+  return torque;
 }
 
 double rr_newtonian_inner_shear_rate_s(const CoaxialGeometry& g, double omega_rad_s) {

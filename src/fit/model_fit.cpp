@@ -76,8 +76,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // (τy ≥ 0, viscosities > 0, 0.1 ≤ n ≤ 3, c ≥ 0).
 std::vector<FreeParameter> free_parameters(ModelKind kind) {
   switch (kind) {
-    case ModelKind::newtonian:
-      return {{"mu_Pas", 1e-12, kInf}};
+    case ModelKind::newtonian:  // not fitted: a vane log of a yield-stress material
+      return {};
     case ModelKind::bingham:
       return {{"tau_y_Pa", 0, kInf}, {"mu_p_Pas", 1e-12, kInf}};
     case ModelKind::herschel_bulkley:
@@ -94,18 +94,18 @@ std::vector<FreeParameter> free_parameters(ModelKind kind) {
 
 // The law from a free-parameter vector. For bi-viscosity μ_max = μp + τy/γ̇_c keeps the critical
 // rate at the chosen γ̇_c; the 1e-9 Pa keeps μ_max > μp at τy = 0.
-template <class T>
+// N is the length of p (2 or 3); a third parameter is read only where there is one.
+template <int N, class T>
 RheologyLaw<T> law_from(ModelKind kind, const T* p, const FixedChoices& fixed) {
+  static_assert(N == 2 || N == 3);
   RheologyLaw<T> law;
   law.kind = kind;
-  if (kind == ModelKind::newtonian) {
-    law.mu = p[0];
-    return law;
-  }
   law.tau_y_Pa = p[0];
   law.mu = p[1];
-  if (kind == ModelKind::herschel_bulkley || kind == ModelKind::hbp) law.n = p[2];
-  if (kind == ModelKind::modified_bingham) law.c_Pas2 = p[2];
+  if constexpr (N == 3) {
+    if (kind == ModelKind::herschel_bulkley || kind == ModelKind::hbp) law.n = p[2];
+    if (kind == ModelKind::modified_bingham) law.c_Pas2 = p[2];
+  }
   if (kind == ModelKind::hbp) law.m_s = T(fixed.m_s);
   if (kind == ModelKind::bi_viscosity) {
     law.mu_max_Pas = p[1] + (p[0] + T(1e-9)) / T(fixed.critical_rate_s);
@@ -123,7 +123,7 @@ struct VaneTorqueResidual {
 
   template <class T>
   bool operator()(const T* const p, T* residual) const {
-    residual[0] = analytic::vane_torque_Nm(geometry_, law_from(kind_, p, fixed_), speed_rps_) -
+    residual[0] = analytic::vane_torque_Nm(geometry_, law_from<N>(kind_, p, fixed_), speed_rps_) -
                   T(torque_Nm_);
     return true;
   }
@@ -145,10 +145,16 @@ struct CoaxialTorqueResidual {
       : geometry_(geometry), kind_(kind), fixed_(fixed), speed_rps_(speed_rps),
         torque_Nm_(torque_Nm) {}
 
+  // A trial step can reach parameters for which no torque turns the vane at the speed (the
+  // root search gives up): that step is reported as invalid, and LM shortens it.
   bool operator()(const double* const p, double* residual) const {
-    const auto law = law_from(kind_, p, fixed_);
-    residual[0] = analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_) -
-                  torque_Nm_;
+    const auto law = law_from<N>(kind_, p, fixed_);
+    try {
+      residual[0] = analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_) -
+                    torque_Nm_;
+    } catch (const InvalidParameter&) {
+      return false;
+    }
     return std::isfinite(residual[0]);
   }
 
@@ -188,9 +194,8 @@ std::unique_ptr<Attempt> solve_from(const std::vector<PlateauPoint>& points, con
   double* p = attempt->p.data();
   const int n = static_cast<int>(attempt->p.size());
   for (const PlateauPoint& point : points) {
-    ceres::CostFunction* cost = n == 1   ? make_cost<1>(setup, kind, fixed, point)
-                                : n == 2 ? make_cost<2>(setup, kind, fixed, point)
-                                         : make_cost<3>(setup, kind, fixed, point);
+    ceres::CostFunction* cost = n == 2 ? make_cost<2>(setup, kind, fixed, point)
+                                       : make_cost<3>(setup, kind, fixed, point);
     ceres::LossFunction* loss = setup.robust_loss ? new ceres::CauchyLoss(robust_scale) : nullptr;
     attempt->problem->AddResidualBlock(cost, loss, p);
   }
@@ -270,7 +275,7 @@ std::vector<std::vector<double>> starting_points(ModelKind kind, const BinghamGu
                                                  double median_rate_s) {
   switch (kind) {
     case ModelKind::newtonian:
-      return {{g.mu_p_Pas}};
+      return {};
     case ModelKind::bingham:
     case ModelKind::bi_viscosity:
       return {{g.tau_y_Pa, g.mu_p_Pas}, {0.5 * g.tau_y_Pa, 1.5 * g.mu_p_Pas}};
@@ -453,7 +458,8 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
   fit.converged = best->summary.termination_type == ceres::CONVERGENCE;
   fit.message = best->summary.message;
   const std::vector<double>& p = best->p;
-  fit.law = law_from(kind, p.data(), fixed);
+  fit.law = fit.free_params == 2 ? law_from<2>(kind, p.data(), fixed)
+                                 : law_from<3>(kind, p.data(), fixed);
 
   double ssr = 0, mean = 0;
   for (const auto& point : points) mean += point.torque_Nm;
@@ -669,6 +675,12 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
   quiet_solver_logging();
   analytic::validate(setup.geometry);
   FitReport report;
+  for (ModelKind kind : models) {
+    if (free_parameter_count(kind) == 0) {
+      throw InvalidParameter(fmt::format("{} is not a model concal fits to vane logs",
+                                         analytic::to_string(kind)));
+    }
+  }
   int fewest_needed = std::numeric_limits<int>::max();
   for (ModelKind kind : models) fewest_needed = std::min(fewest_needed, free_parameter_count(kind) + 1);
   if (static_cast<int>(points.size()) < fewest_needed) {

@@ -145,6 +145,21 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
     }
   }
 
+  // The band admits the first samples of the ramps on either side; drop those that are off the
+  // run's median speed by more than the encoder noise (4 robust σ, at least 1e-4 relative), so the
+  // torque of the next step's start never enters the window.
+  const std::vector<double>& raw_speed = log.speed_rps;
+  for (Run& run : plateaus) {
+    std::vector<double> ss(raw_speed.begin() + static_cast<std::ptrdiff_t>(run.first),
+                           raw_speed.begin() + static_cast<std::ptrdiff_t>(run.last) + 1);
+    const double m = median(ss);
+    std::vector<double> deviation;
+    for (double x : ss) deviation.push_back(std::abs(x - m));
+    const double guard = std::max(4.0 * 1.4826 * median(deviation), 1e-4 * m);
+    while (run.last > run.first && std::abs(raw_speed[run.last] - m) > guard) --run.last;
+    while (run.first < run.last && std::abs(raw_speed[run.first] - m) > guard) ++run.first;
+  }
+
   std::vector<PlateauPoint> points;
   for (const Run& run : plateaus) {
     PlateauPoint p;

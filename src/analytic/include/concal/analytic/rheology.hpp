@@ -202,13 +202,14 @@ struct BiViscosity {
   CONCAL_HD T critical_shear_rate_s() const { return tau_y_Pa / (mu_max_Pas - mu_p_Pas); }
   CONCAL_HD T critical_stress_Pa() const { return mu_max_Pas * critical_shear_rate_s(); }
 
+  // `!(g > γ̇_c)` rather than `g < γ̇_c`: with τy = 0, γ̇_c = 0 and γ̇ = 0 must not reach τy/γ̇.
   CONCAL_HD T stress(const T& gamma_dot) const {
     const T g = clamp_non_negative(gamma_dot);
-    return g < critical_shear_rate_s() ? mu_max_Pas * g : tau_y_Pa + mu_p_Pas * g;
+    return !(g > critical_shear_rate_s()) ? mu_max_Pas * g : tau_y_Pa + mu_p_Pas * g;
   }
   CONCAL_HD T apparent_viscosity(const T& gamma_dot) const {
     const T g = clamp_non_negative(gamma_dot);
-    return g < critical_shear_rate_s() ? mu_max_Pas : mu_p_Pas + tau_y_Pa / g;
+    return !(g > critical_shear_rate_s()) ? mu_max_Pas : mu_p_Pas + tau_y_Pa / g;
   }
   CONCAL_HD T shear_rate(const T& tau) const {
     const T t = clamp_non_negative(tau);

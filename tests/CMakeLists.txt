@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# concal_add_test(NAME LABEL sources... [LIBS libs...]): one GoogleTest executable whose cases are
+# registered with CTest one by one, labelled unit / validation / cli / gpu.
+function(concal_add_test name label)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main concal_warnings ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    CONCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONCAL_BINARY="$<TARGET_FILE:concal>")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+concal_add_test(test_analytic unit
+  test_rheology.cpp test_vane.cpp test_reiner_riwlin.cpp
+  LIBS concal_analytic Ceres::ceres)
+
+concal_add_test(test_fit validation
+  test_raw_log.cpp test_plateaus.cpp test_fit.cpp
+  LIBS concal_fit Boost::headers nlohmann_json::nlohmann_json)
