@@ -19,3 +19,8 @@ concal_add_test(test_analytic unit
 concal_add_test(test_fit validation
   test_raw_log.cpp test_plateaus.cpp test_fit.cpp
   LIBS concal_fit Boost::headers nlohmann_json::nlohmann_json)
+
+concal_add_test(test_cli cli test_cli.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_cli concal)
+
+concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)

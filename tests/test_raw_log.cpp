@@ -83,6 +83,8 @@ struct BadInput {
   const char* expected;  // a fragment of the message
 };
 
+void PrintTo(const BadInput& input, std::ostream* os) { *os << input.name; }
+
 class RawLogErrors : public testing::TestWithParam<BadInput> {};
 
 TEST_P(RawLogErrors, NameFileLineAndProblem) {

@@ -58,7 +58,11 @@ double papanastasiou_shear_rate(const Papanastasiou<double>& model, double tau) 
   if (tau <= 0) return 0.0;
   // τ(γ̇) ≥ μγ̇ⁿ, so γ̇ ≤ (τ/μ)^{1/n} brackets the root from above.
   double lo = 0.0, hi = std::pow(tau / model.mu_Pasn, 1.0 / model.n);
-  double x = 0.5 * hi;
+  // Start from the branch that dominates: the power law above τy, the exponential below it.
+  double x = tau > model.tau_y_Pa
+                 ? std::pow((tau - model.tau_y_Pa) / model.mu_Pasn, 1.0 / model.n)
+                 : -std::log1p(-tau / model.tau_y_Pa) / model.m_s;
+  if (!(x > lo && x < hi)) x = 0.5 * hi;
   for (int iteration = 0; iteration < 200; ++iteration) {
     const double f = model.stress(x) - tau;
     if (f > 0) hi = x; else lo = x;
@@ -66,7 +70,7 @@ double papanastasiou_shear_rate(const Papanastasiou<double>& model, double tau) 
                          model.mu_Pasn * model.n * std::pow(x, model.n - 1.0);
     double next = x - f / slope;
     if (!(next > lo && next < hi) || !std::isfinite(next)) next = 0.5 * (lo + hi);
-    if (std::abs(next - x) <= 1e-15 * std::max(x, 1e-300) || hi - lo <= 1e-15 * hi) return next;
+    if (std::abs(next - x) <= 1e-14 * std::max(x, 1e-300) || hi - lo <= 1e-14 * hi) return next;
     x = next;
   }
   return x;
@@ -127,7 +131,8 @@ double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, 
   });
 }
 
-double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s) {
+double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s,
+                    double guess_Nm) {
   if (!(omega_rad_s > 0)) return 0.0;
   const double lever = 2.0 * std::numbers::pi * g.height_m;
   const double r1 = g.inner_radius_m, r2 = g.outer_radius_m;
@@ -142,15 +147,26 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
   // Bracket: ω(lo) ≤ ω target < ω(hi). Yield laws do not turn below T = 2πH R1² τy.
   const bool yield_law = law.kind == ModelKind::bingham || law.kind == ModelKind::herschel_bulkley ||
                          law.kind == ModelKind::modified_bingham;
-  double lo = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
+  const double floor = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
+  double lo = floor;
   double hi = std::max(2.0 * lo, 1e-6);
+  if (guess_Nm > floor) {
+    // Grow a bracket outwards from the guess: a good guess (the measured torque, in a fit)
+    // leaves Newton two or three steps.
+    hi = guess_Nm * 1.05;
+    lo = std::max(floor, guess_Nm / 1.05);
+    while (lo > floor && rr_speed_rad_s(g, law, lo) > omega_rad_s) {
+      hi = lo;
+      lo = std::max(floor, lo / 2.0);
+    }
+  }
   while (rr_speed_rad_s(g, law, hi) < omega_rad_s) {
     lo = hi;
     hi *= 2.0;
     if (hi > 1e30) throw InvalidParameter("reiner-riwlin: no torque reaches the requested speed");
   }
   // Newton on T, kept inside the bracket (bisection when a step leaves it).
-  double torque = 0.5 * (lo + hi);
+  double torque = guess_Nm > lo && guess_Nm < hi ? guess_Nm : 0.5 * (lo + hi);
   for (int iteration = 0; iteration < 100; ++iteration) {
     const double f = rr_speed_rad_s(g, law, torque) - omega_rad_s;
     if (std::abs(f) <= 1e-13 * omega_rad_s) return torque;

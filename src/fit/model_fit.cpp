@@ -150,7 +150,8 @@ struct CoaxialTorqueResidual {
   bool operator()(const double* const p, double* residual) const {
     const auto law = law_from<N>(kind_, p, fixed_);
     try {
-      residual[0] = analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_) -
+      residual[0] = analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_,
+                                           torque_Nm_) -
                     torque_Nm_;
     } catch (const InvalidParameter&) {
       return false;
@@ -207,9 +208,12 @@ std::unique_ptr<Attempt> solve_from(const std::vector<PlateauPoint>& points, con
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = 500;
-  options.function_tolerance = 1e-14;
-  options.parameter_tolerance = 1e-14;
-  options.gradient_tolerance = 1e-16;
+  // Automatic derivatives are exact, so LM may run to 1e-14; Reiner–Riwlin's central differences
+  // are good to ~1e-8, and asking for more only makes LM crawl.
+  const bool numeric = setup.conversion == Conversion::reiner_riwlin;
+  options.function_tolerance = numeric ? 1e-10 : 1e-14;
+  options.parameter_tolerance = numeric ? 1e-10 : 1e-14;
+  options.gradient_tolerance = numeric ? 1e-12 : 1e-16;
   options.num_threads = 1;
   ceres::Solve(options, attempt->problem.get(), &attempt->summary);
   return attempt;
@@ -285,10 +289,8 @@ std::vector<std::vector<double>> starting_points(ModelKind kind, const BinghamGu
     case ModelKind::herschel_bulkley:
     case ModelKind::hbp: {
       std::vector<std::vector<double>> starts;
-      for (double n : {1.0, 0.5, 1.5, 2.5}) {
-        const double K = g.mu_p_Pas * std::pow(median_rate_s, 1.0 - n);
-        starts.push_back({g.tau_y_Pa, K, n});
-        starts.push_back({0.5 * g.tau_y_Pa, K, n});
+      for (double n : {1.0, 0.6, 1.8}) {
+        starts.push_back({g.tau_y_Pa, g.mu_p_Pas * std::pow(median_rate_s, 1.0 - n), n});
       }
       return starts;
     }
@@ -689,7 +691,18 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
         "than its parameters, to estimate the noise); record more speed steps",
         points.size(), fewest_needed));
   }
-  const BinghamGuess guess = initial_bingham(points, setup);
+  BinghamGuess guess = initial_bingham(points, setup);
+  if (setup.conversion == Conversion::reiner_riwlin) {
+    // The straight-line guess assumes a fully sheared gap, which a wide gap at low speed is not
+    // (validation-references.md §2: τy −35 %). A two-parameter Reiner–Riwlin Bingham fit is cheap
+    // and starts the richer laws close to the data.
+    auto refined = solve_from(points, setup, ModelKind::bingham, FixedChoices{},
+                              {guess.tau_y_Pa, guess.mu_p_Pas}, guess.residual_scale_Nm);
+    if (refined->summary.IsSolutionUsable()) {
+      guess.tau_y_Pa = std::max(refined->p[0], 1e-6);
+      guess.mu_p_Pas = std::max(refined->p[1], 1e-6);
+    }
+  }
   for (ModelKind kind : models) {
     const int needed = free_parameter_count(kind) + 1;
     if (static_cast<int>(points.size()) < needed) {

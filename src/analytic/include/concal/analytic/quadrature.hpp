@@ -1,38 +1,43 @@
-// ∫_a^b f(x) dx by the tanh–sinh (double-exponential) rule (Takahasi & Mori 1974).
+// ∫_a^b f(x) dx by the tanh–sinh (double-exponential) rule (Takahasi & Mori 1974), refined by
+// halving the step until two levels agree.
 //
-// Why this rule: the region integrals of the vane model have integrands like z^n (n = 0.3 ... 3)
-// whose derivatives are singular at an end point; tanh–sinh converges exponentially for those and
-// never evaluates f at the end points (so 0^n never meets a Jet's log). Nodes are fixed, so the
-// rule is differentiable: f may return a ceres::Jet. Interior kinks (bi-viscosity's γ̇_c) must be
-// split off by the caller; each piece then is smooth.
+// Why this rule: the region integrals of the vane model and the Reiner–Riwlin gap integral have
+// integrands like γ̇ⁿ (n = 0.1 ... 3) whose derivatives are singular at an end point; tanh–sinh
+// converges exponentially for those (the error roughly squares at each halving of the step) and
+// never evaluates f at the end points (so 0ⁿ never meets a Jet's log). Interior kinks
+// (bi-viscosity's γ̇_c) must be split off by the caller; each piece then is smooth.
+//
+// f may return a ceres::Jet: the refinement decision looks at the value only, and the nodes of a
+// level do not depend on f, so the result is differentiable.
 #pragma once
 
 #include <array>
 #include <cmath>
 
+#include "concal/analytic/hd.hpp"
+
 namespace concal::analytic {
 
 struct TanhSinhRule {
-  // Step 1/16 over t ∈ [−4, 4]: 129 nodes; the node distance to the end point reaches 1e-37
-  // relative, far below what any integrand here can resolve.
-  static constexpr int kHalfCount = 64;
-  static constexpr double kStep = 1.0 / 16.0;
+  // Finest step 1/64 over t ∈ [−4, 4]; a level of step 2^{−L} uses every 2^{6−L}-th node. The
+  // node distance to the end point reaches 1e-37 relative at t = 4, below anything resolvable.
+  static constexpr int kFinestPerUnit = 64;
+  static constexpr int kHalfCount = 4 * kFinestPerUnit;
   // offset[k]: distance of node ±k from the nearer end, as a fraction of the interval (0, 1/2];
-  // weight[k]: its weight for an interval of length 1.
+  // weight[k]: dx/dt at that node for an interval of length 1 (the step is applied per level).
   std::array<double, kHalfCount + 1> offset{};
   std::array<double, kHalfCount + 1> weight{};
 
   TanhSinhRule() {
     constexpr double half_pi = 1.5707963267948966;
     for (int k = 0; k <= kHalfCount; ++k) {
-      const double t = k * kStep;
+      const double t = static_cast<double>(k) / kFinestPerUnit;
       const double u = half_pi * std::sinh(t);
       // x = tanh(u) on [−1, 1]; 1 − x = 2/(e^{2u} + 1) computed without cancellation.
       const double one_minus_x = 2.0 / (std::exp(2.0 * u) + 1.0);
       const double cosh_u = std::cosh(u);
       offset[k] = 0.5 * one_minus_x;
-      // dx/dt = (π/2) cosh t / cosh² u on [−1, 1]; halved for an interval of length 1.
-      weight[k] = 0.5 * kStep * half_pi * std::cosh(t) / (cosh_u * cosh_u);
+      weight[k] = 0.5 * half_pi * std::cosh(t) / (cosh_u * cosh_u);
     }
   }
 
@@ -42,17 +47,37 @@ struct TanhSinhRule {
   }
 };
 
+// Relative tolerance between successive levels. Because the error squares with each halving,
+// agreement to 1e-11 means the accepted (finer) level is good to near machine precision.
+inline constexpr double kQuadratureTolerance = 1e-11;
+
 template <class F>
 auto integrate(F&& f, double a, double b) -> decltype(f(a)) {
   using R = decltype(f(a));
   const TanhSinhRule& rule = TanhSinhRule::get();
   const double length = b - a;
-  R sum = rule.weight[0] * f(a + 0.5 * length);
-  for (int k = 1; k <= TanhSinhRule::kHalfCount; ++k) {
+  auto pair_at = [&](int k) {
     const double d = rule.offset[k] * length;
-    sum += rule.weight[k] * (f(a + d) + f(b - d));
+    return rule.weight[k] * (f(a + d) + f(b - d));
+  };
+  // Level 1: step 1/2.
+  int stride = TanhSinhRule::kFinestPerUnit / 2;
+  R sum = rule.weight[0] * f(a + 0.5 * length);
+  for (int k = stride; k <= TanhSinhRule::kHalfCount; k += stride) sum += pair_at(k);
+  double step = 0.5;
+  R estimate = sum * (step * length);
+  while (stride > 1) {
+    // Halve the step: the new nodes are the odd multiples of the new stride.
+    const int finer = stride / 2;
+    for (int k = finer; k <= TanhSinhRule::kHalfCount; k += stride) sum += pair_at(k);
+    stride = finer;
+    step *= 0.5;
+    const R refined = sum * (step * length);
+    const double change = std::abs(value_of(refined) - value_of(estimate));
+    estimate = refined;
+    if (change <= kQuadratureTolerance * std::abs(value_of(refined))) break;
   }
-  return sum * length;
+  return estimate;
 }
 
 }  // namespace concal::analytic

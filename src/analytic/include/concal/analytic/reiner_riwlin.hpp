@@ -33,8 +33,10 @@ double rr_bingham_speed_rad_s(const CoaxialGeometry& g, double tau_y_Pa, double 
 // Any law: ω(T) by quadrature of the inverse flow curve (numerical inverse for Papanastasiou).
 double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, double torque_Nm);
 
-// T(ω): the torque that turns the inner cylinder at ω, by a bracketed root search of ω(T).
-double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s);
+// T(ω): the torque that turns the inner cylinder at ω, by a safeguarded Newton search of ω(T)
+// (converged to 1e-13 in ω). `guess_Nm` > 0 starts the search there.
+double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s,
+                    double guess_Nm = 0);
 
 // The sheared radius for a torque: min(R2, √(T/(2πHτy))).
 double rr_sheared_radius_m(const CoaxialGeometry& g, double tau_y_Pa, double torque_Nm);

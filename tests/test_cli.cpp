@@ -1,0 +1,220 @@
+// The `concal` executable end to end: output contract of `fit --json`, the other subcommands, and
+// bad input (clear message naming file and line, non-zero exit, no output file).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult run(const std::string& args) {
+  const std::string command = std::string(CONCAL_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string output;
+  std::array<char, 4096> buffer{};
+  while (fgets(buffer.data(), buffer.size(), pipe)) output += buffer.data();
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+std::string sample(const std::string& name) {
+  return std::string(CONCAL_SOURCE_DIR) + "/data/logs/" + name;
+}
+
+class Cli : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("concal_cli_" + std::to_string(::getpid()) + "_" +
+            testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, FitJsonHasTheDocumentedKeys) {
+  const RunResult r = run("fit " + sample("E1.csv") + " --json " + path("fit.json") + " --csv " +
+                    path("fit.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("Recommended: bingham"), std::string::npos) << r.output;
+  std::ifstream in(path("fit.json"));
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["points"].size(), 6u);
+  for (const char* key : {"speed_rps", "torque_Nm", "torque_sd_Nm", "samples_kept",
+                          "samples_rejected", "shear_stress_Pa", "steady"}) {
+    EXPECT_TRUE(j["points"][0].contains(key)) << key;
+  }
+  ASSERT_EQ(j["fits"].size(), 5u);
+  std::vector<std::string> models;
+  for (const auto& f : j["fits"]) {
+    models.push_back(f["model"]);
+    for (const char* key : {"model", "params", "ci95", "rmse_Nm", "r2", "aic", "converged"}) {
+      EXPECT_TRUE(f.contains(key)) << key;
+    }
+    for (const auto& [key, interval] : f["ci95"].items()) {
+      if (!interval.is_null()) {
+        EXPECT_EQ(interval.size(), 2u) << key;
+      }
+    }
+  }
+  EXPECT_EQ(models, (std::vector<std::string>{"bingham", "herschel-bulkley", "modified-bingham",
+                                              "hbp", "bi-viscosity"}));
+  EXPECT_TRUE(j["fits"][0]["params"].contains("tau_y_Pa"));
+  EXPECT_TRUE(j["fits"][0]["params"].contains("mu_p_Pas"));
+  EXPECT_TRUE(j["fits"][1]["params"].contains("K_Pasn"));
+  EXPECT_TRUE(j["fits"][1]["params"].contains("n"));
+  EXPECT_EQ(j["recommended_model"], "bingham");
+  EXPECT_TRUE(j["warnings"].is_array());
+  // The stress column is τ = T/A with the derived constant (99.34 Pa per N·m).
+  const auto& p0 = j["points"][0];
+  EXPECT_NEAR(p0["shear_stress_Pa"].get<double>() / p0["torque_Nm"].get<double>(), 99.34, 0.01);
+  // The CSV has a header with units and one row per point.
+  std::ifstream csv(path("fit.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("speed_rps,torque_Nm,torque_sd_Nm", 0), 0u) << header;
+}
+
+TEST_F(Cli, PaperConstantsChangeStressesNotParameters) {
+  ASSERT_EQ(run("fit " + sample("E1.csv") + " --model bingham -q --json " + path("a.json")).exit_code, 0);
+  ASSERT_EQ(run("fit " + sample("E1.csv") + " --model bingham -q --paper-constants --json " +
+                path("b.json")).exit_code, 0);
+  const auto a = nlohmann::json::parse(std::ifstream(path("a.json")));
+  const auto b = nlohmann::json::parse(std::ifstream(path("b.json")));
+  const auto& pb = b["points"][0];
+  EXPECT_NEAR(pb["shear_stress_Pa"].get<double>() / pb["torque_Nm"].get<double>(), 199.0551, 1e-6);
+  EXPECT_EQ(a["fits"][0]["params"], b["fits"][0]["params"]);
+  EXPECT_NEAR(b["conversion"]["paper_over_derived_stress"].get<double>(), 2.0038, 1e-4);
+}
+
+TEST_F(Cli, EveryFormatOfTheSamplesFits) {
+  for (const char* name : {"E2.csv", "E3.csv", "E4.csv"}) {
+    const RunResult r = run(std::string("fit -q ") + sample(name) + " --model herschel-bulkley");
+    EXPECT_EQ(r.exit_code, 0) << name << "\n" << r.output;
+  }
+  const RunResult rr = run("fit -q " + sample("E1.csv") + " --conversion reiner-riwlin --model bingham");
+  EXPECT_EQ(rr.exit_code, 0) << rr.output;
+}
+
+TEST_F(Cli, FilterAndConvert) {
+  const RunResult f = run("filter " + sample("E1.csv") + " -o " + path("points.csv"));
+  ASSERT_EQ(f.exit_code, 0) << f.output;
+  // The filtered points feed `fit --points` and `convert`.
+  const RunResult refit = run("fit -q --points " + path("points.csv") + " --model bingham --json " +
+                        path("refit.json"));
+  ASSERT_EQ(refit.exit_code, 0) << refit.output;
+  const auto j = nlohmann::json::parse(std::ifstream(path("refit.json")));
+  EXPECT_NEAR(j["fits"][0]["params"]["tau_y_Pa"].get<double>(), 400, 15);
+  const RunResult c = run("convert --torque-Nm 1 --speed-rps 0.5 -o " + path("c.csv"));
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  std::ifstream csv(path("c.csv"));
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(header, "speed_rps,torque_Nm,shear_stress_Pa,shear_rate_s");
+  double speed = 0, torque = 0, stress = 0, rate = 0;
+  char comma = 0;
+  std::istringstream(row) >> speed >> comma >> torque >> comma >> stress >> comma >> rate;
+  EXPECT_NEAR(stress, 99.34, 0.01);
+  EXPECT_NEAR(rate, 0.5 * 2.193, 0.001);
+}
+
+struct BadCase {
+  const char* name;
+  const char* file_text;  // nullptr: a path that does not exist
+  const char* extra_args;
+  const char* expected;   // fragment of the error message
+};
+
+const std::string kHeader = "time_s,speed_rps,torque_Nm\n";
+
+// A log with `plateaus` steps of 6 s at 50 Hz.
+std::string steps_log(int plateaus) {
+  std::ostringstream out;
+  out << kHeader;
+  double t = 0;
+  for (int k = 0; k < plateaus; ++k) {
+    const double speed = 0.5 - 0.1 * k;
+    for (int i = 0; i < 300; ++i, t += 0.02) {
+      out << t << "," << speed << "," << 4.0 + speed + 0.01 * ((i * 7) % 5) << "\n";
+    }
+  }
+  return out.str();
+}
+
+TEST_F(Cli, BadInputFailsCleanlyWithoutOutput) {
+  const std::string two_plateaus = steps_log(2);
+  const std::string header_only = kHeader;
+  const std::vector<BadCase> cases = {
+      {"missing", nullptr, "", "does not exist"},
+      {"empty", "", "", "the file is empty"},
+      {"no_header", "0,0.5,1\n1,0.5,2\n", "", ":1: no header row"},
+      {"missing_column", "time_s,speed_rps\n0,1\n", "", ":1: no torque column"},
+      {"unknown_unit", "time_s,speed_furlong,torque_Nm\n0,1,1\n", "", ":1: unknown unit 'furlong'"},
+      {"non_numeric", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,x\n", "", ":3: torque_Nm value 'x'"},
+      {"nan", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,nan,2\n", "", ":3: speed_rps value 'nan' is not finite"},
+      {"time_back", "time_s,speed_rps,torque_Nm\n0,0.5,1\n2,0.5,2\n1,0.5,3\n", "", ":4: time 1 s does not increase"},
+      {"no_rotation", "time_s,speed_rps,torque_Nm\n0,0,1\n1,0,2\n", "", "no rotation"},
+      {"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.4,1\n", "", "the torque is constant"},
+      {"too_few_plateaus", two_plateaus.c_str(), "--model bingham", "2 plateau point(s) found"},
+      {"no_plateau", "time_s,speed_rps,torque_Nm\n0,0.5,1\n0.5,0.4,2\n1,0.3,3\n", "", "no speed plateau"},
+      {"bad_option", two_plateaus.c_str(), "--window-s -1", "--window-s"},
+  };
+  for (const BadCase& c : cases) {
+    const std::string log = c.file_text ? write(std::string(c.name) + ".csv", c.file_text)
+                                        : path("does_not_exist.csv");
+    const std::string json = path(std::string(c.name) + ".json");
+    const RunResult r = run("fit " + log + " " + c.extra_args + " --json " + json);
+    EXPECT_NE(r.exit_code, 0) << c.name << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << "\n" << r.output;
+    if (c.file_text && std::string(c.expected).rfind(":", 0) == 0) {
+      EXPECT_NE(r.output.find(log + c.expected), std::string::npos) << c.name << "\n" << r.output;
+    }
+    EXPECT_FALSE(fs::exists(json)) << c.name << ": an output file was written";
+  }
+}
+
+TEST_F(Cli, FailedRunLeavesAnExistingOutputUntouched) {
+  const std::string json = write("keep.json", "previous result\n");
+  const std::string log = write("bad.csv", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,oops\n");
+  EXPECT_NE(run("fit " + log + " --json " + json).exit_code, 0);
+  std::ifstream in(json);
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "previous result\n");
+  // No temporary file is left beside it either.
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir_)) files += entry.is_regular_file();
+  EXPECT_EQ(files, 2);
+}
+
+TEST_F(Cli, InfoAndVersion) {
+  const RunResult v = run("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_NE(v.output.find("0."), std::string::npos);
+  const RunResult i = run("info");
+  EXPECT_EQ(i.exit_code, 0) << i.output;
+  EXPECT_NE(i.output.find("CUDA backend built"), std::string::npos);
+}
+
+}  // namespace
