@@ -26,7 +26,8 @@ double median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string path = argc > 1 ? argv[1] : std::string(CONCAL_SOURCE_DIR) + "/data/logs/bench_10k.csv";
+  const std::string path =
+      argc > 1 ? argv[1] : std::string(CONCAL_SOURCE_DIR) + "/data/logs/bench_10k.csv";
   const int repeats = argc > 2 ? std::stoi(argv[2]) : 20;
   std::vector<double> read_s, filter_s, fit_six_s, fit_rr_s;
   std::size_t samples = 0, points = 0;
@@ -39,7 +40,8 @@ int main(int argc, char** argv) {
     filter_s.push_back(seconds_since(t0));
     t0 = Clock::now();
     concal::fit::FitSetup six;
-    const auto report = concal::fit::fit_models(filtered.points, concal::fit::fittable_models(), six);
+    const auto report =
+        concal::fit::fit_models(filtered.points, concal::fit::fittable_models(), six);
     fit_six_s.push_back(seconds_since(t0));
     t0 = Clock::now();
     concal::fit::FitSetup rr;
@@ -50,8 +52,8 @@ int main(int argc, char** argv) {
     points = filtered.points.size();
     (void)report;
   }
-  std::printf("fit_bench: %s, %zu samples, %zu plateaus, %d repeats\n", path.c_str(), samples, points,
-              repeats);
+  std::printf("fit_bench: %s, %zu samples, %zu plateaus, %d repeats\n", path.c_str(), samples,
+              points, repeats);
   std::printf("%-32s %12s %12s\n", "stage", "median [ms]", "min [ms]");
   auto row = [](const char* name, const std::vector<double>& v) {
     std::printf("%-32s %12.2f %12.2f\n", name, 1e3 * median(v),

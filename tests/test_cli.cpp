@@ -2,6 +2,8 @@
 // bad input (clear message naming file and line, non-zero exit, no output file).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -9,8 +11,6 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace {
 
@@ -39,9 +39,9 @@ std::string sample(const std::string& name) {
 class Cli : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("concal_cli_" + std::to_string(::getpid()) + "_" +
-            testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() / ("concal_cli_" + std::to_string(::getpid()) + "_" +
+                                     testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -54,8 +54,8 @@ class Cli : public testing::Test {
 };
 
 TEST_F(Cli, FitJsonHasTheDocumentedKeys) {
-  const RunResult r = run("fit " + sample("E1.csv") + " --json " + path("fit.json") + " --csv " +
-                    path("fit.csv"));
+  const RunResult r =
+      run("fit " + sample("E1.csv") + " --json " + path("fit.json") + " --csv " + path("fit.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("Recommended: bingham"), std::string::npos) << r.output;
   std::ifstream in(path("fit.json"));
@@ -97,9 +97,12 @@ TEST_F(Cli, FitJsonHasTheDocumentedKeys) {
 }
 
 TEST_F(Cli, PaperConstantsChangeStressesNotParameters) {
-  ASSERT_EQ(run("fit " + sample("E1.csv") + " --model bingham -q --json " + path("a.json")).exit_code, 0);
+  ASSERT_EQ(
+      run("fit " + sample("E1.csv") + " --model bingham -q --json " + path("a.json")).exit_code, 0);
   ASSERT_EQ(run("fit " + sample("E1.csv") + " --model bingham -q --paper-constants --json " +
-                path("b.json")).exit_code, 0);
+                path("b.json"))
+                .exit_code,
+            0);
   const auto a = nlohmann::json::parse(std::ifstream(path("a.json")));
   const auto b = nlohmann::json::parse(std::ifstream(path("b.json")));
   const auto& pb = b["points"][0];
@@ -113,7 +116,8 @@ TEST_F(Cli, EveryFormatOfTheSamplesFits) {
     const RunResult r = run(std::string("fit -q ") + sample(name) + " --model herschel-bulkley");
     EXPECT_EQ(r.exit_code, 0) << name << "\n" << r.output;
   }
-  const RunResult rr = run("fit -q " + sample("E1.csv") + " --conversion reiner-riwlin --model bingham");
+  const RunResult rr =
+      run("fit -q " + sample("E1.csv") + " --conversion reiner-riwlin --model bingham");
   EXPECT_EQ(rr.exit_code, 0) << rr.output;
 }
 
@@ -122,7 +126,7 @@ TEST_F(Cli, FilterAndConvert) {
   ASSERT_EQ(f.exit_code, 0) << f.output;
   // The filtered points feed `fit --points` and `convert`.
   const RunResult refit = run("fit -q --points " + path("points.csv") + " --model bingham --json " +
-                        path("refit.json"));
+                              path("refit.json"));
   ASSERT_EQ(refit.exit_code, 0) << refit.output;
   const auto j = nlohmann::json::parse(std::ifstream(path("refit.json")));
   EXPECT_NEAR(j["fits"][0]["params"]["tau_y_Pa"].get<double>(), 400, 15);
@@ -144,7 +148,7 @@ struct BadCase {
   const char* name;
   const char* file_text;  // nullptr: a path that does not exist
   const char* extra_args;
-  const char* expected;   // fragment of the error message
+  const char* expected;  // fragment of the error message
 };
 
 const std::string kHeader = "time_s,speed_rps,torque_Nm\n";
@@ -172,18 +176,23 @@ TEST_F(Cli, BadInputFailsCleanlyWithoutOutput) {
       {"no_header", "0,0.5,1\n1,0.5,2\n", "", ":1: no header row"},
       {"missing_column", "time_s,speed_rps\n0,1\n", "", ":1: no torque column"},
       {"unknown_unit", "time_s,speed_furlong,torque_Nm\n0,1,1\n", "", ":1: unknown unit 'furlong'"},
-      {"non_numeric", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,x\n", "", ":3: torque_Nm value 'x'"},
-      {"nan", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,nan,2\n", "", ":3: speed_rps value 'nan' is not finite"},
-      {"time_back", "time_s,speed_rps,torque_Nm\n0,0.5,1\n2,0.5,2\n1,0.5,3\n", "", ":4: time 1 s does not increase"},
+      {"non_numeric", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,x\n", "",
+       ":3: torque_Nm value 'x'"},
+      {"nan", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,nan,2\n", "",
+       ":3: speed_rps value 'nan' is not finite"},
+      {"time_back", "time_s,speed_rps,torque_Nm\n0,0.5,1\n2,0.5,2\n1,0.5,3\n", "",
+       ":4: time 1 s does not increase"},
       {"no_rotation", "time_s,speed_rps,torque_Nm\n0,0,1\n1,0,2\n", "", "no rotation"},
-      {"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.4,1\n", "", "the torque is constant"},
+      {"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.4,1\n", "",
+       "the torque is constant"},
       {"too_few_plateaus", two_plateaus.c_str(), "--model bingham", "2 plateau point(s) found"},
-      {"no_plateau", "time_s,speed_rps,torque_Nm\n0,0.5,1\n0.5,0.4,2\n1,0.3,3\n", "", "no speed plateau"},
+      {"no_plateau", "time_s,speed_rps,torque_Nm\n0,0.5,1\n0.5,0.4,2\n1,0.3,3\n", "",
+       "no speed plateau"},
       {"bad_option", two_plateaus.c_str(), "--window-s -1", "--window-s"},
   };
   for (const BadCase& c : cases) {
-    const std::string log = c.file_text ? write(std::string(c.name) + ".csv", c.file_text)
-                                        : path("does_not_exist.csv");
+    const std::string log =
+        c.file_text ? write(std::string(c.name) + ".csv", c.file_text) : path("does_not_exist.csv");
     const std::string json = path(std::string(c.name) + ".json");
     const RunResult r = run("fit " + log + " " + c.extra_args + " --json " + json);
     EXPECT_NE(r.exit_code, 0) << c.name << "\n" << r.output;

@@ -67,12 +67,18 @@ TEST(Fit, RecoversExactParametersFromNoiseFreeData) {
   bv.mu_max_Pas = 25 + (300 + 1e-9) / 0.004;
   const std::vector<Case> cases = {
       {ModelKind::bingham, law(ModelKind::bingham, 400, 40), {"tau_y_Pa", "mu_p_Pas"}, {400, 40}},
-      {ModelKind::herschel_bulkley, law(ModelKind::herschel_bulkley, 250, 60, 0.6),
-       {"tau_y_Pa", "K_Pasn", "n"}, {250, 60, 0.6}},
-      {ModelKind::herschel_bulkley, law(ModelKind::herschel_bulkley, 100, 15, 1.8),
-       {"tau_y_Pa", "K_Pasn", "n"}, {100, 15, 1.8}},
-      {ModelKind::modified_bingham, law(ModelKind::modified_bingham, 150, 20, 12),
-       {"tau_y_Pa", "mu_p_Pas", "c_Pas2"}, {150, 20, 12}},
+      {ModelKind::herschel_bulkley,
+       law(ModelKind::herschel_bulkley, 250, 60, 0.6),
+       {"tau_y_Pa", "K_Pasn", "n"},
+       {250, 60, 0.6}},
+      {ModelKind::herschel_bulkley,
+       law(ModelKind::herschel_bulkley, 100, 15, 1.8),
+       {"tau_y_Pa", "K_Pasn", "n"},
+       {100, 15, 1.8}},
+      {ModelKind::modified_bingham,
+       law(ModelKind::modified_bingham, 150, 20, 12),
+       {"tau_y_Pa", "mu_p_Pas", "c_Pas2"},
+       {150, 20, 12}},
       {ModelKind::hbp, hbp, {"tau_y_Pa", "mu_Pasn", "n"}, {300, 25, 0.8}},
       {ModelKind::bi_viscosity, bv, {"tau_y_Pa", "mu_p_Pas"}, {300, 25}},
   };
@@ -180,7 +186,8 @@ TEST(Fit, RecommendsBinghamUnlessTheExtraParameterIsSignificant) {
     for (auto& p : points) p.torque_Nm *= 1 + 0.001 * gauss(rng);
     return points;
   };
-  const auto linear = fit_models(noisy(law(ModelKind::bingham, 400, 40)), fittable_models(), FitSetup{});
+  const auto linear =
+      fit_models(noisy(law(ModelKind::bingham, 400, 40)), fittable_models(), FitSetup{});
   ASSERT_TRUE(linear.recommended.has_value());
   EXPECT_EQ(*linear.recommended, ModelKind::bingham) << linear.recommendation_reason;
   const auto thinning = fit_models(noisy(law(ModelKind::herschel_bulkley, 100, 80, 0.5)),
@@ -193,7 +200,8 @@ TEST(Fit, ApparentParametersFollowSeedEq42) {
   // For exact HB data, τ = T/A = τy + (C(n)/A)(2π)ⁿ K Nⁿ: τ0 = τy, K(n) = C(n)(2π)ⁿK/A, same n.
   const auto truth = law(ModelKind::herschel_bulkley, 200, 30, 0.7);
   FitSetup setup;
-  const auto report = fit_models(points_from(setup, truth, kPaperSpeeds), {ModelKind::bingham}, setup);
+  const auto report =
+      fit_models(points_from(setup, truth, kPaperSpeeds), {ModelKind::bingham}, setup);
   ASSERT_TRUE(report.apparent && report.apparent->valid);
   const double A = concal::analytic::yield_torque_coefficient_m3(setup.geometry);
   const double C = concal::analytic::consistency_torque_coefficient(setup.geometry, 0.7);
@@ -202,10 +210,12 @@ TEST(Fit, ApparentParametersFollowSeedEq42) {
   EXPECT_NEAR(report.apparent->K_app_Pa_per_rpsn, C * std::pow(2 * M_PI, 0.7) * 30 / A, 1e-4);
   // The paper's constants scale every apparent stress by 2.0038 (seed-errata.md).
   setup.paper_constants = true;
-  const auto paper = fit_models(points_from(setup, truth, kPaperSpeeds), {ModelKind::bingham}, setup);
+  const auto paper =
+      fit_models(points_from(setup, truth, kPaperSpeeds), {ModelKind::bingham}, setup);
   EXPECT_NEAR(paper.apparent->tau0_Pa / report.apparent->tau0_Pa, 2.0038, 1e-4);
   // ... and leave the material parameters alone.
-  EXPECT_NEAR(param(paper.fits[0], "tau_y_Pa").value, param(report.fits[0], "tau_y_Pa").value, 1e-9);
+  EXPECT_NEAR(param(paper.fits[0], "tau_y_Pa").value, param(report.fits[0], "tau_y_Pa").value,
+              1e-9);
 }
 
 // The bundled sample logs (data/generate_logs.py) against their stated truth.
@@ -219,7 +229,8 @@ TEST_P(SampleLog, RecoversTheStatedParameters) {
   const RawLog log = read_raw_log(std::string(CONCAL_SOURCE_DIR) + "/data/logs/" + name + ".csv");
   const auto filtered = filter_plateaus(log, FilterOptions{});
   ASSERT_EQ(filtered.points.size(), truth["steps_rps"].size());
-  const ModelKind kind = *concal::analytic::model_kind_from_string(truth["model"].get<std::string>());
+  const ModelKind kind =
+      *concal::analytic::model_kind_from_string(truth["model"].get<std::string>());
   const auto report = fit_models(filtered.points, {kind}, FitSetup{});
   const auto& fit = report.fits[0];
   EXPECT_TRUE(fit.converged);

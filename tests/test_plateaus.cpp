@@ -10,14 +10,14 @@
 
 namespace {
 
-using concal::fit::FilterOptions;
 using concal::fit::filter_plateaus;
+using concal::fit::FilterOptions;
 using concal::fit::RawLog;
 
 struct Step {
   double speed_rps;
   double duration_s;
-  double torque_Nm;      // steady torque
+  double torque_Nm;       // steady torque
   double drift_Nm_s = 0;  // linear torque drift while on the step
 };
 
@@ -35,8 +35,8 @@ RawLog make_log(const std::vector<Step>& steps, double rate_hz, double noise_Nm,
     const double start = t;
     while (t < start + s.duration_s - 1e-9) {
       const double age = t - start;
-      const double speed = age < 0.3 ? previous_speed + (s.speed_rps - previous_speed) * age / 0.3
-                                     : s.speed_rps;
+      const double speed =
+          age < 0.3 ? previous_speed + (s.speed_rps - previous_speed) * age / 0.3 : s.speed_rps;
       double torque = s.torque_Nm + 0.3 * (s.torque_Nm - previous_torque) * std::exp(-age / 0.5) +
                       s.drift_Nm_s * age + noise_Nm * gauss(rng);
       if (spike_every > 0 && sample % spike_every == spike_every / 2) {
@@ -56,8 +56,8 @@ RawLog make_log(const std::vector<Step>& steps, double rate_hz, double noise_Nm,
   return log;
 }
 
-const std::vector<Step> kPaperSteps = {{0.55, 7, 4.5}, {0.475, 7, 4.4}, {0.40, 7, 4.3},
-                                       {0.325, 7, 4.2}, {0.25, 7, 4.1}, {0.175, 7, 4.0}};
+const std::vector<Step> kPaperSteps = {{0.55, 7, 4.5},  {0.475, 7, 4.4}, {0.40, 7, 4.3},
+                                       {0.325, 7, 4.2}, {0.25, 7, 4.1},  {0.175, 7, 4.0}};
 
 TEST(Plateaus, FindsEveryStepAndItsTorque) {
   std::vector<double> spikes;
@@ -130,7 +130,8 @@ TEST(Plateaus, ExplicitBreakdownSeconds) {
 
 TEST(Plateaus, DriftingTorqueIsFlaggedNotSteady) {
   std::vector<Step> steps = kPaperSteps;
-  steps[2].drift_Nm_s = -0.03;  // 0.09 N·m (2 %) over the 3 s window, σ = 0.02: clearly beyond noise
+  steps[2].drift_Nm_s =
+      -0.03;  // 0.09 N·m (2 %) over the 3 s window, σ = 0.02: clearly beyond noise
   const auto result = filter_plateaus(make_log(steps, 50, 0.02, 0), FilterOptions{});
   ASSERT_EQ(result.points.size(), steps.size());
   for (std::size_t i = 0; i < steps.size(); ++i) {

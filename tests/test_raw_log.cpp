@@ -38,7 +38,8 @@ TEST(RawLog, ConvertsUnitsInEverySpelling) {
   };
   for (const Case& c : cases) {
     // A second row with another torque: a log of one constant torque is rejected on purpose.
-    const auto log = parse_raw_log(std::string(c.header) + "\n2,30,1500,20\n3,30,1600,20\n", "u.csv");
+    const auto log =
+        parse_raw_log(std::string(c.header) + "\n2,30,1500,20\n3,30,1600,20\n", "u.csv");
     ASSERT_EQ(log.size(), 2u) << c.header;
     EXPECT_NEAR(log.time_s[0], c.time, 1e-12) << c.header;
     EXPECT_NEAR(log.speed_rps[0], c.speed, 1e-12) << c.header;
@@ -57,8 +58,8 @@ TEST(RawLog, SemicolonWithDecimalCommaTabCommentsBomCrlf) {
   EXPECT_DOUBLE_EQ(semi.torque_Nm[1], 2.5);
   EXPECT_EQ(semi.line[1], 6);
 
-  const auto tab = parse_raw_log("\xEF\xBB\xBFtime_s\tspeed_rps\ttorque_Nm\r\n0\t0.1\t1\r\n1\t0.1\t2\r\n",
-                                 "t.tsv");
+  const auto tab = parse_raw_log(
+      "\xEF\xBB\xBFtime_s\tspeed_rps\ttorque_Nm\r\n0\t0.1\t1\r\n1\t0.1\t2\r\n", "t.tsv");
   ASSERT_EQ(tab.size(), 2u);
   EXPECT_DOUBLE_EQ(tab.torque_Nm[1], 2.0);
 }
@@ -83,7 +84,9 @@ struct BadInput {
   const char* expected;  // a fragment of the message
 };
 
-void PrintTo(const BadInput& input, std::ostream* os) { *os << input.name; }
+void PrintTo(const BadInput& input, std::ostream* os) {
+  *os << input.name;
+}
 
 class RawLogErrors : public testing::TestWithParam<BadInput> {};
 
@@ -104,21 +107,27 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"empty", "", "bad.csv: the file is empty"},
         BadInput{"only_comments", "# nothing\n\n", "only comments"},
         BadInput{"no_header", "0,0.5,1\n1,0.5,2\n", "bad.csv:1: no header row"},
-        BadInput{"missing_column", "time_s,speed_rps,force_N\n0,1,1\n", "bad.csv:1: no torque column"},
+        BadInput{"missing_column", "time_s,speed_rps,force_N\n0,1,1\n",
+                 "bad.csv:1: no torque column"},
         BadInput{"unknown_unit", "time_s,speed_rps,torque_kNm\n0,1,1\n", "unknown unit 'kNm'"},
         BadInput{"unknown_unit_paren", "time (h),speed_rps,torque_Nm\n0,1,1\n", "unknown unit 'h'"},
-        BadInput{"duplicate", "time_s,speed_rps,torque_Nm,torque (mNm)\n0,1,1,1\n", "two torque columns"},
+        BadInput{"duplicate", "time_s,speed_rps,torque_Nm,torque (mNm)\n0,1,1,1\n",
+                 "two torque columns"},
         BadInput{"non_numeric", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,abc\n",
                  "bad.csv:3: torque_Nm value 'abc' is not a number"},
-        BadInput{"empty_cell", "time_s,speed_rps,torque_Nm\n0,,1\n", "bad.csv:2: speed_rps value '' is not a number"},
-        BadInput{"nan", "time_s,speed_rps,torque_Nm\n0,0.5,nan\n", "bad.csv:2: torque_Nm value 'nan' is not finite"},
-        BadInput{"inf", "time_s,speed_rps,torque_Nm\n0,inf,1\n", "bad.csv:2: speed_rps value 'inf' is not finite"},
+        BadInput{"empty_cell", "time_s,speed_rps,torque_Nm\n0,,1\n",
+                 "bad.csv:2: speed_rps value '' is not a number"},
+        BadInput{"nan", "time_s,speed_rps,torque_Nm\n0,0.5,nan\n",
+                 "bad.csv:2: torque_Nm value 'nan' is not finite"},
+        BadInput{"inf", "time_s,speed_rps,torque_Nm\n0,inf,1\n",
+                 "bad.csv:2: speed_rps value 'inf' is not finite"},
         BadInput{"short_row", "time_s,speed_rps,torque_Nm\n0,0.5\n", "bad.csv:2: 2 cells"},
         BadInput{"time_not_increasing", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,2\n1,0.5,3\n",
                  "bad.csv:4: time 1 s does not increase"},
         BadInput{"no_rows", "time_s,speed_rps,torque_Nm\n# no data\n", "no data rows"},
         BadInput{"no_rotation", "time_s,speed_rps,torque_Nm\n0,0,1\n1,0,2\n", "no rotation"},
-        BadInput{"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.3,1\n", "the torque is constant"}),
+        BadInput{"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.3,1\n",
+                 "the torque is constant"}),
     [](const testing::TestParamInfo<BadInput>& param_info) {
       return std::string(param_info.param.name);
     });

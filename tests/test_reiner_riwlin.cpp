@@ -26,22 +26,26 @@ RheologyLaw<double> bingham(double tau_y, double mu) {
 TEST(ReinerRiwlin, BranchesAreContinuousAtFullShear) {
   // The plug radius reaches R2 at T* = 2πH R2² τy: both formulas must agree there.
   const double tau_y = 500, mu = 50;
-  const double t_star = 2 * kPi * kIcar.height_m * kIcar.outer_radius_m * kIcar.outer_radius_m * tau_y;
+  const double t_star =
+      2 * kPi * kIcar.height_m * kIcar.outer_radius_m * kIcar.outer_radius_m * tau_y;
   const double below = rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star * (1 - 1e-10));
   const double above = rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star * (1 + 1e-10));
   EXPECT_NEAR(below, above, 1e-8 * above);
   // Fully sheared formula written out independently (validation-references.md §2).
   const double T = 1.5 * t_star;
-  const double fully = T / (4 * kPi * kIcar.height_m * mu) *
-                           (1 / std::pow(kIcar.inner_radius_m, 2) - 1 / std::pow(kIcar.outer_radius_m, 2)) -
-                       tau_y / mu * std::log(kIcar.outer_radius_m / kIcar.inner_radius_m);
+  const double fully =
+      T / (4 * kPi * kIcar.height_m * mu) *
+          (1 / std::pow(kIcar.inner_radius_m, 2) - 1 / std::pow(kIcar.outer_radius_m, 2)) -
+      tau_y / mu * std::log(kIcar.outer_radius_m / kIcar.inner_radius_m);
   EXPECT_NEAR(rr_bingham_speed_rad_s(kIcar, tau_y, mu, T), fully, 1e-12 * fully);
   // The derivative dω/dT is continuous too (the plug edge enters with zero shear rate).
   const double h = 1e-6 * t_star;
   const double slope_below = (rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star - h) -
-                              rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star - 2 * h)) / h;
+                              rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star - 2 * h)) /
+                             h;
   const double slope_above = (rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star + 2 * h) -
-                              rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star + h)) / h;
+                              rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star + h)) /
+                             h;
   EXPECT_NEAR(slope_below, slope_above, 1e-4 * slope_above);
 }
 
@@ -80,8 +84,9 @@ TEST(ReinerRiwlin, FullyShearedInversionOfPlugFlowIsBiased) {
   // validation-references.md §2: τy = 500 Pa, μp = 50 Pa·s, 0.05–0.5 rev/s is plug flow all along;
   // inverting with the fully sheared formula gives τy about −35 % and μp about +65 %.
   const double tau_y = 500, mu = 50;
-  const double alpha = (1 / std::pow(kIcar.inner_radius_m, 2) - 1 / std::pow(kIcar.outer_radius_m, 2)) /
-                       (4 * kPi * kIcar.height_m);
+  const double alpha =
+      (1 / std::pow(kIcar.inner_radius_m, 2) - 1 / std::pow(kIcar.outer_radius_m, 2)) /
+      (4 * kPi * kIcar.height_m);
   const double beta = std::log(kIcar.outer_radius_m / kIcar.inner_radius_m);
   std::vector<double> omega, torque;
   for (double N = 0.05; N <= 0.5 + 1e-9; N += 0.05) {

@@ -95,8 +95,8 @@ TEST(Rheology, OneMinusExpOverXMatchesSeriesAndLimit) {
   EXPECT_EQ(one_minus_exp_neg_over_x(0.0), 1.0);
   for (double x : {1e-300, 1e-12, 1e-6, 9.9e-6, 1.01e-5, 1e-3, 0.5, 3.0, 50.0, 1e12}) {
     const long double xl = x;
-    const long double reference = xl < 1e-4L ? 1.0L - xl / 2 + xl * xl / 6 - xl * xl * xl / 24
-                                             : -std::expm1(-xl) / xl;
+    const long double reference =
+        xl < 1e-4L ? 1.0L - xl / 2 + xl * xl / 6 - xl * xl * xl / 24 : -std::expm1(-xl) / xl;
     EXPECT_NEAR(one_minus_exp_neg_over_x(x), static_cast<double>(reference),
                 4e-16 * static_cast<double>(reference))
         << "x=" << x;
@@ -133,8 +133,10 @@ TEST(Rheology, BiViscosityIsContinuousAtCriticalRate) {
 
 TEST(Rheology, InverseFlowCurvesInvertStress) {
   const std::vector<RheologyLaw<double>> laws = {
-      law(ModelKind::newtonian, 0, 2.0), law(ModelKind::bingham, 100, 20),
-      law(ModelKind::herschel_bulkley, 100, 20, 0.4), law(ModelKind::herschel_bulkley, 100, 20, 2.5),
+      law(ModelKind::newtonian, 0, 2.0),
+      law(ModelKind::bingham, 100, 20),
+      law(ModelKind::herschel_bulkley, 100, 20, 0.4),
+      law(ModelKind::herschel_bulkley, 100, 20, 2.5),
       law(ModelKind::modified_bingham, 100, 20, 1, 0, 0, 4.0),
       law(ModelKind::bi_viscosity, 100, 20, 1, 0, 2e4)};
   for (const auto& l : laws) {
@@ -158,7 +160,8 @@ TEST(Rheology, InverseFlowCurvesInvertStress) {
 TEST(Rheology, ApparentViscosityIsStressOverRate) {
   for (const auto& l : hard_laws()) {
     for (double rate : {1e-3, 0.2, 5.0, 400.0}) {
-      EXPECT_NEAR(apparent_viscosity(l, rate) * rate, stress(l, rate), 1e-10 * stress(l, rate) + 1e-300)
+      EXPECT_NEAR(apparent_viscosity(l, rate) * rate, stress(l, rate),
+                  1e-10 * stress(l, rate) + 1e-300)
           << to_string(l.kind) << " n=" << l.n << " m=" << l.m_s;
     }
   }

@@ -51,9 +51,11 @@ TEST(Vane, ClosedFormEqualsQuadraturePerRegion) {
           auto near = [](double a, double b) { return std::abs(a - b) <= 1e-8 * std::abs(b); };
           EXPECT_EQ(closed.blade_core_Nm, 0.0);
           EXPECT_TRUE(near(quad.lateral_annulus_Nm, closed.lateral_annulus_Nm));
-          EXPECT_TRUE(near(quad.top_disc_Nm, closed.top_disc_Nm)) << quad.top_disc_Nm << " vs " << closed.top_disc_Nm << " n=" << n;
+          EXPECT_TRUE(near(quad.top_disc_Nm, closed.top_disc_Nm))
+              << quad.top_disc_Nm << " vs " << closed.top_disc_Nm << " n=" << n;
           EXPECT_TRUE(near(quad.bottom_disc_Nm, closed.bottom_disc_Nm)) << "n=" << n;
-          EXPECT_TRUE(near(quad.layer_above_Nm, closed.layer_above_Nm)) << quad.layer_above_Nm << " vs " << closed.layer_above_Nm << " n=" << n;
+          EXPECT_TRUE(near(quad.layer_above_Nm, closed.layer_above_Nm))
+              << quad.layer_above_Nm << " vs " << closed.layer_above_Nm << " n=" << n;
           EXPECT_TRUE(near(quad.layer_below_Nm, closed.layer_below_Nm)) << "n=" << n;
           EXPECT_TRUE(near(quad.total_Nm(), closed.total_Nm()));
         }
@@ -66,15 +68,15 @@ TEST(Vane, Eq39IsT2PlusTwoT4PlusTwoT5) {
   const VaneGeometry g = seed_vane_geometry();
   for (double n : {0.3, 1.0, 2.0}) {
     const auto t = six_region_torques_herschel_bulkley(g, 200.0, 20.0, n, 0.4);
-    EXPECT_NEAR(t.top_disc_Nm, t.bottom_disc_Nm, 1e-14);  // T3 = T4 for z1 = z2
+    EXPECT_NEAR(t.top_disc_Nm, t.bottom_disc_Nm, 1e-14);     // T3 = T4 for z1 = z2
     EXPECT_NEAR(t.layer_above_Nm, t.layer_below_Nm, 1e-14);  // T5 = T6
     const double eq39 = t.lateral_annulus_Nm + 2 * t.bottom_disc_Nm + 2 * t.layer_above_Nm;
     EXPECT_NEAR(t.total_Nm(), eq39, 1e-13);
     EXPECT_NEAR(t.total_Nm(), errata_closed_form(200.0, 20.0, n, 0.4), 1e-12 * eq39);
     // A·τy + C(n)·K·ωⁿ with the library's coefficients.
-    const double coefficients = yield_torque_coefficient_m3(g) * 200.0 +
-                                consistency_torque_coefficient(g, n) * 20.0 *
-                                    std::pow(2 * kPi * 0.4, n);
+    const double coefficients =
+        yield_torque_coefficient_m3(g) * 200.0 +
+        consistency_torque_coefficient(g, n) * 20.0 * std::pow(2 * kPi * 0.4, n);
     EXPECT_NEAR(t.total_Nm(), coefficients, 1e-12 * eq39);
   }
 }
@@ -101,7 +103,8 @@ TEST(Vane, AnyLawByQuadrature) {
     disc += bv.stress(omega * R / g.depth_above_m * s) * s * s / cells;
   }
   const auto quad = six_region_torques(g, bv, N);
-  EXPECT_NEAR(quad.layer_above_Nm, 0.5 * kPi * g.vane_diameter_m * g.vane_diameter_m * g.depth_above_m * layer,
+  EXPECT_NEAR(quad.layer_above_Nm,
+              0.5 * kPi * g.vane_diameter_m * g.vane_diameter_m * g.depth_above_m * layer,
               1e-7 * quad.layer_above_Nm);
   EXPECT_NEAR(quad.top_disc_Nm, 2 * kPi * R * R * R * disc, 1e-7 * quad.top_disc_Nm);
   // Papanastasiou with large m tends to Herschel–Bulkley (1/(mγ̇) in the end layers).

@@ -1,7 +1,7 @@
 #include "concal/analytic/reiner_riwlin.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <numbers>
 
 #include "concal/analytic/dual.hpp"
@@ -37,7 +37,8 @@ double rr_stress_Pa(const CoaxialGeometry& g, double torque_Nm, double radius_m)
 
 double rr_sheared_radius_m(const CoaxialGeometry& g, double tau_y_Pa, double torque_Nm) {
   if (tau_y_Pa <= 0) return g.outer_radius_m;
-  const double plug_radius = std::sqrt(torque_Nm / (2.0 * std::numbers::pi * g.height_m * tau_y_Pa));
+  const double plug_radius =
+      std::sqrt(torque_Nm / (2.0 * std::numbers::pi * g.height_m * tau_y_Pa));
   return std::min(plug_radius, g.outer_radius_m);
 }
 
@@ -59,13 +60,15 @@ double papanastasiou_shear_rate(const Papanastasiou<double>& model, double tau) 
   // τ(γ̇) ≥ μγ̇ⁿ, so γ̇ ≤ (τ/μ)^{1/n} brackets the root from above.
   double lo = 0.0, hi = std::pow(tau / model.mu_Pasn, 1.0 / model.n);
   // Start from the branch that dominates: the power law above τy, the exponential below it.
-  double x = tau > model.tau_y_Pa
-                 ? std::pow((tau - model.tau_y_Pa) / model.mu_Pasn, 1.0 / model.n)
-                 : -std::log1p(-tau / model.tau_y_Pa) / model.m_s;
+  double x = tau > model.tau_y_Pa ? std::pow((tau - model.tau_y_Pa) / model.mu_Pasn, 1.0 / model.n)
+                                  : -std::log1p(-tau / model.tau_y_Pa) / model.m_s;
   if (!(x > lo && x < hi)) x = 0.5 * hi;
   for (int iteration = 0; iteration < 200; ++iteration) {
     const double f = model.stress(x) - tau;
-    if (f > 0) hi = x; else lo = x;
+    if (f > 0)
+      hi = x;
+    else
+      lo = x;
     const double slope = model.tau_y_Pa * model.m_s * std::exp(-model.m_s * x) +
                          model.mu_Pasn * model.n * std::pow(x, model.n - 1.0);
     double next = x - f / slope;
@@ -145,7 +148,8 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
     });
   };
   // Bracket: ω(lo) ≤ ω target < ω(hi). Yield laws do not turn below T = 2πH R1² τy.
-  const bool yield_law = law.kind == ModelKind::bingham || law.kind == ModelKind::herschel_bulkley ||
+  const bool yield_law = law.kind == ModelKind::bingham ||
+                         law.kind == ModelKind::herschel_bulkley ||
                          law.kind == ModelKind::modified_bingham;
   const double floor = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
   double lo = floor;
@@ -170,7 +174,10 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
   for (int iteration = 0; iteration < 100; ++iteration) {
     const double f = rr_speed_rad_s(g, law, torque) - omega_rad_s;
     if (std::abs(f) <= 1e-13 * omega_rad_s) return torque;
-    if (f < 0) lo = torque; else hi = torque;
+    if (f < 0)
+      lo = torque;
+    else
+      hi = torque;
     double rate1 = 0, rate2 = 0;
     rates(torque, &rate1, &rate2);
     const double slope = (rate1 - rate2) / (2.0 * torque);

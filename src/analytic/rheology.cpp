@@ -1,7 +1,7 @@
 #include "concal/analytic/rheology.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "concal/analytic/errors.hpp"
 
@@ -71,11 +71,13 @@ namespace {
 
 void require(bool ok, ModelKind kind, std::string_view key, double value, std::string_view rule) {
   if (ok) return;
-  throw InvalidParameter(fmt::format("{}: {} = {} is invalid: it must be {}", to_string(kind), key,
-                                     value, rule));
+  throw InvalidParameter(
+      fmt::format("{}: {} = {} is invalid: it must be {}", to_string(kind), key, value, rule));
 }
 
-bool finite(double x) { return std::isfinite(x); }
+bool finite(double x) {
+  return std::isfinite(x);
+}
 
 }  // namespace
 

@@ -1,12 +1,12 @@
 #include "atomic_file.hpp"
 
+#include <fmt/format.h>
+#include <unistd.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fmt/format.h>
 #include <fstream>
-#include <unistd.h>
 
 #include "concal/analytic/errors.hpp"
 
@@ -19,8 +19,8 @@ void write_file_atomically(const std::string& path, const std::string& contents)
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) {
-      throw InputError(fmt::format("{}: cannot write the output file ({})", path,
-                                   std::strerror(errno)));
+      throw InputError(
+          fmt::format("{}: cannot write the output file ({})", path, std::strerror(errno)));
     }
     out << contents;
     out.flush();
@@ -33,8 +33,8 @@ void write_file_atomically(const std::string& path, const std::string& contents)
   std::filesystem::rename(temporary, target, ec);
   if (ec) {
     std::filesystem::remove(temporary);
-    throw InputError(fmt::format("{}: cannot move the finished output into place ({})", path,
-                                 ec.message()));
+    throw InputError(
+        fmt::format("{}: cannot move the finished output into place ({})", path, ec.message()));
   }
 }
 

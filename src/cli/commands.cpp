@@ -88,8 +88,8 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
   cmd->add_flag("--points", args.points_only,
                 "The input is already plateau points (speed, torque per row): skip filtering");
   cmd->add_option("--model", args.model, "Model to fit")
-      ->check(CLI::IsMember({"all", "bingham", "herschel-bulkley", "modified-bingham", "hbp",
-                             "bi-viscosity"}))
+      ->check(CLI::IsMember(
+          {"all", "bingham", "herschel-bulkley", "modified-bingham", "hbp", "bi-viscosity"}))
       ->capture_default_str();
   cmd->add_option("--conversion", args.conversion, "Torque model of the geometry")
       ->check(CLI::IsMember({"six-region", "reiner-riwlin"}))
@@ -139,7 +139,8 @@ int run_fit(const FitArgs& args) {
                      {"breakdown_s", filter.breakdown_s ? json(*filter.breakdown_s) : json("auto")},
                      {"transient_samples", loaded.transient_samples}};
     out["points"] = points_json(loaded.points, setup);
-    out["breakdown"] = loaded.breakdown ? points_json({*loaded.breakdown}, setup)[0] : json(nullptr);
+    out["breakdown"] =
+        loaded.breakdown ? points_json({*loaded.breakdown}, setup)[0] : json(nullptr);
     out["fits"] = json::array();
     for (const auto& f : report.fits) out["fits"].push_back(fit_json(f));
     out["recommended_model"] =
@@ -193,7 +194,8 @@ int run_filter(const FilterCommandArgs& args) {
                loaded.breakdown->torque_Nm);
   }
   print_warnings(loaded.warnings);
-  if (!args.output.empty()) write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
+  if (!args.output.empty())
+    write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
   if (!args.json_out.empty()) {
     json out = {{"input", args.log},
                 {"conversion", conversion_json(setup)},

@@ -1,7 +1,7 @@
 // concal: calibrate fresh-concrete rheology. Each subcommand lives in commands.cpp; see
 // ARCHITECTURE.md for the path from here to each module.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"

@@ -46,8 +46,8 @@ analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::Van
     if (!match) {
       std::string known;
       for (const Key& k : keys) known += (known.empty() ? "" : ", ") + std::string(k.name);
-      throw InputError(fmt::format("{}:{}: unknown key '{}'; known keys: {}", path, line,
-                                   key.str(), known));
+      throw InputError(
+          fmt::format("{}:{}: unknown key '{}'; known keys: {}", path, line, key.str(), known));
     }
     const auto value = node.value<double>();
     if (!value) {
@@ -82,8 +82,7 @@ void add_filter_options(CLI::App& app, FilterArgs& args) {
   app.add_option("--min-plateau-s", o.min_plateau_s,
                  "Shortest constant-speed stretch counted as a plateau [s]")
       ->capture_default_str();
-  app.add_option("--settle-s", o.settle_s,
-                 "Seconds always skipped at the start of a short plateau")
+  app.add_option("--settle-s", o.settle_s, "Seconds always skipped at the start of a short plateau")
       ->capture_default_str();
   app.add_option("--speed-tolerance-rps", o.speed_tolerance_rps,
                  "Absolute speed band of a plateau [rev/s]")

@@ -1,7 +1,7 @@
 #include "report.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <numbers>
 
 #include "concal/analytic/reiner_riwlin.hpp"
@@ -14,7 +14,8 @@ ConvertedPoint convert_point(const fit::FitSetup& setup, double speed_rps, doubl
   if (setup.conversion == fit::Conversion::six_region) {
     const auto conv = setup.paper_constants ? analytic::paper_conversion()
                                             : analytic::six_region_conversion(setup.geometry);
-    return {conv.stress_per_torque_Pa_per_Nm * torque_Nm, conv.bingham_rate_per_speed_s * speed_rps};
+    return {conv.stress_per_torque_Pa_per_Nm * torque_Nm,
+            conv.bingham_rate_per_speed_s * speed_rps};
   }
   const auto g = analytic::coaxial_from_vane(setup.geometry);
   return {analytic::rr_stress_Pa(g, torque_Nm, g.inner_radius_m),
@@ -40,8 +41,8 @@ json conversion_json(const fit::FitSetup& setup) {
     out["stress_per_torque_Pa_per_Nm"] = setup.paper_constants
                                              ? paper.stress_per_torque_Pa_per_Nm
                                              : derived.stress_per_torque_Pa_per_Nm;
-    out["bingham_rate_per_speed_s"] = setup.paper_constants ? paper.bingham_rate_per_speed_s
-                                                            : derived.bingham_rate_per_speed_s;
+    out["bingham_rate_per_speed_s"] =
+        setup.paper_constants ? paper.bingham_rate_per_speed_s : derived.bingham_rate_per_speed_s;
     out["derived_stress_per_torque_Pa_per_Nm"] = derived.stress_per_torque_Pa_per_Nm;
     out["derived_bingham_rate_per_speed_s"] = derived.bingham_rate_per_speed_s;
     out["paper_stress_per_torque_Pa_per_Nm"] = paper.stress_per_torque_Pa_per_Nm;
@@ -84,8 +85,8 @@ json points_json(const std::vector<fit::PlateauPoint>& points, const fit::FitSet
 }
 
 json fit_json(const fit::ModelFit& f) {
-  json params = json::object(), ci = json::object(), fixed = json::array(),
-       derived = json::array(), at_bound = json::array();
+  json params = json::object(), ci = json::object(), fixed = json::array(), derived = json::array(),
+       at_bound = json::array();
   for (const auto& p : f.params) {
     params[p.key] = p.value;
     ci[p.key] = p.ci95 ? json::array({(*p.ci95)[0], (*p.ci95)[1]}) : json(nullptr);
@@ -163,7 +164,7 @@ void print_fit_table(const fit::FitReport& report, const fit::FitSetup& setup) {
     for (const auto& p : f.params) {
       std::string interval = p.fixed     ? "(fixed)"
                              : p.derived ? "(derived)"
-                             : p.ci95    ? fmt::format("[{:.4g}, {:.4g}]", (*p.ci95)[0], (*p.ci95)[1])
+                             : p.ci95 ? fmt::format("[{:.4g}, {:.4g}]", (*p.ci95)[0], (*p.ci95)[1])
                              : p.identifiable ? "(no interval)"
                                               : "(not identifiable)";
       fmt::print("      {:<22} {:>12.5g}  {}{}\n", p.key, p.value, interval,
@@ -178,9 +179,8 @@ void print_fit_table(const fit::FitReport& report, const fit::FitSetup& setup) {
         "\nPaper-style apparent parameters (seed Eq. 42, tau = T * {:.4f} Pa/N·m{}):\n"
         "  tau = tau0 + K(n)·N^n:     tau0 {:.4g} Pa, K(n) {:.4g} Pa/(rev/s)^n, n {:.4g}\n"
         "  tau = tau0 + mu·gamma_B:   tau0 {:.4g} Pa, mu {:.4g} Pa·s (gamma_B = {:.4f}·N)\n",
-        a.stress_per_torque_Pa_per_Nm, a.paper_constants ? ", the paper's constant" : "",
-        a.tau0_Pa, a.K_app_Pa_per_rpsn, a.n, a.bingham_tau0_Pa, a.bingham_mu_Pas,
-        a.bingham_rate_per_speed_s);
+        a.stress_per_torque_Pa_per_Nm, a.paper_constants ? ", the paper's constant" : "", a.tau0_Pa,
+        a.K_app_Pa_per_rpsn, a.n, a.bingham_tau0_Pa, a.bingham_mu_Pas, a.bingham_rate_per_speed_s);
   }
 }
 

@@ -1,15 +1,15 @@
 #include "concal/fit/model_fit.hpp"
 
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+#include <glog/logging.h>
 #include <Eigen/Dense>
 #include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
-#include <ceres/ceres.h>
 #include <cmath>
-#include <fmt/format.h>
-#include <glog/logging.h>
 #include <limits>
-#include <mutex>
 #include <memory>
+#include <mutex>
 #include <numbers>
 #include <numeric>
 
@@ -44,7 +44,7 @@ double nominal_shear_rate_s(const FitSetup& setup, double speed_rps) {
     return analytic::annulus_shear_rate_s(setup.geometry, speed_rps);
   }
   return analytic::rr_newtonian_inner_shear_rate_s(analytic::coaxial_from_vane(setup.geometry),
-                                                     2.0 * std::numbers::pi * speed_rps);
+                                                   2.0 * std::numbers::pi * speed_rps);
 }
 
 double predicted_torque_Nm(const FitSetup& setup, const RheologyLaw<double>& law,
@@ -118,7 +118,10 @@ template <int N>
 struct VaneTorqueResidual {
   VaneTorqueResidual(const analytic::VaneGeometry& geometry, ModelKind kind, FixedChoices fixed,
                      double speed_rps, double torque_Nm)
-      : geometry_(geometry), kind_(kind), fixed_(fixed), speed_rps_(speed_rps),
+      : geometry_(geometry),
+        kind_(kind),
+        fixed_(fixed),
+        speed_rps_(speed_rps),
         torque_Nm_(torque_Nm) {}
 
   template <class T>
@@ -142,7 +145,10 @@ template <int N>
 struct CoaxialTorqueResidual {
   CoaxialTorqueResidual(const analytic::CoaxialGeometry& geometry, ModelKind kind,
                         FixedChoices fixed, double speed_rps, double torque_Nm)
-      : geometry_(geometry), kind_(kind), fixed_(fixed), speed_rps_(speed_rps),
+      : geometry_(geometry),
+        kind_(kind),
+        fixed_(fixed),
+        speed_rps_(speed_rps),
         torque_Nm_(torque_Nm) {}
 
   // A trial step can reach parameters for which no torque turns the vane at the speed (the
@@ -150,9 +156,9 @@ struct CoaxialTorqueResidual {
   bool operator()(const double* const p, double* residual) const {
     const auto law = law_from<N>(kind_, p, fixed_);
     try {
-      residual[0] = analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_,
-                                           torque_Nm_) -
-                    torque_Nm_;
+      residual[0] =
+          analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_, torque_Nm_) -
+          torque_Nm_;
     } catch (const InvalidParameter&) {
       return false;
     }
@@ -171,8 +177,8 @@ template <int N>
 ceres::CostFunction* make_cost(const FitSetup& setup, ModelKind kind, const FixedChoices& fixed,
                                const PlateauPoint& point) {
   if (setup.conversion == Conversion::six_region) {
-    return new ceres::AutoDiffCostFunction<VaneTorqueResidual<N>, 1, N>(new VaneTorqueResidual<N>(
-        setup.geometry, kind, fixed, point.speed_rps, point.torque_Nm));
+    return new ceres::AutoDiffCostFunction<VaneTorqueResidual<N>, 1, N>(
+        new VaneTorqueResidual<N>(setup.geometry, kind, fixed, point.speed_rps, point.torque_Nm));
   }
   return new ceres::NumericDiffCostFunction<CoaxialTorqueResidual<N>, ceres::CENTRAL, 1, N>(
       new CoaxialTorqueResidual<N>(analytic::coaxial_from_vane(setup.geometry), kind, fixed,
@@ -195,15 +201,16 @@ std::unique_ptr<Attempt> solve_from(const std::vector<PlateauPoint>& points, con
   double* p = attempt->p.data();
   const int n = static_cast<int>(attempt->p.size());
   for (const PlateauPoint& point : points) {
-    ceres::CostFunction* cost = n == 2 ? make_cost<2>(setup, kind, fixed, point)
-                                       : make_cost<3>(setup, kind, fixed, point);
+    ceres::CostFunction* cost =
+        n == 2 ? make_cost<2>(setup, kind, fixed, point) : make_cost<3>(setup, kind, fixed, point);
     ceres::LossFunction* loss = setup.robust_loss ? new ceres::CauchyLoss(robust_scale) : nullptr;
     attempt->problem->AddResidualBlock(cost, loss, p);
   }
   const auto bounds = free_parameters(kind);
   for (int i = 0; i < n; ++i) {
     attempt->problem->SetParameterLowerBound(p, i, bounds[i].lower);
-    if (std::isfinite(bounds[i].upper)) attempt->problem->SetParameterUpperBound(p, i, bounds[i].upper);
+    if (std::isfinite(bounds[i].upper))
+      attempt->problem->SetParameterUpperBound(p, i, bounds[i].upper);
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -248,14 +255,15 @@ BinghamGuess initial_bingham(const std::vector<PlateauPoint>& points, const FitS
     torque.push_back(p.torque_Nm);
   }
   const auto [a, b] = linear_fit(speed, torque);
-  const double mean_torque = std::accumulate(torque.begin(), torque.end(), 0.0) / static_cast<double>(torque.size());
+  const double mean_torque =
+      std::accumulate(torque.begin(), torque.end(), 0.0) / static_cast<double>(torque.size());
   const double intercept = std::max(a, 0.05 * mean_torque);
   const double slope = std::max(b, 1e-3 * mean_torque);
   BinghamGuess guess{};
   if (setup.conversion == Conversion::six_region) {
     guess.tau_y_Pa = intercept / analytic::yield_torque_coefficient_m3(setup.geometry);
-    guess.mu_p_Pas =
-        slope / (2.0 * std::numbers::pi * analytic::consistency_torque_coefficient(setup.geometry, 1.0));
+    guess.mu_p_Pas = slope / (2.0 * std::numbers::pi *
+                              analytic::consistency_torque_coefficient(setup.geometry, 1.0));
   } else {
     const auto g = analytic::coaxial_from_vane(setup.geometry);
     const double alpha = (1.0 / (g.inner_radius_m * g.inner_radius_m) -
@@ -266,7 +274,8 @@ BinghamGuess initial_bingham(const std::vector<PlateauPoint>& points, const FitS
     guess.tau_y_Pa = intercept * alpha / beta;
   }
   std::vector<double> abs_residual;
-  for (std::size_t i = 0; i < speed.size(); ++i) abs_residual.push_back(std::abs(torque[i] - a - b * speed[i]));
+  for (std::size_t i = 0; i < speed.size(); ++i)
+    abs_residual.push_back(std::abs(torque[i] - a - b * speed[i]));
   std::sort(abs_residual.begin(), abs_residual.end());
   guess.residual_scale_Nm =
       std::max(1.4826 * abs_residual[abs_residual.size() / 2], 1e-6 * mean_torque);
@@ -363,7 +372,8 @@ double slowest_speed(const std::vector<PlateauPoint>& points) {
 
 // |T_regularised − T_ideal| / T_ideal at the slowest plateau.
 double regularisation_error(const std::vector<PlateauPoint>& points, const FitSetup& setup,
-                            const RheologyLaw<double>& regularised, const RheologyLaw<double>& ideal) {
+                            const RheologyLaw<double>& regularised,
+                            const RheologyLaw<double>& ideal) {
   const double speed = slowest_speed(points);
   const double ideal_torque = predicted_torque_Nm(setup, ideal, speed);
   return std::abs(predicted_torque_Nm(setup, regularised, speed) - ideal_torque) / ideal_torque;
@@ -537,7 +547,8 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
         100.0 * regularisation_error(points, setup, fit.law, hb)));
   }
   if (kind == ModelKind::bi_viscosity) {
-    fit.params.push_back({"mu_max_Pas", fit.law.mu_max_Pas, std::nullopt, false, true, false, true});
+    fit.params.push_back(
+        {"mu_max_Pas", fit.law.mu_max_Pas, std::nullopt, false, true, false, true});
     fit.params.push_back(
         {"critical_shear_rate_s", fixed.critical_rate_s, std::nullopt, true, false, false, true});
   }
@@ -566,8 +577,8 @@ void recommend(FitReport& report) {
   const ModelFit* bingham = find_fit(report.fits, ModelKind::bingham);
   std::vector<const ModelFit*> candidates;
   std::vector<std::string> reasons;
-  for (ModelKind kind : {ModelKind::bingham, ModelKind::herschel_bulkley,
-                         ModelKind::modified_bingham}) {
+  for (ModelKind kind :
+       {ModelKind::bingham, ModelKind::herschel_bulkley, ModelKind::modified_bingham}) {
     const ModelFit* f = find_fit(report.fits, kind);
     if (!f) continue;
     if (bingham && kind == ModelKind::herschel_bulkley && interval_contains(*f, "n", 1.0)) {
@@ -587,9 +598,9 @@ void recommend(FitReport& report) {
   }
   if (candidates.empty()) return;
   auto score = [](const ModelFit* f) { return f->aicc ? *f->aicc : f->aic; };
-  const ModelFit* best = *std::min_element(
-      candidates.begin(), candidates.end(),
-      [&](const ModelFit* a, const ModelFit* b) { return score(a) < score(b); });
+  const ModelFit* best =
+      *std::min_element(candidates.begin(), candidates.end(),
+                        [&](const ModelFit* a, const ModelFit* b) { return score(a) < score(b); });
   report.recommended = best->model;
   std::string because;
   for (const auto& r : reasons) because += (because.empty() ? "" : "; ") + r;
@@ -679,12 +690,13 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
   FitReport report;
   for (ModelKind kind : models) {
     if (free_parameter_count(kind) == 0) {
-      throw InvalidParameter(fmt::format("{} is not a model concal fits to vane logs",
-                                         analytic::to_string(kind)));
+      throw InvalidParameter(
+          fmt::format("{} is not a model concal fits to vane logs", analytic::to_string(kind)));
     }
   }
   int fewest_needed = std::numeric_limits<int>::max();
-  for (ModelKind kind : models) fewest_needed = std::min(fewest_needed, free_parameter_count(kind) + 1);
+  for (ModelKind kind : models)
+    fewest_needed = std::min(fewest_needed, free_parameter_count(kind) + 1);
   if (static_cast<int>(points.size()) < fewest_needed) {
     throw InputError(fmt::format(
         "{} plateau point(s) found, but the simplest requested model needs at least {} (one more "
@@ -706,9 +718,10 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
   for (ModelKind kind : models) {
     const int needed = free_parameter_count(kind) + 1;
     if (static_cast<int>(points.size()) < needed) {
-      report.warnings.push_back(fmt::format("{} not fitted: it needs at least {} plateau points, "
-                                            "the log has {}",
-                                            analytic::to_string(kind), needed, points.size()));
+      report.warnings.push_back(
+          fmt::format("{} not fitted: it needs at least {} plateau points, "
+                      "the log has {}",
+                      analytic::to_string(kind), needed, points.size()));
       continue;
     }
     report.fits.push_back(fit_one(points, kind, setup, guess));
@@ -718,7 +731,8 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
     }
   }
   recommend(report);
-  if (setup.conversion == Conversion::six_region) report.apparent = apparent_parameters(points, setup);
+  if (setup.conversion == Conversion::six_region)
+    report.apparent = apparent_parameters(points, setup);
   return report;
 }
 

@@ -1,8 +1,8 @@
 #include "concal/fit/plateaus.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <numeric>
 
 #include "concal/analytic/errors.hpp"
@@ -21,7 +21,7 @@ double median(std::vector<double> v) {
 
 struct Line {
   double slope = 0;
-  double slope_se = 0;         // corrected for serial correlation of the residuals
+  double slope_se = 0;            // corrected for serial correlation of the residuals
   double variance_inflation = 1;  // (1 + r1)/(1 − r1), r1 the lag-1 autocorrelation
 };
 
@@ -99,7 +99,8 @@ std::vector<double> median_filter5(const std::vector<double>& x) {
 
 void validate(const FilterOptions& o) {
   auto check = [](bool ok, const char* key, double value, const char* rule) {
-    if (!ok) throw InvalidParameter(fmt::format("filter option {} = {}: must be {}", key, value, rule));
+    if (!ok)
+      throw InvalidParameter(fmt::format("filter option {} = {}: must be {}", key, value, rule));
   };
   check(o.window_s > 0 && std::isfinite(o.window_s), "--window-s", o.window_s, "> 0");
   check(o.min_plateau_s > 0, "--min-plateau-s", o.min_plateau_s, "> 0");
@@ -175,9 +176,10 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
       continue;
     }
     if (window < o.window_s) {
-      result.warnings.push_back(fmt::format(
-          "{}: plateau at {:.3f} rev/s lasts {:.1f} s; only its last {:.1f} s are used (not {:.1f} s)",
-          log.source, run.speed_rps, duration, window, o.window_s));
+      result.warnings.push_back(
+          fmt::format("{}: plateau at {:.3f} rev/s lasts {:.1f} s; only its last {:.1f} s are used "
+                      "(not {:.1f} s)",
+                      log.source, run.speed_rps, duration, window, o.window_s));
     }
     p.window_start_s = p.plateau_end_s - window;
     std::vector<std::size_t> idx;
@@ -212,9 +214,9 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
     p.first_line = log.line[idx.front()];
     p.last_line = log.line[idx.back()];
     if (p.samples_kept < 3) {
-      result.warnings.push_back(fmt::format(
-          "{}:{}-{}: plateau at {:.3f} rev/s keeps fewer than 3 samples; not used", log.source,
-          p.first_line, p.last_line, run.speed_rps));
+      result.warnings.push_back(
+          fmt::format("{}:{}-{}: plateau at {:.3f} rev/s keeps fewer than 3 samples; not used",
+                      log.source, p.first_line, p.last_line, run.speed_rps));
       continue;
     }
     const double n = static_cast<double>(p.samples_kept);
@@ -230,7 +232,8 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
     const Line drift = fit_line(kept_t, kept_torque);
     p.torque_se_Nm = p.torque_sd_Nm * std::sqrt(drift.variance_inflation / n);
     p.drift_Nm = drift.slope * window;
-    const bool significant = drift.slope_se > 0 && std::abs(drift.slope / drift.slope_se) > o.drift_t_limit;
+    const bool significant =
+        drift.slope_se > 0 && std::abs(drift.slope / drift.slope_se) > o.drift_t_limit;
     p.steady = !(significant && std::abs(p.drift_Nm) > o.drift_rel_limit * p.torque_Nm);
     points.push_back(p);
   }

@@ -1,10 +1,10 @@
 #include "concal/fit/raw_log.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <fmt/format.h>
 #include <fstream>
 #include <optional>
 #include <span>
@@ -36,12 +36,12 @@ struct Unit {
 
 // Units per quantity, with the factor to s, rev/s and N·m. "N·m" arrives as UTF-8 bytes.
 constexpr Unit kTimeUnits[] = {{"s", 1.0}, {"sec", 1.0}, {"ms", 1e-3}, {"min", 60.0}};
-constexpr Unit kSpeedUnits[] = {{"rps", 1.0},        {"rev/s", 1.0}, {"1/s", 1.0},
-                                {"rpm", 1.0 / 60.0}, {"rev/min", 1.0 / 60.0},
-                                {"rad/s", 0.15915494309189535}};
-constexpr Unit kTorqueUnits[] = {{"Nm", 1.0},         {"N\xC2\xB7m", 1.0}, {"N.m", 1.0},
-                                 {"N*m", 1.0},        {"mNm", 1e-3},       {"mN\xC2\xB7m", 1e-3},
-                                 {"mN.m", 1e-3},      {"mN*m", 1e-3}};
+constexpr Unit kSpeedUnits[] = {
+    {"rps", 1.0},        {"rev/s", 1.0},          {"1/s", 1.0},
+    {"rpm", 1.0 / 60.0}, {"rev/min", 1.0 / 60.0}, {"rad/s", 0.15915494309189535}};
+constexpr Unit kTorqueUnits[] = {{"Nm", 1.0},    {"N\xC2\xB7m", 1.0}, {"N.m", 1.0},
+                                 {"N*m", 1.0},   {"mNm", 1e-3},       {"mN\xC2\xB7m", 1e-3},
+                                 {"mN.m", 1e-3}, {"mN*m", 1e-3}};
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -55,7 +55,8 @@ std::string trim(std::string_view s) {
   while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
   std::string out(s.substr(b, e - b));
   // Strip one pair of surrounding quotes, as spreadsheets write them.
-  if (out.size() >= 2 && out.front() == '"' && out.back() == '"') out = out.substr(1, out.size() - 2);
+  if (out.size() >= 2 && out.front() == '"' && out.back() == '"')
+    out = out.substr(1, out.size() - 2);
   return out;
 }
 
@@ -113,9 +114,9 @@ std::optional<ColumnHeader> parse_column_header(const std::string& cell, std::st
   }
   const auto quantity = quantity_of(name);
   if (!quantity) return std::nullopt;
-  unit.erase(std::remove_if(unit.begin(), unit.end(),
-                            [](unsigned char c) { return std::isspace(c); }),
-             unit.end());
+  unit.erase(
+      std::remove_if(unit.begin(), unit.end(), [](unsigned char c) { return std::isspace(c); }),
+      unit.end());
   if (unit.empty()) return ColumnHeader{*quantity, 1.0, false};
   for (const Unit& u : units_of(*quantity)) {
     if (lower(u.spelling) == lower(unit)) {
@@ -212,8 +213,9 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
   const bool decimal_comma = delimiter == ';';
   const std::vector<std::string> header = split(lines[header_index], delimiter);
   if (std::all_of(header.begin(), header.end(), looks_numeric)) {
-    fail(header_line, "no header row: the first line holds numbers; add a header such as "
-                      "'time_s,speed_rps,torque_Nm'");
+    fail(header_line,
+         "no header row: the first line holds numbers; add a header such as "
+         "'time_s,speed_rps,torque_Nm'");
   }
 
   int column[3] = {-1, -1, -1};
@@ -225,9 +227,9 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
     if (!parsed) continue;
     const int q = static_cast<int>(parsed->quantity);
     if (column[q] >= 0) {
-      fail(header_line, fmt::format("two {} columns ('{}' and '{}')",
-                                    quantity_name(parsed->quantity), trim(header[column[q]]),
-                                    trim(header[c])));
+      fail(header_line,
+           fmt::format("two {} columns ('{}' and '{}')", quantity_name(parsed->quantity),
+                       trim(header[column[q]]), trim(header[c])));
     }
     column[q] = static_cast<int>(c);
     to_si[q] = parsed->to_si;
@@ -263,8 +265,8 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
       }
       const auto value = parse_number(cells[c], decimal_comma);
       if (!value) {
-        fail(line_no, fmt::format("{} value '{}' is not a number", trim(header[c]),
-                                  trim(cells[c])));
+        fail(line_no,
+             fmt::format("{} value '{}' is not a number", trim(header[c]), trim(cells[c])));
       }
       if (!std::isfinite(*value)) {
         fail(line_no, fmt::format("{} value '{}' is not finite", trim(header[c]), trim(cells[c])));
@@ -293,8 +295,8 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
         source, most_negative_speed, most_negative_torque));
   }
   if (!(max_speed > 1e-3)) {
-    fail(0, fmt::format("no rotation: the speed never exceeds 0.001 rev/s (max {} rev/s)",
-                        max_speed));
+    fail(0,
+         fmt::format("no rotation: the speed never exceeds 0.001 rev/s (max {} rev/s)", max_speed));
   }
   const auto [tmin, tmax] = std::minmax_element(log.torque_Nm.begin(), log.torque_Nm.end());
   if (!(*tmax - *tmin > 1e-12 * std::max(1.0, *tmax))) {
@@ -319,7 +321,9 @@ RawLog parse_raw_log(std::string_view text, const std::string& source) {
   return parse_table(text, source, true);
 }
 
-RawLog read_raw_log(const std::string& path) { return parse_raw_log(read_text(path), path); }
+RawLog read_raw_log(const std::string& path) {
+  return parse_raw_log(read_text(path), path);
+}
 
 RawLog parse_point_table(std::string_view text, const std::string& source) {
   return parse_table(text, source, false);

@@ -4,7 +4,9 @@
 
 namespace concal::solver {
 
-bool built_with_cuda() { return true; }
+bool built_with_cuda() {
+  return true;
+}
 
 std::vector<DeviceInfo> cuda_devices(std::string* why) {
   int count = 0;

@@ -15,21 +15,35 @@ struct Dual {
   constexpr explicit Dual(double value, double derivative = 0) : v(value), d(derivative) {}
 };
 
-constexpr Dual operator+(Dual a, Dual b) { return Dual(a.v + b.v, a.d + b.d); }
-constexpr Dual operator-(Dual a, Dual b) { return Dual(a.v - b.v, a.d - b.d); }
-constexpr Dual operator-(Dual a) { return Dual(-a.v, -a.d); }
-constexpr Dual operator*(Dual a, Dual b) { return Dual(a.v * b.v, a.d * b.v + a.v * b.d); }
+constexpr Dual operator+(Dual a, Dual b) {
+  return Dual(a.v + b.v, a.d + b.d);
+}
+constexpr Dual operator-(Dual a, Dual b) {
+  return Dual(a.v - b.v, a.d - b.d);
+}
+constexpr Dual operator-(Dual a) {
+  return Dual(-a.v, -a.d);
+}
+constexpr Dual operator*(Dual a, Dual b) {
+  return Dual(a.v * b.v, a.d * b.v + a.v * b.d);
+}
 constexpr Dual operator/(Dual a, Dual b) {
   return Dual(a.v / b.v, (a.d * b.v - a.v * b.d) / (b.v * b.v));
 }
-constexpr bool operator<(Dual a, Dual b) { return a.v < b.v; }
-constexpr bool operator>(Dual a, Dual b) { return a.v > b.v; }
+constexpr bool operator<(Dual a, Dual b) {
+  return a.v < b.v;
+}
+constexpr bool operator>(Dual a, Dual b) {
+  return a.v > b.v;
+}
 
 inline Dual exp(Dual a) {
   const double e = std::exp(a.v);
   return Dual(e, e * a.d);
 }
-inline Dual expm1(Dual a) { return Dual(std::expm1(a.v), std::exp(a.v) * a.d); }
+inline Dual expm1(Dual a) {
+  return Dual(std::expm1(a.v), std::exp(a.v) * a.d);
+}
 inline Dual sqrt(Dual a) {
   const double r = std::sqrt(a.v);
   return Dual(r, a.d / (2 * r));

@@ -3,7 +3,8 @@
 // Every law is a small value type templated on the number type T (double, float, ceres::Jet) with
 //   stress(γ̇)              shear stress τ [Pa] at a shear-rate magnitude γ̇ [1/s], γ̇ ≥ 0;
 //   apparent_viscosity(γ̇)  η = τ/γ̇ [Pa·s], finite for every γ̇ ≥ 0 (see "Singular limits");
-//   shear_rate(τ)          the inverse flow curve where it has a closed form (Reiner–Riwlin uses it).
+//   shear_rate(τ)          the inverse flow curve where it has a closed form (Reiner–Riwlin uses
+//   it).
 // Negative γ̇ is treated as 0: callers pass the magnitude (the second invariant of the strain rate).
 //
 // Singular limits. The ideal yield-stress laws (Bingham, Herschel–Bulkley, modified Bingham) and
@@ -92,7 +93,9 @@ struct Bingham {
   CONCAL_HD T apparent_viscosity(const T& gamma_dot) const {
     return tau_y_Pa / max_of(gamma_dot, shear_rate_floor_s) + mu_p_Pas;
   }
-  CONCAL_HD T shear_rate(const T& tau) const { return clamp_non_negative(tau - tau_y_Pa) / mu_p_Pas; }
+  CONCAL_HD T shear_rate(const T& tau) const {
+    return clamp_non_negative(tau - tau_y_Pa) / mu_p_Pas;
+  }
 };
 
 // τ = τy + K γ̇ⁿ (seed Eq. 21).
@@ -100,9 +103,8 @@ template <class T>
 struct HerschelBulkley {
   using value_type = T;
   static constexpr ModelKind kind = ModelKind::herschel_bulkley;
-  static constexpr std::array<ParamInfo, 3> params = {{{"tau_y_Pa", "yield stress"},
-                                                       {"K_Pasn", "consistency"},
-                                                       {"n", "flow index"}}};
+  static constexpr std::array<ParamInfo, 3> params = {
+      {{"tau_y_Pa", "yield stress"}, {"K_Pasn", "consistency"}, {"n", "flow index"}}};
   T tau_y_Pa;
   T K_Pasn;
   T n;

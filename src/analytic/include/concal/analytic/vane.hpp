@@ -23,17 +23,19 @@
 namespace concal::analytic {
 
 struct VaneGeometry {
-  double vane_diameter_m = 0.127;       // D (seed: 0.127 m)
-  double vane_height_m = 0.127;         // h (seed: 0.127 m)
-  double depth_below_m = 0.114;         // z1, material below the blades (seed: 0.114 m)
-  double depth_above_m = 0.114;         // z2, material above the blades (seed: 0.114 m)
-  double container_diameter_m = 0.38;   // Dt (seed: 0.38 m)
+  double vane_diameter_m = 0.127;      // D (seed: 0.127 m)
+  double vane_height_m = 0.127;        // h (seed: 0.127 m)
+  double depth_below_m = 0.114;        // z1, material below the blades (seed: 0.114 m)
+  double depth_above_m = 0.114;        // z2, material above the blades (seed: 0.114 m)
+  double container_diameter_m = 0.38;  // Dt (seed: 0.38 m)
 
   double gap_m() const { return 0.5 * (container_diameter_m - vane_diameter_m); }
 };
 
 // The seed's geometry (ICAR vane in the paper's container): the defaults above.
-inline VaneGeometry seed_vane_geometry() { return VaneGeometry{}; }
+inline VaneGeometry seed_vane_geometry() {
+  return VaneGeometry{};
+}
 
 // Throws InvalidParameter naming the field when a dimension is not finite and positive, or the
 // container is not wider than the vane.
@@ -66,7 +68,8 @@ T consistency_torque_coefficient(const VaneGeometry& g, const T& n) {
   const double R = 0.5 * D;
   const double pi = std::numbers::pi;
   const T annulus_rate_factor = pow(T(D / (2.0 * e)), n);  // (V/e)/ω = D/(2e)
-  const T lateral = T(0.5 * pi * D * D) * (T(h) + T(g.depth_below_m + g.depth_above_m) / (n + T(1)));
+  const T lateral =
+      T(0.5 * pi * D * D) * (T(h) + T(g.depth_below_m + g.depth_above_m) / (n + T(1)));
   const T discs = T(2.0 * pi) * pow(T(R), n + T(3)) / (n + T(3)) *
                   (T(1) / pow(T(g.depth_above_m), n) + T(1) / pow(T(g.depth_below_m), n));
   return lateral * annulus_rate_factor + discs;
@@ -109,8 +112,8 @@ double kink_shear_rate_s(const BiViscosity<T>& model) {
 
 // ∫₀¹ τ(G s) s^p ds, split at the law's kink so that each piece is smooth.
 template <class Model>
-auto integrate_stress_over_rate(const Model& model, double max_rate, int power)
-    -> typename Model::value_type {
+auto integrate_stress_over_rate(const Model& model, double max_rate, int power) ->
+    typename Model::value_type {
   using T = typename Model::value_type;
   auto integrand = [&](double s) {
     T value = model.stress(T(max_rate * s));
@@ -118,7 +121,8 @@ auto integrate_stress_over_rate(const Model& model, double max_rate, int power)
     return value;
   };
   const double kink = kink_shear_rate_s(model) / max_rate;
-  if (kink > 0.0 && kink < 1.0) return integrate(integrand, 0.0, kink) + integrate(integrand, kink, 1.0);
+  if (kink > 0.0 && kink < 1.0)
+    return integrate(integrand, 0.0, kink) + integrate(integrand, kink, 1.0);
   return integrate(integrand, 0.0, 1.0);
 }
 
@@ -153,13 +157,14 @@ T vane_torque_Nm(const VaneGeometry& g, const RheologyLaw<T>& law, double speed_
     const T n = law.kind == ModelKind::bingham ? T(1) : law.n;
     return six_region_torques_herschel_bulkley(g, law.tau_y_Pa, law.mu, n, speed_rps).total_Nm();
   }
-  return visit(law, [&](const auto& model) { return six_region_torques(g, model, speed_rps).total_Nm(); });
+  return visit(
+      law, [&](const auto& model) { return six_region_torques(g, model, speed_rps).total_Nm(); });
 }
 
 // Linear torque → stress and speed → shear-rate conversions (seed Eqs. 42–45).
 struct VaneConversion {
-  double stress_per_torque_Pa_per_Nm;    // τ = this · T          (seed Eq. 43)
-  double bingham_rate_per_speed_s;       // γ̇_B = this · N        (seed Eq. 45)
+  double stress_per_torque_Pa_per_Nm;  // τ = this · T          (seed Eq. 43)
+  double bingham_rate_per_speed_s;     // γ̇_B = this · N        (seed Eq. 45)
   bool paper_constants;
 };
 

@@ -37,11 +37,11 @@ struct FitSetup {
 };
 
 struct FittedParameter {
-  std::string key;                           // with the unit: tau_y_Pa, mu_p_Pas, K_Pasn, n, ...
+  std::string key;  // with the unit: tau_y_Pa, mu_p_Pas, K_Pasn, n, ...
   double value = 0;
   std::optional<std::array<double, 2>> ci95;  // [low, high], clipped to the parameter's bounds
-  bool fixed = false;                        // held at a chosen value (m_s of HBP, ...)
-  bool derived = false;                      // computed from the others (mu_max_Pas, ...)
+  bool fixed = false;                         // held at a chosen value (m_s of HBP, ...)
+  bool derived = false;                       // computed from the others (mu_max_Pas, ...)
   bool at_bound = false;
   bool identifiable = true;
 };
@@ -58,8 +58,8 @@ struct ModelFit {
   double aic = 0;
   std::optional<double> aicc;  // small-sample AIC; needs n > p + 1
   bool converged = false;
-  std::string message;                     // Ceres' summary message, or why no fit
-  std::vector<std::string> notes;          // fixed choices and their consequences
+  std::string message;                      // Ceres' summary message, or why no fit
+  std::vector<std::string> notes;           // fixed choices and their consequences
   std::vector<std::string> unidentifiable;  // parameter keys
 };
 

@@ -22,9 +22,9 @@
 // Breakdown. The pre-shear at the start is excluded: explicitly with breakdown_s (the first
 // breakdown_s seconds after rotation starts), or automatically: the first plateau is the breakdown
 // when it lasts at least twice as long as the median of the others and its speed is off their
-// step grid (the first speed step matches none of the later steps within 25 %). A breakdown contiguous
-// with the first measuring step (ICAR: breakdown at the first speed) needs no rule: only the last
-// window of that plateau is used.
+// step grid (the first speed step matches none of the later steps within 25 %). A breakdown
+// contiguous with the first measuring step (ICAR: breakdown at the first speed) needs no rule: only
+// the last window of that plateau is used.
 #pragma once
 
 #include <optional>
@@ -69,9 +69,9 @@ struct PlateauPoint {
 };
 
 struct FilterResult {
-  std::vector<PlateauPoint> points;         // in time order
-  std::optional<PlateauPoint> breakdown;    // the excluded pre-shear plateau, if one was found
-  int transient_samples = 0;                // samples in ramps/transients (not on a plateau)
+  std::vector<PlateauPoint> points;       // in time order
+  std::optional<PlateauPoint> breakdown;  // the excluded pre-shear plateau, if one was found
+  int transient_samples = 0;              // samples in ramps/transients (not on a plateau)
   std::vector<std::string> warnings;
 };
 

@@ -7,7 +7,8 @@
 //   `rotational speed`, `rotation speed`, `n`), torque (`torque`); other columns are ignored;
 // - the unit follows the name in `()` or `[]`, or after an underscore (`torque_Nm`):
 //   time s, ms, min; speed rps, rev/s, rpm, rad/s; torque Nm, N·m, N.m, N m, mNm, mN·m, mN.m.
-//   A name without a unit is read in SI (s, rev/s, N·m) with a warning; an unknown unit is an error.
+//   A name without a unit is read in SI (s, rev/s, N·m) with a warning; an unknown unit is an
+//   error.
 // Errors name the file, the line and the problem.
 #pragma once
 
@@ -18,7 +19,7 @@
 namespace concal::fit {
 
 struct RawLog {
-  std::string source;             // file name, for messages
+  std::string source;  // file name, for messages
   std::vector<double> time_s;
   std::vector<double> speed_rps;  // magnitude of the rotational speed
   std::vector<double> torque_Nm;  // magnitude of the torque
