@@ -63,6 +63,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 add_subdirectory(src/analytic)
 add_subdirectory(src/fit)
 add_subdirectory(src/solver)
+add_subdirectory(src/virtual_rheometer)
 add_subdirectory(src/cli)
 
 if(CONCAL_BUILD_TESTS)

@@ -2,3 +2,6 @@
 add_executable(fit_bench fit_bench.cpp)
 target_link_libraries(fit_bench PRIVATE concal_fit concal_warnings)
 target_compile_definitions(fit_bench PRIVATE CONCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(sph_bench sph_bench.cpp)
+target_link_libraries(sph_bench PRIVATE concal_solver concal_warnings)

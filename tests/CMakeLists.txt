@@ -9,7 +9,10 @@ function(concal_add_test name label)
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main concal_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE
     CONCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CONCAL_BINARY="$<TARGET_FILE:concal>")
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  # ctest runs tests side by side; one OpenMP thread each avoids oversubscribing the cores
+  # (spinning OpenMP threads slow down tenfold when they share a core).
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT "OMP_NUM_THREADS=1"
+                       DISCOVERY_TIMEOUT 60)
 endfunction()
 
 concal_add_test(test_analytic unit
@@ -24,3 +27,5 @@ concal_add_test(test_cli cli test_cli.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_cli concal)
 
 concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)
+
+concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)

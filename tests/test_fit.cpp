@@ -168,6 +168,26 @@ TEST(Fit, RankDeficientFitNamesUnidentifiableParameters) {
   EXPECT_NEAR(fit.predicted_torque_Nm[0], 4.30, 1e-3);
 }
 
+TEST(Fit, RobustLossResistsAnOutlyingPlateau) {
+  // Eight exact Bingham points and one plateau 8 % high (an unremoved aggregate jam). Plain
+  // least squares is pulled towards it; the Cauchy loss (scale: robust spread of the first line)
+  // keeps τy within 0.5 % of the truth.
+  const std::vector<double> speeds = {0.6, 0.55, 0.5, 0.4, 0.3, 0.25, 0.2, 0.15, 0.1};
+  auto points = points_from(FitSetup{}, law(ModelKind::bingham, 400, 40), speeds);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (auto& p : points) p.torque_Nm *= 1 + 0.001 * gauss(rng);
+  points[6].torque_Nm *= 1.08;
+  FitSetup plain, robust;
+  robust.robust_loss = true;
+  const double tau_plain =
+      param(fit_models(points, {ModelKind::bingham}, plain).fits[0], "tau_y_Pa").value;
+  const double tau_robust =
+      param(fit_models(points, {ModelKind::bingham}, robust).fits[0], "tau_y_Pa").value;
+  EXPECT_GT(std::abs(tau_plain - 400), 5.0);
+  EXPECT_LT(std::abs(tau_robust - 400), 2.0);
+}
+
 TEST(Fit, TooFewPointsIsAnInputError) {
   const auto points = points_from(FitSetup{}, law(ModelKind::bingham, 400, 40), {0.5, 0.3});
   EXPECT_THROW(fit_models(points, {ModelKind::bingham}, FitSetup{}), concal::InputError);

@@ -35,6 +35,8 @@ TEST(RawLog, ConvertsUnitsInEverySpelling) {
       {"t (s),Rotational speed (rad/s),Torque (N.m)", 2, 30 / (2 * 3.141592653589793), 1500},
       {"time(s),rotation_speed(rpm),torque(mN·m)", 2, 0.5, 1.5},
       {"Time [s], Speed [ rpm ], Torque [N m], Temperature [C]", 2, 0.5, 1500},
+      {"time (s),speed (1/min),torque (N-m)", 2, 0.5, 1500},
+      {"time (s),speed (r/min),torque (Nmm)", 2, 0.5, 1.5},
   };
   for (const Case& c : cases) {
     // A second row with another torque: a log of one constant torque is rejected on purpose.
@@ -62,6 +64,11 @@ TEST(RawLog, SemicolonWithDecimalCommaTabCommentsBomCrlf) {
       "\xEF\xBB\xBFtime_s\tspeed_rps\ttorque_Nm\r\n0\t0.1\t1\r\n1\t0.1\t2\r\n", "t.tsv");
   ASSERT_EQ(tab.size(), 2u);
   EXPECT_DOUBLE_EQ(tab.torque_Nm[1], 2.0);
+  // Tab-separated exports from European locales use a decimal comma too.
+  const auto tab_comma =
+      parse_raw_log("time_s\tspeed_rps\ttorque_Nm\n0,5\t0,1\t1,25\n1,5\t0,1\t2\n", "tc.tsv");
+  EXPECT_DOUBLE_EQ(tab_comma.time_s[0], 0.5);
+  EXPECT_DOUBLE_EQ(tab_comma.torque_Nm[0], 1.25);
 }
 
 TEST(RawLog, MissingUnitsAreSiWithWarning) {

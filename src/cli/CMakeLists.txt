@@ -1,10 +1,11 @@
 add_executable(concal
   main.cpp
   commands.cpp
+  simulate_commands.cpp
   options.cpp
   report.cpp
   atomic_file.cpp)
 target_compile_definitions(concal PRIVATE CONCAL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(concal PRIVATE
-  concal_fit concal_analytic concal_solver
+  concal_fit concal_virtual_rheometer concal_analytic concal_solver
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP concal_warnings)

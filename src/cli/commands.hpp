@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "options.hpp"
 
@@ -42,13 +43,29 @@ struct ConvertArgs {
   GeometryArgs geometry;
 };
 
+struct SimulateArgs {
+  std::string scene, out_dir = "out/simulate", backend = "auto", json_out;
+  double vtk_every_s = 0;
+  bool quiet = false;
+};
+
+struct VerifyArgs {
+  std::vector<std::string> cases;
+  int resolution = 0;
+  std::string backend = "auto", json_out;
+};
+
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);
 void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<int()>& run);
 void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>& run);
 void add_info_command(CLI::App& app, std::function<int()>& run);
+void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()>& run);
+void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& run);
 
 int run_fit(const FitArgs& args);
 int run_filter(const FilterCommandArgs& args);
 int run_convert(const ConvertArgs& args);
+int run_simulate(const SimulateArgs& args);
+int run_verify(const VerifyArgs& args);
 
 }  // namespace concal::cli

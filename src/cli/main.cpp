@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   concal::cli::add_fit_command(app, fit_args, run);
   concal::cli::add_filter_command(app, filter_args, run);
   concal::cli::add_convert_command(app, convert_args, run);
+  concal::cli::SimulateArgs simulate_args;
+  concal::cli::VerifyArgs verify_args;
+  concal::cli::add_simulate_command(app, simulate_args, run);
+  concal::cli::add_verify_command(app, verify_args, run);
   concal::cli::add_info_command(app, run);
 
   try {

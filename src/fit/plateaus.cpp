@@ -197,10 +197,13 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
       for (double x : torque) ss += (x - med) * (x - med);
       scale = std::sqrt(ss / static_cast<double>(torque.size()));
     }
+    // With few samples the MAD itself is uncertain (its relative standard error is ~1/√n):
+    // below 8 samples the threshold is doubled so that clean samples are not thrown away.
+    const double threshold = idx.size() < 8 ? 2.0 * o.spike_threshold : o.spike_threshold;
     std::vector<double> kept_t, kept_torque, kept_speed;
     for (std::size_t k = 0; k < idx.size(); ++k) {
       const double sample_speed = log.speed_rps[idx[k]];
-      const bool spike = std::abs(torque[k] - med) > o.spike_threshold * scale && scale > 0;
+      const bool spike = std::abs(torque[k] - med) > threshold * scale && scale > 0;
       const bool off_speed = std::abs(sample_speed - run.speed_rps) > tolerance(o, run.speed_rps);
       if (spike || off_speed) {
         ++p.samples_rejected;

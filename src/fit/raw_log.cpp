@@ -36,12 +36,22 @@ struct Unit {
 
 // Units per quantity, with the factor to s, rev/s and N·m. "N·m" arrives as UTF-8 bytes.
 constexpr Unit kTimeUnits[] = {{"s", 1.0}, {"sec", 1.0}, {"ms", 1e-3}, {"min", 60.0}};
-constexpr Unit kSpeedUnits[] = {
-    {"rps", 1.0},        {"rev/s", 1.0},          {"1/s", 1.0},
-    {"rpm", 1.0 / 60.0}, {"rev/min", 1.0 / 60.0}, {"rad/s", 0.15915494309189535}};
-constexpr Unit kTorqueUnits[] = {{"Nm", 1.0},    {"N\xC2\xB7m", 1.0}, {"N.m", 1.0},
-                                 {"N*m", 1.0},   {"mNm", 1e-3},       {"mN\xC2\xB7m", 1e-3},
-                                 {"mN.m", 1e-3}, {"mN*m", 1e-3}};
+constexpr Unit kSpeedUnits[] = {{"rps", 1.0},
+                                {"rev/s", 1.0},
+                                {"r/s", 1.0},
+                                {"1/s", 1.0},
+                                {"rpm", 1.0 / 60.0},
+                                {"rev/min", 1.0 / 60.0},
+                                {"r/min", 1.0 / 60.0},
+                                {"1/min", 1.0 / 60.0},
+                                {"min-1", 1.0 / 60.0},
+                                {"min^-1", 1.0 / 60.0},
+                                {"rad/s", 0.15915494309189535}};
+// N·m in its spellings, including the UTF-8 middle dot (C2 B7) and dot operator (E2 8B 85).
+constexpr Unit kTorqueUnits[] = {
+    {"Nm", 1.0},    {"N\xC2\xB7m", 1.0}, {"N\xE2\x8B\x85m", 1.0}, {"N.m", 1.0},   {"N*m", 1.0},
+    {"N-m", 1.0},   {"mNm", 1e-3},       {"mN\xC2\xB7m", 1e-3},   {"mN.m", 1e-3}, {"mN*m", 1e-3},
+    {"mN-m", 1e-3}, {"Nmm", 1e-3},       {"N\xC2\xB7mm", 1e-3},   {"N.mm", 1e-3}};
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -210,7 +220,8 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
   if (header_index == lines.size()) fail(0, "the file has only comments and blank lines");
   const int header_line = static_cast<int>(header_index) + 1;
   const char delimiter = detect_delimiter(lines[header_index]);
-  const bool decimal_comma = delimiter == ';';
+  // A decimal comma is unambiguous whenever the comma is not the delimiter (`;` or tab).
+  const bool decimal_comma = delimiter != ',';
   const std::vector<std::string> header = split(lines[header_index], delimiter);
   if (std::all_of(header.begin(), header.end(), looks_numeric)) {
     fail(header_line,

@@ -1,13 +1,24 @@
-# The SPH-DEM solver. CUDA code lives only in cuda/*.cu, built as its own static library.
+# The SPH-DEM solver. Kernels are CONCAL_HD functions in headers (include/concal/solver/stages);
+# cpu/ runs them through the OpenMP parallel_for. CUDA code lives only in cuda/*.cu, built as its
+# own static library.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+add_library(concal_solver STATIC
+  cpu/neighbours.cpp
+  cpu/scene.cpp
+  cpu/simulation.cpp
+  cpu/run.cpp)
+target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(concal_solver
+  PUBLIC concal_analytic
+  PRIVATE OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP concal_warnings)
+
 if(CONCAL_HAVE_CUDA)
   add_library(concal_solver_cuda STATIC cuda/device_query.cu)
   target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(concal_solver_cuda PUBLIC CUDA::cudart_static)
   set_target_properties(concal_solver_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  add_library(concal_solver INTERFACE)
-  target_link_libraries(concal_solver INTERFACE concal_solver_cuda)
+  target_link_libraries(concal_solver PUBLIC concal_solver_cuda)
 else()
-  add_library(concal_solver STATIC device_none.cpp)
-  target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(concal_solver PRIVATE concal_warnings)
+  target_sources(concal_solver PRIVATE device_none.cpp)
 endif()

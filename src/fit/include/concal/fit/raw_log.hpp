@@ -2,11 +2,13 @@
 //
 // Format (what instruments and spreadsheets export):
 // - one header row; `#` comment lines and blank lines anywhere are skipped;
-// - delimiter `,`, `;` or tab, detected from the header; with `;`, a decimal comma is accepted;
+// - delimiter `,`, `;` or tab, detected from the header; with `;` or tab, a decimal comma is
+//   accepted;
 // - columns found by name, case-insensitive: time (`time`, `t`), speed (`speed`,
 //   `rotational speed`, `rotation speed`, `n`), torque (`torque`); other columns are ignored;
 // - the unit follows the name in `()` or `[]`, or after an underscore (`torque_Nm`):
-//   time s, ms, min; speed rps, rev/s, rpm, rad/s; torque Nm, N·m, N.m, N m, mNm, mN·m, mN.m.
+//   time s, ms, min; speed rps, rev/s, r/s, rpm, rev/min, 1/min, min-1, rad/s; torque Nm, N·m,
+//   N.m, N-m, N m, mNm, mN·m, mN.m, Nmm (N·mm).
 //   A name without a unit is read in SI (s, rev/s, N·m) with a warning; an unknown unit is an
 //   error.
 // Errors name the file, the line and the problem.

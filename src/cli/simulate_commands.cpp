@@ -1,0 +1,149 @@
+// `concal simulate` and `concal verify`: the SPH solver from the command line.
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "atomic_file.hpp"
+#include "commands.hpp"
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/device.hpp"
+#include "concal/solver/simulation.hpp"
+#include "concal/virtual_rheometer/verification.hpp"
+
+namespace concal::cli {
+
+using nlohmann::json;
+
+namespace {
+
+// --backend: the CPU reference runs everything; the CUDA backend arrives with issue 4.
+void check_backend(const std::string& backend) {
+  if (backend == "cuda") {
+    std::string why;
+    const bool gpu = !solver::cuda_devices(&why).empty();
+    throw InputError(gpu ? "--backend cuda: the CUDA solver backend is not built yet; use "
+                           "--backend cpu (or auto)"
+                         : fmt::format("--backend cuda: no GPU is available ({})", why));
+  }
+}
+
+json summary_json(const solver::RunSummary& s) {
+  return {{"steps", s.steps},
+          {"final_time_s", s.final_time_s},
+          {"wall_s", s.wall_s},
+          {"particles", s.particles},
+          {"fluid_particles", s.fluid_particles},
+          {"wall_particles", s.wall_particles},
+          {"removed_particles", s.removed_particles},
+          {"stages", s.stages},
+          {"failed", s.failed},
+          {"failure", s.failure},
+          {"particle_steps_per_s", s.particle_steps_per_s},
+          {"wall_s_per_physical_s", s.wall_s_per_physical_s},
+          {"steps_limited_by",
+           {{"force", s.limited_by_force},
+            {"acoustic", s.limited_by_acoustic},
+            {"viscous", s.limited_by_viscous}}}};
+}
+
+}  // namespace
+
+void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand("simulate", "Run an SPH scene (TOML) and write VTK frames");
+  cmd->add_option("scene", args.scene, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", args.out_dir, "Output folder for frames, run.pvd and timeseries.csv")
+      ->capture_default_str();
+  cmd->add_option("--backend", args.backend, "auto, cpu or cuda")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+      ->capture_default_str();
+  cmd->add_option("--vtk-every-s", args.vtk_every_s, "Seconds between frames (default: scene)");
+  cmd->add_option("--json", args.json_out, "Write the run summary as JSON (atomically)");
+  cmd->add_flag("-q,--quiet", args.quiet, "Only the summary");
+  cmd->callback([&run, &args] { run = [&args] { return run_simulate(args); }; });
+}
+
+int run_simulate(const SimulateArgs& args) {
+  check_backend(args.backend);
+  const solver::Scene scene = solver::load_scene(args.scene);
+  solver::Simulation sim(scene);
+  solver::RunOptions options;
+  options.out_dir = args.out_dir;
+  options.vtk_every_s = args.vtk_every_s;
+  options.progress = !args.quiet;
+  options.quiet = args.quiet;
+  const solver::RunSummary s = sim.run(options);
+  fmt::print(
+      "{} {} steps to t = {:.6g} s in {:.2f} s wall: {:.3g} particle-steps/s, {:.3g} s per "
+      "physical second; {} particles ({} fluid, {} wall), {} left the domain\n"
+      "  time step limited by force {} / acoustic {} / viscous {} steps\n",
+      s.failed ? "STOPPED after" : "done:", s.steps, s.final_time_s, s.wall_s,
+      s.particle_steps_per_s, s.wall_s_per_physical_s, s.particles, s.fluid_particles,
+      s.wall_particles, s.removed_particles, s.limited_by_force, s.limited_by_acoustic,
+      s.limited_by_viscous);
+  if (!args.out_dir.empty()) fmt::print("  frames: {}/run.pvd (ParaView)\n", args.out_dir);
+  if (!args.json_out.empty()) {
+    json out = summary_json(s);
+    out["scene"] = args.scene;
+    out["backend"] = "cpu";
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
+  }
+  if (s.failed) {
+    fmt::print(stderr, "concal: error: the run stopped: {}\n", s.failure);
+    return 2;
+  }
+  return 0;
+}
+
+void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand("verify", "Run the solver's verification cases");
+  std::string names;
+  for (const auto& n : virtual_rheometer::verification_case_names()) names += " " + n;
+  cmd->add_option("cases", args.cases, "Cases to run (default: all):" + names);
+  cmd->add_option("--resolution", args.resolution,
+                  "Particles across the channel/column (0: default)");
+  cmd->add_option("--backend", args.backend, "auto, cpu or cuda")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+      ->capture_default_str();
+  cmd->add_option("--json", args.json_out, "Write every case with its profile as JSON");
+  cmd->callback([&run, &args] { run = [&args] { return run_verify(args); }; });
+}
+
+int run_verify(const VerifyArgs& args) {
+  check_backend(args.backend);
+  const auto names = args.cases.empty() ? virtual_rheometer::verification_case_names() : args.cases;
+  json cases = json::array();
+  bool all_passed = true;
+  fmt::print("{:<32} {:>11} {:>10} {:>6} {:>8} {:>9} {:>8}\n", "case", "error", "tolerance",
+             "result", "steps", "wall [s]", "res");
+  for (const auto& name : names) {
+    const auto r = virtual_rheometer::run_verification(name, args.resolution);
+    all_passed = all_passed && r.passed;
+    fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,
+               r.tolerance, r.passed ? "pass" : "FAIL", r.steps, r.wall_s, r.resolution);
+    if (!r.notes.empty()) fmt::print("    {}\n", r.notes);
+    json profile = json::array();
+    for (const auto& p : r.profile) {
+      profile.push_back({{"y_m", p.y_m}, {"u_ms", p.u_ms}, {"u_exact_ms", p.u_exact_ms}});
+    }
+    cases.push_back({{"name", r.name},
+                     {"description", r.description},
+                     {"model", r.model},
+                     {"params", r.params},
+                     {"profile", profile},
+                     {"error", r.error},
+                     {"error_measure", r.error_measure},
+                     {"tolerance", r.tolerance},
+                     {"passed", r.passed},
+                     {"resolution", r.resolution},
+                     {"steps", r.steps},
+                     {"wall_s", r.wall_s},
+                     {"particles", r.particles},
+                     {"stages", r.stages},
+                     {"notes", r.notes}});
+  }
+  if (!args.json_out.empty()) {
+    write_file_atomically(args.json_out, json{{"cases", cases}, {"backend", "cpu"}}.dump(2) + "\n");
+  }
+  return all_passed ? 0 : 2;
+}
+
+}  // namespace concal::cli

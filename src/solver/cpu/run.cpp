@@ -1,0 +1,170 @@
+// The run loop around Simulation::step(): output frames, time series, progress, summary.
+#include <fmt/format.h>
+#include <unistd.h>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/simulation.hpp"
+
+namespace concal::solver {
+
+namespace {
+
+void write_atomically(const std::filesystem::path& path, const std::string& text) {
+  std::string name = ".";
+  name.append(path.filename().string()).append(".tmp");
+  const auto temporary = path.parent_path() / name;
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(fmt::format("{}: cannot write", path.string()));
+    out << text;
+  }
+  std::filesystem::rename(temporary, path);
+}
+
+template <class Values>
+void data_array(std::string& out, const char* name, int components, const Values& values) {
+  out += fmt::format(
+      "        <DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\" "
+      "format=\"ascii\">\n",
+      name, components);
+  for (const auto& v : values) out += fmt::format("{:.9g} ", v);
+  out += "\n        </DataArray>\n";
+}
+
+}  // namespace
+
+void write_vtp(const std::string& path, ParticleArrays<Real>& P) {
+  const int n = P.size();
+  std::string out;
+  out.reserve(static_cast<std::size_t>(n) * 200);
+  out +=
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n";
+  out +=
+      fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
+  out += "      <Points>\n";
+  std::vector<double> xyz;
+  xyz.reserve(static_cast<std::size_t>(3 * n));
+  for (int i = 0; i < n; ++i) {
+    xyz.push_back(P.x[i]);
+    xyz.push_back(P.y[i]);
+    xyz.push_back(P.z[i]);
+  }
+  data_array(out, "position_m", 3, xyz);
+  out += "      </Points>\n      <PointData>\n";
+  std::vector<double> velocity;
+  velocity.reserve(static_cast<std::size_t>(3 * n));
+  for (int i = 0; i < n; ++i) {
+    velocity.push_back(P.vx[i]);
+    velocity.push_back(P.vy[i]);
+    velocity.push_back(P.vz[i]);
+  }
+  data_array(out, "velocity_ms", 3, velocity);
+  data_array(out, "density_kgm3", 1, P.rho);
+  data_array(out, "pressure_Pa", 1, P.pressure);
+  data_array(out, "apparent_viscosity_Pas", 1, P.eta);
+  data_array(out, "shear_rate_s", 1, P.shear_rate);
+  out += "        <DataArray type=\"UInt8\" Name=\"kind\" format=\"ascii\">\n";
+  for (int i = 0; i < n; ++i) out += fmt::format("{} ", static_cast<int>(P.kind[i]));
+  out += "\n        </DataArray>\n      </PointData>\n      <Verts>\n";
+  out += "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (int i = 0; i < n; ++i) out += fmt::format("{} ", i);
+  out +=
+      "\n        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" "
+      "format=\"ascii\">\n";
+  for (int i = 0; i < n; ++i) out += fmt::format("{} ", i + 1);
+  out += "\n        </DataArray>\n      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_atomically(path, out);
+}
+
+RunSummary Simulation::run(const RunOptions& options) {
+  RunSummary summary;
+  summary.stages = stage_names_;
+  namespace fs = std::filesystem;
+  const bool files = !options.out_dir.empty();
+  const double frame_every =
+      options.vtk_every_s > 0 ? options.vtk_every_s : scene_.output_interval_s;
+  std::string series = "time_s,dt_s,limit,kinetic_energy_J,max_speed_ms\n";
+  std::string pvd;
+  int frame = 0;
+  auto write_frame = [&] {
+    if (!files) return;
+    const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
+    write_vtp((fs::path(options.out_dir) / name).string(), particles_);
+    pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
+                       time_s_, name);
+  };
+  if (files) fs::create_directories(options.out_dir);
+  if (!options.quiet) {
+    fmt::print("concal simulate {}: {} particles, h = {:.4g} m, c0 = {:.4g} m/s\n  stages: ",
+               scene_.source, particles_.size(), physics_.kernel.h, physics_.c0);
+    for (std::size_t i = 0; i < stage_names_.size(); ++i) {
+      fmt::print("{}{}", i ? " → " : "", stage_names_[i]);
+    }
+    fmt::print("\n");
+  }
+  write_frame();
+  double next_frame = frame_every;
+  const auto start = std::chrono::steady_clock::now();
+  const bool tty = options.progress && ::isatty(STDERR_FILENO);
+  auto last_print = start;
+  long particle_steps = 0;
+  while (time_s_ < scene_.end_time_s - 1e-12 && steps_ < scene_.max_steps) {
+    const StepInfo info = step();
+    particle_steps += particles_.size();
+    if (info.limit == "force") ++summary.limited_by_force;
+    if (info.limit == "acoustic") ++summary.limited_by_acoustic;
+    if (info.limit == "viscous") ++summary.limited_by_viscous;
+    series += fmt::format("{:.9g},{:.6g},{},{:.9g},{:.9g}\n", time_s_, info.dt_s, info.limit,
+                          kinetic_energy_J(), max_fluid_speed_ms());
+    if (!failure_.empty()) {
+      summary.failed = true;
+      summary.failure = failure_;
+      break;
+    }
+    if (time_s_ >= next_frame - 1e-12) {
+      write_frame();
+      next_frame += frame_every;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (tty && now - last_print > std::chrono::milliseconds(500)) {
+      last_print = now;
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      const double fraction = time_s_ / scene_.end_time_s;
+      const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
+      const int bar = static_cast<int>(fraction * 30);
+      fmt::print(stderr,
+                 "\r  [{:<30}] {:5.1f} %  t = {:.4g} s  step {}  dt {:.3g} s ({})  ETA {:.0f} s ",
+                 std::string(static_cast<std::size_t>(bar), '#'), 100 * fraction, time_s_, steps_,
+                 info.dt_s, info.limit, eta);
+    }
+  }
+  if (tty) fmt::print(stderr, "\n");
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.steps = steps_;
+  summary.final_time_s = time_s_;
+  summary.particles = particles_.size();
+  for (int i = 0; i < particles_.size(); ++i) {
+    (particles_.kind[i] == std::uint8_t(ParticleKind::fluid) ? summary.fluid_particles
+                                                             : summary.wall_particles)++;
+  }
+  summary.removed_particles = removed_;
+  summary.particle_steps_per_s =
+      summary.wall_s > 0 ? static_cast<double>(particle_steps) / summary.wall_s : 0;
+  summary.wall_s_per_physical_s = time_s_ > 0 ? summary.wall_s / time_s_ : 0;
+  if (files) {
+    write_frame();  // the final state (or the state at failure)
+    write_atomically(fs::path(options.out_dir) / "timeseries.csv", series);
+    std::string index = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n";
+    index.append("  <Collection>\n").append(pvd).append("  </Collection>\n</VTKFile>\n");
+    write_atomically(fs::path(options.out_dir) / "run.pvd", index);
+  }
+  return summary;
+}
+
+}  // namespace concal::solver

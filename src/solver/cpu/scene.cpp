@@ -1,0 +1,451 @@
+#include "concal/solver/scene.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <set>
+#include <sstream>
+
+#include "concal/analytic/errors.hpp"
+
+namespace concal::solver {
+
+double Shape::radius_at(double z) const {
+  if (kind == ShapeKind::cylinder) return radius_bottom_m;
+  const double span = z_max_m - z_min_m;
+  const double t = span > 0 ? std::clamp((z - z_min_m) / span, 0.0, 1.0) : 0.0;
+  return radius_bottom_m + t * (radius_top_m - radius_bottom_m);
+}
+
+namespace {
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t previous = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t current = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, previous + (a[i - 1] != b[j - 1])});
+      previous = current;
+    }
+  }
+  return row[b.size()];
+}
+
+// Typed, checked access to one TOML table; finish() rejects keys that were never read.
+class TableReader {
+ public:
+  // `allowed`: every key this table may hold. Anything else is reported at once, before a
+  // missing-key error could hide a misspelling.
+  TableReader(const toml::table& table, std::string source, std::string where,
+              std::initializer_list<const char*> allowed)
+      : table_(table), source_(std::move(source)), where_(std::move(where)) {
+    for (const char* k : allowed) allowed_.insert(k);
+    for (auto&& [key, node] : table_) {
+      const std::string name(key.str());
+      if (allowed_.count(name)) continue;
+      std::string best;
+      std::size_t best_distance = 4;
+      for (const auto& k : allowed_) {
+        const std::size_t d = edit_distance(name, k);
+        if (d < best_distance) {
+          best_distance = d;
+          best = k;
+        }
+      }
+      fail(&node, name,
+           best.empty() ? "unknown key" : fmt::format("unknown key (did you mean '{}'?)", best));
+    }
+  }
+
+  [[noreturn]] void fail(const toml::node* node, const std::string& key,
+                         const std::string& problem) const {
+    const auto line = node ? node->source().begin.line : table_.source().begin.line;
+    throw InputError(fmt::format("{}:{}: {}{}: {}", source_, line,
+                                 where_.empty() ? "" : where_ + ".", key, problem));
+  }
+
+  const toml::node* get(const std::string& key) {
+    known_.insert(key);
+    return table_.get(key);
+  }
+
+  std::optional<double> optional_number(const std::string& key) {
+    const toml::node* node = get(key);
+    if (!node) return std::nullopt;
+    if (auto v = node->value<double>()) {
+      if (!std::isfinite(*v)) fail(node, key, "must be a finite number");
+      return *v;
+    }
+    fail(node, key, "must be a number");
+  }
+
+  double number(const std::string& key) {
+    auto v = optional_number(key);
+    if (!v) fail(nullptr, key, "is required");
+    return *v;
+  }
+
+  double number(const std::string& key, double fallback) {
+    return optional_number(key).value_or(fallback);
+  }
+
+  double positive(const std::string& key, std::optional<double> fallback = std::nullopt) {
+    const toml::node* node = table_.get(key);
+    const double v = fallback ? number(key, *fallback) : number(key);
+    if (!(v > 0)) fail(node, key, fmt::format("must be > 0 (got {})", v));
+    return v;
+  }
+
+  long integer(const std::string& key, long fallback) {
+    const toml::node* node = get(key);
+    if (!node) return fallback;
+    if (auto v = node->value<int64_t>()) return static_cast<long>(*v);
+    fail(node, key, "must be an integer");
+  }
+
+  bool boolean(const std::string& key, bool fallback) {
+    const toml::node* node = get(key);
+    if (!node) return fallback;
+    if (auto v = node->value<bool>()) return *v;
+    fail(node, key, "must be true or false");
+  }
+
+  std::string string(const std::string& key, std::optional<std::string> fallback = std::nullopt) {
+    const toml::node* node = get(key);
+    if (!node) {
+      if (!fallback) fail(nullptr, key, "is required");
+      return *fallback;
+    }
+    if (auto v = node->value<std::string>()) return *v;
+    fail(node, key, "must be a string");
+  }
+
+  Vec vec3(const std::string& key, std::optional<Vec> fallback = std::nullopt) {
+    const toml::node* node = get(key);
+    if (!node) {
+      if (!fallback) fail(nullptr, key, "is required (an array of 3 numbers)");
+      return *fallback;
+    }
+    const toml::array* array = node->as_array();
+    if (!array || array->size() != 3) fail(node, key, "must be an array of 3 numbers [x, y, z]");
+    Vec out{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto v = (*array)[i].value<double>();
+      if (!v || !std::isfinite(*v)) fail(node, key, "must be an array of 3 finite numbers");
+      out[i] = *v;
+    }
+    return out;
+  }
+
+  const toml::table* table(const std::string& key) {
+    const toml::node* node = get(key);
+    if (!node) return nullptr;
+    if (!node->is_table()) fail(node, key, "must be a table");
+    return node->as_table();
+  }
+
+  const toml::array* array(const std::string& key) {
+    const toml::node* node = get(key);
+    if (!node) return nullptr;
+    if (!node->is_array()) fail(node, key, "must be an array");
+    return node->as_array();
+  }
+
+  // Keys that are valid somewhere but were not used here (tau_y_Pa for a Newtonian fluid, a
+  // radius on a box): an error, so nothing a user wrote is silently ignored.
+  void finish() const {
+    for (auto&& [key, node] : table_) {
+      const std::string name(key.str());
+      if (!known_.count(name))
+        fail(&node, name, "is not used here; remove it or check the model/shape");
+    }
+  }
+
+ private:
+  const toml::table& table_;
+  std::string source_;
+  std::string where_;
+  std::set<std::string> known_;
+  std::set<std::string> allowed_;
+};
+
+// The keys each table may hold.
+#define CONCAL_SHAPE_KEYS                                                                          \
+  "shape", "min_m", "max_m", "center_m", "radius_m", "radius_bottom_m", "radius_top_m", "z_min_m", \
+      "z_max_m"
+
+// The law's keys read from [material], as in the JSON of `concal fit`.
+analytic::RheologyLaw<double> read_law(TableReader& m) {
+  const std::string name = m.string("model", "newtonian");
+  const auto kind = analytic::model_kind_from_string(name);
+  if (!kind) {
+    m.fail(m.get("model"), "model",
+           fmt::format("unknown model '{}'; use newtonian, bingham, herschel-bulkley, "
+                       "modified-bingham, hbp or bi-viscosity",
+                       name));
+  }
+  analytic::RheologyLaw<double> law;
+  law.kind = *kind;
+  switch (*kind) {
+    case analytic::ModelKind::newtonian:
+      law.mu = m.number("mu_Pas");
+      break;
+    case analytic::ModelKind::bingham:
+      law.tau_y_Pa = m.number("tau_y_Pa");
+      law.mu = m.number("mu_p_Pas");
+      break;
+    case analytic::ModelKind::herschel_bulkley:
+      law.tau_y_Pa = m.number("tau_y_Pa");
+      law.mu = m.number("K_Pasn");
+      law.n = m.number("n");
+      break;
+    case analytic::ModelKind::modified_bingham:
+      law.tau_y_Pa = m.number("tau_y_Pa");
+      law.mu = m.number("mu_p_Pas");
+      law.c_Pas2 = m.number("c_Pas2");
+      break;
+    case analytic::ModelKind::hbp:
+      law.tau_y_Pa = m.number("tau_y_Pa");
+      law.mu = m.number("mu_Pasn");
+      law.n = m.number("n", 1.0);
+      law.m_s = m.number("m_s");
+      break;
+    case analytic::ModelKind::bi_viscosity:
+      law.tau_y_Pa = m.number("tau_y_Pa");
+      law.mu = m.number("mu_p_Pas");
+      law.mu_max_Pas = m.number("mu_max_Pas");
+      break;
+  }
+  law.shear_rate_floor_s = m.number("shear_rate_floor_s", analytic::kShearRateFloor_s);
+  try {
+    analytic::validate(law);
+  } catch (const InvalidParameter& e) {
+    m.fail(m.get("model"), "model", e.what());
+  }
+  return law;
+}
+
+Shape read_shape(TableReader& t, bool wall) {
+  Shape s;
+  const std::string kind = t.string("shape");
+  if (kind == "box") {
+    s.kind = ShapeKind::box;
+    s.min_m = t.vec3("min_m");
+    s.max_m = t.vec3("max_m");
+  } else if (kind == "cylinder" || kind == "cone") {
+    s.kind = kind == "cylinder" ? ShapeKind::cylinder : ShapeKind::cone;
+    s.center_m = t.vec3("center_m");
+    if (s.kind == ShapeKind::cylinder) {
+      s.radius_bottom_m = s.radius_top_m = t.positive("radius_m");
+    } else {
+      s.radius_bottom_m = t.positive("radius_bottom_m");
+      s.radius_top_m = t.positive("radius_top_m");
+    }
+    s.z_min_m = t.number("z_min_m");
+    s.z_max_m = t.number("z_max_m");
+    if (!(s.z_max_m > s.z_min_m)) t.fail(t.get("z_max_m"), "z_max_m", "must exceed z_min_m");
+  } else {
+    t.fail(t.get("shape"), "shape",
+           fmt::format("unknown shape '{}'; use box, cylinder or cone", kind));
+  }
+  if (s.kind == ShapeKind::box) {
+    for (int a = 0; a < 3; ++a) {
+      if (s.max_m[a] < s.min_m[a])
+        t.fail(t.get("max_m"), "max_m", "must be >= min_m on every axis");
+    }
+  }
+  if (wall) {
+    s.layers = static_cast<int>(t.integer("layers", 3));
+    if (s.layers < 1 || s.layers > 10) t.fail(t.get("layers"), "layers", "must be 1..10");
+  }
+  return s;
+}
+
+Motion read_motion(TableReader& t) {
+  Motion m;
+  const std::string kind = t.string("type", "fixed");
+  if (kind == "fixed") {
+    m.kind = MotionKind::fixed;
+  } else if (kind == "translate") {
+    m.kind = MotionKind::translate;
+    m.velocity_ms = t.vec3("velocity_ms");
+  } else if (kind == "rotate") {
+    m.kind = MotionKind::rotate;
+    m.axis_point_m = t.vec3("axis_point_m");
+    m.axis = t.vec3("axis", Vec{0, 0, 1});
+    const double norm =
+        std::sqrt(m.axis[0] * m.axis[0] + m.axis[1] * m.axis[1] + m.axis[2] * m.axis[2]);
+    if (!(norm > 0)) t.fail(t.get("axis"), "axis", "must not be zero");
+    for (double& c : m.axis) c /= norm;
+    m.omega_rads = t.number("omega_rads");
+  } else {
+    t.fail(t.get("type"), "type",
+           fmt::format("unknown motion '{}'; use fixed, translate or rotate", kind));
+  }
+  m.start_s = t.number("start_s", 0.0);
+  m.stop_s = t.number("stop_s", std::numeric_limits<double>::infinity());
+  t.finish();
+  return m;
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: {}", source, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  Scene scene;
+  scene.source = source;
+  TableReader top(root, source, "", {"simulation", "domain", "material", "fluid", "wall"});
+
+  const toml::table* sim = top.table("simulation");
+  if (!sim) top.fail(nullptr, "simulation", "table is required");
+  {
+    TableReader t(*sim, source, "simulation",
+                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
+                   "output_interval_s", "cfl", "max_steps", "gravity_ms2"});
+    const long dimension = t.integer("dimension", 3);
+    if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
+    scene.dimension = static_cast<int>(dimension);
+    scene.particle_spacing_m = t.positive("particle_spacing_m");
+    scene.smoothing_factor = t.positive("smoothing_factor", 1.2);
+    scene.end_time_s = t.positive("end_time_s");
+    scene.output_interval_s = t.positive("output_interval_s", scene.end_time_s / 10);
+    scene.cfl = t.positive("cfl", 0.2);
+    scene.max_steps = t.integer("max_steps", scene.max_steps);
+    scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
+    t.finish();
+  }
+
+  const toml::table* domain = top.table("domain");
+  if (!domain) top.fail(nullptr, "domain", "table is required");
+  {
+    TableReader t(*domain, source, "domain", {"min_m", "max_m", "periodic"});
+    scene.domain_min_m = t.vec3("min_m");
+    scene.domain_max_m = t.vec3("max_m");
+    if (const toml::array* periodic = t.array("periodic")) {
+      for (const auto& axis : *periodic) {
+        const auto name = axis.value<std::string>();
+        if (!name || (*name != "x" && *name != "y" && *name != "z")) {
+          t.fail(t.get("periodic"), "periodic", "must list axes as \"x\", \"y\" or \"z\"");
+        }
+        scene.periodic[static_cast<std::size_t>((*name)[0] - 'x')] = true;
+      }
+    }
+    t.finish();
+  }
+
+  const toml::table* material = top.table("material");
+  if (!material) top.fail(nullptr, "material", "table is required");
+  {
+    TableReader t(
+        *material, source, "material",
+        {"density_kgm3", "sound_speed_ms", "sound_speed_factor", "reference_speed_ms",
+         "artificial_viscosity", "density_diffusion", "inviscid", "model", "mu_Pas", "tau_y_Pa",
+         "mu_p_Pas", "K_Pasn", "n", "m_s", "mu_max_Pas", "c_Pas2", "shear_rate_floor_s"});
+    Material& m = scene.material;
+    m.density_kgm3 = t.positive("density_kgm3");
+    if (auto c = t.optional_number("sound_speed_ms")) {
+      if (!(*c > 0)) t.fail(t.get("sound_speed_ms"), "sound_speed_ms", "must be > 0");
+      m.sound_speed_ms = *c;
+    } else {
+      const double factor = t.positive("sound_speed_factor", 10.0);
+      const double reference = t.positive("reference_speed_ms");
+      m.sound_speed_ms = factor * reference;
+    }
+    m.artificial_viscosity = t.number("artificial_viscosity", 0.0);
+    m.density_diffusion = t.number("density_diffusion", 0.1);
+    m.inviscid = t.boolean("inviscid", false);
+    if (m.artificial_viscosity < 0)
+      t.fail(t.get("artificial_viscosity"), "artificial_viscosity", "must be >= 0");
+    if (m.density_diffusion < 0 || m.density_diffusion > 1) {
+      t.fail(t.get("density_diffusion"), "density_diffusion", "must be in [0, 1]");
+    }
+    if (!m.inviscid) {
+      m.law = read_law(t);
+    } else {
+      t.get("model");
+    }
+    t.finish();
+  }
+
+  if (const toml::array* fluids = top.array("fluid")) {
+    int index = 0;
+    for (const auto& node : *fluids) {
+      if (!node.is_table()) top.fail(&node, "fluid", "entries must be tables ([[fluid]])");
+      TableReader t(*node.as_table(), source, fmt::format("fluid[{}]", index++),
+                    {CONCAL_SHAPE_KEYS});
+      scene.fluid.push_back(read_shape(t, false));
+      t.finish();
+    }
+  }
+  if (const toml::array* walls = top.array("wall")) {
+    int index = 0;
+    for (const auto& node : *walls) {
+      if (!node.is_table()) top.fail(&node, "wall", "entries must be tables ([[wall]])");
+      TableReader t(*node.as_table(), source, fmt::format("wall[{}]", index),
+                    {"name", "layers", "motion", CONCAL_SHAPE_KEYS});
+      Wall w;
+      w.name = t.string("name", fmt::format("wall{}", index));
+      w.shape = read_shape(t, true);
+      if (const toml::table* motion = t.table("motion")) {
+        TableReader mt(
+            *motion, source, fmt::format("wall[{}].motion", index),
+            {"type", "velocity_ms", "axis_point_m", "axis", "omega_rads", "start_s", "stop_s"});
+        w.motion = read_motion(mt);
+      }
+      t.finish();
+      scene.walls.push_back(w);
+      ++index;
+    }
+  }
+  top.finish();
+  try {
+    validate(scene);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", source, e.what()));
+  }
+  return scene;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the scene file", path));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_scene(buffer.str(), path);
+}
+
+void validate(const Scene& s) {
+  auto fail = [](const std::string& problem) { throw InputError(problem); };
+  if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
+  const double support = 2 * s.smoothing_length_m();
+  for (int a = 0; a < 3; ++a) {
+    const bool flat = s.dimension == 2 && a == 1;
+    const double length = s.domain_max_m[a] - s.domain_min_m[a];
+    if (!flat && !(length > 0))
+      fail(fmt::format("domain: max_m must exceed min_m along {}", "xyz"[a]));
+    if (s.periodic[a] && flat) fail("domain: a 2-D scene cannot be periodic in y");
+    if (s.periodic[a] && length < 3 * support) {
+      fail(
+          fmt::format("domain: the periodic length along {} ({} m) must be at least 3 kernel "
+                      "supports ({} m) for the neighbour search",
+                      "xyz"[a], length, 3 * support));
+    }
+  }
+  if (s.dimension == 2 && s.gravity_ms2[1] != 0)
+    fail("gravity_ms2: a 2-D scene lives in x-z; y must be 0");
+  if (!(s.material.sound_speed_ms > 0)) fail("material: sound speed must be > 0");
+}
+
+}  // namespace concal::solver

@@ -1,0 +1,133 @@
+// Particle storage: owning structure-of-arrays (ParticleArrays) and the plain view kernels take by
+// value (ParticleView). Positions are always 3-D; 2-D scenes keep y = 0 (the x–z plane).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "concal/analytic/hd.hpp"
+
+namespace concal::solver {
+
+enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1 };
+
+template <class Real>
+struct Vec3 {
+  Real x, y, z;
+};
+
+template <class Real>
+CONCAL_HD Vec3<Real> operator-(const Vec3<Real>& a, const Vec3<Real>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class Real>
+CONCAL_HD Real dot(const Vec3<Real>& a, const Vec3<Real>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+// Non-owning view: pointers and a count, passed by value into kernels.
+template <class Real>
+struct ParticleView {
+  int count = 0;
+  Real* x = nullptr;
+  Real* y = nullptr;
+  Real* z = nullptr;
+  Real* vx = nullptr;
+  Real* vy = nullptr;
+  Real* vz = nullptr;
+  Real* rho = nullptr;         // density [kg/m³]
+  Real* mass = nullptr;        // [kg]
+  Real* pressure = nullptr;    // [Pa]
+  Real* eta = nullptr;         // apparent viscosity [Pa·s]
+  Real* shear_rate = nullptr;  // γ̇ = √(2 D:D) [1/s]
+  Real* drho = nullptr;        // dρ/dt
+  Real* ax = nullptr;          // acceleration [m/s²]
+  Real* ay = nullptr;
+  Real* az = nullptr;
+  Real* signal = nullptr;  // max_b |h v_ab·x_ab/(r² + η²)|, for the acoustic time step
+  // Velocity the viscous terms see: v for fluid; for walls the no-slip ghost velocity
+  // 2 v_wall − ṽ (stages/no_slip.hpp).
+  Real* vvx = nullptr;
+  Real* vvy = nullptr;
+  Real* vvz = nullptr;
+  std::uint8_t* kind = nullptr;
+  std::int32_t* wall_id = nullptr;  // which wall a wall particle belongs to (−1 for fluid)
+
+  CONCAL_HD Vec3<Real> position(int i) const { return {x[i], y[i], z[i]}; }
+  CONCAL_HD Vec3<Real> velocity(int i) const { return {vx[i], vy[i], vz[i]}; }
+  CONCAL_HD bool is_fluid(int i) const { return kind[i] == std::uint8_t(ParticleKind::fluid); }
+};
+
+template <class Real>
+struct ParticleArrays {
+  std::vector<Real> x, y, z, vx, vy, vz, rho, mass, pressure, eta, shear_rate, drho, ax, ay, az,
+      signal, vvx, vvy, vvz;
+  // State at the start of the step (the symplectic corrector starts from it); sorted with the rest.
+  std::vector<Real> x_pre, y_pre, z_pre, vx_pre, vy_pre, vz_pre, rho_pre;
+  std::vector<std::uint8_t> kind;
+  std::vector<std::int32_t> wall_id;
+
+  int size() const { return static_cast<int>(x.size()); }
+
+  void add(ParticleKind k, Vec3<Real> p, Real density, Real particle_mass, std::int32_t wall = -1) {
+    x.push_back(p.x);
+    y.push_back(p.y);
+    z.push_back(p.z);
+    for (auto* v : {&vx,    &vy,    &vz,    &pressure, &eta,    &shear_rate, &drho,
+                    &ax,    &ay,    &az,    &signal,   &vvx,    &vvy,        &vvz,
+                    &x_pre, &y_pre, &z_pre, &vx_pre,   &vy_pre, &vz_pre,     &rho_pre}) {
+      v->push_back(Real(0));
+    }
+    rho.push_back(density);
+    mass.push_back(particle_mass);
+    kind.push_back(static_cast<std::uint8_t>(k));
+    wall_id.push_back(wall);
+  }
+
+  // Applies a permutation: element i of the result is element order[i] of the current arrays.
+  void permute(const std::vector<int>& order) {
+    auto apply = [&](auto& v) {
+      auto copy = v;
+      v.resize(order.size());
+      for (std::size_t i = 0; i < order.size(); ++i)
+        v[i] = copy[static_cast<std::size_t>(order[i])];
+    };
+    for (auto* v :
+         {&x,   &y,          &z,     &vx,    &vy,     &vz,     &rho,    &mass,   &pressure,
+          &eta, &shear_rate, &drho,  &ax,    &ay,     &az,     &signal, &vvx,    &vvy,
+          &vvz, &x_pre,      &y_pre, &z_pre, &vx_pre, &vy_pre, &vz_pre, &rho_pre}) {
+      apply(*v);
+    }
+    apply(kind);
+    apply(wall_id);
+  }
+
+  ParticleView<Real> view() {
+    ParticleView<Real> v;
+    v.count = size();
+    v.x = x.data();
+    v.y = y.data();
+    v.z = z.data();
+    v.vx = vx.data();
+    v.vy = vy.data();
+    v.vz = vz.data();
+    v.rho = rho.data();
+    v.mass = mass.data();
+    v.pressure = pressure.data();
+    v.eta = eta.data();
+    v.shear_rate = shear_rate.data();
+    v.drho = drho.data();
+    v.ax = ax.data();
+    v.ay = ay.data();
+    v.az = az.data();
+    v.signal = signal.data();
+    v.vvx = vvx.data();
+    v.vvy = vvy.data();
+    v.vvz = vvz.data();
+    v.kind = kind.data();
+    v.wall_id = wall_id.data();
+    return v;
+  }
+};
+
+}  // namespace concal::solver

@@ -1,0 +1,35 @@
+// Parameters every stage reads, passed explicitly by value (no global state).
+#pragma once
+
+#include "concal/analytic/rheology.hpp"
+#include "concal/solver/kernel.hpp"
+
+namespace concal::solver {
+
+template <class Real>
+struct PhysicsParams {
+  int dimension = 3;
+  WendlandC2<Real> kernel{};
+  Real rho0 = 1000;     // reference density [kg/m³]
+  Real c0 = 10;         // sound speed [m/s]
+  Real tait_b = 0;      // b = c0² ρ0 / γ (seed Eq. 9)
+  Real tait_gamma = 7;  // γ = 7 (seed Eq. 9)
+  Real eta2 = 0;        // η² = 0.01 h², regularises 1/r² in the viscous and diffusion terms
+  Real gravity[3] = {0, 0, 0};  // body force per unit mass [m/s²]
+  // The part of the body force that builds a hydrostatic pressure: along periodic axes it
+  // does not (a channel driven by a body force has no pressure gradient along it).
+  Real hydrostatic_gravity[3] = {0, 0, 0};
+  Real density_diffusion = 0;     // δ of δ-SPH (0: off)
+  Real artificial_viscosity = 0;  // Monaghan α (0: off)
+  bool laminar_viscosity = true;  // seed Eq. 8 laminar term with per-particle η
+  analytic::RheologyLaw<Real> law{};
+};
+
+// Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).
+template <class Real>
+CONCAL_HD Real tait_pressure(const PhysicsParams<Real>& p, Real rho) {
+  using std::pow;
+  return p.tait_b * (pow(rho / p.rho0, p.tait_gamma) - Real(1));
+}
+
+}  // namespace concal::solver

@@ -1,0 +1,106 @@
+// A scene is data: what to simulate, read from TOML and validated once at load. Every error names
+// the file, the line and the key. Units are in the key names.
+//
+//   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
+//                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
+//                 end_time_s, output_interval_s, cfl (0.2), max_steps,
+//                 gravity_ms2 = [gx, gy, gz] (body force per unit mass)
+//   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
+//   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
+//                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
+//                 mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, c_Pas2), artificial_viscosity (α),
+//                 density_diffusion (δ, 0.1), inviscid = false
+//   [[fluid]]     shape = "box" (min_m, max_m) | "cylinder" (center_m, radius_m, z_min_m, z_max_m)
+//                 | "cone" (center_m, radius_bottom_m, radius_top_m, z_min_m, z_max_m)
+//   [[wall]]      name, shape = "box" (solid block) | "cylinder" | "cone" (shells of `layers`
+//                 particle layers outside the radius), motion = { type = "fixed" | "translate" |
+//                 "rotate", velocity_ms = [...], axis_point_m, axis, omega_rads, start_s, stop_s }
+// 2-D scenes live in the x–z plane (y = 0); cylinders and cones become strips |x − cx| < r(z).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "concal/analytic/rheology.hpp"
+
+namespace concal::solver {
+
+using Vec = std::array<double, 3>;
+
+enum class ShapeKind { box, cylinder, cone };
+
+struct Shape {
+  ShapeKind kind = ShapeKind::box;
+  Vec min_m{0, 0, 0}, max_m{0, 0, 0};  // box
+  Vec center_m{0, 0, 0};               // cylinder / cone axis (vertical, through center x, y)
+  double radius_bottom_m = 0, radius_top_m = 0;
+  double z_min_m = 0, z_max_m = 0;
+  int layers = 3;  // wall shells only
+
+  // Radius of a cylinder/cone at height z (linear between bottom and top).
+  double radius_at(double z) const;
+};
+
+enum class MotionKind { fixed, translate, rotate };
+
+struct Motion {
+  MotionKind kind = MotionKind::fixed;
+  Vec velocity_ms{0, 0, 0};
+  Vec axis_point_m{0, 0, 0};
+  Vec axis{0, 0, 1};
+  double omega_rads = 0;
+  double start_s = 0;
+  double stop_s = std::numeric_limits<double>::infinity();
+
+  bool moves() const { return kind != MotionKind::fixed; }
+};
+
+struct Wall {
+  std::string name;
+  Shape shape;
+  Motion motion;
+};
+
+struct Material {
+  double density_kgm3 = 1000;
+  double sound_speed_ms = 0;
+  double artificial_viscosity = 0;
+  double density_diffusion = 0.1;
+  bool inviscid = false;
+  analytic::RheologyLaw<double> law{};
+};
+
+struct Scene {
+  std::string source;  // file name, for messages
+  int dimension = 2;
+  double particle_spacing_m = 0.01;
+  double smoothing_factor = 1.2;  // DualSPHysics' coefh: h = coefh·√dim·dp
+  double end_time_s = 1.0;
+  double output_interval_s = 0.1;
+  double cfl = 0.2;
+  long max_steps = 100000000;
+  Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};
+  std::array<bool, 3> periodic{false, false, false};
+  Vec gravity_ms2{0, 0, 0};
+  Material material;
+  std::vector<Shape> fluid;
+  std::vector<Wall> walls;
+
+  double smoothing_length_m() const {
+    return smoothing_factor * std::sqrt(static_cast<double>(dimension)) * particle_spacing_m;
+  }
+};
+
+// Throws concal::InputError("FILE:LINE: key: problem") for unknown or misspelt keys, wrong
+// types, missing values and unphysical values.
+Scene load_scene(const std::string& path);
+Scene parse_scene(const std::string& text, const std::string& source);
+
+// Checks a scene built in code (the verification cases) the same way.
+void validate(const Scene& scene);
+
+}  // namespace concal::solver

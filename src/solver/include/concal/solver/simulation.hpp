@@ -1,0 +1,97 @@
+// The SPH run: particles from a scene, a list of named stages built once from what the scene calls
+// for, and the symplectic time loop of DualSPHysics with a variable time step.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/particles.hpp"
+#include "concal/solver/physics.hpp"
+#include "concal/solver/scene.hpp"
+
+namespace concal::solver {
+
+using Real = double;  // the CPU reference backend runs in double
+
+struct StepInfo {
+  double dt_s = 0;
+  std::string limit;  // "force", "acoustic" or "viscous": the criterion that set dt
+};
+
+struct RunOptions {
+  std::string out_dir;     // VTK frames, .pvd and the time series; empty: no files
+  double vtk_every_s = 0;  // 0: the scene's output interval
+  bool progress = false;   // a progress bar with ETA on stderr
+  bool quiet = false;
+};
+
+struct RunSummary {
+  long steps = 0;
+  double final_time_s = 0;
+  double wall_s = 0;
+  int particles = 0;
+  int fluid_particles = 0;
+  int wall_particles = 0;
+  int removed_particles = 0;  // fluid that left the domain
+  std::vector<std::string> stages;
+  bool failed = false;
+  std::string failure;  // step, time, particle and quantity when a run stops on NaN/runaway
+  double particle_steps_per_s = 0;
+  double wall_s_per_physical_s = 0;
+  long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const Scene& scene);
+
+  // One symplectic step; throws nothing, reports a NaN/runaway through failure().
+  StepInfo step();
+  RunSummary run(const RunOptions& options);
+
+  double time_s() const { return time_s_; }
+  long steps() const { return steps_; }
+  const std::vector<std::string>& stage_names() const { return stage_names_; }
+  ParticleArrays<Real>& particles() { return particles_; }
+  const PhysicsParams<Real>& physics() const { return physics_; }
+  const Scene& scene() const { return scene_; }
+  const std::string& failure() const { return failure_; }
+  int removed_particles() const { return removed_; }
+
+  double max_fluid_speed_ms() const;
+  double kinetic_energy_J() const;
+
+ private:
+  struct Stage {
+    std::string name;
+    std::function<void()> run;
+  };
+
+  void build_particles();
+  void build_stages();
+  void interact();  // the force evaluation: every stage in order
+  void move_walls(double from_s, double dt_s);
+  void wrap_and_remove();
+  bool check_state();
+
+  Scene scene_;
+  PhysicsParams<Real> physics_;
+  ParticleArrays<Real> particles_;
+  std::unique_ptr<CellGrid<Real>> grid_;
+  std::vector<Stage> stages_;
+  std::vector<std::string> stage_names_;
+  double time_s_ = 0;
+  long steps_ = 0;
+  int removed_ = 0;
+  bool any_moving_wall_ = false;
+  std::string failure_;
+};
+
+// Writes one frame as VTK XML PolyData (ParaView): positions, velocity, density, pressure,
+// apparent viscosity, shear rate and particle kind.
+void write_vtp(const std::string& path, ParticleArrays<Real>& particles);
+
+}  // namespace concal::solver

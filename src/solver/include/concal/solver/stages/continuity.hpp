@@ -1,0 +1,50 @@
+// Stage "continuity": dρ_a/dt = ρ_a Σ_b (m_b/ρ_b) v_ab·∇_a W_ab (seed Eq. 7), for fluid and for
+// dynamic boundary particles (DBC: walls gain density from approaching fluid, which is what
+// pushes it back). With δ > 0 the δ-SPH density diffusion of Fourtakas et al. 2019 (Comput.
+// Fluids 190), fluid–fluid only:
+//   D_a = 2δ h c0 Σ_b V_b (ρ_a − ρ_b − Δρ^H_ab) x_ab·∇_a W_ab / (r² + η²),
+// where Δρ^H_ab is the hydrostatic density difference, so a column at rest stays at rest.
+#pragma once
+
+#include <cmath>
+
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/physics.hpp"
+
+namespace concal::solver {
+
+template <class Real>
+CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
+                                 const PhysicsParams<Real>& phys) {
+  const bool fluid_i = p.is_fluid(i);
+  Real rate = 0, diffusion = 0;
+  grid.for_each_neighbour(
+      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
+        const bool fluid_j = p.is_fluid(j);
+        if (!fluid_i && !fluid_j) return;  // wall–wall pairs do not interact
+        using std::sqrt;
+        const Real f = phys.kernel.gradient_factor(sqrt(r2));
+        const Real volume = p.mass[j] / p.rho[j];
+        const Real v_dot_grad =
+            f * ((p.vx[i] - p.vx[j]) * dx + (p.vy[i] - p.vy[j]) * dy + (p.vz[i] - p.vz[j]) * dz);
+        rate += volume * v_dot_grad;
+        if (phys.density_diffusion > Real(0) && fluid_i && fluid_j) {
+          using std::pow;
+          // p_H(a) − p_H(b) = ρ0 g·(x_a − x_b); the Tait law turns it into a density difference.
+          const Real dp_h =
+              phys.rho0 * (phys.hydrostatic_gravity[0] * dx + phys.hydrostatic_gravity[1] * dy +
+                           phys.hydrostatic_gravity[2] * dz);
+          const Real ratio = Real(1) + dp_h / phys.tait_b;
+          // Fourtakas' Tait inversion; its linearisation dp/c0² where the ratio leaves the law's
+          // range.
+          const Real drho_h = ratio > Real(0)
+                                  ? phys.rho0 * (pow(ratio, Real(1) / phys.tait_gamma) - Real(1))
+                                  : dp_h / (phys.c0 * phys.c0);
+          diffusion += volume * (p.rho[i] - p.rho[j] - drho_h) * f * r2 / (r2 + phys.eta2);
+        }
+      });
+  p.drho[i] =
+      p.rho[i] * rate + Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
+}
+
+}  // namespace concal::solver

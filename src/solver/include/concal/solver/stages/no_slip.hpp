@@ -1,0 +1,46 @@
+// Stage "no-slip": the velocity wall particles present to the viscous terms (Adami, Hu & Adams
+// 2012, J. Comput. Phys. 231, Eq. 22–23): v_ghost = 2 v_wall − ṽ, ṽ the Shepard average of the
+// neighbouring fluid velocity. The fluid then sees zero relative velocity at the wall surface
+// (half-way between the last fluid and the first wall layer), not at the first wall layer: with
+// plain DBC velocities the no-slip plane sits ~0.8 dp inside the wall (measured on Poiseuille
+// flow, docs/solver.md). Pressure and density keep the DBC treatment of the seed.
+#pragma once
+
+#include <cmath>
+
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/physics.hpp"
+
+namespace concal::solver {
+
+template <class Real>
+CONCAL_HD void no_slip_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
+                              const PhysicsParams<Real>& phys) {
+  if (p.is_fluid(i)) {
+    p.vvx[i] = p.vx[i];
+    p.vvy[i] = p.vy[i];
+    p.vvz[i] = p.vz[i];
+    return;
+  }
+  Real weight = 0, sx = 0, sy = 0, sz = 0;
+  grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
+    if (!p.is_fluid(j)) return;
+    using std::sqrt;
+    const Real w = phys.kernel.value(sqrt(r2));
+    weight += w;
+    sx += w * p.vx[j];
+    sy += w * p.vy[j];
+    sz += w * p.vz[j];
+  });
+  if (weight > Real(0)) {
+    p.vvx[i] = Real(2) * p.vx[i] - sx / weight;
+    p.vvy[i] = Real(2) * p.vy[i] - sy / weight;
+    p.vvz[i] = Real(2) * p.vz[i] - sz / weight;
+  } else {
+    p.vvx[i] = p.vx[i];
+    p.vvy[i] = p.vy[i];
+    p.vvz[i] = p.vz[i];
+  }
+}
+
+}  // namespace concal::solver

@@ -1,0 +1,42 @@
+// Built-in verification cases: scenes with a known answer (validation-references.md §6–9), each
+// run through the solver and compared with its analytic solution.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace concal::virtual_rheometer {
+
+struct ProfileSample {
+  double y_m;         // distance from the channel centreline
+  double u_ms;        // simulated velocity along the flow (row average)
+  double u_exact_ms;  // analytic
+};
+
+struct VerificationResult {
+  std::string name;
+  std::string description;
+  std::string model;
+  std::map<std::string, double> params;  // unit-named keys: rho_kgm3, body_force_ms2, ...
+  std::vector<ProfileSample> profile;
+  double error = 0;  // the case's error measure (see error_measure)
+  std::string error_measure;
+  double tolerance = 0;  // what `concal verify` requires at the default resolution
+  bool passed = false;
+  int resolution = 0;  // particles across the channel / column
+  long steps = 0;
+  double wall_s = 0;
+  int particles = 0;
+  std::vector<std::string> stages;
+  std::string notes;
+};
+
+// Names in the order `concal verify` runs them.
+std::vector<std::string> verification_case_names();
+
+// Runs one case at `resolution` particles across (0: the case's default); throws
+// concal::InputError for an unknown name.
+VerificationResult run_verification(const std::string& name, int resolution = 0);
+
+}  // namespace concal::virtual_rheometer

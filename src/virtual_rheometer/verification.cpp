@@ -1,0 +1,348 @@
+#include "concal/virtual_rheometer/verification.hpp"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/kernel.hpp"
+#include "concal/solver/simulation.hpp"
+
+namespace concal::virtual_rheometer {
+
+using solver::Scene;
+using solver::Shape;
+using solver::ShapeKind;
+using solver::Simulation;
+using solver::Wall;
+
+namespace {
+
+// ∫W dV = 1 and Σ_j V_j (x_j − x_i) ⊗ ∇_i W_ij = I on a fine lattice (spacing h/20), 2-D and 3-D.
+VerificationResult kernel_case() {
+  VerificationResult r;
+  r.name = "kernel";
+  r.description = "Wendland C2 normalisation and gradient consistency, 2-D and 3-D";
+  r.error_measure = "max over dimensions of |∫W dV − 1| and max |Σ V (x_j − x_i) ⊗ ∇W − I|";
+  double worst = 0;
+  for (int dim : {2, 3}) {
+    const double h = 1.0;
+    const auto kernel = solver::WendlandC2<double>::make(dim, h);
+    const double dx = h / 20.0;
+    const int n = static_cast<int>(std::ceil(2 * h / dx)) + 1;
+    double integral = 0, m[3][3] = {};
+    const double volume = std::pow(dx, dim);
+    for (int k = dim == 3 ? -n : 0; k <= (dim == 3 ? n : 0); ++k) {
+      for (int j = -n; j <= n; ++j) {
+        for (int i = -n; i <= n; ++i) {
+          // Offsets by a quarter cell so no node sits exactly at r = 0 (a generic lattice).
+          const double x = (i + 0.25) * dx, y = (j + 0.25) * dx,
+                       z = dim == 3 ? (k + 0.25) * dx : 0.0;
+          const double rr = std::sqrt(x * x + y * y + z * z);
+          integral += volume * kernel.value(rr);
+          // x_i = 0, x_j = (x, y, z): ∇_i W_ij = F(r)(x_i − x_j).
+          const double f = kernel.gradient_factor(rr);
+          const double xj[3] = {x, y, z}, grad[3] = {-f * x, -f * y, -f * z};
+          for (int a = 0; a < 3; ++a) {
+            for (int b = 0; b < 3; ++b) m[a][b] += volume * xj[a] * grad[b];
+          }
+        }
+      }
+    }
+    double consistency = 0;
+    for (int a = 0; a < dim; ++a) {
+      for (int b = 0; b < dim; ++b) {
+        const int ai = dim == 2 && a == 1 ? 1 : a, bi = dim == 2 && b == 1 ? 1 : b;
+        consistency = std::max(consistency, std::abs(m[ai][bi] - (a == b ? 1.0 : 0.0)));
+      }
+    }
+    r.params[fmt::format("integral_{}d", dim)] = integral;
+    r.params[fmt::format("gradient_consistency_error_{}d", dim)] = consistency;
+    worst = std::max({worst, std::abs(integral - 1.0), consistency});
+  }
+  r.error = worst;
+  // Lattice quadrature of a C2 kernel at h/20: the error is a few 1e-6; 1e-4 leaves room.
+  r.tolerance = 1e-4;
+  r.resolution = 20;
+  r.model = "none";
+  r.passed = r.error <= r.tolerance;
+  return r;
+}
+
+solver::RunOptions quiet_run() {
+  solver::RunOptions options;
+  options.quiet = true;
+  return options;
+}
+
+// A 2-D channel between two 3-layer wall slabs at z = ±L, periodic along x over 10 dp.
+Scene channel(double half_width_m, int resolution, const analytic::RheologyLaw<double>& law,
+              double density, double sound_speed, double body_force, double end_time) {
+  Scene s;
+  s.source = "channel";
+  s.dimension = 2;
+  const double dp = 2 * half_width_m / resolution;
+  s.particle_spacing_m = dp;
+  s.end_time_s = end_time;
+  s.output_interval_s = end_time;
+  const double length = 16 * dp;  // ≥ 3 kernel supports for the periodic neighbour search
+  s.domain_min_m = {0, 0, -half_width_m - 4 * dp};
+  s.domain_max_m = {length, 0, half_width_m + 4 * dp};
+  s.periodic = {true, false, false};
+  s.gravity_ms2 = {body_force, 0, 0};
+  s.material.density_kgm3 = density;
+  s.material.sound_speed_ms = sound_speed;
+  s.material.density_diffusion = 0.1;
+  s.material.law = law;
+  Shape fluid;
+  fluid.kind = ShapeKind::box;
+  fluid.min_m = {0, 0, -half_width_m};
+  fluid.max_m = {length, 0, half_width_m};
+  s.fluid.push_back(fluid);
+  Wall bottom, top;
+  bottom.name = "bottom";
+  bottom.shape.kind = ShapeKind::box;
+  bottom.shape.min_m = {0, 0, -half_width_m - 3 * dp};
+  bottom.shape.max_m = {length, 0, -half_width_m};
+  top = bottom;
+  top.name = "top";
+  top.shape.min_m = {0, 0, half_width_m};
+  top.shape.max_m = {length, 0, half_width_m + 3 * dp};
+  s.walls = {bottom, top};
+  return s;
+}
+
+// Row averages of the fluid's x-velocity against an analytic profile u(z).
+template <class Exact>
+void measure_profile(Simulation& sim, Exact&& exact, VerificationResult* r, double scale) {
+  std::map<long, std::pair<double, int>> rows;
+  const auto& P = sim.particles();
+  const double dp = sim.scene().particle_spacing_m;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
+    const long row = std::lround(P.z[i] / dp - 0.5);
+    rows[row].first += P.vx[i];
+    rows[row].second += 1;
+  }
+  double worst = 0;
+  for (const auto& [row, sum] : rows) {
+    const double z = (static_cast<double>(row) + 0.5) * dp;
+    const double u = sum.first / sum.second;
+    r->profile.push_back({z, u, exact(z)});
+    worst = std::max(worst, std::abs(u - exact(z)));
+  }
+  r->error = worst / scale;
+  r->error_measure = "max over rows |u − u_exact| / u_max";
+}
+
+void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& summary) {
+  r->steps = summary.steps;
+  r->wall_s = summary.wall_s;
+  r->particles = summary.particles;
+  r->stages = summary.stages;
+  if (summary.failed) {
+    r->notes = summary.failure;
+    r->error = std::numeric_limits<double>::infinity();
+  }
+  (void)sim;
+  r->passed = !summary.failed && r->error <= r->tolerance;
+}
+
+// Plane Poiseuille, Newtonian (validation-references.md §7; Morris, Fox & Zhu 1997 parameters:
+// L = 0.5 mm, ν = 1e-6 m²/s, F = 1e-4 m/s², u_max = F L²/(2ν) = 1.25e-5 m/s).
+VerificationResult poiseuille_newtonian(int resolution) {
+  VerificationResult r;
+  r.name = "poiseuille-newtonian";
+  r.description = "plane Poiseuille flow of a Newtonian fluid between DBC walls, periodic in x";
+  const double L = 0.5e-3, nu = 1e-6, rho = 1000, F = 1e-4;
+  const double u_max = F * L * L / (2 * nu);
+  analytic::RheologyLaw<double> law;
+  law.kind = analytic::ModelKind::newtonian;
+  law.mu = nu * rho;
+  r.model = "newtonian";
+  r.params = {{"rho_kgm3", rho},
+              {"body_force_ms2", F},
+              {"half_width_m", L},
+              {"mu_Pas", law.mu},
+              {"u_max_ms", u_max}};
+  // c0 = 10 u_max keeps the Mach number at 0.1 (density variations ~1 %); 10 diffusion times
+  // (2L)²/(π²ν) = 0.1 s bring the start-up transient below e^{-10}.
+  Simulation sim(channel(L, resolution, law, rho, 10 * u_max, F, 1.0));
+  const auto summary = sim.run(quiet_run());
+  measure_profile(
+      sim, [&](double z) { return F / (2 * nu) * (L * L - z * z); }, &r, u_max);
+  // DBC walls put the no-slip plane within about half a spacing of ±L: a first-order error
+  // ~ dp/L in u_max. 20 rows across: ≈ 5 %; the tolerance is 8 %.
+  r.tolerance = 0.08;
+  r.resolution = resolution;
+  finish(&r, sim, summary);
+  return r;
+}
+
+// Plane Couette: bottom wall fixed, top wall moving at U (validation-references.md §9).
+VerificationResult couette(int resolution) {
+  VerificationResult r;
+  r.name = "couette";
+  r.description = "plane Couette flow of a Newtonian fluid, top wall translating at U";
+  const double L = 0.5e-3, nu = 1e-6, rho = 1000, U = 1.25e-5;
+  analytic::RheologyLaw<double> law;
+  law.kind = analytic::ModelKind::newtonian;
+  law.mu = nu * rho;
+  r.model = "newtonian";
+  r.params = {{"rho_kgm3", rho}, {"half_width_m", L}, {"mu_Pas", law.mu}, {"wall_speed_ms", U}};
+  Scene scene = channel(L, resolution, law, rho, 10 * U, 0.0, 1.0);
+  scene.walls[1].motion.kind = solver::MotionKind::translate;
+  scene.walls[1].motion.velocity_ms = {U, 0, 0};
+  Simulation sim(scene);
+  const auto summary = sim.run(quiet_run());
+  measure_profile(
+      sim, [&](double z) { return U * (z + L) / (2 * L); }, &r, U);
+  r.tolerance = 0.08;  // as Poiseuille: DBC wall position, first order in dp
+  r.resolution = resolution;
+  finish(&r, sim, summary);
+  return r;
+}
+
+// Plane Poiseuille of a Bingham fluid through a regularised law (validation-references.md §8):
+// half-width 0.5 m, ρg = 1 Pa/m, τy = 0.2 Pa, μp = 1 Pa·s: plug half-width 0.2 m, plug speed
+// 0.045 m/s.
+VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) {
+  VerificationResult r;
+  r.name = kind == analytic::ModelKind::hbp ? "poiseuille-bingham-hbp"
+                                            : "poiseuille-bingham-biviscosity";
+  r.description = "plane Poiseuille flow of a Bingham fluid (regularised), plug in the middle";
+  const double L = 0.5, rho = 1000, g = 1e-3, tau_y = 0.2, mu_p = 1.0;
+  const double y0 = tau_y / (rho * g);
+  const double u_plug = rho * g / (2 * mu_p) * (L - y0) * (L - y0);
+  analytic::RheologyLaw<double> law;
+  law.kind = kind;
+  law.tau_y_Pa = tau_y;
+  law.mu = mu_p;
+  // Regularisation: HBP m = 200 s (plateau m τy + μp = 41 Pa·s, 41× μp); bi-viscosity
+  // μ_max = 40 μp. Either plateau keeps the plug's creep below 1 % of the plug speed.
+  law.m_s = 200;
+  law.n = 1;
+  law.mu_max_Pas = 40 * mu_p;
+  r.model = std::string(analytic::to_string(kind));
+  r.params = {{"rho_kgm3", rho},    {"body_force_ms2", g}, {"half_width_m", L},
+              {"tau_y_Pa", tau_y},  {"mu_p_Pas", mu_p},    {"plug_half_width_m", y0},
+              {"u_plug_ms", u_plug}};
+  if (kind == analytic::ModelKind::hbp)
+    r.params["m_s"] = law.m_s;
+  else
+    r.params["mu_max_Pas"] = law.mu_max_Pas;
+  // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
+  Simulation sim(channel(L, resolution, law, rho, 10 * u_plug, g, 500.0));
+  const auto summary = sim.run(quiet_run());
+  auto exact = [&](double z) {
+    const double y = std::abs(z);
+    if (y <= y0) return u_plug;
+    return rho * g / (2 * mu_p) * (L * L - y * y) - tau_y / mu_p * (L - y);
+  };
+  measure_profile(sim, exact, &r, u_plug);
+  // First order in dp from the DBC wall position, plus the regularisation (≤ 1 %).
+  r.tolerance = 0.10;
+  r.resolution = resolution;
+  finish(&r, sim, summary);
+  return r;
+}
+
+// A 2-D water column at rest in a DBC tank (validation-references.md §6): p = ρ g d and no motion.
+VerificationResult hydrostatic(int resolution) {
+  VerificationResult r;
+  r.name = "hydrostatic";
+  r.description = "2-D water column at rest in a tank: p = rho g d, particles at rest";
+  const double H = 0.1, W = 0.1, rho = 1000, g = 9.81;
+  const double dp = H / resolution;
+  Scene s;
+  s.source = "hydrostatic";
+  s.dimension = 2;
+  s.particle_spacing_m = dp;
+  s.end_time_s = 0.5;
+  s.output_interval_s = 0.5;
+  s.domain_min_m = {-4 * dp, 0, -4 * dp};
+  s.domain_max_m = {W + 4 * dp, 0, 1.5 * H};
+  s.gravity_ms2 = {0, 0, -g};
+  s.material.density_kgm3 = rho;
+  const double c0 = 10 * std::sqrt(g * H);
+  s.material.sound_speed_ms = c0;
+  s.material.density_diffusion = 0.1;
+  s.material.law.kind = analytic::ModelKind::newtonian;
+  s.material.law.mu = 1e-3;
+  s.material.artificial_viscosity = 0.01;
+  Shape fluid;
+  fluid.min_m = {0, 0, 0};
+  fluid.max_m = {W, 0, H};
+  s.fluid.push_back(fluid);
+  Wall base, left, right;
+  base.shape.min_m = {-3 * dp, 0, -3 * dp};
+  base.shape.max_m = {W + 3 * dp, 0, 0};
+  left.shape.min_m = {-3 * dp, 0, 0};
+  left.shape.max_m = {0, 0, 1.2 * H};
+  right.shape.min_m = {W, 0, 0};
+  right.shape.max_m = {W + 3 * dp, 0, 1.2 * H};
+  s.walls = {base, left, right};
+  Simulation sim(s);
+  const auto summary = sim.run(quiet_run());
+  const auto& P = sim.particles();
+  double sum2 = 0, top = 0;
+  int count = 0;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] == std::uint8_t(solver::ParticleKind::fluid))
+      top = std::max(top, P.z[i] + 0.5 * dp);
+  }
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
+    const double expected = rho * g * (top - P.z[i]);
+    sum2 += std::pow(P.pressure[i] - expected, 2);
+    ++count;
+  }
+  const double max_speed = sim.max_fluid_speed_ms();
+  r.model = "newtonian";
+  r.params = {
+      {"rho_kgm3", rho},      {"gravity_ms2", g},          {"height_m", H},
+      {"sound_speed_ms", c0}, {"max_speed_ms", max_speed}, {"max_speed_over_c0", max_speed / c0}};
+  r.error = std::sqrt(sum2 / count) / (rho * g * H);
+  r.error_measure = "RMS |p − ρ g d| / (ρ g H) over fluid particles";
+  r.resolution = resolution;
+  // SPH pressure near the free surface and the DBC walls is off by ~ρ g dp (a kernel truncation
+  // error of first order): 20 rows → ~5 % of ρgH at worst, RMS lower; tolerance 5 %. Particles
+  // must stay at rest: max speed below 1 % of c0 (a weakly compressible column rings at ~c0).
+  r.tolerance = 0.05;
+  finish(&r, sim, summary);
+  if (max_speed > 0.01 * c0) {
+    r.passed = false;
+    r.notes += fmt::format(" max speed {:.3g} m/s exceeds 1 % of c0", max_speed);
+  }
+  return r;
+}
+
+}  // namespace
+
+std::vector<std::string> verification_case_names() {
+  return {"kernel",
+          "hydrostatic",
+          "poiseuille-newtonian",
+          "couette",
+          "poiseuille-bingham-hbp",
+          "poiseuille-bingham-biviscosity"};
+}
+
+VerificationResult run_verification(const std::string& name, int resolution) {
+  if (name == "kernel") return kernel_case();
+  if (name == "hydrostatic") return hydrostatic(resolution > 0 ? resolution : 20);
+  if (name == "poiseuille-newtonian") return poiseuille_newtonian(resolution > 0 ? resolution : 20);
+  if (name == "couette") return couette(resolution > 0 ? resolution : 20);
+  if (name == "poiseuille-bingham-hbp") {
+    return poiseuille_bingham(resolution > 0 ? resolution : 20, analytic::ModelKind::hbp);
+  }
+  if (name == "poiseuille-bingham-biviscosity") {
+    return poiseuille_bingham(resolution > 0 ? resolution : 20, analytic::ModelKind::bi_viscosity);
+  }
+  std::string names;
+  for (const auto& n : verification_case_names()) names += (names.empty() ? "" : ", ") + n;
+  throw InputError(fmt::format("unknown verification case '{}'; cases: {}", name, names));
+}
+
+}  // namespace concal::virtual_rheometer
