@@ -224,7 +224,7 @@ INSTANTIATE_TEST_SUITE_P(Cases, Verification,
                            return n;
                          });
 
-TEST(Verification, PoiseuilleConvergesWithResolution) {
+TEST(Convergence, PoiseuilleErrorFallsWithResolution) {
   // Two resolutions: the error must fall; the observed order is reported in docs/solver.md.
   const auto coarse = run_verification("poiseuille-newtonian", 10);
   const auto fine = run_verification("poiseuille-newtonian", 20);
