@@ -2,6 +2,7 @@
 // their analytic answers (validation-references.md §6–9).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <set>
@@ -178,6 +179,121 @@ TEST(Stages, OnlyWhatTheSceneCallsFor) {
   lid.motion.velocity_ms = {0.1, 0, 0};
   s.walls.push_back(lid);
   EXPECT_NE(names(Simulation(s)).find("wall-motion"), std::string::npos);
+}
+
+TEST(WallMotion, TranslationTableAndRotationFollowTheirPrescription) {
+  // A translation table (linear ramp 0 → 0.2 m/s over 0.01 s, then held): displacement
+  // ∫v dt = 0.5·0.2·0.01 + 0.2·(t − 0.01). A rotating cylinder shell: every wall particle keeps its
+  // radius and turns by ω t.
+  Scene s = parse_scene(kMinimalScene, "min.toml");
+  s.dimension = 3;
+  s.domain_min_m = {-0.3, -0.3, -0.1};
+  s.domain_max_m = {0.3, 0.3, 0.3};
+  s.fluid[0] = Shape{};
+  s.fluid[0].min_m = {-0.05, -0.05, 0.0};
+  s.fluid[0].max_m = {0.05, 0.05, 0.05};
+  s.end_time_s = 0.02;
+  Wall slider;
+  slider.name = "slider";
+  slider.shape.min_m = {0.1, 0.1, 0.2};
+  slider.shape.max_m = {0.13, 0.13, 0.23};
+  slider.motion.kind = MotionKind::translate;
+  slider.motion.table = {{0.0, {0, 0, 0}}, {0.01, {0.2, 0, 0}}};
+  Wall drum;
+  drum.name = "drum";
+  drum.shape.kind = ShapeKind::cylinder;
+  drum.shape.center_m = {0, 0, 0};
+  drum.shape.radius_bottom_m = drum.shape.radius_top_m = 0.15;
+  drum.shape.z_min_m = 0.0;
+  drum.shape.z_max_m = 0.05;
+  drum.shape.layers = 2;
+  drum.motion.kind = MotionKind::rotate;
+  drum.motion.axis_point_m = {0, 0, 0};
+  drum.motion.axis = {0, 0, 1};
+  drum.motion.omega_rads = 3.0;
+  s.walls = {slider, drum};
+  Simulation sim(s);
+  auto& P = sim.particles();
+  // Initial mean x of the slider; initial angle of each drum particle, by a unique tag (z and r).
+  double slider_x0 = 0;
+  int slider_n = 0;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.wall_id[i] == 0) {
+      slider_x0 += P.x[i];
+      ++slider_n;
+    }
+  }
+  slider_x0 /= slider_n;
+  std::vector<std::array<double, 3>> drum0;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.wall_id[i] == 1) drum0.push_back({P.x[i], P.y[i], P.z[i]});
+  }
+  const auto summary = sim.run({});
+  ASSERT_FALSE(summary.failed) << summary.failure;
+  const double t = sim.time_s();
+  double slider_x = 0;
+  for (int i = 0; i < P.size(); ++i) slider_x += P.wall_id[i] == 0 ? P.x[i] : 0.0;
+  slider_x /= slider_n;
+  EXPECT_NEAR(slider_x - slider_x0, 0.5 * 0.2 * 0.01 + 0.2 * (t - 0.01), 1e-9);
+  // Rotation: the set of drum positions equals the initial set turned by ω t (compare sorted
+  // angles at one height and radius ring).
+  double max_radius_change = 0, mean_angle = 0;
+  int n = 0;
+  std::vector<std::array<double, 3>> drum1;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.wall_id[i] == 1) drum1.push_back({P.x[i], P.y[i], P.z[i]});
+  }
+  ASSERT_EQ(drum0.size(), drum1.size());
+  // Particles are re-sorted; match each final particle to the initial one at the same z and radius
+  // whose angle + ω t is closest.
+  for (const auto& p1 : drum1) {
+    const double r1 = std::hypot(p1[0], p1[1]);
+    double best = 1e9;
+    for (const auto& p0 : drum0) {
+      if (std::abs(p0[2] - p1[2]) > 1e-12 || std::abs(std::hypot(p0[0], p0[1]) - r1) > 1e-9)
+        continue;
+      double d = std::atan2(p1[1], p1[0]) - std::atan2(p0[1], p0[0]) - 3.0 * t;
+      d = std::remainder(d, 2 * M_PI);
+      best = std::min(best, std::abs(d));
+    }
+    max_radius_change = std::max(max_radius_change, best > 1e8 ? 1.0 : 0.0);
+    mean_angle += best;
+    ++n;
+  }
+  EXPECT_EQ(max_radius_change, 0.0);  // every final particle has an initial one on its ring
+  EXPECT_LT(mean_angle / n, 1e-9);
+}
+
+TEST(Geometry, ShapesFillTheirVolume) {
+  // A cylinder of fluid (3-D) holds π r² h / dp³ particles within the lattice's surface error, and
+  // a plane wall gives `layers` rows across the domain.
+  Scene s = parse_scene(kMinimalScene, "min.toml");
+  s.dimension = 3;
+  s.particle_spacing_m = 0.005;
+  s.domain_min_m = {-0.2, -0.2, -0.05};
+  s.domain_max_m = {0.2, 0.2, 0.3};
+  s.fluid[0] = Shape{};
+  s.fluid[0].kind = ShapeKind::cylinder;
+  s.fluid[0].center_m = {0, 0, 0};
+  s.fluid[0].radius_bottom_m = s.fluid[0].radius_top_m = 0.1;
+  s.fluid[0].z_min_m = 0.0;
+  s.fluid[0].z_max_m = 0.2;
+  Wall floor;
+  floor.shape.kind = ShapeKind::plane;
+  floor.shape.point_m = {0, 0, 0};
+  floor.shape.normal = {0, 0, 1};
+  floor.shape.layers = 3;
+  s.walls = {floor};
+  Simulation sim(s);
+  int fluid = 0, wall = 0;
+  for (int i = 0; i < sim.particles().size(); ++i) {
+    (sim.particles().kind[i] == std::uint8_t(ParticleKind::fluid) ? fluid : wall)++;
+  }
+  const double expected = M_PI * 0.01 * 0.2 / std::pow(0.005, 3);
+  // The lattice's staircase surface: the relative error is ~ (surface × dp/2)/volume ≈ 3 %.
+  EXPECT_NEAR(fluid, expected, 0.03 * expected);
+  const double rows_per_layer = std::round(0.4 / 0.005 + 1) * std::round(0.4 / 0.005 + 1);
+  EXPECT_NEAR(wall, 3 * rows_per_layer, 3 * 2 * std::round(0.4 / 0.005 + 1) + 1);
 }
 
 TEST(Robustness, ParticlesLeavingTheDomainAreRemovedAndCounted) {

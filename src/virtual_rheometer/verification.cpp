@@ -241,7 +241,21 @@ VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) 
     return rho * g / (2 * mu_p) * (L * L - y * y) - tau_y / mu_p * (L - y);
   };
   measure_profile(sim, exact, &r, u_plug);
-  // First order in dp from the DBC wall position, plus the regularisation (≤ 1 %).
+  // The plug seen in the profile: the rows whose speed is within 1 % of the centre-line speed
+  // (the analytic plug is flat; outside it u falls quadratically). Reported, not tested: at 20
+  // rows the plug spans only 8 rows.
+  const double u_centre =
+      std::max_element(r.profile.begin(), r.profile.end(), [](const auto& a, const auto& b) {
+        return a.u_ms < b.u_ms;
+      })->u_ms;
+  double plug = 0;
+  for (const auto& sample : r.profile) {
+    if (sample.u_ms >= 0.99 * u_centre) plug = std::max(plug, std::abs(sample.y_m));
+  }
+  r.params["plug_half_width_measured_m"] = plug;
+  // Error: max deviation over rows relative to the plug speed; the discretisation error is about
+  // second order (docs/solver.md: 26 % at 10 rows, 7 % at 20, 2.4 % at 30), plus ≤ 1 % from the
+  // regularisation.
   r.tolerance = 0.10;
   r.resolution = resolution;
   finish(&r, sim, summary);

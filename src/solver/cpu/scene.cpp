@@ -20,6 +20,44 @@ double Shape::radius_at(double z) const {
   return radius_bottom_m + t * (radius_top_m - radius_bottom_m);
 }
 
+Vec Motion::velocity_at(double t) const {
+  if (kind != MotionKind::translate || t < start_s || t >= stop_s) return {0, 0, 0};
+  if (table.empty()) return velocity_ms;
+  if (t <= table.front().time_s)
+    return t < table.front().time_s ? Vec{0, 0, 0} : table.front().velocity_ms;
+  for (std::size_t k = 0; k + 1 < table.size(); ++k) {
+    const auto& a = table[k];
+    const auto& b = table[k + 1];
+    if (t < b.time_s) {
+      const double w = (t - a.time_s) / (b.time_s - a.time_s);
+      return {a.velocity_ms[0] + w * (b.velocity_ms[0] - a.velocity_ms[0]),
+              a.velocity_ms[1] + w * (b.velocity_ms[1] - a.velocity_ms[1]),
+              a.velocity_ms[2] + w * (b.velocity_ms[2] - a.velocity_ms[2])};
+    }
+  }
+  return table.back().velocity_ms;
+}
+
+Vec Motion::displacement(double from, double dt) const {
+  // Trapezoids on a sub-grid that includes every table knot inside the interval.
+  std::vector<double> knots = {from, from + dt};
+  for (const auto& row : table) {
+    if (row.time_s > from && row.time_s < from + dt) knots.push_back(row.time_s);
+  }
+  for (double edge : {start_s, stop_s}) {
+    if (edge > from && edge < from + dt) knots.push_back(edge);
+  }
+  std::sort(knots.begin(), knots.end());
+  Vec d{0, 0, 0};
+  for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+    const double a = knots[k], b = knots[k + 1];
+    // Midpoint-side limits so a jump at a knot belongs to the right sub-interval.
+    const Vec va = velocity_at(a + 1e-12 * (b - a)), vb = velocity_at(b - 1e-12 * (b - a));
+    for (int i = 0; i < 3; ++i) d[i] += 0.5 * (va[i] + vb[i]) * (b - a);
+  }
+  return d;
+}
+
 namespace {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -250,9 +288,18 @@ Shape read_shape(TableReader& t, bool wall) {
     s.z_min_m = t.number("z_min_m");
     s.z_max_m = t.number("z_max_m");
     if (!(s.z_max_m > s.z_min_m)) t.fail(t.get("z_max_m"), "z_max_m", "must exceed z_min_m");
+  } else if (kind == "plane" && wall) {
+    s.kind = ShapeKind::plane;
+    s.point_m = t.vec3("point_m");
+    s.normal = t.vec3("normal");
+    const double norm = std::sqrt(s.normal[0] * s.normal[0] + s.normal[1] * s.normal[1] +
+                                  s.normal[2] * s.normal[2]);
+    if (!(norm > 0)) t.fail(t.get("normal"), "normal", "must not be zero");
+    for (double& c : s.normal) c /= norm;
   } else {
     t.fail(t.get("shape"), "shape",
-           fmt::format("unknown shape '{}'; use box, cylinder or cone", kind));
+           fmt::format("unknown shape '{}'; use box, cylinder or cone{}", kind,
+                       wall ? " (or plane, for walls)" : ""));
   }
   if (s.kind == ShapeKind::box) {
     for (int a = 0; a < 3; ++a) {
@@ -274,7 +321,26 @@ Motion read_motion(TableReader& t) {
     m.kind = MotionKind::fixed;
   } else if (kind == "translate") {
     m.kind = MotionKind::translate;
-    m.velocity_ms = t.vec3("velocity_ms");
+    if (const toml::array* table = t.array("table")) {
+      for (const auto& row : *table) {
+        const toml::array* r = row.as_array();
+        std::array<double, 4> v{};
+        bool ok = r && r->size() == 4;
+        for (std::size_t i = 0; ok && i < 4; ++i) {
+          const auto x = (*r)[i].value<double>();
+          ok = x && std::isfinite(*x);
+          if (ok) v[i] = *x;
+        }
+        if (!ok) t.fail(&row, "table", "rows must be [time_s, vx_ms, vy_ms, vz_ms]");
+        if (!m.table.empty() && !(v[0] > m.table.back().time_s)) {
+          t.fail(&row, "table", "times must increase from row to row");
+        }
+        m.table.push_back({v[0], {v[1], v[2], v[3]}});
+      }
+      if (m.table.empty()) t.fail(t.get("table"), "table", "needs at least one row");
+    } else {
+      m.velocity_ms = t.vec3("velocity_ms");
+    }
   } else if (kind == "rotate") {
     m.kind = MotionKind::rotate;
     m.axis_point_m = t.vec3("axis_point_m");

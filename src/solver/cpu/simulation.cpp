@@ -65,6 +65,24 @@ bool inside_shell(const Vec& p, const Shape& s, int dimension, double dp) {
   return r >= inner && r < inner + s.layers * dp;
 }
 
+// A plane wall: `layers` particle layers behind the plane (opposite to its normal).
+bool inside_plane_layers(const Vec& p, const Shape& s, double dp) {
+  const double d = (p[0] - s.point_m[0]) * s.normal[0] + (p[1] - s.point_m[1]) * s.normal[1] +
+                   (p[2] - s.point_m[2]) * s.normal[2];
+  return d < 0 && d >= -s.layers * dp;
+}
+
+bool inside_wall(const Vec& p, const Shape& s, int dimension, double dp) {
+  switch (s.kind) {
+    case ShapeKind::box:
+      return inside_solid(p, s, dimension);
+    case ShapeKind::plane:
+      return inside_plane_layers(p, s, dp);
+    default:
+      return inside_shell(p, s, dimension, dp);
+  }
+}
+
 // Bounding box of a shape (shells grown by their layers) for lattice generation.
 void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
   if (s.kind == ShapeKind::box) {
@@ -142,11 +160,19 @@ void Simulation::build_particles() {
   for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
     const Shape& s = scene_.walls[w].shape;
     Vec lo, hi;
-    bounds(s, dp, true, &lo, &hi);
+    if (s.kind == ShapeKind::plane) {
+      // A plane spans the domain; its lattice is aligned with the plane's point.
+      for (int a = 0; a < 3; ++a) {
+        const double span = scene_.domain_max_m[a] - scene_.domain_min_m[a];
+        const double cells = std::ceil((s.point_m[a] - scene_.domain_min_m[a]) / dp);
+        lo[a] = s.point_m[a] - cells * dp;
+        hi[a] = lo[a] + std::ceil(span / dp + 1) * dp;
+      }
+    } else {
+      bounds(s, dp, true, &lo, &hi);
+    }
     lattice(lo, hi, dp, scene_.dimension, [&](const Vec& p) {
-      const bool in = s.kind == ShapeKind::box ? inside_solid(p, s, scene_.dimension)
-                                               : inside_shell(p, s, scene_.dimension, dp);
-      if (in) {
+      if (inside_wall(p, s, scene_.dimension, dp)) {
         wall_points.push_back(p);
         wall_of.push_back(static_cast<int>(w));
       }
@@ -160,10 +186,7 @@ void Simulation::build_particles() {
     lattice(lo, hi, dp, scene_.dimension, [&](const Vec& p) {
       if (!inside_solid(p, s, scene_.dimension)) return;
       for (const Wall& w : scene_.walls) {
-        const bool in_wall = w.shape.kind == ShapeKind::box
-                                 ? inside_solid(p, w.shape, scene_.dimension)
-                                 : inside_shell(p, w.shape, scene_.dimension, dp);
-        if (in_wall) return;
+        if (inside_wall(p, w.shape, scene_.dimension, dp)) return;
       }
       fluid_points.push_back(p);
       fluid_top = std::max(fluid_top, p[2] + 0.5 * dp);
@@ -264,12 +287,14 @@ void Simulation::move_walls(double from_s, double dt_s) {
     const double active = active_time(m, from_s, dt_s);
     const bool moving_now = from_s + dt_s >= m.start_s && from_s + dt_s < m.stop_s;
     if (m.kind == MotionKind::translate) {
-      P.x[i] += m.velocity_ms[0] * active;
-      P.y[i] += m.velocity_ms[1] * active;
-      P.z[i] += m.velocity_ms[2] * active;
-      P.vx[i] = moving_now ? m.velocity_ms[0] : 0.0;
-      P.vy[i] = moving_now ? m.velocity_ms[1] : 0.0;
-      P.vz[i] = moving_now ? m.velocity_ms[2] : 0.0;
+      const Vec d = m.displacement(from_s, dt_s);
+      const Vec v = m.velocity_at(from_s + dt_s);
+      P.x[i] += d[0];
+      P.y[i] += d[1];
+      P.z[i] += d[2];
+      P.vx[i] = v[0];
+      P.vy[i] = v[1];
+      P.vz[i] = v[2];
     } else {
       const Vec moved =
           rotate({P.x[i], P.y[i], P.z[i]}, m.axis_point_m, m.axis, m.omega_rads * active);
@@ -422,7 +447,18 @@ StepInfo Simulation::step() {
   wrap_and_remove();
   time_s_ += dt;
   ++steps_;
-  if (!check_state()) info.limit = "failed";
+  if (!check_state()) {
+    // Back to the state at the start of this step, the last good one, for the final frame.
+    P.x = P.x_pre;
+    P.y = P.y_pre;
+    P.z = P.z_pre;
+    P.vx = P.vx_pre;
+    P.vy = P.vy_pre;
+    P.vz = P.vz_pre;
+    P.rho = P.rho_pre;
+    time_s_ -= dt;
+    info.limit = "failed";
+  }
   return info;
 }
 

@@ -13,8 +13,10 @@
 //   [[fluid]]     shape = "box" (min_m, max_m) | "cylinder" (center_m, radius_m, z_min_m, z_max_m)
 //                 | "cone" (center_m, radius_bottom_m, radius_top_m, z_min_m, z_max_m)
 //   [[wall]]      name, shape = "box" (solid block) | "cylinder" | "cone" (shells of `layers`
-//                 particle layers outside the radius), motion = { type = "fixed" | "translate" |
-//                 "rotate", velocity_ms = [...], axis_point_m, axis, omega_rads, start_s, stop_s }
+//                 particle layers outside the radius) | "plane" (point_m, normal into the fluid:
+//                 `layers` behind it, across the domain), motion = { type = "fixed" |
+//                 "translate" (velocity_ms, or table = [[t_s, vx, vy, vz], ...]) | "rotate"
+//                 (axis_point_m, axis, omega_rads), start_s, stop_s }
 // 2-D scenes live in the x–z plane (y = 0); cylinders and cones become strips |x − cx| < r(z).
 #pragma once
 
@@ -31,7 +33,7 @@ namespace concal::solver {
 
 using Vec = std::array<double, 3>;
 
-enum class ShapeKind { box, cylinder, cone };
+enum class ShapeKind { box, cylinder, cone, plane };
 
 struct Shape {
   ShapeKind kind = ShapeKind::box;
@@ -39,7 +41,8 @@ struct Shape {
   Vec center_m{0, 0, 0};               // cylinder / cone axis (vertical, through center x, y)
   double radius_bottom_m = 0, radius_top_m = 0;
   double z_min_m = 0, z_max_m = 0;
-  int layers = 3;  // wall shells only
+  Vec point_m{0, 0, 0}, normal{0, 0, 1};  // plane: a point on it and the unit normal into the fluid
+  int layers = 3;                         // wall shells and planes
 
   // Radius of a cylinder/cone at height z (linear between bottom and top).
   double radius_at(double z) const;
@@ -47,9 +50,17 @@ struct Shape {
 
 enum class MotionKind { fixed, translate, rotate };
 
+// One row of a translation time table: from time_s on, the velocity is interpolated linearly to
+// the next row's (held after the last row).
+struct VelocitySample {
+  double time_s;
+  Vec velocity_ms;
+};
+
 struct Motion {
   MotionKind kind = MotionKind::fixed;
   Vec velocity_ms{0, 0, 0};
+  std::vector<VelocitySample> table;  // translate: a velocity time table instead of velocity_ms
   Vec axis_point_m{0, 0, 0};
   Vec axis{0, 0, 1};
   double omega_rads = 0;
@@ -57,6 +68,11 @@ struct Motion {
   double stop_s = std::numeric_limits<double>::infinity();
 
   bool moves() const { return kind != MotionKind::fixed; }
+  // Translation velocity at time t (the table's interpolation, or velocity_ms inside start/stop).
+  Vec velocity_at(double t) const;
+  // Displacement of a translating wall over [from, from + dt] (exact for the piecewise-linear
+  // table: trapezoids).
+  Vec displacement(double from, double dt) const;
 };
 
 struct Wall {
