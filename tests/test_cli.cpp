@@ -217,6 +217,77 @@ TEST_F(Cli, FailedRunLeavesAnExistingOutputUntouched) {
   EXPECT_EQ(files, 2);
 }
 
+TEST_F(Cli, SimulateWritesParaViewFramesAndSummary) {
+  const std::string scene = write("tiny.toml", R"(
+[simulation]
+dimension = 2
+particle_spacing_m = 0.01
+end_time_s = 0.02
+output_interval_s = 0.01
+gravity_ms2 = [0.0, 0.0, -9.81]
+
+[domain]
+min_m = [-0.05, 0.0, -0.05]
+max_m = [0.25, 0.0, 0.25]
+
+[material]
+density_kgm3 = 1000.0
+sound_speed_ms = 15.0
+model = "newtonian"
+mu_Pas = 0.001
+
+[[fluid]]
+shape = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [0.1, 0.0, 0.1]
+
+[[wall]]
+shape = "plane"
+point_m = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+)");
+  const RunResult r =
+      run("simulate " + scene + " --out " + path("out") + " --json " + path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stages: neighbour-search"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("particle-steps/s"), std::string::npos);
+  for (const char* f :
+       {"out/run.pvd", "out/timeseries.csv", "out/frame_0000.vtp", "out/frame_0002.vtp"}) {
+    EXPECT_TRUE(fs::exists(path(f))) << f;
+  }
+  const auto j = nlohmann::json::parse(std::ifstream(path("s.json")));
+  EXPECT_GT(j["steps"].get<long>(), 10);
+  EXPECT_FALSE(j["failed"].get<bool>());
+  std::ifstream csv(path("out/timeseries.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "time_s,dt_s,limit,kinetic_energy_J,max_speed_ms");
+  // A misspelt key is an error with file and line, and nothing is run.
+  std::string text;
+  {
+    std::ifstream in(scene);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  text.replace(text.find("mu_Pas"), 6, "mu_pas");
+  const std::string bad = write("bad.toml", text);
+  const RunResult e = run("simulate " + bad + " --out " + path("out2"));
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.output.find("bad.toml:17: material.mu_pas: unknown key (did you mean 'mu_Pas'?)"),
+            std::string::npos)
+      << e.output;
+  EXPECT_FALSE(fs::exists(path("out2")));
+}
+
+TEST_F(Cli, VerifyKernelJson) {
+  const RunResult r = run("verify kernel --json " + path("v.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(std::ifstream(path("v.json")));
+  ASSERT_EQ(j["cases"].size(), 1u);
+  EXPECT_EQ(j["cases"][0]["name"], "kernel");
+  EXPECT_TRUE(j["cases"][0]["passed"].get<bool>());
+  EXPECT_NE(run("verify no-such-case").exit_code, 0);
+}
+
 TEST_F(Cli, InfoAndVersion) {
   const RunResult v = run("--version");
   EXPECT_EQ(v.exit_code, 0);

@@ -111,7 +111,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   write_frame();
   double next_frame = frame_every;
   const auto start = std::chrono::steady_clock::now();
-  const bool tty = options.progress && ::isatty(STDERR_FILENO);
+  const bool tty = options.progress && ::isatty(STDOUT_FILENO);
   auto last_print = start;
   long particle_steps = 0;
   while (time_s_ < scene_.end_time_s - 1e-12 && steps_ < scene_.max_steps) {
@@ -142,9 +142,10 @@ RunSummary Simulation::run(const RunOptions& options) {
                  "\r  [{:<30}] {:5.1f} %  t = {:.4g} s  step {}  dt {:.3g} s ({})  ETA {:.0f} s ",
                  std::string(static_cast<std::size_t>(bar), '#'), 100 * fraction, time_s_, steps_,
                  info.dt_s, info.limit, eta);
+      std::fflush(stdout);
     }
   }
-  if (tty) fmt::print(stderr, "\n");
+  if (tty) fmt::print("\n");
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.steps = steps_;
   summary.final_time_s = time_s_;

@@ -81,9 +81,9 @@ class TableReader {
   // `allowed`: every key this table may hold. Anything else is reported at once, before a
   // missing-key error could hide a misspelling.
   TableReader(const toml::table& table, std::string source, std::string where,
-              std::initializer_list<const char*> allowed)
+              const std::vector<std::string>& allowed)
       : table_(table), source_(std::move(source)), where_(std::move(where)) {
-    for (const char* k : allowed) allowed_.insert(k);
+    allowed_.insert(allowed.begin(), allowed.end());
     for (auto&& [key, node] : table_) {
       const std::string name(key.str());
       if (allowed_.count(name)) continue;
@@ -213,10 +213,16 @@ class TableReader {
   std::set<std::string> allowed_;
 };
 
-// The keys each table may hold.
-#define CONCAL_SHAPE_KEYS                                                                          \
-  "shape", "min_m", "max_m", "center_m", "radius_m", "radius_bottom_m", "radius_top_m", "z_min_m", \
-      "z_max_m"
+// The keys a fluid region or wall shape may hold.
+const std::vector<std::string> kShapeKeys = {
+    "shape",        "min_m",   "max_m",   "center_m", "radius_m", "radius_bottom_m",
+    "radius_top_m", "z_min_m", "z_max_m", "point_m",  "normal"};
+
+std::vector<std::string> with(std::vector<std::string> keys,
+                              std::initializer_list<const char*> more) {
+  keys.insert(keys.end(), more.begin(), more.end());
+  return keys;
+}
 
 // The law's keys read from [material], as in the JSON of `concal fit`.
 analytic::RheologyLaw<double> read_law(TableReader& m) {
@@ -449,8 +455,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     int index = 0;
     for (const auto& node : *fluids) {
       if (!node.is_table()) top.fail(&node, "fluid", "entries must be tables ([[fluid]])");
-      TableReader t(*node.as_table(), source, fmt::format("fluid[{}]", index++),
-                    {CONCAL_SHAPE_KEYS});
+      TableReader t(*node.as_table(), source, fmt::format("fluid[{}]", index++), kShapeKeys);
       scene.fluid.push_back(read_shape(t, false));
       t.finish();
     }
@@ -460,7 +465,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     for (const auto& node : *walls) {
       if (!node.is_table()) top.fail(&node, "wall", "entries must be tables ([[wall]])");
       TableReader t(*node.as_table(), source, fmt::format("wall[{}]", index),
-                    {"name", "layers", "motion", CONCAL_SHAPE_KEYS});
+                    with(kShapeKeys, {"name", "layers", "motion"}));
       Wall w;
       w.name = t.string("name", fmt::format("wall{}", index));
       w.shape = read_shape(t, true);
