@@ -400,13 +400,7 @@ StepInfo Simulation::step() {
 
   // Symplectic (DualSPHysics): the predictor moves half a step with the start-of-step forces,
   // the corrector evaluates forces there and completes the step from the saved start state.
-  P.x_pre = P.x;
-  P.y_pre = P.y;
-  P.z_pre = P.z;
-  P.vx_pre = P.vx;
-  P.vy_pre = P.vy;
-  P.vz_pre = P.vz;
-  P.rho_pre = P.rho;
+  P.save_step_start();
   const double half = 0.5 * dt;
   for (int i = 0; i < n; ++i) {
     P.rho[i] += half * P.drho[i];
@@ -449,13 +443,7 @@ StepInfo Simulation::step() {
   ++steps_;
   if (!check_state()) {
     // Back to the state at the start of this step, the last good one, for the final frame.
-    P.x = P.x_pre;
-    P.y = P.y_pre;
-    P.z = P.z_pre;
-    P.vx = P.vx_pre;
-    P.vy = P.vy_pre;
-    P.vz = P.vz_pre;
-    P.rho = P.rho_pre;
+    P.restore_step_start();
     time_s_ -= dt;
     info.limit = "failed";
   }

@@ -84,6 +84,27 @@ struct ParticleArrays {
     wall_id.push_back(wall);
   }
 
+  // The symplectic scheme keeps the state at the start of a step (and restores it, the last good
+  // state, when a step fails).
+  void save_step_start() {
+    x_pre = x;
+    y_pre = y;
+    z_pre = z;
+    vx_pre = vx;
+    vy_pre = vy;
+    vz_pre = vz;
+    rho_pre = rho;
+  }
+  void restore_step_start() {
+    x = x_pre;
+    y = y_pre;
+    z = z_pre;
+    vx = vx_pre;
+    vy = vy_pre;
+    vz = vz_pre;
+    rho = rho_pre;
+  }
+
   // Applies a permutation: element i of the result is element order[i] of the current arrays.
   void permute(const std::vector<int>& order) {
     auto apply = [&](auto& v) {
