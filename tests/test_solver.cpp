@@ -340,6 +340,55 @@ INSTANTIATE_TEST_SUITE_P(Cases, Verification,
                            return n;
                          });
 
+TEST(ImplicitViscosity, NewtonianChannelsMatchTheAnalyticProfile) {
+  // Backward Euler lets dt follow the acoustic limit (151× the explicit viscous limit here): the
+  // steady profiles must match the analytic ones as well as the explicit runs do (8 %, DBC wall
+  // position, first order in dp).
+  concal::virtual_rheometer::VerificationOptions options;
+  options.viscosity_integration = "implicit";
+  for (const char* name : {"poiseuille-newtonian", "couette"}) {
+    const auto r = run_verification(name, options);
+    EXPECT_TRUE(r.passed) << name << ": error " << r.error << " " << r.notes;
+    EXPECT_LT(r.steps, 20) << name;  // explicit: 1112 steps
+    EXPECT_NE(r.viscosity_integration.find("implicit"), std::string::npos);
+  }
+}
+
+TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
+  // Plateau 41 μp: implicit and explicit integrate the same operator, so their steady profiles
+  // agree to within a small fraction of the discretisation error (12 rows keep the test short:
+  // both errors are ~20 % there, their difference must stay below 0.5 % of the plug speed).
+  concal::virtual_rheometer::VerificationOptions options;
+  options.resolution = 12;
+  const auto explicit_run = run_verification("poiseuille-bingham-hbp", options);
+  options.viscosity_integration = "implicit";
+  const auto implicit_run = run_verification("poiseuille-bingham-hbp", options);
+  ASSERT_EQ(explicit_run.profile.size(), implicit_run.profile.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < explicit_run.profile.size(); ++k) {
+    worst = std::max(worst, std::abs(explicit_run.profile[k].u_ms - implicit_run.profile[k].u_ms));
+  }
+  EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), 0.005)
+      << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
+}
+
+TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {
+  Scene s = parse_scene(kMinimalScene, "min.toml");
+  EXPECT_FALSE(Simulation(s).implicit_viscosity());  // water: viscous limit far above acoustic
+  s.material.law.kind = concal::analytic::ModelKind::bi_viscosity;
+  s.material.law.tau_y_Pa = 400;
+  s.material.law.mu = 50;
+  s.material.law.mu_max_Pas = 5e5;  // plateau 1e4 μp
+  Simulation stiff(s);
+  EXPECT_TRUE(stiff.implicit_viscosity()) << stiff.viscosity_choice();
+  std::string stages;
+  for (const auto& n : stiff.stage_names()) stages += n + "|";
+  EXPECT_NE(stages.find("implicit viscosity"), std::string::npos);
+  EXPECT_EQ(stages.find("laminar viscosity"), std::string::npos);  // not in the explicit momentum
+  s.viscosity_integration = ViscosityIntegration::explicit_euler;
+  EXPECT_FALSE(Simulation(s).implicit_viscosity());
+}
+
 TEST(Convergence, PoiseuilleErrorFallsWithResolution) {
   // Two resolutions: the error must fall; the observed order is reported in docs/solver.md.
   const auto coarse = run_verification("poiseuille-newtonian", 10);

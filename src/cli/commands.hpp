@@ -52,6 +52,8 @@ struct SimulateArgs {
 struct VerifyArgs {
   std::vector<std::string> cases;
   int resolution = 0;
+  std::string viscosity_integration = "explicit";
+  double plateau_ratio = 0;
   std::string backend = "auto", json_out;
 };
 

@@ -103,6 +103,12 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
   cmd->add_option("--backend", args.backend, "auto, cpu or cuda")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
       ->capture_default_str();
+  cmd->add_option("--viscosity-integration", args.viscosity_integration,
+                  "explicit, implicit or auto")
+      ->check(CLI::IsMember({"explicit", "implicit", "auto"}))
+      ->capture_default_str();
+  cmd->add_option("--plateau-ratio", args.plateau_ratio,
+                  "Bingham cases: plateau viscosity over mu_p (default 41)");
   cmd->add_option("--json", args.json_out, "Write every case with its profile as JSON");
   cmd->callback([&run, &args] { run = [&args] { return run_verify(args); }; });
 }
@@ -115,7 +121,11 @@ int run_verify(const VerifyArgs& args) {
   fmt::print("{:<32} {:>11} {:>10} {:>6} {:>8} {:>9} {:>8}\n", "case", "error", "tolerance",
              "result", "steps", "wall [s]", "res");
   for (const auto& name : names) {
-    const auto r = virtual_rheometer::run_verification(name, args.resolution);
+    virtual_rheometer::VerificationOptions options;
+    options.resolution = args.resolution;
+    options.viscosity_integration = args.viscosity_integration;
+    options.plateau_ratio = args.plateau_ratio;
+    const auto r = virtual_rheometer::run_verification(name, options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,
                r.tolerance, r.passed ? "pass" : "FAIL", r.steps, r.wall_s, r.resolution);
@@ -138,6 +148,7 @@ int run_verify(const VerifyArgs& args) {
                      {"wall_s", r.wall_s},
                      {"particles", r.particles},
                      {"stages", r.stages},
+                     {"viscosity_integration", r.viscosity_integration},
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {

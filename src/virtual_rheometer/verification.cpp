@@ -70,6 +70,10 @@ VerificationResult kernel_case() {
   return r;
 }
 
+// The integration every case of this run uses (set by run_verification).
+solver::ViscosityIntegration g_integration = solver::ViscosityIntegration::explicit_euler;
+double g_plateau_ratio = 0;
+
 solver::RunOptions quiet_run() {
   solver::RunOptions options;
   options.quiet = true;
@@ -81,6 +85,7 @@ Scene channel(double half_width_m, int resolution, const analytic::RheologyLaw<d
               double density, double sound_speed, double body_force, double end_time) {
   Scene s;
   s.source = "channel";
+  s.viscosity_integration = g_integration;
   s.dimension = 2;
   const double dp = 2 * half_width_m / resolution;
   s.particle_spacing_m = dp;
@@ -141,6 +146,9 @@ void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& su
   r->wall_s = summary.wall_s;
   r->particles = summary.particles;
   r->stages = summary.stages;
+  r->viscosity_integration = summary.viscosity_integration;
+  r->params["cg_iterations"] = static_cast<double>(summary.cg_iterations);
+  r->params["picard_iterations"] = static_cast<double>(summary.picard_iterations);
   if (summary.failed) {
     r->notes = summary.failure;
     r->error = std::numeric_limits<double>::infinity();
@@ -220,10 +228,12 @@ VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) 
   law.tau_y_Pa = tau_y;
   law.mu = mu_p;
   // Regularisation: HBP m = 200 s (plateau m τy + μp = 41 Pa·s, 41× μp); bi-viscosity
-  // μ_max = 40 μp. Either plateau keeps the plug's creep below 1 % of the plug speed.
-  law.m_s = 200;
+  // μ_max = 40 μp (by default). Either plateau keeps the plug's creep below 1 % of the plug speed.
+  const double ratio = g_plateau_ratio > 0 ? g_plateau_ratio : 41.0;
+  law.m_s = (ratio - 1.0) * mu_p / tau_y;  // plateau m τy + μp = ratio·μp (m = 200 s by default)
   law.n = 1;
-  law.mu_max_Pas = 40 * mu_p;
+  law.mu_max_Pas = (ratio - 1.0) * mu_p;
+  r.params["plateau_ratio"] = ratio;
   r.model = std::string(analytic::to_string(kind));
   r.params = {{"rho_kgm3", rho},    {"body_force_ms2", g}, {"half_width_m", L},
               {"tau_y_Pa", tau_y},  {"mu_p_Pas", mu_p},    {"plug_half_width_m", y0},
@@ -271,6 +281,7 @@ VerificationResult hydrostatic(int resolution) {
   const double dp = H / resolution;
   Scene s;
   s.source = "hydrostatic";
+  s.viscosity_integration = g_integration;
   s.dimension = 2;
   s.particle_spacing_m = dp;
   s.end_time_s = 0.5;
@@ -343,7 +354,20 @@ std::vector<std::string> verification_case_names() {
           "poiseuille-bingham-biviscosity"};
 }
 
-VerificationResult run_verification(const std::string& name, int resolution) {
+VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
+  const int resolution = options.resolution;
+  const std::string& viscosity_integration = options.viscosity_integration;
+  g_plateau_ratio = options.plateau_ratio;
+  if (viscosity_integration == "explicit") {
+    g_integration = solver::ViscosityIntegration::explicit_euler;
+  } else if (viscosity_integration == "implicit") {
+    g_integration = solver::ViscosityIntegration::implicit;
+  } else if (viscosity_integration == "auto") {
+    g_integration = solver::ViscosityIntegration::automatic;
+  } else {
+    throw InputError(fmt::format("viscosity integration '{}' is not explicit, implicit or auto",
+                                 viscosity_integration));
+  }
   if (name == "kernel") return kernel_case();
   if (name == "hydrostatic") return hydrostatic(resolution > 0 ? resolution : 20);
   if (name == "poiseuille-newtonian") return poiseuille_newtonian(resolution > 0 ? resolution : 20);

@@ -1,6 +1,7 @@
 // The run loop around Simulation::step(): output frames, time series, progress, summary.
 #include <fmt/format.h>
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -85,11 +86,15 @@ void write_vtp(const std::string& path, ParticleArrays<Real>& P) {
 RunSummary Simulation::run(const RunOptions& options) {
   RunSummary summary;
   summary.stages = stage_names_;
+  summary.viscosity_integration = viscosity_choice_;
   namespace fs = std::filesystem;
   const bool files = !options.out_dir.empty();
   const double frame_every =
       options.vtk_every_s > 0 ? options.vtk_every_s : scene_.output_interval_s;
-  std::string series = "time_s,dt_s,limit,kinetic_energy_J,max_speed_ms\n";
+  std::string series = physics_.implicit_viscosity
+                           ? "time_s,dt_s,limit,kinetic_energy_J,max_speed_ms,picard_iterations,"
+                             "cg_iterations,cg_residual\n"
+                           : "time_s,dt_s,limit,kinetic_energy_J,max_speed_ms\n";
   std::string pvd;
   int frame = 0;
   auto write_frame = [&] {
@@ -106,7 +111,7 @@ RunSummary Simulation::run(const RunOptions& options) {
     for (std::size_t i = 0; i < stage_names_.size(); ++i) {
       fmt::print("{}{}", i ? " → " : "", stage_names_[i]);
     }
-    fmt::print("\n");
+    fmt::print("\n  viscosity: {}\n", viscosity_choice_);
   }
   write_frame();
   double next_frame = frame_every;
@@ -120,8 +125,14 @@ RunSummary Simulation::run(const RunOptions& options) {
     if (info.limit == "force") ++summary.limited_by_force;
     if (info.limit == "acoustic") ++summary.limited_by_acoustic;
     if (info.limit == "viscous") ++summary.limited_by_viscous;
-    series += fmt::format("{:.9g},{:.6g},{},{:.9g},{:.9g}\n", time_s_, info.dt_s, info.limit,
+    summary.picard_iterations += std::abs(info.picard_iterations);
+    summary.cg_iterations += info.cg_iterations;
+    summary.max_cg_residual = std::max(summary.max_cg_residual, info.cg_residual);
+    series += fmt::format("{:.9g},{:.6g},{},{:.9g},{:.9g}", time_s_, info.dt_s, info.limit,
                           kinetic_energy_J(), max_fluid_speed_ms());
+    series += physics_.implicit_viscosity ? fmt::format(",{},{},{:.3g}\n", info.picard_iterations,
+                                                        info.cg_iterations, info.cg_residual)
+                                          : std::string("\n");
     if (!failure_.empty()) {
       summary.failed = true;
       summary.failure = failure_;

@@ -385,7 +385,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   {
     TableReader t(*sim, source, "simulation",
                   {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
-                   "output_interval_s", "cfl", "max_steps", "gravity_ms2"});
+                   "output_interval_s", "cfl", "max_steps", "gravity_ms2", "viscosity_integration",
+                   "cg_tolerance", "picard_tolerance"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -396,6 +397,19 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     scene.cfl = t.positive("cfl", 0.2);
     scene.max_steps = t.integer("max_steps", scene.max_steps);
     scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
+    const std::string integration = t.string("viscosity_integration", "auto");
+    if (integration == "auto") {
+      scene.viscosity_integration = ViscosityIntegration::automatic;
+    } else if (integration == "explicit") {
+      scene.viscosity_integration = ViscosityIntegration::explicit_euler;
+    } else if (integration == "implicit") {
+      scene.viscosity_integration = ViscosityIntegration::implicit;
+    } else {
+      t.fail(t.get("viscosity_integration"), "viscosity_integration",
+             fmt::format("'{}' is not one of auto, explicit, implicit", integration));
+    }
+    scene.implicit.cg_tolerance = t.positive("cg_tolerance", 1e-8);
+    scene.implicit.picard_tolerance = t.positive("picard_tolerance", 1e-4);
     t.finish();
   }
 

@@ -12,6 +12,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/exec.hpp"
 #include "concal/solver/stages/continuity.hpp"
+#include "concal/solver/stages/implicit_viscosity.hpp"
 #include "concal/solver/stages/momentum.hpp"
 #include "concal/solver/stages/no_slip.hpp"
 #include "concal/solver/stages/rheology.hpp"
@@ -147,7 +148,44 @@ Simulation::Simulation(const Scene& scene) : scene_(scene) {
   }
   if (scene_.dimension == 2) lo[1] = hi[1] = 0;
   grid_ = std::make_unique<CellGrid<Real>>(lo, hi, periodic, physics_.kernel.support());
+  choose_viscosity_integration();
   build_stages();
+}
+
+void Simulation::choose_viscosity_integration() {
+  if (!physics_.laminar_viscosity) {
+    viscosity_choice_ = "none (inviscid)";
+    return;
+  }
+  // The explicit limit at the law's plateau viscosity (γ̇ → 0) against the acoustic limit.
+  const double h = physics_.kernel.h;
+  const double eta_plateau = analytic::apparent_viscosity(physics_.law, 0.0);
+  const double dt_viscous = 0.125 * h * h * physics_.rho0 / eta_plateau;
+  const double dt_acoustic = scene_.cfl * h / physics_.c0;
+  const double ratio = dt_acoustic / dt_viscous;
+  // An implicit step costs tens of neighbour passes (Picard × CG); it pays when explicit
+  // viscosity would need more than ~50 times as many steps.
+  constexpr double kImplicitWhenRatioAbove = 50.0;
+  switch (scene_.viscosity_integration) {
+    case ViscosityIntegration::explicit_euler:
+      physics_.implicit_viscosity = false;
+      viscosity_choice_ =
+          fmt::format("explicit (as the scene asks; acoustic/viscous dt = {:.3g})", ratio);
+      break;
+    case ViscosityIntegration::implicit:
+      physics_.implicit_viscosity = true;
+      viscosity_choice_ =
+          fmt::format("implicit (as the scene asks; acoustic/viscous dt = {:.3g})", ratio);
+      break;
+    case ViscosityIntegration::automatic:
+      physics_.implicit_viscosity = ratio > kImplicitWhenRatioAbove;
+      viscosity_choice_ = fmt::format(
+          "{} (auto: the explicit viscous limit {:.3g} s is {:.3g}x below the acoustic {:.3g} s "
+          "at the plateau viscosity {:.4g} Pa·s; implicit above {:.0f}x)",
+          physics_.implicit_viscosity ? "implicit" : "explicit", dt_viscous, ratio, dt_acoustic,
+          eta_plateau, kImplicitWhenRatioAbove);
+      break;
+  }
 }
 
 void Simulation::build_particles() {
@@ -226,22 +264,22 @@ void Simulation::build_stages() {
                        parallel_for(p.count,
                                     [=](int i) { p.pressure[i] = tait_pressure(phys, p.rho[i]); });
                      }});
-  if (physics_.laminar_viscosity) {
-    if (!scene_.walls.empty()) {
-      stages_.push_back({"no-slip walls (Adami 2012 ghost velocity)", [self] {
-                           auto p = self->particles_.view();
-                           const auto grid = self->grid_->view();
-                           const auto phys = self->physics_;
-                           parallel_for(p.count, [=](int i) { no_slip_kernel(i, p, grid, phys); });
-                         }});
-    }
-    stages_.push_back(
-        {fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)), [self] {
-           auto p = self->particles_.view();
-           const auto grid = self->grid_->view();
-           const auto phys = self->physics_;
-           parallel_for(p.count, [=](int i) { rheology_kernel(i, p, grid, phys); });
-         }});
+  no_slip_stage_ = {"no-slip walls (Adami 2012 ghost velocity)", [self] {
+                      auto p = self->particles_.view();
+                      const auto grid = self->grid_->view();
+                      const auto phys = self->physics_;
+                      parallel_for(p.count, [=](int i) { no_slip_kernel(i, p, grid, phys); });
+                    }};
+  rheology_stage_ = {fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)), [self] {
+                       auto p = self->particles_.view();
+                       const auto grid = self->grid_->view();
+                       const auto phys = self->physics_;
+                       parallel_for(p.count, [=](int i) { rheology_kernel(i, p, grid, phys); });
+                     }};
+  // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
+  if (physics_.laminar_viscosity && !physics_.implicit_viscosity) {
+    if (!scene_.walls.empty()) stages_.push_back(no_slip_stage_);
+    stages_.push_back(rheology_stage_);
   }
   stages_.push_back({physics_.density_diffusion > 0
                          ? "continuity + density diffusion (Fourtakas 2019)"
@@ -256,7 +294,7 @@ void Simulation::build_stages() {
   const bool gravity =
       scene_.gravity_ms2[0] != 0 || scene_.gravity_ms2[1] != 0 || scene_.gravity_ms2[2] != 0;
   if (gravity) momentum += ", body force";
-  if (physics_.laminar_viscosity) momentum += ", laminar viscosity";
+  if (physics_.laminar_viscosity && !physics_.implicit_viscosity) momentum += ", laminar viscosity";
   if (physics_.artificial_viscosity > 0) momentum += ", artificial viscosity";
   momentum += ")";
   stages_.push_back({momentum, [self] {
@@ -266,6 +304,10 @@ void Simulation::build_stages() {
                        parallel_for(p.count, [=](int i) { momentum_kernel(i, p, grid, phys); });
                      }});
   for (const auto& s : stages_) stage_names_.push_back(s.name);
+  if (physics_.implicit_viscosity) {
+    stage_names_.push_back(fmt::format("implicit viscosity ({}, Picard + Jacobi-PCG, Weiler 2018)",
+                                       rheology_stage_.name));
+  }
   if (any_moving_wall_) stage_names_.push_back("wall-motion (prescribed)");
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
     stage_names_.push_back("periodic-wrap");
@@ -389,9 +431,10 @@ StepInfo Simulation::step() {
   const double dt_force =
       max_accel > 0 ? std::sqrt(h / max_accel) : std::numeric_limits<double>::infinity();
   const double dt_acoustic = h / (physics_.c0 + max_signal);
-  const double dt_viscous = physics_.laminar_viscosity && max_eta > 0
-                                ? 0.125 * h * h * physics_.rho0 / max_eta / scene_.cfl
-                                : std::numeric_limits<double>::infinity();
+  const double dt_viscous =
+      physics_.laminar_viscosity && !physics_.implicit_viscosity && max_eta > 0
+          ? 0.125 * h * h * physics_.rho0 / max_eta / scene_.cfl
+          : std::numeric_limits<double>::infinity();
   double dt = std::min({dt_force, dt_acoustic, dt_viscous});
   info.limit = dt == dt_viscous ? "viscous" : dt == dt_force ? "force" : "acoustic";
   dt *= scene_.cfl;
@@ -421,17 +464,23 @@ StepInfo Simulation::step() {
     const double eps = -P.drho[i] / P.rho[i] * dt;
     P.rho[i] = P.rho_pre[i] * (2.0 - eps) / (2.0 + eps);
     if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    const double vx = P.vx_pre[i] + dt * P.ax[i];
-    const double vy = P.vy_pre[i] + dt * P.ay[i];
-    const double vz = P.vz_pre[i] + dt * P.az[i];
-    // x^{n+1} = x^{n+½} + ½dt v^{n+1}, written from the start so a periodic wrap at the half step
-    // does not matter: the current x is x_pre + ½dt v_pre up to a whole period.
-    P.x[i] += half * vx;
-    P.y[i] += half * vy;
-    P.z[i] += half * vz;
-    P.vx[i] = vx;
-    P.vy[i] = vy;
-    P.vz[i] = vz;
+    P.vx[i] = P.vx_pre[i] + dt * P.ax[i];
+    P.vy[i] = P.vy_pre[i] + dt * P.ay[i];
+    P.vz[i] = P.vz_pre[i] + dt * P.az[i];
+  }
+  // Implicit viscosity acts on v* at the half-step positions the neighbour lists were built for
+  // (first-order splitting: pressure and body force explicit, viscosity backward Euler).
+  if (physics_.implicit_viscosity && !solve_implicit_viscosity(dt, &info)) {
+    P.restore_step_start();
+    info.limit = "failed";
+    return info;
+  }
+  for (int i = 0; i < m; ++i) {
+    if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
+    // x^{n+1} = x^{n+½} + ½dt v^{n+1}.
+    P.x[i] += half * P.vx[i];
+    P.y[i] += half * P.vy[i];
+    P.z[i] += half * P.vz[i];
   }
   move_walls(time_s_ + half, half);
   if (scene_.dimension == 2) {
@@ -448,6 +497,108 @@ StepInfo Simulation::step() {
     info.limit = "failed";
   }
   return info;
+}
+
+bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
+  auto& P = particles_;
+  const int n = P.size();
+  const auto grid = grid_->view();
+  const auto phys = physics_;
+  const Real step = dt;
+  // v* stays fixed; the iterate lives in P.vx/vy/vz (it starts at v*).
+  std::vector<Real> sx = P.vx, sy = P.vy, sz = P.vz;
+  std::vector<Real> bx(n), by(n), bz(n), rx(n), ry(n), rz(n), zx(n), zy(n), zz(n), qx(n), qy(n),
+      qz(n), dx(n), dy(n), dz(n), diagonal(n);
+  auto dot = [n](const std::vector<Real>& ax, const std::vector<Real>& ay,
+                 const std::vector<Real>& az, const std::vector<Real>& cx,
+                 const std::vector<Real>& cy, const std::vector<Real>& cz) {
+    double sum = 0;
+#pragma omp parallel for reduction(+ : sum) schedule(static)
+    for (int i = 0; i < n; ++i) sum += ax[i] * cx[i] + ay[i] * cy[i] + az[i] * cz[i];
+    return sum;
+  };
+  const Vec3View<Real> star{sx.data(), sy.data(), sz.data()};
+  const Vec3View<Real> b{bx.data(), by.data(), bz.data()};
+  const Vec3View<Real> r{rx.data(), ry.data(), rz.data()};
+  const Vec3View<Real> d{dx.data(), dy.data(), dz.data()};
+  const Vec3View<Real> q{qx.data(), qy.data(), qz.data()};
+  Real* diag = diagonal.data();
+  for (int picard = 1; picard <= scene_.implicit.picard_max_iterations; ++picard) {
+    // η and the wall ghost velocities from the current iterate.
+    if (!scene_.walls.empty()) no_slip_stage_.run();
+    rheology_stage_.run();
+    const auto p = P.view();
+    parallel_for(n, [=](int i) { implicit_viscosity_rhs(i, p, grid, phys, step, star, b, diag); });
+    const std::vector<Real> old_x = P.vx, old_y = P.vy, old_z = P.vz;
+    const Vec3View<Real> v{P.vx.data(), P.vy.data(), P.vz.data()};
+    // Jacobi-preconditioned CG on M A v = b, from the current iterate.
+    parallel_for(n, [=](int i) { implicit_viscosity_apply(i, p, grid, phys, step, v, r); });
+    for (int i = 0; i < n; ++i) {
+      rx[i] = bx[i] - rx[i];
+      ry[i] = by[i] - ry[i];
+      rz[i] = bz[i] - rz[i];
+      dx[i] = zx[i] = rx[i] / diagonal[i];
+      dy[i] = zy[i] = ry[i] / diagonal[i];
+      dz[i] = zz[i] = rz[i] / diagonal[i];
+    }
+    const double b_norm = std::sqrt(dot(bx, by, bz, bx, by, bz));
+    double rz_dot = dot(rx, ry, rz, zx, zy, zz);
+    double residual = b_norm > 0 ? std::sqrt(dot(rx, ry, rz, rx, ry, rz)) / b_norm : 0.0;
+    int iterations = 0;
+    while (residual > scene_.implicit.cg_tolerance &&
+           iterations < scene_.implicit.cg_max_iterations) {
+      parallel_for(n, [=](int i) { implicit_viscosity_apply(i, p, grid, phys, step, d, q); });
+      const double alpha = rz_dot / dot(dx, dy, dz, qx, qy, qz);
+      for (int i = 0; i < n; ++i) {
+        P.vx[i] += alpha * dx[i];
+        P.vy[i] += alpha * dy[i];
+        P.vz[i] += alpha * dz[i];
+        rx[i] -= alpha * qx[i];
+        ry[i] -= alpha * qy[i];
+        rz[i] -= alpha * qz[i];
+        zx[i] = rx[i] / diagonal[i];
+        zy[i] = ry[i] / diagonal[i];
+        zz[i] = rz[i] / diagonal[i];
+      }
+      const double next = dot(rx, ry, rz, zx, zy, zz);
+      const double beta = next / rz_dot;
+      rz_dot = next;
+      for (int i = 0; i < n; ++i) {
+        dx[i] = zx[i] + beta * dx[i];
+        dy[i] = zy[i] + beta * dy[i];
+        dz[i] = zz[i] + beta * dz[i];
+      }
+      residual = std::sqrt(dot(rx, ry, rz, rx, ry, rz)) / b_norm;
+      ++iterations;
+    }
+    info->cg_iterations += iterations;
+    info->cg_residual = residual;
+    info->picard_iterations = picard;
+    if (residual > scene_.implicit.cg_tolerance) {
+      failure_ = fmt::format(
+          "step {}, t = {:.6g} s: the implicit viscosity solver did not converge: relative "
+          "residual {:.3g} after {} CG iterations (tolerance {:.3g}); lower cfl or the plateau "
+          "viscosity",
+          steps_, time_s_, residual, iterations, scene_.implicit.cg_tolerance);
+      return false;
+    }
+    // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
+    // fluid iterates when there are walls: their ghost velocities follow the fluid's.
+    double change = 0, size = 0;
+    for (int i = 0; i < n; ++i) {
+      if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
+      change += std::pow(P.vx[i] - old_x[i], 2) + std::pow(P.vy[i] - old_y[i], 2) +
+                std::pow(P.vz[i] - old_z[i], 2);
+      size += P.vx[i] * P.vx[i] + P.vy[i] * P.vy[i] + P.vz[i] * P.vz[i];
+    }
+    const double tolerance = scene_.implicit.picard_tolerance;
+    const bool settled = change <= tolerance * tolerance * std::max(size, 1e-300);
+    if (settled || (law_is_newtonian() && scene_.walls.empty())) return true;
+  }
+  // Picard did not settle: the last iterate is kept (a backward-Euler step for the η it used);
+  // the negative count marks the step in the time series.
+  info->picard_iterations = -scene_.implicit.picard_max_iterations;
+  return true;
 }
 
 double Simulation::max_fluid_speed_ms() const {

@@ -19,9 +19,10 @@ struct PhysicsParams {
   // The part of the body force that builds a hydrostatic pressure: along periodic axes it
   // does not (a channel driven by a body force has no pressure gradient along it).
   Real hydrostatic_gravity[3] = {0, 0, 0};
-  Real density_diffusion = 0;     // δ of δ-SPH (0: off)
-  Real artificial_viscosity = 0;  // Monaghan α (0: off)
-  bool laminar_viscosity = true;  // seed Eq. 8 laminar term with per-particle η
+  Real density_diffusion = 0;       // δ of δ-SPH (0: off)
+  Real artificial_viscosity = 0;    // Monaghan α (0: off)
+  bool laminar_viscosity = true;    // seed Eq. 8 laminar term with per-particle η
+  bool implicit_viscosity = false;  // the laminar term is integrated implicitly, not in momentum
   analytic::RheologyLaw<Real> law{};
 };
 

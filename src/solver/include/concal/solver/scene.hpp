@@ -4,7 +4,9 @@
 //   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
 //                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
 //                 end_time_s, output_interval_s, cfl (0.2), max_steps,
-//                 gravity_ms2 = [gx, gy, gz] (body force per unit mass)
+//                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
+//                 viscosity_integration = "auto" | "explicit" | "implicit",
+//                 cg_tolerance (1e-8), picard_tolerance (1e-4)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -90,6 +92,17 @@ struct Material {
   analytic::RheologyLaw<double> law{};
 };
 
+// How the laminar viscous term is integrated (issue 5): explicitly (dt ≤ 0.125 h²ρ/η_max), by
+// backward Euler with Picard iterations and CG, or chosen at start from the two time-step limits.
+enum class ViscosityIntegration { explicit_euler, implicit, automatic };
+
+struct ImplicitSolverOptions {
+  double cg_tolerance = 1e-8;  // ‖r‖/‖b‖ of the preconditioned CG
+  int cg_max_iterations = 2000;
+  double picard_tolerance = 1e-4;  // RMS change of v between Picard iterations / RMS of v
+  int picard_max_iterations = 30;
+};
+
 struct Scene {
   std::string source;  // file name, for messages
   int dimension = 2;
@@ -99,6 +112,8 @@ struct Scene {
   double output_interval_s = 0.1;
   double cfl = 0.2;
   long max_steps = 100000000;
+  ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
+  ImplicitSolverOptions implicit;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};
   Vec gravity_ms2{0, 0, 0};

@@ -18,7 +18,10 @@ using Real = double;  // the CPU reference backend runs in double
 
 struct StepInfo {
   double dt_s = 0;
-  std::string limit;  // "force", "acoustic" or "viscous": the criterion that set dt
+  std::string limit;          // "force", "acoustic" or "viscous": the criterion that set dt
+  int picard_iterations = 0;  // implicit viscosity only
+  int cg_iterations = 0;      // summed over the Picard iterations
+  double cg_residual = 0;     // the last solve's ‖r‖/‖b‖
 };
 
 struct RunOptions {
@@ -42,6 +45,9 @@ struct RunSummary {
   double particle_steps_per_s = 0;
   double wall_s_per_physical_s = 0;
   long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
+  std::string viscosity_integration;  // "explicit" or "implicit", and why
+  long picard_iterations = 0, cg_iterations = 0;
+  double max_cg_residual = 0;
 };
 
 class Simulation {
@@ -59,6 +65,8 @@ class Simulation {
   const PhysicsParams<Real>& physics() const { return physics_; }
   const Scene& scene() const { return scene_; }
   const std::string& failure() const { return failure_; }
+  bool implicit_viscosity() const { return physics_.implicit_viscosity; }
+  const std::string& viscosity_choice() const { return viscosity_choice_; }
   int removed_particles() const { return removed_; }
 
   double max_fluid_speed_ms() const;
@@ -73,6 +81,10 @@ class Simulation {
   void build_particles();
   void build_stages();
   void interact();  // the force evaluation: every stage in order
+  void choose_viscosity_integration();
+  // Backward-Euler viscosity on the fluid velocities (which hold v* on entry); false on failure.
+  bool solve_implicit_viscosity(double dt, StepInfo* info);
+  bool law_is_newtonian() const { return physics_.law.kind == analytic::ModelKind::newtonian; }
   void move_walls(double from_s, double dt_s);
   void wrap_and_remove();
   bool check_state();
@@ -82,6 +94,8 @@ class Simulation {
   ParticleArrays<Real> particles_;
   std::unique_ptr<CellGrid<Real>> grid_;
   std::vector<Stage> stages_;
+  Stage no_slip_stage_, rheology_stage_;  // run inside the implicit solve when it is on
+  std::string viscosity_choice_;
   std::vector<std::string> stage_names_;
   double time_s_ = 0;
   long steps_ = 0;

@@ -29,14 +29,25 @@ struct VerificationResult {
   double wall_s = 0;
   int particles = 0;
   std::vector<std::string> stages;
+  std::string viscosity_integration;  // what the run used, and why
   std::string notes;
 };
 
 // Names in the order `concal verify` runs them.
 std::vector<std::string> verification_case_names();
 
-// Runs one case at `resolution` particles across (0: the case's default); throws
-// concal::InputError for an unknown name.
-VerificationResult run_verification(const std::string& name, int resolution = 0);
+struct VerificationOptions {
+  int resolution = 0;                              // particles across; 0: the case's default
+  std::string viscosity_integration = "explicit";  // "explicit", "implicit" or "auto"
+  double plateau_ratio = 0;  // Bingham cases: plateau viscosity / μp; 0: the case's default (41)
+};
+
+// Runs one case; throws concal::InputError for an unknown name or option.
+VerificationResult run_verification(const std::string& name, const VerificationOptions& options);
+inline VerificationResult run_verification(const std::string& name, int resolution = 0) {
+  VerificationOptions options;
+  options.resolution = resolution;
+  return run_verification(name, options);
+}
 
 }  // namespace concal::virtual_rheometer

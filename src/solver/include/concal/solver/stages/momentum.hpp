@@ -44,7 +44,7 @@ CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridVie
         a[0] += pm * dx;
         a[1] += pm * dy;
         a[2] += pm * dz;
-        if (phys.laminar_viscosity) {
+        if (phys.laminar_viscosity && !phys.implicit_viscosity) {
           const Real eta_j = p.is_fluid(j) ? p.eta[j] : p.eta[i];
           const Real visc = p.mass[j] * (p.eta[i] + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
           a[0] += visc * (p.vx[i] - p.vvx[j]);
