@@ -208,6 +208,26 @@ TEST(Rheology, RejectsInvalidParameters) {
   }
 }
 
+TEST(Rheology, ParametersSetByKeyRoundTrip) {
+  // set_parameter and named_parameters use the same per-model key lists.
+  for (ModelKind kind : kAllModelKinds) {
+    RheologyLaw<double> l;
+    l.kind = kind;
+    const auto keys = parameter_list(kind);
+    for (std::size_t i = 0; i < keys.size(); ++i) set_parameter(l, keys[i].key, 10.0 + i);
+    int count = 0;
+    const auto named = named_parameters(l, &count);
+    ASSERT_EQ(count, static_cast<int>(keys.size())) << to_string(kind);
+    for (int i = 0; i < count; ++i) {
+      EXPECT_EQ(named[i].key, keys[i].key);
+      EXPECT_EQ(named[i].value, 10.0 + i) << to_string(kind) << " " << keys[i].key;
+    }
+  }
+  RheologyLaw<double> bingham;
+  bingham.kind = ModelKind::bingham;
+  EXPECT_THROW(set_parameter(bingham, "n", 0.5), concal::InvalidParameter);
+}
+
 TEST(Rheology, NamesRoundTrip) {
   for (ModelKind kind : kAllModelKinds) {
     EXPECT_EQ(model_kind_from_string(to_string(kind)), kind);

@@ -67,6 +67,36 @@ std::array<NamedValue, 4> named_parameters(const RheologyLaw<double>& law, int* 
   return out;
 }
 
+std::vector<ParamInfo> parameter_list(ModelKind kind) {
+  RheologyLaw<double> law;
+  law.kind = kind;
+  return visit(law, [](const auto& model) {
+    const auto& params = std::decay_t<decltype(model)>::params;
+    return std::vector<ParamInfo>(params.begin(), params.end());
+  });
+}
+
+void set_parameter(RheologyLaw<double>& law, std::string_view key, double value) {
+  bool known = false;
+  for (const ParamInfo& p : parameter_list(law.kind)) known = known || p.key == key;
+  if (!known) {
+    throw InvalidParameter(fmt::format("{} has no parameter '{}'", to_string(law.kind), key));
+  }
+  if (key == "tau_y_Pa") {
+    law.tau_y_Pa = value;
+  } else if (key == "n") {
+    law.n = value;
+  } else if (key == "m_s") {
+    law.m_s = value;
+  } else if (key == "mu_max_Pas") {
+    law.mu_max_Pas = value;
+  } else if (key == "c_Pas2") {
+    law.c_Pas2 = value;
+  } else {
+    law.mu = value;  // mu_Pas, mu_p_Pas, K_Pasn, mu_Pasn: the law's viscosity-like coefficient
+  }
+}
+
 namespace {
 
 void require(bool ok, ModelKind kind, std::string_view key, double value, std::string_view rule) {

@@ -236,35 +236,13 @@ analytic::RheologyLaw<double> read_law(TableReader& m) {
   }
   analytic::RheologyLaw<double> law;
   law.kind = *kind;
-  switch (*kind) {
-    case analytic::ModelKind::newtonian:
-      law.mu = m.number("mu_Pas");
-      break;
-    case analytic::ModelKind::bingham:
-      law.tau_y_Pa = m.number("tau_y_Pa");
-      law.mu = m.number("mu_p_Pas");
-      break;
-    case analytic::ModelKind::herschel_bulkley:
-      law.tau_y_Pa = m.number("tau_y_Pa");
-      law.mu = m.number("K_Pasn");
-      law.n = m.number("n");
-      break;
-    case analytic::ModelKind::modified_bingham:
-      law.tau_y_Pa = m.number("tau_y_Pa");
-      law.mu = m.number("mu_p_Pas");
-      law.c_Pas2 = m.number("c_Pas2");
-      break;
-    case analytic::ModelKind::hbp:
-      law.tau_y_Pa = m.number("tau_y_Pa");
-      law.mu = m.number("mu_Pasn");
-      law.n = m.number("n", 1.0);
-      law.m_s = m.number("m_s");
-      break;
-    case analytic::ModelKind::bi_viscosity:
-      law.tau_y_Pa = m.number("tau_y_Pa");
-      law.mu = m.number("mu_p_Pas");
-      law.mu_max_Pas = m.number("mu_max_Pas");
-      break;
+  // The keys are the law's own parameter list (src/analytic), so scenes and fit results agree.
+  for (const analytic::ParamInfo& p : analytic::parameter_list(*kind)) {
+    const std::string key(p.key);
+    // HBP's flow index defaults to 1 (Bingham–Papanastasiou, as the seed uses it).
+    const double value =
+        (*kind == analytic::ModelKind::hbp && key == "n") ? m.number(key, 1.0) : m.number(key);
+    analytic::set_parameter(law, key, value);
   }
   law.shear_rate_floor_s = m.number("shear_rate_floor_s", analytic::kShearRateFloor_s);
   try {

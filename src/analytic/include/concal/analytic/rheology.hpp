@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "concal/analytic/hd.hpp"
 
@@ -270,6 +271,13 @@ struct NamedValue {
   double value;
 };
 std::array<NamedValue, 4> named_parameters(const RheologyLaw<double>& law, int* count);
+
+// The parameter list of a model (keys with units, as in `params` of its type).
+std::vector<ParamInfo> parameter_list(ModelKind kind);
+
+// Sets the field a key names (tau_y_Pa, mu_Pas, mu_p_Pas, K_Pasn, mu_Pasn, n, m_s, mu_max_Pas,
+// c_Pas2); throws InvalidParameter for a key the law's model does not have.
+void set_parameter(RheologyLaw<double>& law, std::string_view key, double value);
 
 // Throws InvalidParameter with a message naming the model, key, value and the accepted range.
 void validate(const RheologyLaw<double>& law);
