@@ -214,7 +214,8 @@ TEST(Rheology, ParametersSetByKeyRoundTrip) {
     RheologyLaw<double> l;
     l.kind = kind;
     const auto keys = parameter_list(kind);
-    for (std::size_t i = 0; i < keys.size(); ++i) set_parameter(l, keys[i].key, 10.0 + i);
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      set_parameter(l, keys[i].key, 10.0 + static_cast<double>(i));
     int count = 0;
     const auto named = named_parameters(l, &count);
     ASSERT_EQ(count, static_cast<int>(keys.size())) << to_string(kind);
