@@ -5,3 +5,6 @@ target_compile_definitions(fit_bench PRIVATE CONCAL_SOURCE_DIR="${PROJECT_SOURCE
 
 add_executable(sph_bench sph_bench.cpp)
 target_link_libraries(sph_bench PRIVATE concal_solver concal_warnings)
+
+add_executable(viscosity_study viscosity_study.cpp)
+target_link_libraries(viscosity_study PRIVATE concal_virtual_rheometer concal_warnings)
