@@ -14,8 +14,9 @@ target_link_libraries(concal_solver
   PRIVATE OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP concal_warnings)
 
 if(CONCAL_HAVE_CUDA)
-  add_library(concal_solver_cuda STATIC cuda/device_query.cu)
+  add_library(concal_solver_cuda STATIC cuda/device_query.cu cuda/rheology_check.cu)
   target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(concal_solver_cuda PUBLIC concal_analytic)
   target_link_libraries(concal_solver_cuda PUBLIC CUDA::cudart_static)
   set_target_properties(concal_solver_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(concal_solver PUBLIC concal_solver_cuda)

@@ -11,4 +11,10 @@ std::vector<DeviceInfo> cuda_devices(std::string* why) {
   return {};
 }
 
+bool gpu_evaluate_law(const analytic::RheologyLaw<float>&, const std::vector<float>&,
+                      std::vector<float>*, std::vector<float>*, std::string* why) {
+  if (why) *why = "this build has no CUDA backend";
+  return false;
+}
+
 }  // namespace concal::solver

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "concal/analytic/rheology.hpp"
+
 namespace concal::solver {
 
 struct DeviceInfo {
@@ -21,5 +23,11 @@ bool built_with_cuda();
 // The CUDA devices visible now (empty without CUDA, without a driver, or without a GPU); `why`
 // receives the driver's message when the query fails.
 std::vector<DeviceInfo> cuda_devices(std::string* why = nullptr);
+
+// Evaluates stress and apparent viscosity of a law at each rate on the GPU (float), with the same
+// templates the CPU uses. False (with the reason) without CUDA or without a GPU.
+bool gpu_evaluate_law(const analytic::RheologyLaw<float>& law, const std::vector<float>& rates,
+                      std::vector<float>* stress, std::vector<float>* viscosity,
+                      std::string* why = nullptr);
 
 }  // namespace concal::solver
