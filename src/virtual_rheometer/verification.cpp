@@ -70,9 +70,12 @@ VerificationResult kernel_case() {
   return r;
 }
 
-// The integration every case of this run uses (set by run_verification).
-solver::ViscosityIntegration g_integration = solver::ViscosityIntegration::explicit_euler;
-double g_plateau_ratio = 0;
+// What every case of one `run_verification` call shares, passed explicitly.
+struct CaseSettings {
+  int resolution;
+  solver::ViscosityIntegration integration;
+  double plateau_ratio;  // 0: the case's default
+};
 
 solver::RunOptions quiet_run() {
   solver::RunOptions options;
@@ -81,13 +84,13 @@ solver::RunOptions quiet_run() {
 }
 
 // A 2-D channel between two 3-layer wall slabs at z = ±L, periodic along x over 10 dp.
-Scene channel(double half_width_m, int resolution, const analytic::RheologyLaw<double>& law,
+Scene channel(const CaseSettings& c, double half_width_m, const analytic::RheologyLaw<double>& law,
               double density, double sound_speed, double body_force, double end_time) {
   Scene s;
   s.source = "channel";
-  s.viscosity_integration = g_integration;
+  s.viscosity_integration = c.integration;
   s.dimension = 2;
-  const double dp = 2 * half_width_m / resolution;
+  const double dp = 2 * half_width_m / c.resolution;
   s.particle_spacing_m = dp;
   s.end_time_s = end_time;
   s.output_interval_s = end_time;
@@ -159,7 +162,8 @@ void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& su
 
 // Plane Poiseuille, Newtonian (validation-references.md §7; Morris, Fox & Zhu 1997 parameters:
 // L = 0.5 mm, ν = 1e-6 m²/s, F = 1e-4 m/s², u_max = F L²/(2ν) = 1.25e-5 m/s).
-VerificationResult poiseuille_newtonian(int resolution) {
+VerificationResult poiseuille_newtonian(const CaseSettings& c) {
+  const int resolution = c.resolution;
   VerificationResult r;
   r.name = "poiseuille-newtonian";
   r.description = "plane Poiseuille flow of a Newtonian fluid between DBC walls, periodic in x";
@@ -176,7 +180,7 @@ VerificationResult poiseuille_newtonian(int resolution) {
               {"u_max_ms", u_max}};
   // c0 = 10 u_max keeps the Mach number at 0.1 (density variations ~1 %); 10 diffusion times
   // (2L)²/(π²ν) = 0.1 s bring the start-up transient below e^{-10}.
-  Simulation sim(channel(L, resolution, law, rho, 10 * u_max, F, 1.0));
+  Simulation sim(channel(c, L, law, rho, 10 * u_max, F, 1.0));
   const auto summary = sim.run(quiet_run());
   measure_profile(
       sim, [&](double z) { return F / (2 * nu) * (L * L - z * z); }, &r, u_max);
@@ -189,7 +193,8 @@ VerificationResult poiseuille_newtonian(int resolution) {
 }
 
 // Plane Couette: bottom wall fixed, top wall moving at U (validation-references.md §9).
-VerificationResult couette(int resolution) {
+VerificationResult couette(const CaseSettings& c) {
+  const int resolution = c.resolution;
   VerificationResult r;
   r.name = "couette";
   r.description = "plane Couette flow of a Newtonian fluid, top wall translating at U";
@@ -199,7 +204,7 @@ VerificationResult couette(int resolution) {
   law.mu = nu * rho;
   r.model = "newtonian";
   r.params = {{"rho_kgm3", rho}, {"half_width_m", L}, {"mu_Pas", law.mu}, {"wall_speed_ms", U}};
-  Scene scene = channel(L, resolution, law, rho, 10 * U, 0.0, 1.0);
+  Scene scene = channel(c, L, law, rho, 10 * U, 0.0, 1.0);
   scene.walls[1].motion.kind = solver::MotionKind::translate;
   scene.walls[1].motion.velocity_ms = {U, 0, 0};
   Simulation sim(scene);
@@ -215,7 +220,8 @@ VerificationResult couette(int resolution) {
 // Plane Poiseuille of a Bingham fluid through a regularised law (validation-references.md §8):
 // half-width 0.5 m, ρg = 1 Pa/m, τy = 0.2 Pa, μp = 1 Pa·s: plug half-width 0.2 m, plug speed
 // 0.045 m/s.
-VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) {
+VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind kind) {
+  const int resolution = c.resolution;
   VerificationResult r;
   r.name = kind == analytic::ModelKind::hbp ? "poiseuille-bingham-hbp"
                                             : "poiseuille-bingham-biviscosity";
@@ -229,7 +235,7 @@ VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) 
   law.mu = mu_p;
   // Regularisation: HBP m = 200 s (plateau m τy + μp = 41 Pa·s, 41× μp); bi-viscosity
   // μ_max = 40 μp (by default). Either plateau keeps the plug's creep below 1 % of the plug speed.
-  const double ratio = g_plateau_ratio > 0 ? g_plateau_ratio : 41.0;
+  const double ratio = c.plateau_ratio > 0 ? c.plateau_ratio : 41.0;
   law.m_s = (ratio - 1.0) * mu_p / tau_y;  // plateau m τy + μp = ratio·μp (m = 200 s by default)
   law.n = 1;
   law.mu_max_Pas = (ratio - 1.0) * mu_p;
@@ -243,7 +249,7 @@ VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) 
   else
     r.params["mu_max_Pas"] = law.mu_max_Pas;
   // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
-  Simulation sim(channel(L, resolution, law, rho, 10 * u_plug, g, 500.0));
+  Simulation sim(channel(c, L, law, rho, 10 * u_plug, g, 500.0));
   const auto summary = sim.run(quiet_run());
   auto exact = [&](double z) {
     const double y = std::abs(z);
@@ -273,7 +279,8 @@ VerificationResult poiseuille_bingham(int resolution, analytic::ModelKind kind) 
 }
 
 // A 2-D water column at rest in a DBC tank (validation-references.md §6): p = ρ g d and no motion.
-VerificationResult hydrostatic(int resolution) {
+VerificationResult hydrostatic(const CaseSettings& c) {
+  const int resolution = c.resolution;
   VerificationResult r;
   r.name = "hydrostatic";
   r.description = "2-D water column at rest in a tank: p = rho g d, particles at rest";
@@ -281,7 +288,7 @@ VerificationResult hydrostatic(int resolution) {
   const double dp = H / resolution;
   Scene s;
   s.source = "hydrostatic";
-  s.viscosity_integration = g_integration;
+  s.viscosity_integration = c.integration;
   s.dimension = 2;
   s.particle_spacing_m = dp;
   s.end_time_s = 0.5;
@@ -355,28 +362,23 @@ std::vector<std::string> verification_case_names() {
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
-  const int resolution = options.resolution;
-  const std::string& viscosity_integration = options.viscosity_integration;
-  g_plateau_ratio = options.plateau_ratio;
-  if (viscosity_integration == "explicit") {
-    g_integration = solver::ViscosityIntegration::explicit_euler;
-  } else if (viscosity_integration == "implicit") {
-    g_integration = solver::ViscosityIntegration::implicit;
-  } else if (viscosity_integration == "auto") {
-    g_integration = solver::ViscosityIntegration::automatic;
-  } else {
+  CaseSettings c{options.resolution > 0 ? options.resolution : 20,
+                 solver::ViscosityIntegration::explicit_euler, options.plateau_ratio};
+  if (options.viscosity_integration == "implicit") {
+    c.integration = solver::ViscosityIntegration::implicit;
+  } else if (options.viscosity_integration == "auto") {
+    c.integration = solver::ViscosityIntegration::automatic;
+  } else if (options.viscosity_integration != "explicit") {
     throw InputError(fmt::format("viscosity integration '{}' is not explicit, implicit or auto",
-                                 viscosity_integration));
+                                 options.viscosity_integration));
   }
   if (name == "kernel") return kernel_case();
-  if (name == "hydrostatic") return hydrostatic(resolution > 0 ? resolution : 20);
-  if (name == "poiseuille-newtonian") return poiseuille_newtonian(resolution > 0 ? resolution : 20);
-  if (name == "couette") return couette(resolution > 0 ? resolution : 20);
-  if (name == "poiseuille-bingham-hbp") {
-    return poiseuille_bingham(resolution > 0 ? resolution : 20, analytic::ModelKind::hbp);
-  }
+  if (name == "hydrostatic") return hydrostatic(c);
+  if (name == "poiseuille-newtonian") return poiseuille_newtonian(c);
+  if (name == "couette") return couette(c);
+  if (name == "poiseuille-bingham-hbp") return poiseuille_bingham(c, analytic::ModelKind::hbp);
   if (name == "poiseuille-bingham-biviscosity") {
-    return poiseuille_bingham(resolution > 0 ? resolution : 20, analytic::ModelKind::bi_viscosity);
+    return poiseuille_bingham(c, analytic::ModelKind::bi_viscosity);
   }
   std::string names;
   for (const auto& n : verification_case_names()) names += (names.empty() ? "" : ", ") + n;
