@@ -3,8 +3,7 @@ add_executable(concal
   commands.cpp
   simulate_commands.cpp
   options.cpp
-  report.cpp
-  atomic_file.cpp)
+  report.cpp)
 target_compile_definitions(concal PRIVATE CONCAL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(concal PRIVATE
   concal_fit concal_virtual_rheometer concal_analytic concal_solver

@@ -3,10 +3,10 @@
 #include <fmt/format.h>
 #include <numbers>
 
-#include "atomic_file.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/fit/raw_log.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/files.hpp"
 #include "report.hpp"
 
 namespace concal::cli {
@@ -159,10 +159,10 @@ int run_fit(const FitArgs& args) {
                          {"valid", a.valid}};
     }
     out["warnings"] = warnings;
-    write_file_atomically(args.json_out, out.dump(2) + "\n");
+    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   if (!args.csv_out.empty()) {
-    write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
+    solver::write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
   }
   return 0;
 }
@@ -195,13 +195,13 @@ int run_filter(const FilterCommandArgs& args) {
   }
   print_warnings(loaded.warnings);
   if (!args.output.empty())
-    write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
+    solver::write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
   if (!args.json_out.empty()) {
     json out = {{"input", args.log},
                 {"conversion", conversion_json(setup)},
                 {"points", points_json(loaded.points, setup)},
                 {"warnings", loaded.warnings}};
-    write_file_atomically(args.json_out, out.dump(2) + "\n");
+    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   return 0;
 }
@@ -254,7 +254,7 @@ int run_convert(const ConvertArgs& args) {
     csv += fmt::format("{:.8g},{:.8g},{:.8g},{:.8g}\n", speed[i], torque[i], c.shear_stress_Pa,
                        c.shear_rate_s);
   }
-  if (!args.output.empty()) write_file_atomically(args.output, csv);
+  if (!args.output.empty()) solver::write_file_atomically(args.output, csv);
   return 0;
 }
 

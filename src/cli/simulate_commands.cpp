@@ -2,10 +2,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "atomic_file.hpp"
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/files.hpp"
 #include "concal/solver/simulation.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
@@ -84,7 +84,7 @@ int run_simulate(const SimulateArgs& args) {
     json out = summary_json(s);
     out["scene"] = args.scene;
     out["backend"] = "cpu";
-    write_file_atomically(args.json_out, out.dump(2) + "\n");
+    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   if (s.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", s.failure);
@@ -152,7 +152,8 @@ int run_verify(const VerifyArgs& args) {
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {
-    write_file_atomically(args.json_out, json{{"cases", cases}, {"backend", "cpu"}}.dump(2) + "\n");
+    solver::write_file_atomically(args.json_out,
+                                  json{{"cases", cases}, {"backend", "cpu"}}.dump(2) + "\n");
   }
   return all_passed ? 0 : 2;
 }

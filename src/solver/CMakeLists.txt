@@ -7,7 +7,8 @@ add_library(concal_solver STATIC
   cpu/neighbours.cpp
   cpu/scene.cpp
   cpu/simulation.cpp
-  cpu/run.cpp)
+  cpu/run.cpp
+  cpu/files.cpp)
 target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_solver
   PUBLIC concal_analytic

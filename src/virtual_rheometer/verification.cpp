@@ -53,8 +53,8 @@ VerificationResult kernel_case() {
     double consistency = 0;
     for (int a = 0; a < dim; ++a) {
       for (int b = 0; b < dim; ++b) {
-        const int ai = dim == 2 && a == 1 ? 1 : a, bi = dim == 2 && b == 1 ? 1 : b;
-        consistency = std::max(consistency, std::abs(m[ai][bi] - (a == b ? 1.0 : 0.0)));
+        // The 2-D lattice spans x and y, so the first `dim` rows and columns are the plane's.
+        consistency = std::max(consistency, std::abs(m[a][b] - (a == b ? 1.0 : 0.0)));
       }
     }
     r.params[fmt::format("integral_{}d", dim)] = integral;

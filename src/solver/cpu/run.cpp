@@ -9,23 +9,12 @@
 #include <fstream>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/files.hpp"
 #include "concal/solver/simulation.hpp"
 
 namespace concal::solver {
 
 namespace {
-
-void write_atomically(const std::filesystem::path& path, const std::string& text) {
-  std::string name = ".";
-  name.append(path.filename().string()).append(".tmp");
-  const auto temporary = path.parent_path() / name;
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(fmt::format("{}: cannot write", path.string()));
-    out << text;
-  }
-  std::filesystem::rename(temporary, path);
-}
 
 template <class Values>
 void data_array(std::string& out, const char* name, int components, const Values& values) {
@@ -80,7 +69,7 @@ void write_vtp(const std::string& path, ParticleArrays<Real>& P) {
       "format=\"ascii\">\n";
   for (int i = 0; i < n; ++i) out += fmt::format("{} ", i + 1);
   out += "\n        </DataArray>\n      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-  write_atomically(path, out);
+  write_file_atomically(path, out);
 }
 
 RunSummary Simulation::run(const RunOptions& options) {
@@ -171,10 +160,10 @@ RunSummary Simulation::run(const RunOptions& options) {
   summary.wall_s_per_physical_s = time_s_ > 0 ? summary.wall_s / time_s_ : 0;
   if (files) {
     write_frame();  // the final state (or the state at failure)
-    write_atomically(fs::path(options.out_dir) / "timeseries.csv", series);
+    write_file_atomically((fs::path(options.out_dir) / "timeseries.csv").string(), series);
     std::string index = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n";
     index.append("  <Collection>\n").append(pvd).append("  </Collection>\n</VTKFile>\n");
-    write_atomically(fs::path(options.out_dir) / "run.pvd", index);
+    write_file_atomically((fs::path(options.out_dir) / "run.pvd").string(), index);
   }
   return summary;
 }
