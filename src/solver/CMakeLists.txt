@@ -8,6 +8,7 @@ add_library(concal_solver STATIC
   cpu/scene.cpp
   cpu/simulation.cpp
   cpu/run.cpp
+  cpu/engine.cpp
   cpu/files.cpp)
 target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_solver
@@ -15,9 +16,13 @@ target_link_libraries(concal_solver
   PRIVATE OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP concal_warnings)
 
 if(CONCAL_HAVE_CUDA)
-  add_library(concal_solver_cuda STATIC cuda/device_query.cu cuda/rheology_check.cu)
+  add_library(concal_solver_cuda STATIC cuda/device_query.cu cuda/rheology_check.cu cuda/engine.cu)
   target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(concal_solver_cuda PUBLIC concal_analytic)
+  # The stage lambdas run on the device (exec.hpp's CONCAL_LAMBDA); the resource report goes to the
+  # build log (docs/gpu-notes.md reads it).
+  target_compile_options(concal_solver_cuda PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xptxas=-v>)
   target_link_libraries(concal_solver_cuda PUBLIC CUDA::cudart_static)
   set_target_properties(concal_solver_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(concal_solver PUBLIC concal_solver_cuda)

@@ -1,4 +1,6 @@
+#include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/engine.hpp"
 
 namespace concal::solver {
 
@@ -15,6 +17,12 @@ bool gpu_evaluate_law(const analytic::RheologyLaw<float>&, const std::vector<flo
                       std::vector<float>*, std::vector<float>*, std::string* why) {
   if (why) *why = "this build has no CUDA backend";
   return false;
+}
+
+std::unique_ptr<Engine> make_cuda_engine(const EngineSetup&) {
+  throw InputError(
+      "--backend cuda: this build has no CUDA backend (configure with CONCAL_CUDA=AUTO or ON where "
+      "nvcc is installed); use --backend cpu or auto");
 }
 
 }  // namespace concal::solver

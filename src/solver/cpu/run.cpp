@@ -76,6 +76,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   RunSummary summary;
   summary.stages = stage_names_;
   summary.viscosity_integration = viscosity_choice_;
+  summary.backend = engine_->description();
   namespace fs = std::filesystem;
   const bool files = !options.out_dir.empty();
   const double frame_every =
@@ -89,14 +90,16 @@ RunSummary Simulation::run(const RunOptions& options) {
   auto write_frame = [&] {
     if (!files) return;
     const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
-    write_vtp((fs::path(options.out_dir) / name).string(), particles_);
+    write_vtp((fs::path(options.out_dir) / name).string(), particles());
     pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
                        time_s_, name);
   };
   if (files) fs::create_directories(options.out_dir);
   if (!options.quiet) {
-    fmt::print("concal simulate {}: {} particles, h = {:.4g} m, c0 = {:.4g} m/s\n  stages: ",
-               scene_.source, particles_.size(), physics_.kernel.h, physics_.c0);
+    fmt::print(
+        "concal simulate {}: {} particles, h = {:.4g} m, c0 = {:.4g} m/s\n  backend: {}\n  "
+        "stages: ",
+        scene_.source, engine_->size(), physics_.kernel.h, physics_.c0, engine_->description());
     for (std::size_t i = 0; i < stage_names_.size(); ++i) {
       fmt::print("{}{}", i ? " → " : "", stage_names_[i]);
     }
@@ -110,7 +113,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   long particle_steps = 0;
   while (time_s_ < scene_.end_time_s - 1e-12 && steps_ < scene_.max_steps) {
     const StepInfo info = step();
-    particle_steps += particles_.size();
+    particle_steps += engine_->size();
     if (info.limit == "force") ++summary.limited_by_force;
     if (info.limit == "acoustic") ++summary.limited_by_acoustic;
     if (info.limit == "viscous") ++summary.limited_by_viscous;
@@ -149,10 +152,12 @@ RunSummary Simulation::run(const RunOptions& options) {
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.steps = steps_;
   summary.final_time_s = time_s_;
-  summary.particles = particles_.size();
-  for (int i = 0; i < particles_.size(); ++i) {
-    (particles_.kind[i] == std::uint8_t(ParticleKind::fluid) ? summary.fluid_particles
-                                                             : summary.wall_particles)++;
+  summary.bytes_per_particle = engine_->bytes_per_particle();
+  const auto& P = particles();  // also leaves the host mirror current for the caller
+  summary.particles = P.size();
+  for (int i = 0; i < P.size(); ++i) {
+    (P.kind[i] == std::uint8_t(ParticleKind::fluid) ? summary.fluid_particles
+                                                    : summary.wall_particles)++;
   }
   summary.removed_particles = removed_;
   summary.particle_steps_per_s =

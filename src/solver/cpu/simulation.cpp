@@ -10,12 +10,6 @@
 #include <limits>
 
 #include "concal/analytic/errors.hpp"
-#include "concal/solver/exec.hpp"
-#include "concal/solver/stages/continuity.hpp"
-#include "concal/solver/stages/implicit_viscosity.hpp"
-#include "concal/solver/stages/momentum.hpp"
-#include "concal/solver/stages/no_slip.hpp"
-#include "concal/solver/stages/rheology.hpp"
 
 namespace concal::solver {
 
@@ -96,20 +90,6 @@ void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
   *hi = {s.center_m[0] + r, s.center_m[1] + r, s.z_max_m};
 }
 
-// Rotates p about the axis through `point` with unit direction `axis` by `angle` (Rodrigues).
-Vec rotate(const Vec& p, const Vec& point, const Vec& axis, double angle) {
-  const Vec v{p[0] - point[0], p[1] - point[1], p[2] - point[2]};
-  const double c = std::cos(angle), s = std::sin(angle);
-  const double k_dot_v = axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2];
-  const Vec k_cross_v{axis[1] * v[2] - axis[2] * v[1], axis[2] * v[0] - axis[0] * v[2],
-                      axis[0] * v[1] - axis[1] * v[0]};
-  Vec out{};
-  for (int a = 0; a < 3; ++a) {
-    out[a] = point[a] + v[a] * c + k_cross_v[a] * s + axis[a] * k_dot_v * (1 - c);
-  }
-  return out;
-}
-
 // Active time of a motion within [from, from + dt].
 double active_time(const Motion& m, double from, double dt) {
   const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
@@ -118,7 +98,7 @@ double active_time(const Motion& m, double from, double dt) {
 
 }  // namespace
 
-Simulation::Simulation(const Scene& scene) : scene_(scene) {
+Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   validate(scene_);
   const double h = scene_.smoothing_length_m();
   physics_.dimension = scene_.dimension;
@@ -139,17 +119,51 @@ Simulation::Simulation(const Scene& scene) : scene_(scene) {
   physics_.law = scene_.material.law;
   for (const Wall& w : scene_.walls) any_moving_wall_ = any_moving_wall_ || w.motion.moves();
   build_particles();
-  Real lo[3], hi[3];
-  bool periodic[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = scene_.domain_min_m[static_cast<std::size_t>(a)];
-    hi[a] = scene_.domain_max_m[static_cast<std::size_t>(a)];
-    periodic[a] = scene_.periodic[static_cast<std::size_t>(a)];
-  }
-  if (scene_.dimension == 2) lo[1] = hi[1] = 0;
-  grid_ = std::make_unique<CellGrid<Real>>(lo, hi, periodic, physics_.kernel.support());
   choose_viscosity_integration();
+  if (scene_.walls.size() > static_cast<std::size_t>(WallMoves::kMaxWalls)) {
+    throw InputError(fmt::format("{}: {} walls; at most {} are supported", scene_.source,
+                                 scene_.walls.size(), WallMoves::kMaxWalls));
+  }
+  EngineSetup setup;
+  setup.physics = physics_;
+  for (int a = 0; a < 3; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    setup.domain.lo[a] = scene_.domain_min_m[k];
+    setup.domain.hi[a] = scene_.domain_max_m[k];
+    setup.domain.periodic[a] = scene_.periodic[k];
+    setup.domain.active[a] = !(scene_.dimension == 2 && a == 1);
+  }
+  if (scene_.dimension == 2) setup.domain.lo[1] = setup.domain.hi[1] = 0;
+  setup.has_walls = !scene_.walls.empty();
+  setup.planar = scene_.dimension == 2;
+  engine_ = backend == Backend::cuda ? make_cuda_engine(setup) : make_cpu_engine(setup);
+  engine_->upload(particles_);
   build_stages();
+}
+
+ParticleArrays<Real>& Simulation::particles() {
+  if (host_stale_) {
+    engine_->download(&particles_);
+    host_stale_ = false;
+  }
+  host_dirty_ = true;
+  return particles_;
+}
+
+void Simulation::sync_to_engine() {
+  if (!host_dirty_) return;
+  engine_->upload(particles_);
+  host_dirty_ = false;
+  state_valid_ = false;
+}
+
+const StateCheck& Simulation::current_state() {
+  sync_to_engine();
+  if (!state_valid_) {
+    state_ = engine_->check_state();
+    state_valid_ = true;
+  }
+  return state_;
 }
 
 void Simulation::choose_viscosity_integration() {
@@ -255,41 +269,21 @@ void Simulation::build_particles() {
 void Simulation::build_stages() {
   // Each stage is built only when the scene calls for it (DEVELOPERS.md: no pass for an effect
   // the scene does not have).
-  auto* self = this;
-  stages_.push_back(
-      {"neighbour-search (cell list, sorted)", [self] { self->grid_->build(self->particles_); }});
-  stages_.push_back({"equation-of-state (Tait)", [self] {
-                       auto p = self->particles_.view();
-                       const auto phys = self->physics_;
-                       parallel_for(p.count,
-                                    [=](int i) { p.pressure[i] = tait_pressure(phys, p.rho[i]); });
-                     }});
-  no_slip_stage_ = {"no-slip walls (Adami 2012 ghost velocity)", [self] {
-                      auto p = self->particles_.view();
-                      const auto grid = self->grid_->view();
-                      const auto phys = self->physics_;
-                      parallel_for(p.count, [=](int i) { no_slip_kernel(i, p, grid, phys); });
-                    }};
-  rheology_stage_ = {fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)), [self] {
-                       auto p = self->particles_.view();
-                       const auto grid = self->grid_->view();
-                       const auto phys = self->physics_;
-                       parallel_for(p.count, [=](int i) { rheology_kernel(i, p, grid, phys); });
-                     }};
+  Engine* e = engine_.get();
+  stages_.push_back({"neighbour-search (cell list, sorted)", [e] { e->neighbour_search(); }});
+  stages_.push_back({"equation-of-state (Tait)", [e] { e->equation_of_state(); }});
   // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) {
-    if (!scene_.walls.empty()) stages_.push_back(no_slip_stage_);
-    stages_.push_back(rheology_stage_);
+    if (!scene_.walls.empty()) {
+      stages_.push_back({"no-slip walls (Adami 2012 ghost velocity)", [e] { e->no_slip(); }});
+    }
+    stages_.push_back({fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)),
+                       [e] { e->rheology(); }});
   }
   stages_.push_back({physics_.density_diffusion > 0
                          ? "continuity + density diffusion (Fourtakas 2019)"
                          : "continuity",
-                     [self] {
-                       auto p = self->particles_.view();
-                       const auto grid = self->grid_->view();
-                       const auto phys = self->physics_;
-                       parallel_for(p.count, [=](int i) { continuity_kernel(i, p, grid, phys); });
-                     }});
+                     [e] { e->continuity(); }});
   std::string momentum = "momentum (pressure";
   const bool gravity =
       scene_.gravity_ms2[0] != 0 || scene_.gravity_ms2[1] != 0 || scene_.gravity_ms2[2] != 0;
@@ -297,16 +291,13 @@ void Simulation::build_stages() {
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) momentum += ", laminar viscosity";
   if (physics_.artificial_viscosity > 0) momentum += ", artificial viscosity";
   momentum += ")";
-  stages_.push_back({momentum, [self] {
-                       auto p = self->particles_.view();
-                       const auto grid = self->grid_->view();
-                       const auto phys = self->physics_;
-                       parallel_for(p.count, [=](int i) { momentum_kernel(i, p, grid, phys); });
-                     }});
-  for (const auto& s : stages_) stage_names_.push_back(s.name);
+  stages_.push_back({momentum, [e] { e->momentum(); }});
+  for (const auto& st : stages_) stage_names_.push_back(st.name);
   if (physics_.implicit_viscosity) {
-    stage_names_.push_back(fmt::format("implicit viscosity ({}, Picard + Jacobi-PCG, Weiler 2018)",
-                                       rheology_stage_.name));
+    stage_names_.push_back(
+        fmt::format("implicit viscosity ({}{}, Picard + Jacobi-PCG, Weiler 2018)",
+                    scene_.walls.empty() ? "" : "no-slip walls, ",
+                    fmt::format("rheology ({})", analytic::to_string(physics_.law.kind))));
   }
   if (any_moving_wall_) stage_names_.push_back("wall-motion (prescribed)");
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
@@ -321,119 +312,90 @@ void Simulation::interact() {
 
 void Simulation::move_walls(double from_s, double dt_s) {
   if (!any_moving_wall_) return;
-  auto& P = particles_;
-  for (int i = 0; i < P.size(); ++i) {
-    if (P.kind[i] != std::uint8_t(ParticleKind::wall)) continue;
-    const Motion& m = scene_.walls[static_cast<std::size_t>(P.wall_id[i])].motion;
+  WallMoves moves;
+  moves.count = static_cast<int>(scene_.walls.size());
+  for (int w = 0; w < moves.count; ++w) {
+    const Motion& m = scene_.walls[static_cast<std::size_t>(w)].motion;
+    WallMove& out = moves.wall[w];
     if (!m.moves()) continue;
-    const double active = active_time(m, from_s, dt_s);
-    const bool moving_now = from_s + dt_s >= m.start_s && from_s + dt_s < m.stop_s;
     if (m.kind == MotionKind::translate) {
+      out.kind = 1;
       const Vec d = m.displacement(from_s, dt_s);
       const Vec v = m.velocity_at(from_s + dt_s);
-      P.x[i] += d[0];
-      P.y[i] += d[1];
-      P.z[i] += d[2];
-      P.vx[i] = v[0];
-      P.vy[i] = v[1];
-      P.vz[i] = v[2];
+      for (int a = 0; a < 3; ++a) {
+        out.displacement_m[a] = d[static_cast<std::size_t>(a)];
+        out.velocity_ms[a] = v[static_cast<std::size_t>(a)];
+      }
     } else {
-      const Vec moved =
-          rotate({P.x[i], P.y[i], P.z[i]}, m.axis_point_m, m.axis, m.omega_rads * active);
-      P.x[i] = moved[0];
-      P.y[i] = moved[1];
-      P.z[i] = moved[2];
-      const Vec r{moved[0] - m.axis_point_m[0], moved[1] - m.axis_point_m[1],
-                  moved[2] - m.axis_point_m[2]};
-      const double w = moving_now ? m.omega_rads : 0.0;
-      P.vx[i] = w * (m.axis[1] * r[2] - m.axis[2] * r[1]);
-      P.vy[i] = w * (m.axis[2] * r[0] - m.axis[0] * r[2]);
-      P.vz[i] = w * (m.axis[0] * r[1] - m.axis[1] * r[0]);
+      out.kind = 2;
+      const bool moving_now = from_s + dt_s >= m.start_s && from_s + dt_s < m.stop_s;
+      out.angle_rad = m.omega_rads * active_time(m, from_s, dt_s);
+      out.omega_rads = moving_now ? m.omega_rads : 0.0;
+      for (int a = 0; a < 3; ++a) {
+        out.axis_point_m[a] = m.axis_point_m[static_cast<std::size_t>(a)];
+        out.axis[a] = m.axis[static_cast<std::size_t>(a)];
+      }
     }
   }
+  engine_->move_walls(moves);
 }
 
 void Simulation::wrap_and_remove() {
-  auto& P = particles_;
-  std::vector<int> keep;
-  keep.reserve(static_cast<std::size_t>(P.size()));
-  for (int i = 0; i < P.size(); ++i) {
-    bool inside = true;
-    Real* coordinate[3] = {&P.x[i], &P.y[i], &P.z[i]};
-    for (int a = 0; a < 3; ++a) {
-      if (scene_.dimension == 2 && a == 1) continue;
-      const double lo = scene_.domain_min_m[static_cast<std::size_t>(a)];
-      const double hi = scene_.domain_max_m[static_cast<std::size_t>(a)];
-      Real& c = *coordinate[a];
-      if (scene_.periodic[static_cast<std::size_t>(a)]) {
-        const double length = hi - lo;
-        while (c < lo) c += length;
-        while (c >= hi) c -= length;
-      } else if (c < lo || c > hi) {
-        inside = P.kind[i] != std::uint8_t(ParticleKind::fluid);  // walls may leave (a lifted cone)
-      }
-    }
-    if (inside) keep.push_back(i);
-  }
-  if (static_cast<int>(keep.size()) != P.size()) {
-    removed_ += P.size() - static_cast<int>(keep.size());
-    P.permute(keep);
-  }
+  removed_ += engine_->wrap_and_remove();
 }
 
 bool Simulation::check_state() {
-  const auto& P = particles_;
+  state_ = engine_->check_state();
+  state_valid_ = true;
   // A runaway: faster than the sound speed, which a weakly compressible model cannot represent.
   const double limit = 1.0 * physics_.c0;
+  if (state_.finite && state_.max_speed_ms <= limit) return true;
+  // Rare path: find the particle on the host for the message.
+  engine_->download(&particles_);
+  const auto& P = particles_;
   for (int i = 0; i < P.size(); ++i) {
     if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
     const double values[] = {P.x[i], P.y[i], P.z[i], P.vx[i], P.vy[i], P.vz[i], P.rho[i]};
     const char* names[] = {"x", "y", "z", "vx", "vy", "vz", "density"};
     for (int k = 0; k < 7; ++k) {
       if (!std::isfinite(values[k])) {
-        failure_ = fmt::format(
-            "step {}, t = {:.6g} s: particle {} at ({:.4g}, {:.4g}, {:.4g}) has "
-            "{} = {}",
-            steps_, time_s_, i, P.x_pre[i], P.y_pre[i], P.z_pre[i], names[k], values[k]);
+        failure_ = fmt::format("step {}, t = {:.6g} s: particle {} has {} = {}", steps_, time_s_,
+                               i, names[k], values[k]);
         return false;
       }
     }
     const double speed = std::sqrt(P.vx[i] * P.vx[i] + P.vy[i] * P.vy[i] + P.vz[i] * P.vz[i]);
     if (speed > limit) {
       failure_ = fmt::format(
-          "step {}, t = {:.6g} s: particle {} runs away: speed {:.4g} m/s "
-          "exceeds the sound speed {:.4g} m/s (raise sound_speed_ms or lower "
-          "the time step with cfl)",
-          steps_, time_s_, i, speed, physics_.c0);
+          "step {}, t = {:.6g} s: particle {} at ({:.4g}, {:.4g}, {:.4g}) runs away: speed "
+          "{:.4g} m/s exceeds the sound speed {:.4g} m/s (raise sound_speed_ms or lower the time "
+          "step with cfl)",
+          steps_, time_s_, i, P.x[i], P.y[i], P.z[i], speed, physics_.c0);
       return false;
     }
   }
-  return true;
+  failure_ = fmt::format("step {}, t = {:.6g} s: non-finite or runaway state", steps_, time_s_);
+  return false;
 }
 
 StepInfo Simulation::step() {
-  auto& P = particles_;
-  const int n = P.size();
+  sync_to_engine();
+  host_stale_ = true;
+  state_valid_ = false;
+  Engine& E = *engine_;
   // Predictor forces at the start of the step; they also set dt.
   interact();
   const double h = physics_.kernel.h;
-  double max_accel = 0, max_signal = 0, max_eta = 0;
-  for (int i = 0; i < n; ++i) {
-    if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    max_accel =
-        std::max(max_accel, std::sqrt(P.ax[i] * P.ax[i] + P.ay[i] * P.ay[i] + P.az[i] * P.az[i]));
-    max_signal = std::max(max_signal, static_cast<double>(P.signal[i]));
-    max_eta = std::max(max_eta, static_cast<double>(P.eta[i]));
-  }
+  const StepMaxima maxima = E.step_maxima();
   // DualSPHysics' limits: force √(h/|a|), acoustic h/(c0 + max|h v·x/(r²+η²)|), and for explicit
   // viscosity 0.125 h² ρ0/η_max (the diffusion limit), all times the CFL number.
   StepInfo info;
-  const double dt_force =
-      max_accel > 0 ? std::sqrt(h / max_accel) : std::numeric_limits<double>::infinity();
-  const double dt_acoustic = h / (physics_.c0 + max_signal);
+  const double dt_force = maxima.accel_ms2 > 0 ? std::sqrt(h / maxima.accel_ms2)
+                                               : std::numeric_limits<double>::infinity();
+  const double dt_acoustic = h / (physics_.c0 + maxima.signal);
   const double dt_viscous =
-      physics_.laminar_viscosity && !physics_.implicit_viscosity && max_eta > 0
-          ? 0.125 * h * h * physics_.rho0 / max_eta / scene_.cfl
+      physics_.laminar_viscosity && !physics_.implicit_viscosity && maxima.eta_Pas > 0
+          ? 0.125 * h * h * physics_.rho0 / maxima.eta_Pas / scene_.cfl
           : std::numeric_limits<double>::infinity();
   double dt = std::min({dt_force, dt_acoustic, dt_viscous});
   info.limit = dt == dt_viscous ? "viscous" : dt == dt_force ? "force" : "acoustic";
@@ -443,56 +405,29 @@ StepInfo Simulation::step() {
 
   // Symplectic (DualSPHysics): the predictor moves half a step with the start-of-step forces,
   // the corrector evaluates forces there and completes the step from the saved start state.
-  P.save_step_start();
+  E.save_step_start();
   const double half = 0.5 * dt;
-  for (int i = 0; i < n; ++i) {
-    P.rho[i] += half * P.drho[i];
-    if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    P.x[i] += half * P.vx[i];
-    P.y[i] += half * P.vy[i];
-    P.z[i] += half * P.vz[i];
-    P.vx[i] += half * P.ax[i];
-    P.vy[i] += half * P.ay[i];
-    P.vz[i] += half * P.az[i];
-  }
+  E.predictor(half);
   move_walls(time_s_, half);
   wrap_and_remove();
-  interact();  // re-sorts; the _pre arrays travel with their particles
-  const int m = P.size();
-  for (int i = 0; i < m; ++i) {
-    // ρ^{n+1} = ρ^n (2 − ε)/(2 + ε), ε = −(dρ/dt / ρ)^{n+½} dt: DualSPHysics' density update.
-    const double eps = -P.drho[i] / P.rho[i] * dt;
-    P.rho[i] = P.rho_pre[i] * (2.0 - eps) / (2.0 + eps);
-    if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    P.vx[i] = P.vx_pre[i] + dt * P.ax[i];
-    P.vy[i] = P.vy_pre[i] + dt * P.ay[i];
-    P.vz[i] = P.vz_pre[i] + dt * P.az[i];
-  }
+  interact();  // re-sorts; the start-of-step state travels with its particles
+  E.corrector(dt);
   // Implicit viscosity acts on v* at the half-step positions the neighbour lists were built for
   // (first-order splitting: pressure and body force explicit, viscosity backward Euler).
   if (physics_.implicit_viscosity && !solve_implicit_viscosity(dt, &info)) {
-    P.restore_step_start();
+    E.restore_step_start();
     info.limit = "failed";
     return info;
   }
-  for (int i = 0; i < m; ++i) {
-    if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    // x^{n+1} = x^{n+½} + ½dt v^{n+1}.
-    P.x[i] += half * P.vx[i];
-    P.y[i] += half * P.vy[i];
-    P.z[i] += half * P.vz[i];
-  }
+  E.drift(half);
   move_walls(time_s_ + half, half);
-  if (scene_.dimension == 2) {
-    std::fill(P.y.begin(), P.y.end(), 0.0);
-    std::fill(P.vy.begin(), P.vy.end(), 0.0);
-  }
   wrap_and_remove();
   time_s_ += dt;
   ++steps_;
   if (!check_state()) {
     // Back to the state at the start of this step, the last good one, for the final frame.
-    P.restore_step_start();
+    E.restore_step_start();
+    state_valid_ = false;
     time_s_ -= dt;
     info.limit = "failed";
   }
@@ -500,127 +435,38 @@ StepInfo Simulation::step() {
 }
 
 bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
-  auto& P = particles_;
-  const int n = P.size();
-  const auto grid = grid_->view();
-  const auto phys = physics_;
-  const Real step = dt;
-  // v* stays fixed; the iterate lives in P.vx/vy/vz (it starts at v*).
-  std::vector<Real> sx = P.vx, sy = P.vy, sz = P.vz;
-  std::vector<Real> bx(n), by(n), bz(n), rx(n), ry(n), rz(n), zx(n), zy(n), zz(n), qx(n), qy(n),
-      qz(n), dx(n), dy(n), dz(n), diagonal(n);
-  auto dot = [n](const std::vector<Real>& ax, const std::vector<Real>& ay,
-                 const std::vector<Real>& az, const std::vector<Real>& cx,
-                 const std::vector<Real>& cy, const std::vector<Real>& cz) {
-    double sum = 0;
-#pragma omp parallel for reduction(+ : sum) schedule(static)
-    for (int i = 0; i < n; ++i) sum += ax[i] * cx[i] + ay[i] * cy[i] + az[i] * cz[i];
-    return sum;
-  };
-  const Vec3View<Real> star{sx.data(), sy.data(), sz.data()};
-  const Vec3View<Real> b{bx.data(), by.data(), bz.data()};
-  const Vec3View<Real> r{rx.data(), ry.data(), rz.data()};
-  const Vec3View<Real> d{dx.data(), dy.data(), dz.data()};
-  const Vec3View<Real> q{qx.data(), qy.data(), qz.data()};
-  Real* diag = diagonal.data();
-  for (int picard = 1; picard <= scene_.implicit.picard_max_iterations; ++picard) {
-    // η and the wall ghost velocities from the current iterate.
-    if (!scene_.walls.empty()) no_slip_stage_.run();
-    rheology_stage_.run();
-    const auto p = P.view();
-    parallel_for(n, [=](int i) { implicit_viscosity_rhs(i, p, grid, phys, step, star, b, diag); });
-    const std::vector<Real> old_x = P.vx, old_y = P.vy, old_z = P.vz;
-    const Vec3View<Real> v{P.vx.data(), P.vy.data(), P.vz.data()};
-    // Jacobi-preconditioned CG on M A v = b, from the current iterate.
-    parallel_for(n, [=](int i) { implicit_viscosity_apply(i, p, grid, phys, step, v, r); });
-    for (int i = 0; i < n; ++i) {
-      rx[i] = bx[i] - rx[i];
-      ry[i] = by[i] - ry[i];
-      rz[i] = bz[i] - rz[i];
-      dx[i] = zx[i] = rx[i] / diagonal[i];
-      dy[i] = zy[i] = ry[i] / diagonal[i];
-      dz[i] = zz[i] = rz[i] / diagonal[i];
-    }
-    const double b_norm = std::sqrt(dot(bx, by, bz, bx, by, bz));
-    double rz_dot = dot(rx, ry, rz, zx, zy, zz);
-    double residual = b_norm > 0 ? std::sqrt(dot(rx, ry, rz, rx, ry, rz)) / b_norm : 0.0;
-    int iterations = 0;
-    while (residual > scene_.implicit.cg_tolerance &&
-           iterations < scene_.implicit.cg_max_iterations) {
-      parallel_for(n, [=](int i) { implicit_viscosity_apply(i, p, grid, phys, step, d, q); });
-      const double alpha = rz_dot / dot(dx, dy, dz, qx, qy, qz);
-      for (int i = 0; i < n; ++i) {
-        P.vx[i] += alpha * dx[i];
-        P.vy[i] += alpha * dy[i];
-        P.vz[i] += alpha * dz[i];
-        rx[i] -= alpha * qx[i];
-        ry[i] -= alpha * qy[i];
-        rz[i] -= alpha * qz[i];
-        zx[i] = rx[i] / diagonal[i];
-        zy[i] = ry[i] / diagonal[i];
-        zz[i] = rz[i] / diagonal[i];
-      }
-      const double next = dot(rx, ry, rz, zx, zy, zz);
-      const double beta = next / rz_dot;
-      rz_dot = next;
-      for (int i = 0; i < n; ++i) {
-        dx[i] = zx[i] + beta * dx[i];
-        dy[i] = zy[i] + beta * dy[i];
-        dz[i] = zz[i] + beta * dz[i];
-      }
-      residual = std::sqrt(dot(rx, ry, rz, rx, ry, rz)) / b_norm;
-      ++iterations;
-    }
-    info->cg_iterations += iterations;
-    info->cg_residual = residual;
-    info->picard_iterations = picard;
-    if (residual > scene_.implicit.cg_tolerance) {
-      failure_ = fmt::format(
-          "step {}, t = {:.6g} s: the implicit viscosity solver did not converge: relative "
-          "residual {:.3g} after {} CG iterations (tolerance {:.3g}); lower cfl or the plateau "
-          "viscosity",
-          steps_, time_s_, residual, iterations, scene_.implicit.cg_tolerance);
-      return false;
-    }
-    // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
-    // fluid iterates when there are walls: their ghost velocities follow the fluid's.
-    double change = 0, size = 0;
-    for (int i = 0; i < n; ++i) {
-      if (P.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-      change += std::pow(P.vx[i] - old_x[i], 2) + std::pow(P.vy[i] - old_y[i], 2) +
-                std::pow(P.vz[i] - old_z[i], 2);
-      size += P.vx[i] * P.vx[i] + P.vy[i] * P.vy[i] + P.vz[i] * P.vz[i];
-    }
-    const double tolerance = scene_.implicit.picard_tolerance;
-    const bool settled = change <= tolerance * tolerance * std::max(size, 1e-300);
-    if (settled || (law_is_newtonian() && scene_.walls.empty())) return true;
+  ImplicitSettings settings;
+  settings.dt_s = dt;
+  // Float (the CUDA backend) cannot reach a relative residual much below its 6e-8 rounding over
+  // thousands of terms; 1e-6 is the floor there (docs/solver.md).
+  settings.cg_tolerance = engine_->backend() == Backend::cuda
+                              ? std::max(scene_.implicit.cg_tolerance, 1e-6)
+                              : scene_.implicit.cg_tolerance;
+  settings.cg_max_iterations = scene_.implicit.cg_max_iterations;
+  settings.picard_tolerance = scene_.implicit.picard_tolerance;
+  settings.picard_max_iterations = scene_.implicit.picard_max_iterations;
+  settings.newtonian = law_is_newtonian();
+  const ImplicitResult r = engine_->implicit_viscosity(settings);
+  info->picard_iterations = r.picard_iterations;
+  info->cg_iterations = r.cg_iterations;
+  info->cg_residual = r.cg_residual;
+  if (!r.converged) {
+    failure_ = fmt::format(
+        "step {}, t = {:.6g} s: the implicit viscosity solver did not converge: relative "
+        "residual {:.3g} after {} CG iterations (tolerance {:.3g}); lower cfl or the plateau "
+        "viscosity",
+        steps_, time_s_, r.cg_residual, r.last_cg_iterations, settings.cg_tolerance);
+    return false;
   }
-  // Picard did not settle: the last iterate is kept (a backward-Euler step for the η it used);
-  // the negative count marks the step in the time series.
-  info->picard_iterations = -scene_.implicit.picard_max_iterations;
   return true;
 }
 
-double Simulation::max_fluid_speed_ms() const {
-  double v = 0;
-  for (int i = 0; i < particles_.size(); ++i) {
-    if (particles_.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    v = std::max(
-        v, std::sqrt(particles_.vx[i] * particles_.vx[i] + particles_.vy[i] * particles_.vy[i] +
-                     particles_.vz[i] * particles_.vz[i]));
-  }
-  return v;
+double Simulation::max_fluid_speed_ms() {
+  return current_state().max_speed_ms;
 }
 
-double Simulation::kinetic_energy_J() const {
-  double e = 0;
-  for (int i = 0; i < particles_.size(); ++i) {
-    if (particles_.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
-    e += 0.5 * particles_.mass[i] *
-         (particles_.vx[i] * particles_.vx[i] + particles_.vy[i] * particles_.vy[i] +
-          particles_.vz[i] * particles_.vz[i]);
-  }
-  return e;
+double Simulation::kinetic_energy_J() {
+  return current_state().kinetic_energy_J;
 }
 
 }  // namespace concal::solver

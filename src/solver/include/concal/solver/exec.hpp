@@ -1,6 +1,31 @@
-// The one parallel seam: parallel_for(n, fn) calls fn(i) for i in [0, n). The CPU backend runs it
-// with OpenMP; the CUDA backend (issue 4) launches the same fn in a kernel.
+// The parallel seam. Engine code (engine_impl.hpp) is written once against an "exec" type that
+// offers
+//   Buffer<T>              owning storage with data(), size() and resize(n)
+//   for_each(n, fn)        fn(i) for i in [0, n)
+//   sum(n, fn)             Σ fn(i) in double
+//   maxima<K>(n, fn)       per-component max of fn(i, Real out[K]) over i (inputs ≥ 0)
+//   sort_pairs(...)        sort (key, index) pairs by key (stable on the CPU, radix on the GPU)
+// CpuExec runs them with OpenMP; CudaExec (cuda/exec.cuh) launches the same lambdas in kernels.
+// Lambdas handed to these are written CONCAL_LAMBDA(int i) { ... }: host-and-device lambdas under
+// nvcc (--extended-lambda), plain ones elsewhere.
 #pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "concal/analytic/hd.hpp"
+#include "concal/solver/engine.hpp"
+
+#if defined(__CUDACC__)
+#define CONCAL_LAMBDA [=] __host__ __device__
+#else
+#define CONCAL_LAMBDA [=]
+#endif
 
 namespace concal::solver {
 
@@ -9,5 +34,64 @@ void parallel_for(int n, Fn&& fn) {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) fn(i);
 }
+
+struct CpuExec {
+  template <class T>
+  using Buffer = std::vector<T>;
+  static constexpr Backend kBackend = Backend::cpu;
+
+  std::string describe(std::size_t real_bytes) const;
+  std::size_t temp_bytes() const { return 0; }
+  void label(const char*) const {}  // names the next launches in CUDA error messages
+
+  template <class Fn>
+  void for_each(int n, Fn&& fn) const {
+    parallel_for(n, fn);
+  }
+
+  template <class Fn>
+  double sum(int n, Fn&& fn) const {
+    double total = 0;
+#pragma omp parallel for reduction(+ : total) schedule(static)
+    for (int i = 0; i < n; ++i) total += static_cast<double>(fn(i));
+    return total;
+  }
+
+  template <int K, class Real, class Fn>
+  std::array<double, K> maxima(int n, Fn&& fn) const {
+    std::array<double, K> result{};
+    for (int i = 0; i < n; ++i) {
+      Real v[K];
+      for (int k = 0; k < K; ++k) v[k] = Real(0);
+      fn(i, v);
+      for (int k = 0; k < K; ++k) result[k] = std::max(result[k], static_cast<double>(v[k]));
+    }
+    return result;
+  }
+
+  // keys/order in, sorted_keys/sorted_order out; stable, so particles in one cell keep their
+  // relative order (bitwise-reproducible CPU runs).
+  void sort_pairs(int n, const std::uint32_t* keys, std::uint32_t* sorted_keys,
+                  std::int32_t* sorted_order, int /*key_bits*/) {
+    std::iota(sorted_order, sorted_order + n, 0);
+    std::stable_sort(sorted_order, sorted_order + n,
+                     [&](std::int32_t a, std::int32_t b) { return keys[a] < keys[b]; });
+    for (int k = 0; k < n; ++k) sorted_keys[k] = keys[sorted_order[k]];
+  }
+
+  template <class T>
+  void fill(Buffer<T>& b, T value) const {
+    std::fill(b.begin(), b.end(), value);
+  }
+  template <class T, class U>
+  void upload(Buffer<T>& b, const std::vector<U>& host) const {
+    b.assign(host.begin(), host.end());
+  }
+  template <class T, class U>
+  void download(const Buffer<T>& b, int n, std::vector<U>* host) const {
+    host->assign(b.begin(), b.begin() + n);
+  }
+  void synchronize() const {}
+};
 
 }  // namespace concal::solver

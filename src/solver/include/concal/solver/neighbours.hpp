@@ -78,24 +78,44 @@ struct GridView {
   }
 };
 
-// Owning grid on the host: builds the cell ranges and the sort order.
+// The grid's shape (no cell tables yet): cells of at least `support` along each axis of [lo, hi];
+// a degenerate axis (2-D) is one cell.
+template <class Real>
+GridView<Real> make_grid_shape(const Real lo[3], const Real hi[3], const bool periodic[3],
+                               Real support) {
+  GridView<Real> g{};
+  for (int a = 0; a < 3; ++a) {
+    g.origin[a] = lo[a];
+    g.length[a] = hi[a] - lo[a];
+    g.periodic[a] = periodic[a];
+    int n = g.length[a] > 0 ? static_cast<int>(g.length[a] / support) : 1;
+    g.cells[a] = n < 1 ? 1 : n;
+    g.cell_size[a] = g.length[a] > 0 ? g.length[a] / static_cast<Real>(g.cells[a]) : Real(1);
+  }
+  return g;
+}
+
+// A host-side cell grid over ParticleArrays, built with the same pieces the engines use
+// (stages/integration.hpp: cell_key, cell_range_kernel); for tests and tools.
 template <class Real>
 class CellGrid {
  public:
-  // Cells of at least `support` along each axis of [lo, hi]; a degenerate axis (2-D) is one cell.
-  CellGrid(const Real lo[3], const Real hi[3], const bool periodic[3], Real support);
+  CellGrid(const Real lo[3], const Real hi[3], const bool periodic[3], Real support)
+      : shape_(make_grid_shape(lo, hi, periodic, support)) {}
 
   // Sorts the particles by cell (permuting every array) and fills the cell ranges.
   void build(ParticleArrays<Real>& particles);
 
-  GridView<Real> view() const;
-  int cell_count() const { return static_cast<int>(cell_start_.size()); }
+  GridView<Real> view() const {
+    GridView<Real> v = shape_;
+    v.cell_start = cell_start_.data();
+    v.cell_end = cell_end_.data();
+    return v;
+  }
 
  private:
   GridView<Real> shape_{};
   std::vector<std::int32_t> cell_start_, cell_end_;
-  std::vector<int> order_;
-  std::vector<std::int32_t> cell_of_;
 };
 
 }  // namespace concal::solver

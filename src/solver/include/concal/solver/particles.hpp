@@ -9,7 +9,8 @@
 
 namespace concal::solver {
 
-enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1 };
+// `removed`: fluid that left the domain, cut off at the next sort.
+enum class ParticleKind : std::uint8_t { fluid = 0, wall = 1, removed = 2 };
 
 template <class Real>
 struct Vec3 {
@@ -62,8 +63,6 @@ template <class Real>
 struct ParticleArrays {
   std::vector<Real> x, y, z, vx, vy, vz, rho, mass, pressure, eta, shear_rate, drho, ax, ay, az,
       signal, vvx, vvy, vvz;
-  // State at the start of the step (the symplectic corrector starts from it); sorted with the rest.
-  std::vector<Real> x_pre, y_pre, z_pre, vx_pre, vy_pre, vz_pre, rho_pre;
   std::vector<std::uint8_t> kind;
   std::vector<std::int32_t> wall_id;
 
@@ -73,36 +72,14 @@ struct ParticleArrays {
     x.push_back(p.x);
     y.push_back(p.y);
     z.push_back(p.z);
-    for (auto* v : {&vx,    &vy,    &vz,    &pressure, &eta,    &shear_rate, &drho,
-                    &ax,    &ay,    &az,    &signal,   &vvx,    &vvy,        &vvz,
-                    &x_pre, &y_pre, &z_pre, &vx_pre,   &vy_pre, &vz_pre,     &rho_pre}) {
+    for (auto* v : {&vx, &vy, &vz, &pressure, &eta, &shear_rate, &drho, &ax, &ay, &az, &signal,
+                    &vvx, &vvy, &vvz}) {
       v->push_back(Real(0));
     }
     rho.push_back(density);
     mass.push_back(particle_mass);
     kind.push_back(static_cast<std::uint8_t>(k));
     wall_id.push_back(wall);
-  }
-
-  // The symplectic scheme keeps the state at the start of a step (and restores it, the last good
-  // state, when a step fails).
-  void save_step_start() {
-    x_pre = x;
-    y_pre = y;
-    z_pre = z;
-    vx_pre = vx;
-    vy_pre = vy;
-    vz_pre = vz;
-    rho_pre = rho;
-  }
-  void restore_step_start() {
-    x = x_pre;
-    y = y_pre;
-    z = z_pre;
-    vx = vx_pre;
-    vy = vy_pre;
-    vz = vz_pre;
-    rho = rho_pre;
   }
 
   // Applies a permutation: element i of the result is element order[i] of the current arrays.
@@ -113,10 +90,8 @@ struct ParticleArrays {
       for (std::size_t i = 0; i < order.size(); ++i)
         v[i] = copy[static_cast<std::size_t>(order[i])];
     };
-    for (auto* v :
-         {&x,   &y,          &z,     &vx,    &vy,     &vz,     &rho,    &mass,   &pressure,
-          &eta, &shear_rate, &drho,  &ax,    &ay,     &az,     &signal, &vvx,    &vvy,
-          &vvz, &x_pre,      &y_pre, &z_pre, &vx_pre, &vy_pre, &vz_pre, &rho_pre}) {
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &pressure, &eta, &shear_rate, &drho,
+                    &ax, &ay, &az, &signal, &vvx, &vvy, &vvz}) {
       apply(*v);
     }
     apply(kind);

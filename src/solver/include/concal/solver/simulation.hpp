@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "concal/solver/neighbours.hpp"
+#include "concal/solver/engine.hpp"
 #include "concal/solver/particles.hpp"
 #include "concal/solver/physics.hpp"
 #include "concal/solver/scene.hpp"
@@ -46,13 +46,17 @@ struct RunSummary {
   double wall_s_per_physical_s = 0;
   long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
   std::string viscosity_integration;  // "explicit" or "implicit", and why
+  std::string backend;                // "cpu (double, …)" or "cuda (float, <device>)"
+  double bytes_per_particle = 0;
   long picard_iterations = 0, cg_iterations = 0;
   double max_cg_residual = 0;
 };
 
 class Simulation {
  public:
-  explicit Simulation(const Scene& scene);
+  // The CPU backend is the reference (double); Backend::cuda runs the same stages in float on the
+  // GPU and throws InputError when there is none.
+  explicit Simulation(const Scene& scene, Backend backend = Backend::cpu);
 
   // One symplectic step; throws nothing, reports a NaN/runaway through failure().
   StepInfo step();
@@ -61,7 +65,11 @@ class Simulation {
   double time_s() const { return time_s_; }
   long steps() const { return steps_; }
   const std::vector<std::string>& stage_names() const { return stage_names_; }
-  ParticleArrays<Real>& particles() { return particles_; }
+  // The particles on the host, brought up to date from the engine; changes made through this
+  // reference are sent back before the next step.
+  ParticleArrays<Real>& particles();
+  Engine& engine() { return *engine_; }
+  std::string backend_description() const { return engine_->description(); }
   const PhysicsParams<Real>& physics() const { return physics_; }
   const Scene& scene() const { return scene_; }
   const std::string& failure() const { return failure_; }
@@ -69,8 +77,8 @@ class Simulation {
   const std::string& viscosity_choice() const { return viscosity_choice_; }
   int removed_particles() const { return removed_; }
 
-  double max_fluid_speed_ms() const;
-  double kinetic_energy_J() const;
+  double max_fluid_speed_ms();
+  double kinetic_energy_J();
 
  private:
   struct Stage {
@@ -88,11 +96,17 @@ class Simulation {
   void move_walls(double from_s, double dt_s);
   void wrap_and_remove();
   bool check_state();
+  void sync_to_engine();
+  const StateCheck& current_state();
 
   Scene scene_;
   PhysicsParams<Real> physics_;
-  ParticleArrays<Real> particles_;
-  std::unique_ptr<CellGrid<Real>> grid_;
+  ParticleArrays<Real> particles_;  // host mirror of the engine's state
+  std::unique_ptr<Engine> engine_;
+  bool host_dirty_ = false;  // the mirror was handed out: upload before the next step
+  bool host_stale_ = false;  // the engine has moved on since the last download
+  bool state_valid_ = false;
+  StateCheck state_{};
   std::vector<Stage> stages_;
   Stage no_slip_stage_, rheology_stage_;  // run inside the implicit solve when it is on
   std::string viscosity_choice_;

@@ -1,0 +1,301 @@
+// CudaExec: the GPU side of the parallel seam of exec.hpp. Lambdas become one kernel each
+// (for_each_kernel), reductions are a grid-stride block reduction with one atomic per block, and
+// the cell sort is cub's radix sort over the bits the cell count needs. Every CUDA call and launch
+// is checked; with CONCAL_CUDA_SYNC_CHECK (debug builds) every launch is synchronised and named.
+#pragma once
+
+#include <cub/device/device_radix_sort.cuh>
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "concal/solver/exec.hpp"
+
+#if !defined(NDEBUG) && !defined(CONCAL_CUDA_SYNC_CHECK)
+#define CONCAL_CUDA_SYNC_CHECK 1
+#endif
+
+namespace concal::solver {
+
+inline void cuda_check(cudaError_t status, const char* what) {
+  if (status != cudaSuccess) {
+    throw std::runtime_error(std::string("CUDA error in ") + what + ": " +
+                             cudaGetErrorString(status));
+  }
+}
+
+// Owning device memory; grows, never shrinks (particles are only ever removed).
+template <class T>
+class DeviceBuffer {
+ public:
+  using value_type = T;
+  DeviceBuffer() = default;
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+  DeviceBuffer(DeviceBuffer&& o) noexcept { *this = std::move(o); }
+  DeviceBuffer& operator=(DeviceBuffer&& o) noexcept {
+    std::swap(ptr_, o.ptr_);
+    std::swap(size_, o.size_);
+    std::swap(capacity_, o.capacity_);
+    return *this;
+  }
+  ~DeviceBuffer() {
+    if (ptr_) cudaFree(ptr_);
+  }
+  void resize(std::size_t n) {
+    if (n > capacity_) {
+      T* p = nullptr;
+      cuda_check(cudaMalloc(&p, n * sizeof(T)), "cudaMalloc");
+      if (ptr_ && size_) {
+        cuda_check(cudaMemcpy(p, ptr_, size_ * sizeof(T), cudaMemcpyDeviceToDevice),
+                   "cudaMemcpy (grow)");
+      }
+      if (ptr_) cudaFree(ptr_);
+      ptr_ = p;
+      capacity_ = n;
+    }
+    size_ = n;
+  }
+  T* data() { return ptr_; }
+  const T* data() const { return ptr_; }
+  std::size_t size() const { return size_; }
+
+ private:
+  T* ptr_ = nullptr;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+
+namespace detail {
+
+template <class F>
+__global__ void for_each_kernel(int n, F f) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) f(i);
+}
+
+template <class T>
+__global__ void fill_kernel(int n, T* out, T value) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) out[i] = value;
+}
+
+__global__ inline void iota_kernel(int n, std::int32_t* out) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) out[i] = i;
+}
+
+constexpr int kReduceThreads = 256;
+
+__device__ inline double warp_sum(double v) {
+  for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
+  return v;
+}
+__device__ inline float warp_max(float v) {
+  for (int o = 16; o > 0; o >>= 1) v = fmaxf(v, __shfl_down_sync(0xffffffffu, v, o));
+  return v;
+}
+
+template <class F>
+__global__ void sum_kernel(int n, F f, double* out) {
+  double v = 0;
+  for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
+    v += f(i);
+  }
+  __shared__ double partial[kReduceThreads / 32];
+  const int lane = threadIdx.x % 32, warp = threadIdx.x / 32;
+  v = warp_sum(v);
+  if (lane == 0) partial[warp] = v;
+  __syncthreads();
+  if (warp == 0) {
+    v = lane < kReduceThreads / 32 ? partial[lane] : 0.0;
+    v = warp_sum(v);
+    if (lane == 0) atomicAdd(out, v);
+  }
+}
+
+// Non-negative floats order like their bit patterns as unsigned integers, so atomicMax on the bits
+// is a float max. NaN is ignored (as std::max(a, NaN) = a does on the CPU).
+template <int K, class F>
+__global__ void maxima_kernel(int n, F f, unsigned int* out) {
+  float m[K];
+  for (int k = 0; k < K; ++k) m[k] = 0.0f;
+  for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
+    float v[K];
+    for (int k = 0; k < K; ++k) v[k] = 0.0f;
+    f(i, v);
+    for (int k = 0; k < K; ++k) m[k] = v[k] > m[k] ? v[k] : m[k];
+  }
+  __shared__ float partial[K][kReduceThreads / 32];
+  const int lane = threadIdx.x % 32, warp = threadIdx.x / 32;
+  for (int k = 0; k < K; ++k) {
+    const float w = warp_max(m[k]);
+    if (lane == 0) partial[k][warp] = w;
+  }
+  __syncthreads();
+  if (warp == 0) {
+    for (int k = 0; k < K; ++k) {
+      float w = lane < kReduceThreads / 32 ? partial[k][lane] : 0.0f;
+      w = warp_max(w);
+      if (lane == 0) atomicMax(out + k, __float_as_uint(w));
+    }
+  }
+}
+
+}  // namespace detail
+
+struct CudaExec {
+  template <class T>
+  using Buffer = DeviceBuffer<T>;
+  static constexpr Backend kBackend = Backend::cuda;
+  static constexpr int kThreads = 128;
+
+  cudaStream_t stream = nullptr;
+  int device = 0;
+  int reduce_blocks = 264;
+  mutable const char* label_ = "kernel";
+  DeviceBuffer<unsigned char> sort_temp;
+  DeviceBuffer<std::int32_t> iota;
+  DeviceBuffer<double> sum_out;
+  DeviceBuffer<unsigned int> max_out;
+  double* host_sum = nullptr;  // pinned
+  unsigned int* host_max = nullptr;
+
+  CudaExec() {
+    cuda_check(cudaGetDevice(&device), "cudaGetDevice");
+    cudaDeviceProp prop{};
+    cuda_check(cudaGetDeviceProperties(&prop, device), "cudaGetDeviceProperties");
+    reduce_blocks = 2 * prop.multiProcessorCount;
+    cuda_check(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking), "cudaStreamCreate");
+    sum_out.resize(1);
+    max_out.resize(8);
+    cuda_check(cudaMallocHost(&host_sum, sizeof(double)), "cudaMallocHost");
+    cuda_check(cudaMallocHost(&host_max, 8 * sizeof(unsigned int)), "cudaMallocHost");
+  }
+  CudaExec(const CudaExec&) = delete;
+  CudaExec& operator=(const CudaExec&) = delete;
+  ~CudaExec() {
+    if (host_sum) cudaFreeHost(host_sum);
+    if (host_max) cudaFreeHost(host_max);
+    if (stream) cudaStreamDestroy(stream);
+  }
+
+  std::string describe(std::size_t real_bytes) const {
+    cudaDeviceProp prop{};
+    cudaGetDeviceProperties(&prop, device);
+    return std::string("cuda (") + (real_bytes == 4 ? "float" : "double") + ", " + prop.name +
+           ")";
+  }
+  std::size_t temp_bytes() const { return sort_temp.size() + iota.size() * 4; }
+  void label(const char* what) const { label_ = what; }
+
+  void after_launch() const {
+    cuda_check(cudaGetLastError(), label_);
+#if CONCAL_CUDA_SYNC_CHECK
+    cuda_check(cudaStreamSynchronize(stream), label_);
+#endif
+  }
+  static int blocks(int n, int threads) { return (n + threads - 1) / threads; }
+
+  template <class Fn>
+  void for_each(int n, Fn fn) const {
+    if (n <= 0) return;
+    detail::for_each_kernel<<<blocks(n, kThreads), kThreads, 0, stream>>>(n, fn);
+    after_launch();
+  }
+
+  template <class Fn>
+  double sum(int n, Fn fn) {
+    if (n <= 0) return 0;
+    cuda_check(cudaMemsetAsync(sum_out.data(), 0, sizeof(double), stream), "cudaMemsetAsync");
+    const int b = std::min(reduce_blocks, blocks(n, detail::kReduceThreads));
+    detail::sum_kernel<<<b, detail::kReduceThreads, 0, stream>>>(n, fn, sum_out.data());
+    after_launch();
+    cuda_check(cudaMemcpyAsync(host_sum, sum_out.data(), sizeof(double), cudaMemcpyDeviceToHost,
+                               stream),
+               "cudaMemcpyAsync (sum)");
+    cuda_check(cudaStreamSynchronize(stream), label_);
+    return *host_sum;
+  }
+
+  template <int K, class Real, class Fn>
+  std::array<double, K> maxima(int n, Fn fn) {
+    static_assert(std::is_same_v<Real, float>, "the CUDA backend runs in float");
+    static_assert(K <= 8, "at most 8 maxima at once");
+    std::array<double, K> result{};
+    if (n <= 0) return result;
+    cuda_check(cudaMemsetAsync(max_out.data(), 0, K * sizeof(unsigned int), stream),
+               "cudaMemsetAsync");
+    const int b = std::min(reduce_blocks, blocks(n, detail::kReduceThreads));
+    detail::maxima_kernel<K><<<b, detail::kReduceThreads, 0, stream>>>(n, fn, max_out.data());
+    after_launch();
+    cuda_check(cudaMemcpyAsync(host_max, max_out.data(), K * sizeof(unsigned int),
+                               cudaMemcpyDeviceToHost, stream),
+               "cudaMemcpyAsync (maxima)");
+    cuda_check(cudaStreamSynchronize(stream), label_);
+    for (int k = 0; k < K; ++k) {
+      float f;
+      std::memcpy(&f, host_max + k, sizeof f);
+      result[k] = f;
+    }
+    return result;
+  }
+
+  void sort_pairs(int n, const std::uint32_t* keys, std::uint32_t* sorted_keys,
+                  std::int32_t* sorted_order, int key_bits) {
+    if (n <= 0) return;
+    if (static_cast<int>(iota.size()) < n) {
+      iota.resize(static_cast<std::size_t>(n));
+      detail::iota_kernel<<<blocks(n, 256), 256, 0, stream>>>(n, iota.data());
+      after_launch();
+    }
+    std::size_t bytes = 0;
+    cuda_check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys, sorted_keys, iota.data(),
+                                               sorted_order, n, 0, key_bits, stream),
+               "cub::DeviceRadixSort (size)");
+    if (bytes > sort_temp.size()) sort_temp.resize(bytes);
+    cuda_check(cub::DeviceRadixSort::SortPairs(sort_temp.data(), bytes, keys, sorted_keys,
+                                               iota.data(), sorted_order, n, 0, key_bits, stream),
+               "cub::DeviceRadixSort");
+    after_launch();
+  }
+
+  template <class T>
+  void fill(Buffer<T>& b, T value) const {
+    const int n = static_cast<int>(b.size());
+    if (n <= 0) return;
+    detail::fill_kernel<<<blocks(n, 256), 256, 0, stream>>>(n, b.data(), value);
+    after_launch();
+  }
+  template <class T, class U>
+  void upload(Buffer<T>& b, const std::vector<U>& host) const {
+    std::vector<T> converted(host.begin(), host.end());
+    b.resize(converted.size());
+    if (converted.empty()) return;
+    cuda_check(cudaMemcpyAsync(b.data(), converted.data(), converted.size() * sizeof(T),
+                               cudaMemcpyHostToDevice, stream),
+               "cudaMemcpy (upload)");
+    cuda_check(cudaStreamSynchronize(stream), "upload");
+  }
+  template <class T, class U>
+  void download(const Buffer<T>& b, int n, std::vector<U>* host) const {
+    std::vector<T> raw(static_cast<std::size_t>(n));
+    if (n > 0) {
+      cuda_check(cudaMemcpyAsync(raw.data(), b.data(), raw.size() * sizeof(T),
+                                 cudaMemcpyDeviceToHost, stream),
+                 "cudaMemcpy (download)");
+      cuda_check(cudaStreamSynchronize(stream), "download");
+    }
+    host->assign(raw.begin(), raw.end());
+  }
+  void synchronize() const { cuda_check(cudaStreamSynchronize(stream), label_); }
+};
+
+}  // namespace concal::solver

@@ -1,0 +1,487 @@
+// The engine, written once for both backends: the particle state as structure-of-arrays buffers of
+// the exec type (std::vector on the CPU, device memory on the GPU) and every pass of the step as
+// a CONCAL_LAMBDA over the stage kernels of stages/*.hpp. cpu/engine.cpp instantiates it with
+// CpuExec<double>, cuda/engine.cu with CudaExec<float>. Only sorting and reductions differ per
+// backend (exec.hpp, cuda/exec.cuh).
+//
+// nvcc's extended lambdas require public member functions; the class is a struct for that reason.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+#include "concal/solver/engine.hpp"
+#include "concal/solver/exec.hpp"
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/stages/continuity.hpp"
+#include "concal/solver/stages/implicit_viscosity.hpp"
+#include "concal/solver/stages/integration.hpp"
+#include "concal/solver/stages/momentum.hpp"
+#include "concal/solver/stages/no_slip.hpp"
+#include "concal/solver/stages/rheology.hpp"
+
+namespace concal::solver {
+
+template <class Real>
+PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
+  PhysicsParams<Real> p;
+  p.dimension = d.dimension;
+  p.kernel = WendlandC2<Real>::make(d.dimension, Real(d.kernel.h));
+  p.rho0 = Real(d.rho0);
+  p.c0 = Real(d.c0);
+  p.tait_b = Real(d.tait_b);
+  p.tait_gamma = Real(d.tait_gamma);
+  p.eta2 = Real(d.eta2);
+  for (int a = 0; a < 3; ++a) {
+    p.gravity[a] = Real(d.gravity[a]);
+    p.hydrostatic_gravity[a] = Real(d.hydrostatic_gravity[a]);
+  }
+  p.density_diffusion = Real(d.density_diffusion);
+  p.artificial_viscosity = Real(d.artificial_viscosity);
+  p.laminar_viscosity = d.laminar_viscosity;
+  p.implicit_viscosity = d.implicit_viscosity;
+  const auto& l = d.law;
+  p.law.kind = l.kind;
+  p.law.tau_y_Pa = Real(l.tau_y_Pa);
+  p.law.mu = Real(l.mu);
+  p.law.n = Real(l.n);
+  p.law.m_s = Real(l.m_s);
+  p.law.mu_max_Pas = Real(l.mu_max_Pas);
+  p.law.c_Pas2 = Real(l.c_Pas2);
+  p.law.shear_rate_floor_s = Real(l.shear_rate_floor_s);
+  return p;
+}
+
+template <class Exec, class Real>
+struct EngineImpl : Engine {
+  template <class T>
+  using Buf = typename Exec::template Buffer<T>;
+
+  Exec exec;
+  PhysicsParams<Real> phys;
+  DomainBox<Real> box{};
+  GridView<Real> shape{};
+  bool has_walls = false, planar = false;
+  int n = 0;
+  int pending_removed = 0;
+  int key_bits = 32;
+  // Sorted with the particles.
+  Buf<Real> x, y, z, vx, vy, vz, rho, mass;
+  Buf<std::uint8_t> kind;
+  Buf<std::int32_t> wall_id;
+  Buf<Real> x0, y0, z0, vx0, vy0, vz0, rho0;  // start of the step
+  // Recomputed after every sort before they are read, so never permuted.
+  Buf<Real> pressure, eta, shear_rate, drho, ax, ay, az, signal, vvx, vvy, vvz;
+  // Sorting.
+  Buf<Real> scratch;
+  Buf<std::uint8_t> scratch_u8;
+  Buf<std::int32_t> scratch_i32;
+  Buf<std::uint32_t> keys, sorted_keys;
+  Buf<std::int32_t> order, cell_start, cell_end;
+  // Implicit viscosity work vectors (allocated on first use).
+  Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag;
+
+  explicit EngineImpl(const EngineSetup& s) : phys(physics_in<Real>(s.physics)) {
+    for (int a = 0; a < 3; ++a) {
+      box.lo[a] = Real(s.domain.lo[a]);
+      box.hi[a] = Real(s.domain.hi[a]);
+      box.periodic[a] = s.domain.periodic[a];
+      box.active[a] = s.domain.active[a];
+    }
+    Real lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = box.lo[a];
+      hi[a] = box.active[a] ? box.hi[a] : box.lo[a];
+    }
+    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support());
+    has_walls = s.has_walls;
+    planar = s.planar;
+    const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
+    key_bits = 1;
+    while ((1L << key_bits) <= cells) ++key_bits;  // the removed key `cells` must fit too
+    cell_start.resize(static_cast<std::size_t>(cells));
+    cell_end.resize(static_cast<std::size_t>(cells));
+  }
+
+  Backend backend() const override { return Exec::kBackend; }
+  std::string description() const override { return exec.describe(sizeof(Real)); }
+  int size() const override { return n; }
+
+  ParticleView<Real> view() {
+    ParticleView<Real> v;
+    v.count = n;
+    v.x = x.data();
+    v.y = y.data();
+    v.z = z.data();
+    v.vx = vx.data();
+    v.vy = vy.data();
+    v.vz = vz.data();
+    v.rho = rho.data();
+    v.mass = mass.data();
+    v.pressure = pressure.data();
+    v.eta = eta.data();
+    v.shear_rate = shear_rate.data();
+    v.drho = drho.data();
+    v.ax = ax.data();
+    v.ay = ay.data();
+    v.az = az.data();
+    v.signal = signal.data();
+    // Without walls there are no ghost velocities: the viscous terms read v itself.
+    v.vvx = has_walls ? vvx.data() : vx.data();
+    v.vvy = has_walls ? vvy.data() : vy.data();
+    v.vvz = has_walls ? vvz.data() : vz.data();
+    v.kind = kind.data();
+    v.wall_id = wall_id.data();
+    return v;
+  }
+  GridView<Real> grid() const {
+    GridView<Real> g = shape;
+    g.cell_start = cell_start.data();
+    g.cell_end = cell_end.data();
+    return g;
+  }
+  StepStartView<Real> start_view() {
+    return {x0.data(), y0.data(), z0.data(), vx0.data(), vy0.data(), vz0.data(), rho0.data()};
+  }
+
+  void upload(const ParticleArrays<double>& h) override {
+    n = h.size();
+    pending_removed = 0;
+    exec.upload(x, h.x), exec.upload(y, h.y), exec.upload(z, h.z);
+    exec.upload(vx, h.vx), exec.upload(vy, h.vy), exec.upload(vz, h.vz);
+    exec.upload(rho, h.rho), exec.upload(mass, h.mass), exec.upload(eta, h.eta);
+    exec.upload(pressure, h.pressure), exec.upload(shear_rate, h.shear_rate);
+    exec.upload(drho, h.drho), exec.upload(ax, h.ax), exec.upload(ay, h.ay),
+        exec.upload(az, h.az);
+    exec.upload(kind, h.kind), exec.upload(wall_id, h.wall_id);
+    for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &signal, &vvx, &vvy, &vvz, &scratch}) {
+      b->resize(static_cast<std::size_t>(n));
+    }
+    scratch_u8.resize(static_cast<std::size_t>(n));
+    scratch_i32.resize(static_cast<std::size_t>(n));
+    keys.resize(static_cast<std::size_t>(n));
+    sorted_keys.resize(static_cast<std::size_t>(n));
+    order.resize(static_cast<std::size_t>(n));
+    const auto p = view();
+    if (has_walls) {
+      exec.for_each(n, CONCAL_LAMBDA(int i) {
+        p.vvx[i] = p.vx[i];
+        p.vvy[i] = p.vy[i];
+        p.vvz[i] = p.vz[i];
+      });
+    }
+  }
+
+  void download(ParticleArrays<double>* h) const override {
+    exec.download(x, n, &h->x), exec.download(y, n, &h->y), exec.download(z, n, &h->z);
+    exec.download(vx, n, &h->vx), exec.download(vy, n, &h->vy), exec.download(vz, n, &h->vz);
+    exec.download(rho, n, &h->rho), exec.download(mass, n, &h->mass);
+    exec.download(pressure, n, &h->pressure), exec.download(eta, n, &h->eta);
+    exec.download(shear_rate, n, &h->shear_rate), exec.download(drho, n, &h->drho);
+    exec.download(ax, n, &h->ax), exec.download(ay, n, &h->ay), exec.download(az, n, &h->az);
+    exec.download(signal, n, &h->signal);
+    exec.download(has_walls ? vvx : vx, n, &h->vvx);
+    exec.download(has_walls ? vvy : vy, n, &h->vvy);
+    exec.download(has_walls ? vvz : vz, n, &h->vvz);
+    exec.download(kind, n, &h->kind), exec.download(wall_id, n, &h->wall_id);
+  }
+
+  double bytes_per_particle() const override {
+    if (n == 0) return 0;
+    double bytes = 0;
+    auto add = [&](const auto& b) {
+      bytes += double(b.size()) * double(sizeof(typename std::decay_t<decltype(b)>::value_type));
+    };
+    for (const auto* b : {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0,
+                          &vz0, &rho0, &pressure, &eta, &shear_rate, &drho, &ax, &ay, &az,
+                          &signal, &vvx, &vvy, &vvz, &scratch, &diag}) {
+      add(*b);
+    }
+    for (int a = 0; a < 3; ++a) {
+      for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
+    }
+    add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
+    add(order), add(cell_start), add(cell_end);
+    return (bytes + double(exec.temp_bytes())) / double(n);
+  }
+
+  // ---- neighbour search: sort by cell, gather, cell ranges -------------------------------------
+  template <class T>
+  void gather(Buf<T>& values, Buf<T>& spare) {
+    T* out = spare.data();
+    const T* in = values.data();
+    const std::int32_t* o = order.data();
+    exec.for_each(n, CONCAL_LAMBDA(int k) { out[k] = in[o[k]]; });
+    std::swap(values, spare);
+  }
+
+  void neighbour_search() override {
+    exec.label("neighbour-search");
+    const auto p = view();
+    const auto g = shape;
+    std::uint32_t* k = keys.data();
+    exec.for_each(n, CONCAL_LAMBDA(int i) { k[i] = cell_key(i, p, g); });
+    exec.sort_pairs(n, keys.data(), sorted_keys.data(), order.data(), key_bits);
+    for (auto* b : {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0, &vz0,
+                    &rho0}) {
+      gather(*b, scratch);
+    }
+    gather(kind, scratch_u8);
+    gather(wall_id, scratch_i32);
+    n -= pending_removed;  // removed particles sorted last
+    pending_removed = 0;
+    exec.fill(cell_start, std::int32_t(0));
+    exec.fill(cell_end, std::int32_t(0));
+    const std::uint32_t removed_key =
+        std::uint32_t(shape.cells[0]) * std::uint32_t(shape.cells[1]) * std::uint32_t(shape.cells[2]);
+    const std::uint32_t* sk = sorted_keys.data();
+    std::int32_t* cs = cell_start.data();
+    std::int32_t* ce = cell_end.data();
+    const int count = n;
+    exec.for_each(count, CONCAL_LAMBDA(int i) {
+      cell_range_kernel(i, count, sk, cs, ce, removed_key);
+    });
+  }
+
+  // ---- force stages ----------------------------------------------------------------------------
+  void equation_of_state() override {
+    exec.label("equation-of-state");
+    const auto p = view();
+    const auto ph = phys;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { p.pressure[i] = tait_pressure(ph, p.rho[i]); });
+  }
+  void no_slip() override {
+    exec.label("no-slip");
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { no_slip_kernel(i, p, g, ph); });
+  }
+  void rheology() override {
+    exec.label("rheology");
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { rheology_kernel(i, p, g, ph); });
+  }
+  void continuity() override {
+    exec.label("continuity");
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { continuity_kernel(i, p, g, ph); });
+  }
+  void momentum() override {
+    exec.label("momentum");
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { momentum_kernel(i, p, g, ph); });
+  }
+
+  // ---- integration -----------------------------------------------------------------------------
+  StepMaxima step_maxima() override {
+    exec.label("step-maxima");
+    const auto p = view();
+    const auto m = exec.template maxima<3, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
+      if (!p.is_fluid(i)) return;
+      using std::sqrt;
+      v[0] = sqrt(p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i]);
+      v[1] = p.signal[i];
+      v[2] = p.eta[i];
+    });
+    return {m[0], m[1], m[2]};
+  }
+  void save_step_start() override {
+    exec.label("save-step-start");
+    const auto p = view();
+    const auto s = start_view();
+    exec.for_each(n, CONCAL_LAMBDA(int i) { save_step_start_kernel(i, p, s); });
+  }
+  void restore_step_start() override {
+    exec.label("restore-step-start");
+    const auto p = view();
+    const auto s = start_view();
+    exec.for_each(n, CONCAL_LAMBDA(int i) { restore_step_start_kernel(i, p, s); });
+  }
+  void predictor(double half_dt) override {
+    exec.label("predictor");
+    const auto p = view();
+    const Real h = Real(half_dt);
+    exec.for_each(n, CONCAL_LAMBDA(int i) { predictor_kernel(i, p, h); });
+  }
+  void corrector(double dt) override {
+    exec.label("corrector");
+    const auto p = view();
+    const auto s = start_view();
+    const Real d = Real(dt);
+    exec.for_each(n, CONCAL_LAMBDA(int i) { corrector_kernel(i, p, s, d); });
+  }
+  void drift(double half_dt) override {
+    exec.label("drift");
+    const auto p = view();
+    const Real h = Real(half_dt);
+    const bool flat = planar;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { drift_kernel(i, p, h, flat); });
+  }
+  void move_walls(const WallMoves& moves) override {
+    exec.label("move-walls");
+    const auto p = view();
+    const WallMoves m = moves;
+    exec.for_each(n, CONCAL_LAMBDA(int i) { move_wall_kernel(i, p, m); });
+  }
+  int wrap_and_remove() override {
+    exec.label("wrap-and-remove");
+    const auto p = view();
+    const auto b = box;
+    const int removed =
+        int(exec.sum(n, CONCAL_LAMBDA(int i) { return double(wrap_kernel(i, p, b)); }));
+    if (removed > 0) {
+      pending_removed = removed;
+      neighbour_search();  // compacts now, so the state between steps holds no removed particle
+    }
+    return removed;
+  }
+  StateCheck check_state() override {
+    exec.label("check-state");
+    const auto p = view();
+    const auto m = exec.template maxima<2, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
+      if (!p.is_fluid(i)) return;
+      using std::isfinite;
+      using std::sqrt;
+      const bool ok = isfinite(p.x[i]) && isfinite(p.y[i]) && isfinite(p.z[i]) &&
+                      isfinite(p.vx[i]) && isfinite(p.vy[i]) && isfinite(p.vz[i]) &&
+                      isfinite(p.rho[i]);
+      v[0] = ok ? Real(0) : Real(1);
+      v[1] = ok ? sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) : Real(0);
+    });
+    StateCheck c;
+    c.finite = m[0] == 0;
+    c.max_speed_ms = m[1];
+    c.kinetic_energy_J = exec.sum(n, CONCAL_LAMBDA(int i) {
+      if (!p.is_fluid(i)) return 0.0;
+      return 0.5 * double(p.mass[i]) *
+             double(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    });
+    return c;
+  }
+  void synchronize() override { exec.synchronize(); }
+
+  // ---- implicit viscosity: Picard iterations around a Jacobi-preconditioned CG ------------------
+  static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
+
+  double dot(Vec3View<Real> a, Vec3View<Real> b) {
+    return exec.sum(n, CONCAL_LAMBDA(int i) {
+      return double(a.x[i]) * double(b.x[i]) + double(a.y[i]) * double(b.y[i]) +
+             double(a.z[i]) * double(b.z[i]);
+    });
+  }
+
+  ImplicitResult implicit_viscosity(const ImplicitSettings& s) override {
+    exec.label("implicit-viscosity");
+    for (int a = 0; a < 3; ++a) {
+      for (auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) {
+        b->resize(static_cast<std::size_t>(n));
+      }
+    }
+    diag.resize(static_cast<std::size_t>(n));
+    ImplicitResult result;
+    const auto g = grid();
+    const auto ph = phys;
+    const Real dt = Real(s.dt_s);
+    auto p = view();
+    const Vec3View<Real> v{p.vx, p.vy, p.vz};
+    const Vec3View<Real> vs = v3(star), b = v3(rhs), r = v3(res), zp = v3(pre), d = v3(dir),
+                         qv = v3(q), vo = v3(old);
+    Real* dg = diag.data();
+    // v* stays fixed; the iterate lives in v (it starts at v*).
+    exec.for_each(n, CONCAL_LAMBDA(int i) {
+      vs.x[i] = v.x[i];
+      vs.y[i] = v.y[i];
+      vs.z[i] = v.z[i];
+    });
+    for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
+      // η and the wall ghost velocities from the current iterate.
+      if (has_walls) no_slip();
+      rheology();
+      p = view();
+      exec.for_each(n, CONCAL_LAMBDA(int i) {
+        implicit_viscosity_rhs(i, p, g, ph, dt, vs, b, dg);
+        vo.x[i] = v.x[i];
+        vo.y[i] = v.y[i];
+        vo.z[i] = v.z[i];
+      });
+      exec.for_each(n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, v, r); });
+      exec.for_each(n, CONCAL_LAMBDA(int i) {
+        r.x[i] = b.x[i] - r.x[i];
+        r.y[i] = b.y[i] - r.y[i];
+        r.z[i] = b.z[i] - r.z[i];
+        d.x[i] = zp.x[i] = r.x[i] / dg[i];
+        d.y[i] = zp.y[i] = r.y[i] / dg[i];
+        d.z[i] = zp.z[i] = r.z[i] / dg[i];
+      });
+      const double b_norm = std::sqrt(dot(b, b));
+      double rz = dot(r, zp);
+      double residual = b_norm > 0 ? std::sqrt(dot(r, r)) / b_norm : 0.0;
+      int iterations = 0;
+      while (residual > s.cg_tolerance && iterations < s.cg_max_iterations) {
+        exec.for_each(n,
+                      CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
+        const Real alpha = Real(rz / dot(d, qv));
+        exec.for_each(n, CONCAL_LAMBDA(int i) {
+          v.x[i] += alpha * d.x[i];
+          v.y[i] += alpha * d.y[i];
+          v.z[i] += alpha * d.z[i];
+          r.x[i] -= alpha * qv.x[i];
+          r.y[i] -= alpha * qv.y[i];
+          r.z[i] -= alpha * qv.z[i];
+          zp.x[i] = r.x[i] / dg[i];
+          zp.y[i] = r.y[i] / dg[i];
+          zp.z[i] = r.z[i] / dg[i];
+        });
+        const double next = dot(r, zp);
+        const Real beta = Real(next / rz);
+        rz = next;
+        exec.for_each(n, CONCAL_LAMBDA(int i) {
+          d.x[i] = zp.x[i] + beta * d.x[i];
+          d.y[i] = zp.y[i] + beta * d.y[i];
+          d.z[i] = zp.z[i] + beta * d.z[i];
+        });
+        residual = std::sqrt(dot(r, r)) / b_norm;
+        ++iterations;
+      }
+      result.cg_iterations += iterations;
+      result.last_cg_iterations = iterations;
+      result.cg_residual = residual;
+      result.picard_iterations = picard;
+      if (residual > s.cg_tolerance) {
+        result.converged = false;
+        return result;
+      }
+      // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
+      // fluid iterates when there are walls: their ghost velocities follow the fluid's.
+      const double change = exec.sum(n, CONCAL_LAMBDA(int i) {
+        if (!p.is_fluid(i)) return 0.0;
+        const double ex = double(v.x[i]) - double(vo.x[i]), ey = double(v.y[i]) - double(vo.y[i]),
+                     ez = double(v.z[i]) - double(vo.z[i]);
+        return ex * ex + ey * ey + ez * ez;
+      });
+      const double size = exec.sum(n, CONCAL_LAMBDA(int i) {
+        if (!p.is_fluid(i)) return 0.0;
+        return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
+               double(v.z[i]) * double(v.z[i]);
+      });
+      const double tol = s.picard_tolerance;
+      const bool settled = change <= tol * tol * (size > 1e-300 ? size : 1e-300);
+      if (settled || (s.newtonian && !has_walls)) return result;
+    }
+    // Picard did not settle: the last iterate is kept (a backward-Euler step for the η it used);
+    // the negative count marks the step in the time series.
+    result.picard_iterations = -s.picard_max_iterations;
+    return result;
+  }
+};
+
+}  // namespace concal::solver

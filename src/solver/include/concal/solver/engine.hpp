@@ -1,0 +1,92 @@
+// The particle state and every per-particle pass of a time step, behind one interface with two
+// implementations of the same code (engine_impl.hpp): the CPU backend (double, OpenMP) and the
+// CUDA backend (float, the whole state on the GPU). Simulation drives an Engine: it chooses the
+// time step, moves the walls, logs and writes output; the Engine holds the particles.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "concal/solver/particles.hpp"
+#include "concal/solver/physics.hpp"
+#include "concal/solver/stages/integration.hpp"
+
+namespace concal::solver {
+
+enum class Backend { cpu, cuda };
+
+// What the engine needs to know about the scene besides the physics.
+struct EngineSetup {
+  PhysicsParams<double> physics;
+  DomainBox<double> domain{};
+  bool has_walls = false;  // without walls the viscous terms read v itself (no ghost velocities)
+  bool planar = false;     // 2-D: y = 0
+};
+
+struct StepMaxima {
+  double accel_ms2 = 0;   // max |a| over fluid
+  double signal = 0;      // max_b |h v_ab·x_ab/(r² + η²)| over fluid
+  double eta_Pas = 0;     // max η over fluid
+};
+
+struct StateCheck {
+  bool finite = true;       // every fluid position, velocity and density finite
+  double max_speed_ms = 0;  // over fluid
+  double kinetic_energy_J = 0;
+};
+
+struct ImplicitSettings {
+  double dt_s = 0;
+  double cg_tolerance = 1e-8;
+  int cg_max_iterations = 2000;
+  double picard_tolerance = 1e-4;
+  int picard_max_iterations = 20;
+  bool newtonian = false;
+};
+
+struct ImplicitResult {
+  bool converged = true;  // false: CG missed its tolerance
+  int picard_iterations = 0;  // negative: Picard did not settle within its maximum
+  int cg_iterations = 0;
+  double cg_residual = 0;
+  int last_cg_iterations = 0;
+};
+
+class Engine {
+ public:
+  virtual ~Engine() = default;
+  virtual Backend backend() const = 0;
+  virtual std::string description() const = 0;  // backend, precision, device
+
+  virtual void upload(const ParticleArrays<double>& host) = 0;
+  virtual void download(ParticleArrays<double>* host) const = 0;
+  virtual int size() const = 0;
+  virtual double bytes_per_particle() const = 0;  // device (or host) memory the state takes
+
+  // The stages (stages/*.hpp), each one pass over the particles.
+  virtual void neighbour_search() = 0;  // sort by cell, cut off removed particles, cell ranges
+  virtual void equation_of_state() = 0;
+  virtual void no_slip() = 0;
+  virtual void rheology() = 0;
+  virtual void continuity() = 0;
+  virtual void momentum() = 0;
+
+  virtual StepMaxima step_maxima() = 0;
+  virtual void save_step_start() = 0;
+  virtual void restore_step_start() = 0;
+  virtual void predictor(double half_dt) = 0;
+  virtual void corrector(double dt) = 0;
+  virtual void drift(double half_dt) = 0;
+  virtual void move_walls(const WallMoves& moves) = 0;
+  virtual int wrap_and_remove() = 0;  // returns the number of fluid particles removed
+  virtual StateCheck check_state() = 0;
+  // Backward-Euler viscosity on the current (v*) fluid velocities (stages/implicit_viscosity.hpp).
+  virtual ImplicitResult implicit_viscosity(const ImplicitSettings& settings) = 0;
+  virtual void synchronize() = 0;  // waits for queued device work (timing)
+};
+
+std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup);
+// Throws InputError naming the reason when this build or machine has no usable GPU.
+std::unique_ptr<Engine> make_cuda_engine(const EngineSetup& setup);
+
+}  // namespace concal::solver

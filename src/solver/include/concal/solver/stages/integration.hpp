@@ -1,0 +1,191 @@
+// Per-particle pieces of the time step, written once for both backends: the symplectic predictor
+// and corrector of DualSPHysics, the final drift, prescribed wall motion, periodic wrap and the
+// marking of fluid that left the domain (compacted away by the next sort).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/particles.hpp"
+
+namespace concal::solver {
+
+// Start-of-step state (the corrector restarts from it; a failed step restores it).
+template <class Real>
+struct StepStartView {
+  Real *x, *y, *z, *vx, *vy, *vz, *rho;
+};
+
+template <class Real>
+CONCAL_HD void save_step_start_kernel(int i, const ParticleView<Real>& p, StepStartView<Real> s) {
+  s.x[i] = p.x[i];
+  s.y[i] = p.y[i];
+  s.z[i] = p.z[i];
+  s.vx[i] = p.vx[i];
+  s.vy[i] = p.vy[i];
+  s.vz[i] = p.vz[i];
+  s.rho[i] = p.rho[i];
+}
+
+template <class Real>
+CONCAL_HD void restore_step_start_kernel(int i, const ParticleView<Real>& p,
+                                         StepStartView<Real> s) {
+  p.x[i] = s.x[i];
+  p.y[i] = s.y[i];
+  p.z[i] = s.z[i];
+  p.vx[i] = s.vx[i];
+  p.vy[i] = s.vy[i];
+  p.vz[i] = s.vz[i];
+  p.rho[i] = s.rho[i];
+}
+
+// Predictor: half a step with the start-of-step rates (walls change density only).
+template <class Real>
+CONCAL_HD void predictor_kernel(int i, const ParticleView<Real>& p, Real half_dt) {
+  p.rho[i] += half_dt * p.drho[i];
+  if (!p.is_fluid(i)) return;
+  p.x[i] += half_dt * p.vx[i];
+  p.y[i] += half_dt * p.vy[i];
+  p.z[i] += half_dt * p.vz[i];
+  p.vx[i] += half_dt * p.ax[i];
+  p.vy[i] += half_dt * p.ay[i];
+  p.vz[i] += half_dt * p.az[i];
+}
+
+// Corrector: the full step from the saved start state with the mid-step rates.
+// ρ^{n+1} = ρ^n (2 − ε)/(2 + ε), ε = −(dρ/dt / ρ)^{n+½} dt: DualSPHysics' density update.
+template <class Real>
+CONCAL_HD void corrector_kernel(int i, const ParticleView<Real>& p, StepStartView<Real> s,
+                                Real dt) {
+  const Real eps = -p.drho[i] / p.rho[i] * dt;
+  p.rho[i] = s.rho[i] * (Real(2) - eps) / (Real(2) + eps);
+  if (!p.is_fluid(i)) return;
+  p.vx[i] = s.vx[i] + dt * p.ax[i];
+  p.vy[i] = s.vy[i] + dt * p.ay[i];
+  p.vz[i] = s.vz[i] + dt * p.az[i];
+}
+
+// x^{n+1} = x^{n+½} + ½dt v^{n+1}; a 2-D scene stays in the x–z plane.
+template <class Real>
+CONCAL_HD void drift_kernel(int i, const ParticleView<Real>& p, Real half_dt, bool planar) {
+  if (p.is_fluid(i)) {
+    p.x[i] += half_dt * p.vx[i];
+    p.y[i] += half_dt * p.vy[i];
+    p.z[i] += half_dt * p.vz[i];
+  }
+  if (planar) p.y[i] = p.vy[i] = Real(0);
+}
+
+// The motion of one wall over a sub-step, evaluated on the host from the scene's prescription:
+// a translation (displacement and end velocity) or a rotation (angle, and the angular speed at
+// the end of the sub-step, 0 once the motion has stopped).
+struct WallMove {
+  int kind = 0;  // 0 fixed, 1 translate, 2 rotate
+  double displacement_m[3] = {0, 0, 0};
+  double velocity_ms[3] = {0, 0, 0};
+  double axis_point_m[3] = {0, 0, 0};
+  double axis[3] = {0, 0, 1};
+  double angle_rad = 0;
+  double omega_rads = 0;
+};
+
+// Every wall's move, passed by value into kernels (no device allocation for a few walls).
+struct WallMoves {
+  static constexpr int kMaxWalls = 32;
+  int count = 0;
+  WallMove wall[kMaxWalls];
+};
+
+template <class Real>
+CONCAL_HD void move_wall_kernel(int i, const ParticleView<Real>& p, const WallMoves& moves) {
+  if (p.is_fluid(i)) return;
+  const int w = p.wall_id[i];
+  if (w < 0 || w >= moves.count) return;
+  const WallMove& m = moves.wall[w];
+  if (m.kind == 1) {
+    p.x[i] += Real(m.displacement_m[0]);
+    p.y[i] += Real(m.displacement_m[1]);
+    p.z[i] += Real(m.displacement_m[2]);
+    p.vx[i] = Real(m.velocity_ms[0]);
+    p.vy[i] = Real(m.velocity_ms[1]);
+    p.vz[i] = Real(m.velocity_ms[2]);
+  } else if (m.kind == 2) {
+    // Rodrigues' rotation about the axis through axis_point (computed in double: a wall turning
+    // for thousands of steps must not drift off its radius in float).
+    using std::cos;
+    using std::sin;
+    const double v[3] = {double(p.x[i]) - m.axis_point_m[0], double(p.y[i]) - m.axis_point_m[1],
+                         double(p.z[i]) - m.axis_point_m[2]};
+    const double* k = m.axis;
+    const double c = cos(m.angle_rad), s = sin(m.angle_rad);
+    const double k_dot_v = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+    const double k_cross_v[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2],
+                                 k[0] * v[1] - k[1] * v[0]};
+    double r[3];
+    for (int a = 0; a < 3; ++a) r[a] = v[a] * c + k_cross_v[a] * s + k[a] * k_dot_v * (1 - c);
+    p.x[i] = Real(m.axis_point_m[0] + r[0]);
+    p.y[i] = Real(m.axis_point_m[1] + r[1]);
+    p.z[i] = Real(m.axis_point_m[2] + r[2]);
+    const double w_now = m.omega_rads;
+    p.vx[i] = Real(w_now * (k[1] * r[2] - k[2] * r[1]));
+    p.vy[i] = Real(w_now * (k[2] * r[0] - k[0] * r[2]));
+    p.vz[i] = Real(w_now * (k[0] * r[1] - k[1] * r[0]));
+  }
+}
+
+// The domain's box and periodic axes, for wrapping and removal.
+template <class Real>
+struct DomainBox {
+  Real lo[3];
+  Real hi[3];
+  bool periodic[3];
+  bool active[3];  // false for the flat axis of a 2-D scene
+};
+
+// Wraps periodic coordinates; a fluid particle outside a closed side is marked removed (walls may
+// leave: a lifted cone). Returns 1 for a newly removed particle.
+template <class Real>
+CONCAL_HD int wrap_kernel(int i, const ParticleView<Real>& p, const DomainBox<Real>& box) {
+  Real* coordinate[3] = {p.x + i, p.y + i, p.z + i};
+  bool outside = false;
+  for (int a = 0; a < 3; ++a) {
+    if (!box.active[a]) continue;
+    Real& c = *coordinate[a];
+    if (box.periodic[a]) {
+      const Real length = box.hi[a] - box.lo[a];
+      while (c < box.lo[a]) c += length;
+      while (c >= box.hi[a]) c -= length;
+    } else if (c < box.lo[a] || c > box.hi[a]) {
+      outside = true;
+    }
+  }
+  if (outside && p.is_fluid(i)) {
+    p.kind[i] = std::uint8_t(ParticleKind::removed);
+    return 1;
+  }
+  return 0;
+}
+
+// Sort key: the cell index, or one past the last cell for a removed particle (sorted to the end
+// and cut off).
+template <class Real>
+CONCAL_HD std::uint32_t cell_key(int i, const ParticleView<Real>& p, const GridView<Real>& g) {
+  if (p.kind[i] == std::uint8_t(ParticleKind::removed)) {
+    return std::uint32_t(g.cells[0] * g.cells[1] * g.cells[2]);
+  }
+  return std::uint32_t(g.cell_index(g.cell_coordinate(p.x[i], 0), g.cell_coordinate(p.y[i], 1),
+                                    g.cell_coordinate(p.z[i], 2)));
+}
+
+// Cell ranges from the sorted keys: the first and one-past-last position of each cell.
+CONCAL_HD inline void cell_range_kernel(int k, int n, const std::uint32_t* sorted_keys,
+                                        std::int32_t* cell_start, std::int32_t* cell_end,
+                                        std::uint32_t removed_key) {
+  const std::uint32_t c = sorted_keys[k];
+  if (c == removed_key) return;
+  if (k == 0 || sorted_keys[k - 1] != c) cell_start[c] = k;
+  if (k == n - 1 || sorted_keys[k + 1] != c) cell_end[c] = k + 1;
+}
+
+}  // namespace concal::solver
