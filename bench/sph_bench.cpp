@@ -1,56 +1,160 @@
-// Benchmark (not a test): CPU particle-steps per second of the SPH core on a 3-D box of water at
-// rest under gravity in a DBC tank, for a range of particle counts.
-// Usage: sph_bench [fluid_particles...] (default 10000 100000 1000000); prints one row each.
+// Benchmark (not a test): throughput of the SPH step on a 3-D box of water at rest under gravity in
+// a DBC tank, for a range of particle counts, on either backend; and several small scenes sharing
+// one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
+//
+// Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [fluid_particles...]
+//   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
+//   three timed blocks), pair interactions per second, memory per particle, and a per-phase
+//   breakdown from a separate profiled block (each phase synchronised).
+//   --concurrent K: additionally K scenes of the first size run one after another, then together
+//   (one host thread and one CUDA stream each).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "concal/solver/device.hpp"
 #include "concal/solver/simulation.hpp"
 
 using namespace concal::solver;
 
+namespace {
+
+Scene box_at_rest(long fluid_particles) {
+  const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
+  Scene s;
+  s.source = "bench";
+  s.dimension = 3;
+  s.particle_spacing_m = dp;
+  s.end_time_s = 1e9;
+  s.output_interval_s = 1e9;
+  s.gravity_ms2 = {0, 0, -9.81};
+  s.domain_min_m = {-4 * dp, -4 * dp, -4 * dp};
+  s.domain_max_m = {side + 4 * dp, side + 4 * dp, 1.5 * side};
+  s.material.density_kgm3 = 1000;
+  s.material.sound_speed_ms = 10 * std::sqrt(9.81 * side);
+  s.material.law.kind = concal::analytic::ModelKind::newtonian;
+  s.material.law.mu = 1e-3;
+  Shape fluid;
+  fluid.min_m = {0, 0, 0};
+  fluid.max_m = {side, side, side};
+  s.fluid.push_back(fluid);
+  Wall base;
+  base.shape.min_m = {-3 * dp, -3 * dp, -3 * dp};
+  base.shape.max_m = {side + 3 * dp, side + 3 * dp, 0};
+  s.walls.push_back(base);
+  return s;
+}
+
+// Neighbours of an interior particle of the cubic lattice within the support 2h (h = 1.2√3 dp).
+int lattice_neighbours() {
+  const double support = 2 * 1.2 * std::sqrt(3.0);
+  int count = 0;
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j)
+      for (int k = -5; k <= 5; ++k)
+        count += (i || j || k) && i * i + j * j + k * k < support * support;
+  return count;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double timed_steps(Simulation& sim, int steps) {
+  sim.engine().synchronize();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < steps; ++k) sim.step();
+  sim.engine().synchronize();
+  return seconds_since(t0);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   std::vector<long> counts;
-  for (int i = 1; i < argc; ++i) counts.push_back(std::stol(argv[i]));
+  std::string backend_name = "cpu";
+  int steps = 0, concurrent = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--backend" && i + 1 < argc) {
+      backend_name = argv[++i];
+    } else if (a == "--steps" && i + 1 < argc) {
+      steps = std::stoi(argv[++i]);
+    } else if (a == "--concurrent" && i + 1 < argc) {
+      concurrent = std::stoi(argv[++i]);
+    } else {
+      counts.push_back(std::stol(a));
+    }
+  }
   if (counts.empty()) counts = {10000, 100000, 1000000};
-  std::printf("%12s %12s %10s %14s %16s\n", "fluid", "particles", "steps", "wall/step [s]",
-              "particle-steps/s");
+  const Backend backend = choose_backend(backend_name);
+  const int neighbours = lattice_neighbours();
+  std::printf("interior neighbours per particle (h = 1.2·√3·dp, support 2h): %d\n", neighbours);
+  std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps",
+              "ns/p-step", "pairs/s", "B/particle", "GPU B/p", "backend");
+  std::vector<std::string> breakdowns;
   for (long n : counts) {
-    const double side = 1.0, dp = side / std::cbrt(static_cast<double>(n));
-    Scene s;
-    s.source = "bench";
-    s.dimension = 3;
-    s.particle_spacing_m = dp;
-    s.end_time_s = 1e9;
-    s.output_interval_s = 1e9;
-    s.gravity_ms2 = {0, 0, -9.81};
-    s.domain_min_m = {-4 * dp, -4 * dp, -4 * dp};
-    s.domain_max_m = {side + 4 * dp, side + 4 * dp, 1.5 * side};
-    s.material.density_kgm3 = 1000;
-    s.material.sound_speed_ms = 10 * std::sqrt(9.81 * side);
-    s.material.law.kind = concal::analytic::ModelKind::newtonian;
-    s.material.law.mu = 1e-3;
-    Shape fluid;
-    fluid.min_m = {0, 0, 0};
-    fluid.max_m = {side, side, side};
-    s.fluid.push_back(fluid);
-    Wall base;
-    base.shape.min_m = {-3 * dp, -3 * dp, -3 * dp};
-    base.shape.max_m = {side + 3 * dp, side + 3 * dp, 0};
-    s.walls.push_back(base);
-    Simulation sim(s);
-    sim.step();  // warm-up (first sort, page faults)
-    const int steps = n >= 1000000 ? 2 : 5;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < steps; ++k) sim.step();
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const int particles = sim.particles().size();
-    std::printf("%12ld %12d %10d %14.4f %16.4g\n", n, particles, steps, wall / steps,
-                particles * steps / wall);
+    const double before = gpu_memory_used_bytes();
+    Simulation sim(box_at_rest(n), backend);
+    sim.step();  // warm-up: first sort, allocations, module load
+    sim.step();
+    const double after = gpu_memory_used_bytes();
+    const int particles = sim.engine().size();
+    const int block = steps > 0 ? steps
+                                : std::max(2, static_cast<int>(std::min(
+                                                  200.0, (backend == Backend::cuda ? 2e8 : 2e6) /
+                                                             particles)));
+    std::vector<double> per_step;
+    for (int r = 0; r < 3; ++r) per_step.push_back(timed_steps(sim, block) / block);
+    std::sort(per_step.begin(), per_step.end());
+    const double t = per_step[1];
+    const double ns = 1e9 * t / particles;
+    // Neighbour passes per step: rheology, continuity, momentum over fluid, twice (predictor and
+    // corrector); no-slip runs over the wall particles only.
+    const double pairs = 6.0 * neighbours * static_cast<double>(n) / t;
+    std::printf("%10ld %10d %6d %12.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns, pairs,
+                sim.engine().bytes_per_particle(),
+                backend == Backend::cuda ? (after - before) / particles : 0.0,
+                sim.backend_description().c_str());
     std::fflush(stdout);
+    // Per-phase breakdown from a separate profiled block.
+    sim.set_profiling(true);
+    timed_steps(sim, block);
+    std::string line = "  n=" + std::to_string(n) + " ns per particle-step:";
+    for (const auto& [phase, seconds] : sim.phase_seconds()) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, " | %s %.3f", phase.c_str(),
+                    1e9 * seconds / block / particles);
+      line += buf;
+    }
+    breakdowns.push_back(line);
+  }
+  for (const auto& b : breakdowns) std::printf("%s\n", b.c_str());
+  if (concurrent > 0) {
+    const long n = counts.front();
+    const int block = steps > 0 ? steps : 100;
+    std::vector<std::unique_ptr<Simulation>> sims;
+    for (int k = 0; k < concurrent; ++k) {
+      sims.push_back(std::make_unique<Simulation>(box_at_rest(n), backend));
+      sims.back()->step();
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    for (auto& s : sims) timed_steps(*s, block);
+    const double sequential = seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    std::vector<std::thread> threads;
+    for (auto& s : sims) threads.emplace_back([&s, block] { timed_steps(*s, block); });
+    for (auto& th : threads) th.join();
+    const double together = seconds_since(t0);
+    std::printf(
+        "concurrent: %d scenes of %ld fluid particles, %d steps each: one after another %.3f s, "
+        "together %.3f s (%.2fx)\n",
+        concurrent, n, block, sequential, together, sequential / together);
   }
   return 0;
 }

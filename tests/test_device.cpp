@@ -2,10 +2,16 @@
 // device test skips with the reason; it never passes silently.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <random>
 #include <vector>
 
 #include "concal/solver/device.hpp"
+#include "concal/solver/engine.hpp"
 
 namespace {
 
@@ -57,3 +63,109 @@ TEST(Device, RheologyLawsOnTheGpuMatchTheCpu) {
 }
 
 }  // namespace
+
+namespace engine_parity {
+
+using namespace concal::solver;
+
+// A random 3-D particle set: fluid above a wall slab, random velocities and densities, a
+// bi-viscosity law, density diffusion and artificial viscosity, so that every force stage has work.
+ParticleArrays<double> random_particles(unsigned seed, double dp, EngineSetup* setup) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double L = 20 * dp;
+  ParticleArrays<double> p;
+  const int n = 20 * 20 * 20;
+  for (int i = 0; i < n; ++i) {
+    // Positions representable in float, so both backends start from the same particles.
+    const auto f = [](double v) { return static_cast<double>(static_cast<float>(v)); };
+    const bool wall = i < n / 8;
+    const double z = wall ? -3 * dp * u(rng) : L * u(rng);
+    p.add(wall ? ParticleKind::wall : ParticleKind::fluid, {f(L * u(rng)), f(L * u(rng)), f(z)},
+          f(1000.0 * (1 + 0.01 * (u(rng) - 0.5))), f(1000.0 * dp * dp * dp), wall ? 0 : -1);
+    if (!wall) {
+      p.vx.back() = f(0.2 * (u(rng) - 0.5));
+      p.vy.back() = f(0.2 * (u(rng) - 0.5));
+      p.vz.back() = f(0.2 * (u(rng) - 0.5));
+    }
+  }
+  PhysicsParams<double>& ph = setup->physics;
+  ph.dimension = 3;
+  ph.kernel = WendlandC2<double>::make(3, 1.2 * std::sqrt(3.0) * dp);
+  ph.rho0 = 1000;
+  ph.c0 = 20;
+  ph.tait_b = ph.c0 * ph.c0 * ph.rho0 / 7;
+  ph.eta2 = 0.01 * ph.kernel.h * ph.kernel.h;
+  ph.gravity[2] = ph.hydrostatic_gravity[2] = -9.81;
+  ph.density_diffusion = 0.1;
+  ph.artificial_viscosity = 0.01;
+  ph.law.kind = concal::analytic::ModelKind::bi_viscosity;
+  ph.law.tau_y_Pa = 50;
+  ph.law.mu = 5;
+  ph.law.mu_max_Pas = 500;
+  for (int a = 0; a < 3; ++a) {
+    setup->domain.lo[a] = -4 * dp;
+    setup->domain.hi[a] = L + dp;
+    setup->domain.active[a] = true;
+  }
+  setup->has_walls = true;
+  return p;
+}
+
+void evaluate(Engine& e) {
+  e.neighbour_search();
+  e.equation_of_state();
+  e.no_slip();
+  e.rheology();
+  e.continuity();
+  e.momentum();
+}
+
+TEST(EngineParity, DensityRateAndAccelerationMatchTheCpu) {
+  // The same stages on the same particles: CUDA (float) against the CPU reference (double). Float
+  // sums over ~300 neighbours carry ~√300 · 6e-8 ≈ 1e-6 relative rounding; 1e-5 (the issue's
+  // bound) leaves a factor ten, norm-wise over all particles.
+  EngineSetup setup;
+  const ParticleArrays<double> start = random_particles(7, 0.01, &setup);
+  std::unique_ptr<Engine> gpu;
+  try {
+    gpu = make_cuda_engine(setup);
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "no CUDA engine: " << e.what();
+  }
+  auto cpu = make_cpu_engine(setup);
+  cpu->upload(start);
+  gpu->upload(start);
+  evaluate(*cpu);
+  evaluate(*gpu);
+  ParticleArrays<double> a, b;
+  cpu->download(&a);
+  gpu->download(&b);
+  ASSERT_EQ(a.size(), b.size());
+  // Both sorts are stable over the same keys, but match by position to be independent of order.
+  std::map<std::array<double, 3>, int> where;
+  for (int i = 0; i < b.size(); ++i) where[{b.x[i], b.y[i], b.z[i]}] = i;
+  double d_drho = 0, n_drho = 0, d_acc = 0, n_acc = 0, d_eta = 0, n_eta = 0;
+  for (int i = 0; i < a.size(); ++i) {
+    const auto it = where.find({a.x[i], a.y[i], a.z[i]});
+    ASSERT_NE(it, where.end()) << "particle " << i << " not found on the GPU";
+    const int j = it->second;
+    d_drho += std::pow(a.drho[i] - b.drho[j], 2);
+    n_drho += a.drho[i] * a.drho[i];
+    if (a.kind[i] != 0) continue;
+    d_acc += std::pow(a.ax[i] - b.ax[j], 2) + std::pow(a.ay[i] - b.ay[j], 2) +
+             std::pow(a.az[i] - b.az[j], 2);
+    n_acc += a.ax[i] * a.ax[i] + a.ay[i] * a.ay[i] + a.az[i] * a.az[i];
+    d_eta += std::pow(a.eta[i] - b.eta[j], 2);
+    n_eta += a.eta[i] * a.eta[i];
+  }
+  const double e_drho = std::sqrt(d_drho / n_drho), e_acc = std::sqrt(d_acc / n_acc),
+               e_eta = std::sqrt(d_eta / n_eta);
+  std::printf("parity: ‖Δ dρ/dt‖/‖dρ/dt‖ = %.3g, ‖Δa‖/‖a‖ = %.3g, ‖Δη‖/‖η‖ = %.3g (%s)\n", e_drho,
+              e_acc, e_eta, gpu->description().c_str());
+  EXPECT_LT(e_drho, 1e-5);
+  EXPECT_LT(e_acc, 1e-5);
+  EXPECT_LT(e_eta, 1e-5);
+}
+
+}  // namespace engine_parity

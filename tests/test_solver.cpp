@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstdio>
+#include <tuple>
 #include <cmath>
 #include <random>
 #include <set>
 #include <string>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/neighbours.hpp"
 #include "concal/solver/scene.hpp"
@@ -321,17 +324,90 @@ TEST(Robustness, RunawayStopsWithAMessage) {
   EXPECT_NE(summary.failure.find("particle"), std::string::npos) << summary.failure;
 }
 
-// One test body per verification case, at the CI resolution.
-class Verification : public testing::TestWithParam<const char*> {};
+// True when a CUDA engine can run here; `why` says what is missing otherwise.
+bool gpu_available(std::string* why) {
+  if (!concal::solver::built_with_cuda()) {
+    *why = "this build has no CUDA backend";
+    return false;
+  }
+  if (concal::solver::cuda_devices(why).empty()) {
+    if (why->empty()) *why = "no GPU visible";
+    return false;
+  }
+  return true;
+}
+
+// One test body per verification case and backend, at the CI resolution.
+class Verification : public testing::TestWithParam<std::tuple<const char*, const char*>> {};
 
 TEST_P(Verification, MatchesTheAnalyticAnswer) {
-  const auto r = run_verification(GetParam());
-  EXPECT_TRUE(r.passed) << r.name << ": error " << r.error << " > tolerance " << r.tolerance << " ("
-                        << r.error_measure << ") " << r.notes;
+  const auto [name, backend] = GetParam();
+  std::string why;
+  if (std::string(backend) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
+  concal::virtual_rheometer::VerificationOptions options;
+  options.backend = backend;
+  const auto r = run_verification(name, options);
+  EXPECT_TRUE(r.passed) << r.name << " (" << r.backend << "): error " << r.error << " > tolerance "
+                        << r.tolerance << " (" << r.error_measure << ") " << r.notes;
+}
+
+std::string case_name(const char* c, const char* backend) {
+  std::string n = std::string(c) + "_" + backend;
+  for (char& ch : n) ch = ch == '-' ? '_' : ch;
+  return n;
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, Verification,
-                         testing::Values("kernel", "hydrostatic", "poiseuille-newtonian", "couette",
+                         testing::Combine(testing::Values("kernel", "hydrostatic",
+                                                          "poiseuille-newtonian", "couette",
+                                                          "poiseuille-bingham-hbp",
+                                                          "poiseuille-bingham-biviscosity"),
+                                          testing::Values("cpu")),
+                         [](const auto& param_info) {
+                           return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
+                         });
+// The kernel case runs no solver, so it has no CUDA variant.
+INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
+                         testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
+                                                          "couette", "poiseuille-bingham-hbp",
+                                                          "poiseuille-bingham-biviscosity"),
+                                          testing::Values("cuda")),
+                         [](const auto& param_info) {
+                           return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
+                         });
+
+// The state after a whole verification run (thousands of steps) on both backends: CUDA in float
+// against the CPU in double. Each case converges to a steady state that attracts nearby states, so
+// rounding differences (6e-8 per operation) do not grow; the velocity profiles must agree to 0.1 %
+// of the case's velocity scale, and the hydrostatic pressure error to 1e-3 of ρgH.
+class BackendParity : public testing::TestWithParam<const char*> {};
+
+TEST_P(BackendParity, StateAfterTheRunMatchesTheCpu) {
+  std::string why;
+  if (!gpu_available(&why)) GTEST_SKIP() << why;
+  concal::virtual_rheometer::VerificationOptions options;
+  options.resolution = 12;
+  const auto cpu = run_verification(GetParam(), options);
+  options.backend = "cuda";
+  const auto gpu = run_verification(GetParam(), options);
+  ASSERT_EQ(cpu.profile.size(), gpu.profile.size());
+  double scale = 0, worst = 0;
+  for (std::size_t k = 0; k < cpu.profile.size(); ++k) {
+    scale = std::max(scale, std::abs(cpu.profile[k].u_exact_ms));
+    worst = std::max(worst, std::abs(cpu.profile[k].u_ms - gpu.profile[k].u_ms));
+  }
+  std::printf("%s: cpu error %.4g, cuda error %.4g, max profile difference %.3g of the scale\n",
+              GetParam(), cpu.error, gpu.error, scale > 0 ? worst / scale : 0.0);
+  EXPECT_EQ(cpu.steps > 0, gpu.steps > 0);
+  if (scale > 0) {
+    EXPECT_LT(worst / scale, 1e-3);
+  } else {
+    EXPECT_NEAR(cpu.error, gpu.error, 1e-3);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, BackendParity,
+                         testing::Values("hydrostatic", "poiseuille-newtonian", "couette",
                                          "poiseuille-bingham-hbp",
                                          "poiseuille-bingham-biviscosity"),
                          [](const testing::TestParamInfo<const char*>& param_info) {
@@ -339,6 +415,34 @@ INSTANTIATE_TEST_SUITE_P(Cases, Verification,
                            for (char& c : n) c = c == '-' ? '_' : c;
                            return n;
                          });
+
+TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
+  // `concal simulate` on a bundled scene, both backends, 0.25 s: the surge front (the largest x
+  // of the fluid) has run ~0.35 m and the flow is not yet splashing, so rounding differences stay
+  // small; the front must agree to 1 dp (10 mm) and the kinetic energy to 2 %.
+  std::string why;
+  if (!gpu_available(&why)) GTEST_SKIP() << why;
+  Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
+  s.end_time_s = 0.25;
+  auto front_and_energy = [&](Backend backend) {
+    Simulation sim(s, backend);
+    const auto summary = sim.run({});
+    EXPECT_FALSE(summary.failed) << summary.failure;
+    double front = -1e9;
+    const auto& P = sim.particles();
+    for (int i = 0; i < P.size(); ++i) {
+      if (P.kind[i] == std::uint8_t(ParticleKind::fluid)) front = std::max(front, P.x[i]);
+    }
+    return std::array<double, 3>{front, sim.kinetic_energy_J(), double(summary.steps)};
+  };
+  const auto cpu = front_and_energy(Backend::cpu);
+  const auto gpu = front_and_energy(Backend::cuda);
+  std::printf("dam break at 0.25 s: front cpu %.4f m, cuda %.4f m; energy cpu %.5g J, cuda %.5g J; "
+              "steps %g / %g\n",
+              cpu[0], gpu[0], cpu[1], gpu[1], cpu[2], gpu[2]);
+  EXPECT_NEAR(gpu[0], cpu[0], s.particle_spacing_m);
+  EXPECT_NEAR(gpu[1], cpu[1], 0.02 * cpu[1]);
+}
 
 TEST(ImplicitViscosity, NewtonianChannelsMatchTheAnalyticProfile) {
   // Backward Euler lets dt follow the acoustic limit (151× the explicit viscous limit here): the

@@ -15,17 +15,6 @@ using nlohmann::json;
 
 namespace {
 
-// --backend: the CPU reference runs everything; the CUDA backend arrives with issue 4.
-void check_backend(const std::string& backend) {
-  if (backend == "cuda") {
-    std::string why;
-    const bool gpu = !solver::cuda_devices(&why).empty();
-    throw InputError(gpu ? "--backend cuda: the CUDA solver backend is not built yet; use "
-                           "--backend cpu (or auto)"
-                         : fmt::format("--backend cuda: no GPU is available ({})", why));
-  }
-}
-
 json summary_json(const solver::RunSummary& s) {
   return {{"steps", s.steps},
           {"final_time_s", s.final_time_s},
@@ -38,6 +27,8 @@ json summary_json(const solver::RunSummary& s) {
           {"failed", s.failed},
           {"failure", s.failure},
           {"particle_steps_per_s", s.particle_steps_per_s},
+          {"backend", s.backend},
+          {"bytes_per_particle", s.bytes_per_particle},
           {"wall_s_per_physical_s", s.wall_s_per_physical_s},
           {"steps_limited_by",
            {{"force", s.limited_by_force},
@@ -62,9 +53,8 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
 }
 
 int run_simulate(const SimulateArgs& args) {
-  check_backend(args.backend);
   const solver::Scene scene = solver::load_scene(args.scene);
-  solver::Simulation sim(scene);
+  solver::Simulation sim(scene, solver::choose_backend(args.backend));
   solver::RunOptions options;
   options.out_dir = args.out_dir;
   options.vtk_every_s = args.vtk_every_s;
@@ -83,7 +73,6 @@ int run_simulate(const SimulateArgs& args) {
   if (!args.json_out.empty()) {
     json out = summary_json(s);
     out["scene"] = args.scene;
-    out["backend"] = "cpu";
     solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   if (s.failed) {
@@ -114,10 +103,10 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
 }
 
 int run_verify(const VerifyArgs& args) {
-  check_backend(args.backend);
   const auto names = args.cases.empty() ? virtual_rheometer::verification_case_names() : args.cases;
   json cases = json::array();
   bool all_passed = true;
+  fmt::print("backend: {}\n", solver::to_string(solver::choose_backend(args.backend)));
   fmt::print("{:<32} {:>11} {:>10} {:>6} {:>8} {:>9} {:>8}\n", "case", "error", "tolerance",
              "result", "steps", "wall [s]", "res");
   for (const auto& name : names) {
@@ -125,6 +114,7 @@ int run_verify(const VerifyArgs& args) {
     options.resolution = args.resolution;
     options.viscosity_integration = args.viscosity_integration;
     options.plateau_ratio = args.plateau_ratio;
+    options.backend = args.backend;
     const auto r = virtual_rheometer::run_verification(name, options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,
@@ -149,11 +139,12 @@ int run_verify(const VerifyArgs& args) {
                      {"particles", r.particles},
                      {"stages", r.stages},
                      {"viscosity_integration", r.viscosity_integration},
+                     {"backend", r.backend},
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {
     solver::write_file_atomically(args.json_out,
-                                  json{{"cases", cases}, {"backend", "cpu"}}.dump(2) + "\n");
+                                  json{{"cases", cases}, {"backend", args.backend}}.dump(2) + "\n");
   }
   return all_passed ? 0 : 2;
 }

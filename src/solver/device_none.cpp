@@ -19,6 +19,10 @@ bool gpu_evaluate_law(const analytic::RheologyLaw<float>&, const std::vector<flo
   return false;
 }
 
+double gpu_memory_used_bytes() {
+  return 0;
+}
+
 std::unique_ptr<Engine> make_cuda_engine(const EngineSetup&) {
   throw InputError(
       "--backend cuda: this build has no CUDA backend (configure with CONCAL_CUDA=AUTO or ON where "

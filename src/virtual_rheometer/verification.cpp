@@ -7,6 +7,7 @@
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/kernel.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/solver/simulation.hpp"
 
 namespace concal::virtual_rheometer {
@@ -75,6 +76,7 @@ struct CaseSettings {
   int resolution;
   solver::ViscosityIntegration integration;
   double plateau_ratio;  // 0: the case's default
+  solver::Backend backend;
 };
 
 solver::RunOptions quiet_run() {
@@ -150,6 +152,7 @@ void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& su
   r->particles = summary.particles;
   r->stages = summary.stages;
   r->viscosity_integration = summary.viscosity_integration;
+  r->backend = summary.backend;
   r->params["cg_iterations"] = static_cast<double>(summary.cg_iterations);
   r->params["picard_iterations"] = static_cast<double>(summary.picard_iterations);
   if (summary.failed) {
@@ -180,7 +183,7 @@ VerificationResult poiseuille_newtonian(const CaseSettings& c) {
               {"u_max_ms", u_max}};
   // c0 = 10 u_max keeps the Mach number at 0.1 (density variations ~1 %); 10 diffusion times
   // (2L)²/(π²ν) = 0.1 s bring the start-up transient below e^{-10}.
-  Simulation sim(channel(c, L, law, rho, 10 * u_max, F, 1.0));
+  Simulation sim(channel(c, L, law, rho, 10 * u_max, F, 1.0), c.backend);
   const auto summary = sim.run(quiet_run());
   measure_profile(
       sim, [&](double z) { return F / (2 * nu) * (L * L - z * z); }, &r, u_max);
@@ -207,7 +210,7 @@ VerificationResult couette(const CaseSettings& c) {
   Scene scene = channel(c, L, law, rho, 10 * U, 0.0, 1.0);
   scene.walls[1].motion.kind = solver::MotionKind::translate;
   scene.walls[1].motion.velocity_ms = {U, 0, 0};
-  Simulation sim(scene);
+  Simulation sim(scene, c.backend);
   const auto summary = sim.run(quiet_run());
   measure_profile(
       sim, [&](double z) { return U * (z + L) / (2 * L); }, &r, U);
@@ -249,7 +252,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   else
     r.params["mu_max_Pas"] = law.mu_max_Pas;
   // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
-  Simulation sim(channel(c, L, law, rho, 10 * u_plug, g, 500.0));
+  Simulation sim(channel(c, L, law, rho, 10 * u_plug, g, 500.0), c.backend);
   const auto summary = sim.run(quiet_run());
   auto exact = [&](double z) {
     const double y = std::abs(z);
@@ -315,7 +318,7 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   right.shape.min_m = {W, 0, 0};
   right.shape.max_m = {W + 3 * dp, 0, 1.2 * H};
   s.walls = {base, left, right};
-  Simulation sim(s);
+  Simulation sim(s, c.backend);
   const auto summary = sim.run(quiet_run());
   const auto& P = sim.particles();
   double sum2 = 0, top = 0;
@@ -363,7 +366,8 @@ std::vector<std::string> verification_case_names() {
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
   CaseSettings c{options.resolution > 0 ? options.resolution : 20,
-                 solver::ViscosityIntegration::explicit_euler, options.plateau_ratio};
+                 solver::ViscosityIntegration::explicit_euler, options.plateau_ratio,
+                 solver::choose_backend(options.backend)};
   if (options.viscosity_integration == "implicit") {
     c.integration = solver::ViscosityIntegration::implicit;
   } else if (options.viscosity_integration == "auto") {

@@ -4,12 +4,27 @@
 #include <fmt/format.h>
 
 #include "../engine_impl.hpp"
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/device.hpp"
 
 namespace concal::solver {
 
 std::string CpuExec::describe(std::size_t real_bytes) const {
   return fmt::format("cpu ({}, {} OpenMP threads)", real_bytes == 8 ? "double" : "float",
                      omp_get_max_threads());
+}
+
+Backend choose_backend(const std::string& name) {
+  if (name == "cpu") return Backend::cpu;
+  if (name == "cuda") return Backend::cuda;
+  if (name == "auto") {
+    return built_with_cuda() && !cuda_devices().empty() ? Backend::cuda : Backend::cpu;
+  }
+  throw InputError(fmt::format("backend '{}' is not auto, cpu or cuda", name));
+}
+
+std::string to_string(Backend backend) {
+  return backend == Backend::cuda ? "cuda" : "cpu";
 }
 
 std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup) {

@@ -306,8 +306,21 @@ void Simulation::build_stages() {
   stage_names_.push_back("symplectic-integration (variable dt)");
 }
 
+template <class Fn>
+void Simulation::timed(const char* phase, Fn&& fn) {
+  if (!profiling_) {
+    fn();
+    return;
+  }
+  engine_->synchronize();
+  const auto start = std::chrono::steady_clock::now();
+  fn();
+  engine_->synchronize();
+  phase_s_[phase] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 void Simulation::interact() {
-  for (const Stage& s : stages_) s.run();
+  for (const Stage& s : stages_) timed(s.name.c_str(), s.run);
 }
 
 void Simulation::move_walls(double from_s, double dt_s) {
@@ -386,7 +399,8 @@ StepInfo Simulation::step() {
   // Predictor forces at the start of the step; they also set dt.
   interact();
   const double h = physics_.kernel.h;
-  const StepMaxima maxima = E.step_maxima();
+  StepMaxima maxima;
+  timed("time-step reduction", [&] { maxima = E.step_maxima(); });
   // DualSPHysics' limits: force √(h/|a|), acoustic h/(c0 + max|h v·x/(r²+η²)|), and for explicit
   // viscosity 0.125 h² ρ0/η_max (the diffusion limit), all times the CFL number.
   StepInfo info;
@@ -405,26 +419,36 @@ StepInfo Simulation::step() {
 
   // Symplectic (DualSPHysics): the predictor moves half a step with the start-of-step forces,
   // the corrector evaluates forces there and completes the step from the saved start state.
-  E.save_step_start();
   const double half = 0.5 * dt;
-  E.predictor(half);
-  move_walls(time_s_, half);
-  wrap_and_remove();
+  timed("integration", [&] {
+    E.save_step_start();
+    E.predictor(half);
+    move_walls(time_s_, half);
+    wrap_and_remove();
+  });
   interact();  // re-sorts; the start-of-step state travels with its particles
-  E.corrector(dt);
+  timed("integration", [&] { E.corrector(dt); });
   // Implicit viscosity acts on v* at the half-step positions the neighbour lists were built for
   // (first-order splitting: pressure and body force explicit, viscosity backward Euler).
-  if (physics_.implicit_viscosity && !solve_implicit_viscosity(dt, &info)) {
+  bool solved = true;
+  if (physics_.implicit_viscosity) {
+    timed("implicit viscosity", [&] { solved = solve_implicit_viscosity(dt, &info); });
+  }
+  if (!solved) {
     E.restore_step_start();
     info.limit = "failed";
     return info;
   }
-  E.drift(half);
-  move_walls(time_s_ + half, half);
-  wrap_and_remove();
+  timed("integration", [&] {
+    E.drift(half);
+    move_walls(time_s_ + half, half);
+    wrap_and_remove();
+  });
   time_s_ += dt;
   ++steps_;
-  if (!check_state()) {
+  bool good = true;
+  timed("state check", [&] { good = check_state(); });
+  if (!good) {
     // Back to the state at the start of this step, the last good one, for the final frame.
     E.restore_step_start();
     state_valid_ = false;

@@ -26,4 +26,10 @@ std::vector<DeviceInfo> cuda_devices(std::string* why) {
   return devices;
 }
 
+double gpu_memory_used_bytes() {
+  std::size_t free_bytes = 0, total_bytes = 0;
+  if (cudaMemGetInfo(&free_bytes, &total_bytes) != cudaSuccess) return 0;
+  return static_cast<double>(total_bytes - free_bytes);
+}
+
 }  // namespace concal::solver

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "concal/analytic/rheology.hpp"
+#include "concal/solver/engine.hpp"
 
 namespace concal::solver {
 
@@ -23,6 +24,14 @@ bool built_with_cuda();
 // The CUDA devices visible now (empty without CUDA, without a driver, or without a GPU); `why`
 // receives the driver's message when the query fails.
 std::vector<DeviceInfo> cuda_devices(std::string* why = nullptr);
+
+// Device memory in use now (total − free) in bytes; 0 without CUDA or a GPU.
+double gpu_memory_used_bytes();
+
+// --backend: "cpu", "cuda" (checked when the engine starts: InputError without a GPU) or "auto"
+// (CUDA exactly when this build has it and a GPU is visible). InputError for another name.
+Backend choose_backend(const std::string& name);
+std::string to_string(Backend backend);
 
 // Evaluates stress and apparent viscosity of a law at each rate on the GPU (float), with the same
 // templates the CPU uses. False (with the reason) without CUDA or without a GPU.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -77,6 +78,11 @@ class Simulation {
   const std::string& viscosity_choice() const { return viscosity_choice_; }
   int removed_particles() const { return removed_; }
 
+  // Per-phase wall time (each phase synchronised with the device when on): for benchmarks only,
+  // since the synchronisation itself costs time.
+  void set_profiling(bool on) { profiling_ = on; }
+  const std::map<std::string, double>& phase_seconds() const { return phase_s_; }
+
   double max_fluid_speed_ms();
   double kinetic_energy_J();
 
@@ -97,6 +103,8 @@ class Simulation {
   void wrap_and_remove();
   bool check_state();
   void sync_to_engine();
+  template <class Fn>
+  void timed(const char* phase, Fn&& fn);
   const StateCheck& current_state();
 
   Scene scene_;
@@ -106,6 +114,8 @@ class Simulation {
   bool host_dirty_ = false;  // the mirror was handed out: upload before the next step
   bool host_stale_ = false;  // the engine has moved on since the last download
   bool state_valid_ = false;
+  bool profiling_ = false;
+  std::map<std::string, double> phase_s_;
   StateCheck state_{};
   std::vector<Stage> stages_;
   Stage no_slip_stage_, rheology_stage_;  // run inside the implicit solve when it is on

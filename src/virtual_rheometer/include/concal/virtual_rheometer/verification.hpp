@@ -30,6 +30,7 @@ struct VerificationResult {
   int particles = 0;
   std::vector<std::string> stages;
   std::string viscosity_integration;  // what the run used, and why
+  std::string backend;                // the engine that ran it
   std::string notes;
 };
 
@@ -40,6 +41,7 @@ struct VerificationOptions {
   int resolution = 0;                              // particles across; 0: the case's default
   std::string viscosity_integration = "explicit";  // "explicit", "implicit" or "auto"
   double plateau_ratio = 0;  // Bingham cases: plateau viscosity / μp; 0: the case's default (41)
+  std::string backend = "cpu";  // "cpu", "cuda" or "auto"
 };
 
 // Runs one case; throws concal::InputError for an unknown name or option.

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds the CUDA-enabled executables for the H100 (sm_90) in build-gpu/ and copies them with their
+# non-system shared libraries into .gpu/ (git-ignored), for the device machine (DEVELOPERS.md's GPU
+# recipe). Usage: bash scripts/gpu_bundle.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 -DCONCAL_CUDA=ON \
+  > /dev/null
+cmake --build build-gpu -j"$(nproc)" 2>&1 | grep -E "error|warning:" || true
+rm -rf .gpu && mkdir -p .gpu/lib
+bins=(concal test_device test_solver sph_bench viscosity_study)
+for b in "${bins[@]}"; do cp build-gpu/"$b" .gpu/; done
+for b in "${bins[@]}"; do
+  ldd build-gpu/"$b" | awk '/=> \// {print $3}' |
+    grep -v -E '/(libc|libm|libpthread|libdl|librt|ld-linux[^/]*)\.so' || true
+done | sort -u | while read -r lib; do cp -L "$lib" .gpu/lib/; done
+du -sh .gpu
