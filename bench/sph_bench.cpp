@@ -95,8 +95,8 @@ int main(int argc, char** argv) {
   const Backend backend = choose_backend(backend_name);
   const int neighbours = lattice_neighbours();
   std::printf("interior neighbours per particle (h = 1.2·√3·dp, support 2h): %d\n", neighbours);
-  std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps",
-              "ns/p-step", "pairs/s", "B/particle", "GPU B/p", "backend");
+  std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps", "ns/p-step",
+              "pairs/s", "B/particle", "GPU B/p", "backend");
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
@@ -105,10 +105,10 @@ int main(int argc, char** argv) {
     sim.step();
     const double after = gpu_memory_used_bytes();
     const int particles = sim.engine().size();
-    const int block = steps > 0 ? steps
-                                : std::max(2, static_cast<int>(std::min(
-                                                  200.0, (backend == Backend::cuda ? 2e8 : 2e6) /
-                                                             particles)));
+    const int block =
+        steps > 0 ? steps
+                  : std::max(2, static_cast<int>(std::min(
+                                    200.0, (backend == Backend::cuda ? 2e8 : 2e6) / particles)));
     std::vector<double> per_step;
     for (int r = 0; r < 3; ++r) per_step.push_back(timed_steps(sim, block) / block);
     std::sort(per_step.begin(), per_step.end());

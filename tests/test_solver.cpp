@@ -3,12 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <cstdio>
-#include <tuple>
 #include <cmath>
+#include <cstdio>
+#include <map>
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
@@ -357,23 +358,24 @@ std::string case_name(const char* c, const char* backend) {
   return n;
 }
 
-INSTANTIATE_TEST_SUITE_P(Cases, Verification,
-                         testing::Combine(testing::Values("kernel", "hydrostatic",
-                                                          "poiseuille-newtonian", "couette",
-                                                          "poiseuille-bingham-hbp",
-                                                          "poiseuille-bingham-biviscosity"),
-                                          testing::Values("cpu")),
-                         [](const auto& param_info) {
-                           return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Cases, Verification,
+    testing::Combine(testing::Values("kernel", "hydrostatic", "poiseuille-newtonian", "couette",
+                                     "poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity"),
+                     testing::Values("cpu")),
+    [](const auto& param_info) {
+      return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
+    });
 // The kernel case runs no solver, so it has no CUDA variant.
 INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
                                                           "couette", "poiseuille-bingham-hbp",
-                                                          "poiseuille-bingham-biviscosity"),
+                                                          "poiseuille-bingham-biviscosity",
+                                                          "poiseuille-startup", "stopped-block"),
                                           testing::Values("cuda")),
                          [](const auto& param_info) {
-                           return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
+                           return case_name(std::get<0>(param_info.param),
+                                            std::get<1>(param_info.param));
                          });
 
 // The state after a whole verification run (thousands of steps) on both backends: CUDA in float
@@ -437,9 +439,10 @@ TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   };
   const auto cpu = front_and_energy(Backend::cpu);
   const auto gpu = front_and_energy(Backend::cuda);
-  std::printf("dam break at 0.25 s: front cpu %.4f m, cuda %.4f m; energy cpu %.5g J, cuda %.5g J; "
-              "steps %g / %g\n",
-              cpu[0], gpu[0], cpu[1], gpu[1], cpu[2], gpu[2]);
+  std::printf(
+      "dam break at 0.25 s: front cpu %.4f m, cuda %.4f m; energy cpu %.5g J, cuda %.5g J; "
+      "steps %g / %g\n",
+      cpu[0], gpu[0], cpu[1], gpu[1], cpu[2], gpu[2]);
   EXPECT_NEAR(gpu[0], cpu[0], s.particle_spacing_m);
   EXPECT_NEAR(gpu[1], cpu[1], 0.02 * cpu[1]);
 }
@@ -474,6 +477,42 @@ TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
   }
   EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), 0.005)
       << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
+}
+
+TEST(ImplicitViscosity, StartUpTransientMatchesTheSeriesSolution) {
+  // Morris et al. 1997 start-up of Poiseuille flow: with dt capped at τ/50 (τ the slowest mode's
+  // decay time) backward Euler must follow the series solution as closely as explicit Euler,
+  // within the steady case's 8 % (first order in dp at the DBC walls).
+  concal::virtual_rheometer::VerificationOptions options;
+  const auto explicit_run = run_verification("poiseuille-startup", options);
+  options.viscosity_integration = "implicit";
+  const auto implicit_run = run_verification("poiseuille-startup", options);
+  EXPECT_TRUE(explicit_run.passed) << explicit_run.error << " " << explicit_run.notes;
+  EXPECT_TRUE(implicit_run.passed) << implicit_run.error << " " << implicit_run.notes;
+  EXPECT_LT(implicit_run.steps, explicit_run.steps);
+  // Measured 0.0081 (explicit) and 0.0077 (implicit) at 20 rows: the time-step lag is small.
+  EXPECT_LT(std::abs(implicit_run.error - explicit_run.error), 0.01);
+}
+
+TEST(ImplicitViscosity, BlockBelowItsYieldStressStopsAndStaysAtRest) {
+  // 4 rows (CI size; 10 rows are in docs/solver.md): plateau 1e4 and 1e6 μp, the block must be
+  // at rest after 0.5 s (fastest particle < 1 mm/s, top moving < dp/10); plateau 1e2 μp must stay
+  // stable but creeps, at the order the regularisation predicts (γ̇ ≈ (ρgH/2)/η0 over H ≈ 25 mm/s).
+  concal::virtual_rheometer::VerificationOptions options;
+  options.resolution = 8;
+  options.viscosity_integration = "implicit";
+  std::map<double, double> creep;
+  for (double ratio : {1e2, 1e4, 1e6}) {
+    options.plateau_ratio = ratio;
+    const auto r = run_verification("stopped-block", options);
+    ASSERT_TRUE(std::isfinite(r.error)) << ratio << ": " << r.notes;
+    creep[ratio] = r.params.at("max_speed_after_0.5s_ms");
+    if (ratio >= 1e4) {
+      EXPECT_TRUE(r.passed) << ratio << ": creep " << r.error << " " << r.notes;
+    }
+  }
+  EXPECT_LT(creep[1e2], 0.05);
+  EXPECT_GT(creep[1e2], creep[1e4]);
 }
 
 TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {

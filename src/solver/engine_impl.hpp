@@ -81,7 +81,7 @@ struct EngineImpl : Engine {
   Buf<std::uint32_t> keys, sorted_keys;
   Buf<std::int32_t> order, cell_start, cell_end;
   // Implicit viscosity work vectors (allocated on first use).
-  Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag;
+  Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
 
   explicit EngineImpl(const EngineSetup& s) : phys(physics_in<Real>(s.physics)) {
     for (int a = 0; a < 3; ++a) {
@@ -153,8 +153,7 @@ struct EngineImpl : Engine {
     exec.upload(vx, h.vx), exec.upload(vy, h.vy), exec.upload(vz, h.vz);
     exec.upload(rho, h.rho), exec.upload(mass, h.mass), exec.upload(eta, h.eta);
     exec.upload(pressure, h.pressure), exec.upload(shear_rate, h.shear_rate);
-    exec.upload(drho, h.drho), exec.upload(ax, h.ax), exec.upload(ay, h.ay),
-        exec.upload(az, h.az);
+    exec.upload(drho, h.drho), exec.upload(ax, h.ax), exec.upload(ay, h.ay), exec.upload(az, h.az);
     exec.upload(kind, h.kind), exec.upload(wall_id, h.wall_id);
     for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &signal, &vvx, &vvy, &vvz, &scratch}) {
       b->resize(static_cast<std::size_t>(n));
@@ -166,11 +165,12 @@ struct EngineImpl : Engine {
     order.resize(static_cast<std::size_t>(n));
     const auto p = view();
     if (has_walls) {
-      exec.for_each(n, CONCAL_LAMBDA(int i) {
-        p.vvx[i] = p.vx[i];
-        p.vvy[i] = p.vy[i];
-        p.vvz[i] = p.vz[i];
-      });
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            p.vvx[i] = p.vx[i];
+            p.vvy[i] = p.vy[i];
+            p.vvz[i] = p.vz[i];
+          });
     }
   }
 
@@ -194,9 +194,10 @@ struct EngineImpl : Engine {
     auto add = [&](const auto& b) {
       bytes += double(b.size()) * double(sizeof(typename std::decay_t<decltype(b)>::value_type));
     };
-    for (const auto* b : {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0,
-                          &vz0, &rho0, &pressure, &eta, &shear_rate, &drho, &ax, &ay, &az,
-                          &signal, &vvx, &vvy, &vvz, &scratch, &diag}) {
+    for (const auto* b :
+         {&x,  &y,   &z,      &vx,  &vy,   &vz,       &rho,     &mass,       &x0,      &y0,
+          &z0, &vx0, &vy0,    &vz0, &rho0, &pressure, &eta,     &shear_rate, &drho,    &ax,
+          &ay, &az,  &signal, &vvx, &vvy,  &vvz,      &scratch, &diag,       &eta_prev}) {
       add(*b);
     }
     for (int a = 0; a < 3; ++a) {
@@ -213,7 +214,8 @@ struct EngineImpl : Engine {
     T* out = spare.data();
     const T* in = values.data();
     const std::int32_t* o = order.data();
-    exec.for_each(n, CONCAL_LAMBDA(int k) { out[k] = in[o[k]]; });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int k) { out[k] = in[o[k]]; });
     std::swap(values, spare);
   }
 
@@ -222,10 +224,11 @@ struct EngineImpl : Engine {
     const auto p = view();
     const auto g = shape;
     std::uint32_t* k = keys.data();
-    exec.for_each(n, CONCAL_LAMBDA(int i) { k[i] = cell_key(i, p, g); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { k[i] = cell_key(i, p, g); });
     exec.sort_pairs(n, keys.data(), sorted_keys.data(), order.data(), key_bits);
-    for (auto* b : {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0, &vz0,
-                    &rho0}) {
+    for (auto* b :
+         {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0}) {
       gather(*b, scratch);
     }
     gather(kind, scratch_u8);
@@ -234,15 +237,14 @@ struct EngineImpl : Engine {
     pending_removed = 0;
     exec.fill(cell_start, std::int32_t(0));
     exec.fill(cell_end, std::int32_t(0));
-    const std::uint32_t removed_key =
-        std::uint32_t(shape.cells[0]) * std::uint32_t(shape.cells[1]) * std::uint32_t(shape.cells[2]);
+    const std::uint32_t removed_key = std::uint32_t(shape.cells[0]) *
+                                      std::uint32_t(shape.cells[1]) * std::uint32_t(shape.cells[2]);
     const std::uint32_t* sk = sorted_keys.data();
     std::int32_t* cs = cell_start.data();
     std::int32_t* ce = cell_end.data();
     const int count = n;
-    exec.for_each(count, CONCAL_LAMBDA(int i) {
-      cell_range_kernel(i, count, sk, cs, ce, removed_key);
-    });
+    exec.for_each(
+        count, CONCAL_LAMBDA(int i) { cell_range_kernel(i, count, sk, cs, ce, removed_key); });
   }
 
   // ---- force stages ----------------------------------------------------------------------------
@@ -250,94 +252,106 @@ struct EngineImpl : Engine {
     exec.label("equation-of-state");
     const auto p = view();
     const auto ph = phys;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { p.pressure[i] = tait_pressure(ph, p.rho[i]); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { p.pressure[i] = tait_pressure(ph, p.rho[i]); });
   }
   void no_slip() override {
     exec.label("no-slip");
     const auto p = view();
     const auto g = grid();
     const auto ph = phys;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { no_slip_kernel(i, p, g, ph); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { no_slip_kernel(i, p, g, ph); });
   }
   void rheology() override {
     exec.label("rheology");
     const auto p = view();
     const auto g = grid();
     const auto ph = phys;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { rheology_kernel(i, p, g, ph); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { rheology_kernel(i, p, g, ph); });
   }
   void continuity() override {
     exec.label("continuity");
     const auto p = view();
     const auto g = grid();
     const auto ph = phys;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { continuity_kernel(i, p, g, ph); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { continuity_kernel(i, p, g, ph); });
   }
   void momentum() override {
     exec.label("momentum");
     const auto p = view();
     const auto g = grid();
     const auto ph = phys;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { momentum_kernel(i, p, g, ph); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { momentum_kernel(i, p, g, ph); });
   }
 
   // ---- integration -----------------------------------------------------------------------------
   StepMaxima step_maxima() override {
     exec.label("step-maxima");
     const auto p = view();
-    const auto m = exec.template maxima<3, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
-      if (!p.is_fluid(i)) return;
-      using std::sqrt;
-      v[0] = sqrt(p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i]);
-      v[1] = p.signal[i];
-      v[2] = p.eta[i];
-    });
+    const auto m = exec.template maxima<3, Real>(
+        n, CONCAL_LAMBDA(int i, Real* v) {
+          if (!p.is_fluid(i)) return;
+          using std::sqrt;
+          v[0] = sqrt(p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i]);
+          v[1] = p.signal[i];
+          v[2] = p.eta[i];
+        });
     return {m[0], m[1], m[2]};
   }
   void save_step_start() override {
     exec.label("save-step-start");
     const auto p = view();
     const auto s = start_view();
-    exec.for_each(n, CONCAL_LAMBDA(int i) { save_step_start_kernel(i, p, s); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { save_step_start_kernel(i, p, s); });
   }
   void restore_step_start() override {
     exec.label("restore-step-start");
     const auto p = view();
     const auto s = start_view();
-    exec.for_each(n, CONCAL_LAMBDA(int i) { restore_step_start_kernel(i, p, s); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { restore_step_start_kernel(i, p, s); });
   }
   void predictor(double half_dt) override {
     exec.label("predictor");
     const auto p = view();
     const Real h = Real(half_dt);
-    exec.for_each(n, CONCAL_LAMBDA(int i) { predictor_kernel(i, p, h); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { predictor_kernel(i, p, h); });
   }
   void corrector(double dt) override {
     exec.label("corrector");
     const auto p = view();
     const auto s = start_view();
     const Real d = Real(dt);
-    exec.for_each(n, CONCAL_LAMBDA(int i) { corrector_kernel(i, p, s, d); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { corrector_kernel(i, p, s, d); });
   }
   void drift(double half_dt) override {
     exec.label("drift");
     const auto p = view();
     const Real h = Real(half_dt);
     const bool flat = planar;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { drift_kernel(i, p, h, flat); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { drift_kernel(i, p, h, flat); });
   }
   void move_walls(const WallMoves& moves) override {
     exec.label("move-walls");
     const auto p = view();
     const WallMoves m = moves;
-    exec.for_each(n, CONCAL_LAMBDA(int i) { move_wall_kernel(i, p, m); });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { move_wall_kernel(i, p, m); });
   }
   int wrap_and_remove() override {
     exec.label("wrap-and-remove");
     const auto p = view();
     const auto b = box;
-    const int removed =
-        int(exec.sum(n, CONCAL_LAMBDA(int i) { return double(wrap_kernel(i, p, b)); }));
+    const int removed = int(exec.sum(
+        n, CONCAL_LAMBDA(int i) { return double(wrap_kernel(i, p, b)); }));
     if (removed > 0) {
       pending_removed = removed;
       neighbour_search();  // compacts now, so the state between steps holds no removed particle
@@ -347,24 +361,26 @@ struct EngineImpl : Engine {
   StateCheck check_state() override {
     exec.label("check-state");
     const auto p = view();
-    const auto m = exec.template maxima<2, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
-      if (!p.is_fluid(i)) return;
-      using std::isfinite;
-      using std::sqrt;
-      const bool ok = isfinite(p.x[i]) && isfinite(p.y[i]) && isfinite(p.z[i]) &&
-                      isfinite(p.vx[i]) && isfinite(p.vy[i]) && isfinite(p.vz[i]) &&
-                      isfinite(p.rho[i]);
-      v[0] = ok ? Real(0) : Real(1);
-      v[1] = ok ? sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) : Real(0);
-    });
+    const auto m = exec.template maxima<2, Real>(
+        n, CONCAL_LAMBDA(int i, Real* v) {
+          if (!p.is_fluid(i)) return;
+          using std::isfinite;
+          using std::sqrt;
+          const bool ok = isfinite(p.x[i]) && isfinite(p.y[i]) && isfinite(p.z[i]) &&
+                          isfinite(p.vx[i]) && isfinite(p.vy[i]) && isfinite(p.vz[i]) &&
+                          isfinite(p.rho[i]);
+          v[0] = ok ? Real(0) : Real(1);
+          v[1] = ok ? sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) : Real(0);
+        });
     StateCheck c;
     c.finite = m[0] == 0;
     c.max_speed_ms = m[1];
-    c.kinetic_energy_J = exec.sum(n, CONCAL_LAMBDA(int i) {
-      if (!p.is_fluid(i)) return 0.0;
-      return 0.5 * double(p.mass[i]) *
-             double(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-    });
+    c.kinetic_energy_J = exec.sum(
+        n, CONCAL_LAMBDA(int i) {
+          if (!p.is_fluid(i)) return 0.0;
+          return 0.5 * double(p.mass[i]) *
+                 double(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+        });
     return c;
   }
   void synchronize() override { exec.synchronize(); }
@@ -373,10 +389,11 @@ struct EngineImpl : Engine {
   static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
 
   double dot(Vec3View<Real> a, Vec3View<Real> b) {
-    return exec.sum(n, CONCAL_LAMBDA(int i) {
-      return double(a.x[i]) * double(b.x[i]) + double(a.y[i]) * double(b.y[i]) +
-             double(a.z[i]) * double(b.z[i]);
-    });
+    return exec.sum(
+        n, CONCAL_LAMBDA(int i) {
+          return double(a.x[i]) * double(b.x[i]) + double(a.y[i]) * double(b.y[i]) +
+                 double(a.z[i]) * double(b.z[i]);
+        });
   }
 
   ImplicitResult implicit_viscosity(const ImplicitSettings& s) override {
@@ -387,6 +404,7 @@ struct EngineImpl : Engine {
       }
     }
     diag.resize(static_cast<std::size_t>(n));
+    eta_prev.resize(static_cast<std::size_t>(n));
     ImplicitResult result;
     const auto g = grid();
     const auto ph = phys;
@@ -396,59 +414,81 @@ struct EngineImpl : Engine {
     const Vec3View<Real> vs = v3(star), b = v3(rhs), r = v3(res), zp = v3(pre), d = v3(dir),
                          qv = v3(q), vo = v3(old);
     Real* dg = diag.data();
+    Real* ep = eta_prev.data();
     // v* stays fixed; the iterate lives in v (it starts at v*).
-    exec.for_each(n, CONCAL_LAMBDA(int i) {
-      vs.x[i] = v.x[i];
-      vs.y[i] = v.y[i];
-      vs.z[i] = v.z[i];
-    });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          vs.x[i] = v.x[i];
+          vs.y[i] = v.y[i];
+          vs.z[i] = v.z[i];
+        });
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
       // η and the wall ghost velocities from the current iterate.
       if (has_walls) no_slip();
+      if (picard > 1) {
+        exec.for_each(
+            n, CONCAL_LAMBDA(int i) { ep[i] = p.eta[i]; });
+      }
       rheology();
       p = view();
-      exec.for_each(n, CONCAL_LAMBDA(int i) {
-        implicit_viscosity_rhs(i, p, g, ph, dt, vs, b, dg);
-        vo.x[i] = v.x[i];
-        vo.y[i] = v.y[i];
-        vo.z[i] = v.z[i];
-      });
-      exec.for_each(n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, v, r); });
-      exec.for_each(n, CONCAL_LAMBDA(int i) {
-        r.x[i] = b.x[i] - r.x[i];
-        r.y[i] = b.y[i] - r.y[i];
-        r.z[i] = b.z[i] - r.z[i];
-        d.x[i] = zp.x[i] = r.x[i] / dg[i];
-        d.y[i] = zp.y[i] = r.y[i] / dg[i];
-        d.z[i] = zp.z[i] = r.z[i] / dg[i];
-      });
+      // From the second iteration on, η moves half-way (geometrically) to the law's value at the
+      // new strain rate. Plain Picard on a plastic law (η ∝ 1/γ̇) maps a perturbation to minus
+      // itself and oscillates without converging; the geometric mean damps that mode to zero and
+      // keeps the fixed point (measured on the stopped block: 30 → a few iterations per step).
+      if (picard > 1) {
+        exec.for_each(
+            n, CONCAL_LAMBDA(int i) {
+              using std::sqrt;
+              if (p.is_fluid(i)) p.eta[i] = sqrt(ep[i] * p.eta[i]);
+            });
+      }
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            implicit_viscosity_rhs(i, p, g, ph, dt, vs, b, dg);
+            vo.x[i] = v.x[i];
+            vo.y[i] = v.y[i];
+            vo.z[i] = v.z[i];
+          });
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, v, r); });
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            r.x[i] = b.x[i] - r.x[i];
+            r.y[i] = b.y[i] - r.y[i];
+            r.z[i] = b.z[i] - r.z[i];
+            d.x[i] = zp.x[i] = r.x[i] / dg[i];
+            d.y[i] = zp.y[i] = r.y[i] / dg[i];
+            d.z[i] = zp.z[i] = r.z[i] / dg[i];
+          });
       const double b_norm = std::sqrt(dot(b, b));
       double rz = dot(r, zp);
       double residual = b_norm > 0 ? std::sqrt(dot(r, r)) / b_norm : 0.0;
       int iterations = 0;
       while (residual > s.cg_tolerance && iterations < s.cg_max_iterations) {
-        exec.for_each(n,
-                      CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
+        exec.for_each(
+            n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
         const Real alpha = Real(rz / dot(d, qv));
-        exec.for_each(n, CONCAL_LAMBDA(int i) {
-          v.x[i] += alpha * d.x[i];
-          v.y[i] += alpha * d.y[i];
-          v.z[i] += alpha * d.z[i];
-          r.x[i] -= alpha * qv.x[i];
-          r.y[i] -= alpha * qv.y[i];
-          r.z[i] -= alpha * qv.z[i];
-          zp.x[i] = r.x[i] / dg[i];
-          zp.y[i] = r.y[i] / dg[i];
-          zp.z[i] = r.z[i] / dg[i];
-        });
+        exec.for_each(
+            n, CONCAL_LAMBDA(int i) {
+              v.x[i] += alpha * d.x[i];
+              v.y[i] += alpha * d.y[i];
+              v.z[i] += alpha * d.z[i];
+              r.x[i] -= alpha * qv.x[i];
+              r.y[i] -= alpha * qv.y[i];
+              r.z[i] -= alpha * qv.z[i];
+              zp.x[i] = r.x[i] / dg[i];
+              zp.y[i] = r.y[i] / dg[i];
+              zp.z[i] = r.z[i] / dg[i];
+            });
         const double next = dot(r, zp);
         const Real beta = Real(next / rz);
         rz = next;
-        exec.for_each(n, CONCAL_LAMBDA(int i) {
-          d.x[i] = zp.x[i] + beta * d.x[i];
-          d.y[i] = zp.y[i] + beta * d.y[i];
-          d.z[i] = zp.z[i] + beta * d.z[i];
-        });
+        exec.for_each(
+            n, CONCAL_LAMBDA(int i) {
+              d.x[i] = zp.x[i] + beta * d.x[i];
+              d.y[i] = zp.y[i] + beta * d.y[i];
+              d.z[i] = zp.z[i] + beta * d.z[i];
+            });
         residual = std::sqrt(dot(r, r)) / b_norm;
         ++iterations;
       }
@@ -462,19 +502,27 @@ struct EngineImpl : Engine {
       }
       // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
       // fluid iterates when there are walls: their ghost velocities follow the fluid's.
-      const double change = exec.sum(n, CONCAL_LAMBDA(int i) {
-        if (!p.is_fluid(i)) return 0.0;
-        const double ex = double(v.x[i]) - double(vo.x[i]), ey = double(v.y[i]) - double(vo.y[i]),
-                     ez = double(v.z[i]) - double(vo.z[i]);
-        return ex * ex + ey * ey + ez * ez;
-      });
-      const double size = exec.sum(n, CONCAL_LAMBDA(int i) {
-        if (!p.is_fluid(i)) return 0.0;
-        return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
-               double(v.z[i]) * double(v.z[i]);
-      });
+      const double change = exec.sum(
+          n, CONCAL_LAMBDA(int i) {
+            if (!p.is_fluid(i)) return 0.0;
+            const double ex = double(v.x[i]) - double(vo.x[i]),
+                         ey = double(v.y[i]) - double(vo.y[i]),
+                         ez = double(v.z[i]) - double(vo.z[i]);
+            return ex * ex + ey * ey + ez * ez;
+          });
+      const double floor2 = s.rest_speed_ms * s.rest_speed_ms;
+      double fluid = 0;
+      const double size = exec.sum(
+          n, CONCAL_LAMBDA(int i) {
+            if (!p.is_fluid(i)) return 0.0;
+            return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
+                   double(v.z[i]) * double(v.z[i]);
+          });
+      if (floor2 > 0)
+        fluid = exec.sum(
+            n, CONCAL_LAMBDA(int i) { return p.is_fluid(i) ? 1.0 : 0.0; });
       const double tol = s.picard_tolerance;
-      const bool settled = change <= tol * tol * (size > 1e-300 ? size : 1e-300);
+      const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
       if (settled || (s.newtonian && !has_walls)) return result;
     }
     // Picard did not settle: the last iterate is kept (a backward-Euler step for the η it used);

@@ -2,12 +2,13 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 
 #include "concal/analytic/errors.hpp"
-#include "concal/solver/kernel.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/kernel.hpp"
 #include "concal/solver/simulation.hpp"
 
 namespace concal::virtual_rheometer {
@@ -353,6 +354,177 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   return r;
 }
 
+// Start-up of Newtonian plane Poiseuille flow from rest (validation-references.md §7; Morris, Fox &
+// Zhu 1997): with y across the channel of half-width L, the series solution is
+//   u(y, t) = F/(2ν) (L² − y²) − Σ_k 16 (−1)^k F L² / (ν π³ (2k+1)³) cos((2k+1)π y/(2L))
+//             · exp(−(2k+1)² π² ν t / (4L²)),
+// the Fourier series of the steady parabola decaying mode by mode. Sampled at Morris' times.
+double poiseuille_startup_exact(double y, double t, double F, double nu, double L) {
+  const double pi = 3.14159265358979323846;
+  double u = F / (2 * nu) * (L * L - y * y);
+  for (int k = 0; k < 200; ++k) {
+    const double m = 2 * k + 1;
+    const double sign = k % 2 ? -1.0 : 1.0;
+    u -= 16 * sign * F * L * L / (nu * pi * pi * pi * m * m * m) * std::cos(m * pi * y / (2 * L)) *
+         std::exp(-m * m * pi * pi * nu * t / (4 * L * L));
+  }
+  return u;
+}
+
+VerificationResult poiseuille_startup(const CaseSettings& c) {
+  VerificationResult r;
+  r.name = "poiseuille-startup";
+  r.description = "start-up of Newtonian plane Poiseuille flow from rest (Morris et al. 1997)";
+  const double L = 0.5e-3, nu = 1e-6, rho = 1000, F = 1e-4;
+  const double u_max = F * L * L / (2 * nu);
+  const double tau = 4 * L * L / (3.14159265358979323846 * 3.14159265358979323846 * nu);
+  analytic::RheologyLaw<double> law;
+  law.kind = analytic::ModelKind::newtonian;
+  law.mu = nu * rho;
+  r.model = "newtonian";
+  const double times[] = {0.0225, 0.045, 0.1125};
+  Scene scene = channel(c, L, law, rho, 10 * u_max, F, times[2] + 1e-9);
+  // Time accuracy: the slowest mode decays over τ = 4L²/(π²ν) = 0.101 s; dt ≤ τ/50 keeps the
+  // backward-Euler (implicit) lag below ~2 % of the transient. The explicit step is far below.
+  scene.max_dt_s = tau / 50;
+  r.params = {{"rho_kgm3", rho},   {"body_force_ms2", F}, {"half_width_m", L},   {"mu_Pas", law.mu},
+              {"u_max_ms", u_max}, {"decay_time_s", tau}, {"max_dt_s", tau / 50}};
+  Simulation sim(scene, c.backend);
+  double worst = 0;
+  long steps = 0;
+  solver::RunSummary summary;
+  const auto start = std::chrono::steady_clock::now();
+  for (const double t_sample : times) {
+    while (sim.time_s() < t_sample - 1e-12 && sim.failure().empty()) {
+      const auto info = sim.step();
+      summary.picard_iterations += std::abs(info.picard_iterations);
+      summary.cg_iterations += info.cg_iterations;
+      ++steps;
+    }
+    if (!sim.failure().empty()) break;
+    const double t = sim.time_s();
+    VerificationResult at;
+    measure_profile(
+        sim, [&](double z) { return poiseuille_startup_exact(z, t, F, nu, L); }, &at, u_max);
+    worst = std::max(worst, at.error);
+    for (auto& sample : at.profile) r.profile.push_back(sample);
+    r.params[fmt::format("error_at_{:.4g}_s", t_sample)] = at.error;
+  }
+  summary.steps = steps;
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.particles = sim.engine().size();
+  summary.stages = sim.stage_names();
+  summary.viscosity_integration = sim.viscosity_choice();
+  summary.backend = sim.backend_description();
+  summary.failed = !sim.failure().empty();
+  summary.failure = sim.failure();
+  r.error = worst;
+  r.error_measure = "max over the sample times and rows |u − u_series(t)| / u_max";
+  // The steady case's 8 % (DBC wall position, first order in dp) plus the time-step lag.
+  r.tolerance = 0.08;
+  r.resolution = c.resolution;
+  finish(&r, sim, summary);
+  return r;
+}
+
+// A block of bi-viscosity paste on a plate whose gravity stress stays below τy (τ′ = τy/(ρgH) =
+// 1.02 > 0.5: no slump, validation-references.md §12) must come to rest and stay there. A
+// regularised fluid creeps at γ̇ ≈ τ/η0 (η0 the plateau viscosity, τ ≤ ρgH/2): with η0 = 1e4 μp
+// = 4e5 Pa·s the creep speed is below γ̇ H ≈ 2.5e-4 m/s. Pass: after the first 0.5 s the fastest
+// particle stays below 1 mm/s and the top moves less than dp/10.
+VerificationResult stopped_block(const CaseSettings& c) {
+  VerificationResult r;
+  r.name = "stopped-block";
+  r.description = "a yield-stress block below its yield stress comes to rest and stays at rest";
+  const double H = 0.1, W = 0.2, rho = 2000, g = 9.81;
+  const double ratio = c.plateau_ratio > 0 ? c.plateau_ratio : 1e4;
+  const int rows = c.resolution > 0 ? std::max(4, c.resolution / 2) : 10;
+  const double dp = H / rows;
+  Scene s;
+  s.source = "stopped-block";
+  s.dimension = 2;
+  s.viscosity_integration = c.integration;
+  s.particle_spacing_m = dp;
+  s.end_time_s = 1.0;
+  s.output_interval_s = 1.0;
+  s.gravity_ms2 = {0, 0, -g};
+  s.domain_min_m = {-W, 0, -4 * dp};
+  s.domain_max_m = {2 * W, 0, 2 * H};
+  s.material.density_kgm3 = rho;
+  s.material.sound_speed_ms = 10 * std::sqrt(g * H);
+  s.material.density_diffusion = 0.1;
+  s.material.law.kind = analytic::ModelKind::bi_viscosity;
+  s.material.law.tau_y_Pa = 1.02 * rho * g * H;
+  s.material.law.mu = 40;
+  s.material.law.mu_max_Pas = ratio * 40;
+  Shape block;
+  block.min_m = {0, 0, 0};
+  block.max_m = {W, 0, H};
+  s.fluid.push_back(block);
+  Wall plate;
+  plate.name = "plate";
+  plate.shape.min_m = {-W, 0, -3 * dp};
+  plate.shape.max_m = {2 * W, 0, 0};
+  s.walls = {plate};
+  r.model = "bi-viscosity";
+  r.params = {{"rho_kgm3", rho},
+              {"height_m", H},
+              {"tau_y_Pa", s.material.law.tau_y_Pa},
+              {"mu_p_Pas", 40.0},
+              {"mu_max_Pas", s.material.law.mu_max_Pas}};
+  Simulation sim(s, c.backend);
+  auto top = [&] {
+    const auto& P = sim.particles();
+    double z = -1e9;
+    for (int i = 0; i < P.size(); ++i) {
+      if (P.kind[i] == std::uint8_t(solver::ParticleKind::fluid)) z = std::max(z, P.z[i]);
+    }
+    return z;
+  };
+  const double top0 = top();
+  double top_at_settle = top0, max_late_speed = 0;
+  long steps = 0;
+  const auto start = std::chrono::steady_clock::now();
+  bool settled_sampled = false;
+  solver::RunSummary summary;
+  while (sim.time_s() < s.end_time_s - 1e-12 && sim.failure().empty()) {
+    const auto info = sim.step();
+    summary.picard_iterations += std::abs(info.picard_iterations);
+    summary.cg_iterations += info.cg_iterations;
+    ++steps;
+    if (sim.time_s() >= 0.5) {
+      if (!settled_sampled) {
+        top_at_settle = top();
+        settled_sampled = true;
+      }
+      max_late_speed = std::max(max_late_speed, sim.max_fluid_speed_ms());
+    }
+  }
+  const double top1 = top();
+  summary.steps = steps;
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.particles = sim.engine().size();
+  summary.stages = sim.stage_names();
+  summary.viscosity_integration = sim.viscosity_choice();
+  summary.backend = sim.backend_description();
+  summary.failed = !sim.failure().empty();
+  summary.failure = sim.failure();
+  r.params["max_speed_after_0.5s_ms"] = max_late_speed;
+  r.params["top_drop_total_m"] = top0 - top1;
+  r.params["top_drop_after_0.5s_m"] = top_at_settle - top1;
+  r.error = max_late_speed;
+  r.error_measure = "max fluid speed after 0.5 s [m/s]";
+  r.tolerance = 1e-3;
+  r.resolution = rows;
+  finish(&r, sim, summary);
+  if (std::abs(top_at_settle - top1) > 0.1 * dp) {
+    r.passed = false;
+    r.notes +=
+        fmt::format(" the top moved {:.3g} m after 0.5 s (limit dp/10)", top_at_settle - top1);
+  }
+  return r;
+}
+
 }  // namespace
 
 std::vector<std::string> verification_case_names() {
@@ -361,7 +533,9 @@ std::vector<std::string> verification_case_names() {
           "poiseuille-newtonian",
           "couette",
           "poiseuille-bingham-hbp",
-          "poiseuille-bingham-biviscosity"};
+          "poiseuille-bingham-biviscosity",
+          "poiseuille-startup",
+          "stopped-block"};
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
@@ -381,6 +555,8 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   if (name == "poiseuille-newtonian") return poiseuille_newtonian(c);
   if (name == "couette") return couette(c);
   if (name == "poiseuille-bingham-hbp") return poiseuille_bingham(c, analytic::ModelKind::hbp);
+  if (name == "poiseuille-startup") return poiseuille_startup(c);
+  if (name == "stopped-block") return stopped_block(c);
   if (name == "poiseuille-bingham-biviscosity") {
     return poiseuille_bingham(c, analytic::ModelKind::bi_viscosity);
   }

@@ -363,8 +363,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   {
     TableReader t(*sim, source, "simulation",
                   {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
-                   "output_interval_s", "cfl", "max_steps", "gravity_ms2", "viscosity_integration",
-                   "cg_tolerance", "picard_tolerance"});
+                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "gravity_ms2",
+                   "viscosity_integration", "cg_tolerance", "picard_tolerance"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -373,6 +373,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     scene.end_time_s = t.positive("end_time_s");
     scene.output_interval_s = t.positive("output_interval_s", scene.end_time_s / 10);
     scene.cfl = t.positive("cfl", 0.2);
+    scene.max_dt_s = t.positive("max_dt_s", scene.max_dt_s);
     scene.max_steps = t.integer("max_steps", scene.max_steps);
     scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
     const std::string integration = t.string("viscosity_integration", "auto");

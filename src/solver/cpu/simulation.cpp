@@ -316,7 +316,8 @@ void Simulation::timed(const char* phase, Fn&& fn) {
   const auto start = std::chrono::steady_clock::now();
   fn();
   engine_->synchronize();
-  phase_s_[phase] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  phase_s_[phase] +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void Simulation::interact() {
@@ -372,8 +373,8 @@ bool Simulation::check_state() {
     const char* names[] = {"x", "y", "z", "vx", "vy", "vz", "density"};
     for (int k = 0; k < 7; ++k) {
       if (!std::isfinite(values[k])) {
-        failure_ = fmt::format("step {}, t = {:.6g} s: particle {} has {} = {}", steps_, time_s_,
-                               i, names[k], values[k]);
+        failure_ = fmt::format("step {}, t = {:.6g} s: particle {} has {} = {}", steps_, time_s_, i,
+                               names[k], values[k]);
         return false;
       }
     }
@@ -414,6 +415,10 @@ StepInfo Simulation::step() {
   double dt = std::min({dt_force, dt_acoustic, dt_viscous});
   info.limit = dt == dt_viscous ? "viscous" : dt == dt_force ? "force" : "acoustic";
   dt *= scene_.cfl;
+  if (dt > scene_.max_dt_s) {
+    dt = scene_.max_dt_s;
+    info.limit = "max_dt";
+  }
   dt = std::min(dt, scene_.end_time_s - time_s_ + 1e-15);
   info.dt_s = dt;
 
@@ -470,6 +475,9 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   settings.picard_tolerance = scene_.implicit.picard_tolerance;
   settings.picard_max_iterations = scene_.implicit.picard_max_iterations;
   settings.newtonian = law_is_newtonian();
+  // 1e-5 c0 (0.1 mm/s at c0 = 10 m/s, a tenth of the stopped-block case's at-rest threshold):
+  // 1e-4 c0 let the Picard lag alone reach 1.7 mm/s of creep there (measured, docs/solver.md).
+  settings.rest_speed_ms = 1e-5 * physics_.c0;
   const ImplicitResult r = engine_->implicit_viscosity(settings);
   info->picard_iterations = r.picard_iterations;
   info->cg_iterations = r.cg_iterations;

@@ -4,13 +4,13 @@
 // is checked; with CONCAL_CUDA_SYNC_CHECK (debug builds) every launch is synchronised and named.
 #pragma once
 
-#include <cub/device/device_radix_sort.cuh>
 #include <cuda_runtime.h>
+#include <cub/device/device_radix_sort.cuh>
 
 #include <algorithm>
 #include <array>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -190,8 +190,7 @@ struct CudaExec {
   std::string describe(std::size_t real_bytes) const {
     cudaDeviceProp prop{};
     cudaGetDeviceProperties(&prop, device);
-    return std::string("cuda (") + (real_bytes == 4 ? "float" : "double") + ", " + prop.name +
-           ")";
+    return std::string("cuda (") + (real_bytes == 4 ? "float" : "double") + ", " + prop.name + ")";
   }
   std::size_t temp_bytes() const { return sort_temp.size() + iota.size() * 4; }
   void label(const char* what) const { label_ = what; }
@@ -202,7 +201,9 @@ struct CudaExec {
     cuda_check(cudaStreamSynchronize(stream), label_);
 #endif
   }
-  static int blocks(int n, int threads) { return (n + threads - 1) / threads; }
+  static int blocks(int n, int threads) {
+    return (n + threads - 1) / threads;
+  }
 
   template <class Fn>
   void for_each(int n, Fn fn) const {
@@ -218,9 +219,9 @@ struct CudaExec {
     const int b = std::min(reduce_blocks, blocks(n, detail::kReduceThreads));
     detail::sum_kernel<<<b, detail::kReduceThreads, 0, stream>>>(n, fn, sum_out.data());
     after_launch();
-    cuda_check(cudaMemcpyAsync(host_sum, sum_out.data(), sizeof(double), cudaMemcpyDeviceToHost,
-                               stream),
-               "cudaMemcpyAsync (sum)");
+    cuda_check(
+        cudaMemcpyAsync(host_sum, sum_out.data(), sizeof(double), cudaMemcpyDeviceToHost, stream),
+        "cudaMemcpyAsync (sum)");
     cuda_check(cudaStreamSynchronize(stream), label_);
     return *host_sum;
   }
@@ -295,7 +296,9 @@ struct CudaExec {
     }
     host->assign(raw.begin(), raw.end());
   }
-  void synchronize() const { cuda_check(cudaStreamSynchronize(stream), label_); }
+  void synchronize() const {
+    cuda_check(cudaStreamSynchronize(stream), label_);
+  }
 };
 
 }  // namespace concal::solver

@@ -24,9 +24,9 @@ struct EngineSetup {
 };
 
 struct StepMaxima {
-  double accel_ms2 = 0;   // max |a| over fluid
-  double signal = 0;      // max_b |h v_ab·x_ab/(r² + η²)| over fluid
-  double eta_Pas = 0;     // max η over fluid
+  double accel_ms2 = 0;  // max |a| over fluid
+  double signal = 0;     // max_b |h v_ab·x_ab/(r² + η²)| over fluid
+  double eta_Pas = 0;    // max η over fluid
 };
 
 struct StateCheck {
@@ -42,10 +42,14 @@ struct ImplicitSettings {
   double picard_tolerance = 1e-4;
   int picard_max_iterations = 20;
   bool newtonian = false;
+  // Picard also stops when the RMS change of v between iterations is below this speed: near rest
+  // the relative change of a creeping velocity field settles slowly (η ∝ 1/γ̇ on the plastic
+  // branch), and changes far below the speed that counts as "at rest" do not matter.
+  double rest_speed_ms = 0;
 };
 
 struct ImplicitResult {
-  bool converged = true;  // false: CG missed its tolerance
+  bool converged = true;      // false: CG missed its tolerance
   int picard_iterations = 0;  // negative: Picard did not settle within its maximum
   int cg_iterations = 0;
   double cg_residual = 0;

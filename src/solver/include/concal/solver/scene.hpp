@@ -3,7 +3,7 @@
 //
 //   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
 //                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
-//                 end_time_s, output_interval_s, cfl (0.2), max_steps,
+//                 end_time_s, output_interval_s, cfl (0.2), max_dt_s, max_steps,
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
 //                 cg_tolerance (1e-8), picard_tolerance (1e-4)
@@ -111,6 +111,9 @@ struct Scene {
   double end_time_s = 1.0;
   double output_interval_s = 0.1;
   double cfl = 0.2;
+  // Cap on the time step: the stability limits set dt, this sets time accuracy where a transient
+  // matters (implicit viscosity lets dt grow far beyond the viscous time scale).
+  double max_dt_s = std::numeric_limits<double>::infinity();
   long max_steps = 100000000;
   ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
   ImplicitSolverOptions implicit;
