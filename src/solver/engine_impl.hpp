@@ -51,6 +51,7 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   p.law.mu_max_Pas = Real(l.mu_max_Pas);
   p.law.c_Pas2 = Real(l.c_Pas2);
   p.law.shear_rate_floor_s = Real(l.shear_rate_floor_s);
+  p.slip_walls = d.slip_walls;
   return p;
 }
 
@@ -383,6 +384,42 @@ struct EngineImpl : Engine {
         });
     return c;
   }
+  // Heights through the non-negative maxima reduction: a shift by `lift` above any coordinate.
+  // 100 m: above any coordinate of a lab-scale scene, and float keeps 8 µm at that size.
+  static constexpr double kLift = 100;
+  double wall_bottom_m(int wall) override {
+    exec.label("wall-bottom");
+    const auto p = view();
+    const Real lift = Real(kLift);
+    const auto m = exec.template maxima<1, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
+      if (p.wall_id[i] == wall) v[0] = lift - p.z[i];
+    });
+    return m[0] > 0 ? kLift - m[0] : kLift;
+  }
+  double fluid_top_m() override {
+    exec.label("fluid-top");
+    const auto p = view();
+    const Real lift = Real(kLift);
+    const auto m = exec.template maxima<1, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
+      if (p.is_fluid(i)) v[0] = lift + p.z[i];
+    });
+    return m[0] - kLift;
+  }
+  int remove_wall(int wall) override {
+    exec.label("remove-wall");
+    const auto p = view();
+    const int removed = int(exec.sum(n, CONCAL_LAMBDA(int i) {
+      if (p.wall_id[i] != wall || p.is_fluid(i)) return 0.0;
+      p.kind[i] = std::uint8_t(ParticleKind::removed);
+      return 1.0;
+    }));
+    if (removed > 0) {
+      pending_removed = removed;
+      neighbour_search();
+    }
+    return removed;
+  }
+
   void synchronize() override { exec.synchronize(); }
 
   // ---- implicit viscosity: Picard iterations around a Jacobi-preconditioned CG ------------------

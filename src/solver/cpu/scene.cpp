@@ -458,9 +458,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     for (const auto& node : *walls) {
       if (!node.is_table()) top.fail(&node, "wall", "entries must be tables ([[wall]])");
       TableReader t(*node.as_table(), source, fmt::format("wall[{}]", index),
-                    with(kShapeKeys, {"name", "layers", "motion"}));
+                    with(kShapeKeys, {"name", "layers", "motion", "slip", "remove_when_clear"}));
       Wall w;
       w.name = t.string("name", fmt::format("wall{}", index));
+      w.slip = t.boolean("slip", false);
+      w.remove_when_clear = t.boolean("remove_when_clear", false);
       w.shape = read_shape(t, true);
       if (const toml::table* motion = t.table("motion")) {
         TableReader mt(

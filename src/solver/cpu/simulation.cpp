@@ -117,7 +117,12 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   physics_.artificial_viscosity = scene_.material.artificial_viscosity;
   physics_.laminar_viscosity = !scene_.material.inviscid;
   physics_.law = scene_.material.law;
-  for (const Wall& w : scene_.walls) any_moving_wall_ = any_moving_wall_ || w.motion.moves();
+  for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
+    const Wall& wall = scene_.walls[w];
+    any_moving_wall_ = any_moving_wall_ || wall.motion.moves();
+    if (wall.slip && w < 32) physics_.slip_walls |= 1u << w;
+    if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
+  }
   build_particles();
   choose_viscosity_integration();
   if (scene_.walls.size() > static_cast<std::size_t>(WallMoves::kMaxWalls)) {
@@ -300,6 +305,7 @@ void Simulation::build_stages() {
                     fmt::format("rheology ({})", analytic::to_string(physics_.law.kind))));
   }
   if (any_moving_wall_) stage_names_.push_back("wall-motion (prescribed)");
+  if (!removable_walls_.empty()) stage_names_.push_back("wall-removal (once clear of the fluid)");
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
     stage_names_.push_back("periodic-wrap");
   }
@@ -352,6 +358,22 @@ void Simulation::move_walls(double from_s, double dt_s) {
     }
   }
   engine_->move_walls(moves);
+}
+
+void Simulation::remove_clear_walls() {
+  const double top = engine_->fluid_top_m();
+  for (auto it = removable_walls_.begin(); it != removable_walls_.end();) {
+    if (engine_->wall_bottom_m(*it) > top + physics_.kernel.support()) {
+      const int count = engine_->remove_wall(*it);
+      wall_events_.push_back(fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "
+                                         "fluid and leaves the computation",
+                                         time_s_, scene_.walls[static_cast<std::size_t>(*it)].name,
+                                         count));
+      it = removable_walls_.erase(it);
+    } else {
+      ++it;
+    }
+  }
 }
 
 void Simulation::wrap_and_remove() {
@@ -451,6 +473,7 @@ StepInfo Simulation::step() {
   });
   time_s_ += dt;
   ++steps_;
+  if (!removable_walls_.empty()) remove_clear_walls();
   bool good = true;
   timed("state check", [&] { good = check_state(); });
   if (!good) {

@@ -84,6 +84,10 @@ class Engine {
   virtual void move_walls(const WallMoves& moves) = 0;
   virtual int wrap_and_remove() = 0;  // returns the number of fluid particles removed
   virtual StateCheck check_state() = 0;
+  // Lowest z of a wall's particles and highest z of the fluid (for removing a lifted wall).
+  virtual double wall_bottom_m(int wall_id) = 0;
+  virtual double fluid_top_m() = 0;
+  virtual int remove_wall(int wall_id) = 0;  // returns the particles taken out
   // Backward-Euler viscosity on the current (v*) fluid velocities (stages/implicit_viscosity.hpp).
   virtual ImplicitResult implicit_viscosity(const ImplicitSettings& settings) = 0;
   virtual void synchronize() = 0;  // waits for queued device work (timing)

@@ -24,6 +24,7 @@ struct PhysicsParams {
   bool laminar_viscosity = true;    // seed Eq. 8 laminar term with per-particle η
   bool implicit_viscosity = false;  // the laminar term is integrated implicitly, not in momentum
   analytic::RheologyLaw<Real> law{};
+  unsigned int slip_walls = 0;  // bit w set: wall w is free-slip (stages/no_slip.hpp)
 };
 
 // Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).

@@ -81,6 +81,12 @@ struct Wall {
   std::string name;
   Shape shape;
   Motion motion;
+  // Free slip: the wall presents the neighbouring fluid's own velocity to the viscous terms (no
+  // shear from the wall; DBC pressure still keeps the fluid out). Default no-slip.
+  bool slip = false;
+  // Taken out of the computation once its lowest particle is a kernel support above the highest
+  // fluid particle (a lifted slump cone).
+  bool remove_when_clear = false;
 };
 
 struct Material {

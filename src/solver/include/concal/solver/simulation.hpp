@@ -77,6 +77,9 @@ class Simulation {
   bool implicit_viscosity() const { return physics_.implicit_viscosity; }
   const std::string& viscosity_choice() const { return viscosity_choice_; }
   int removed_particles() const { return removed_; }
+  // Walls that were taken out (remove_when_clear), with the time.
+  const std::vector<std::string>& wall_events() const { return wall_events_; }
+  bool walls_pending_removal() const { return !removable_walls_.empty(); }
 
   // Per-phase wall time (each phase synchronised with the device when on): for benchmarks only,
   // since the synchronisation itself costs time.
@@ -101,6 +104,7 @@ class Simulation {
   bool law_is_newtonian() const { return physics_.law.kind == analytic::ModelKind::newtonian; }
   void move_walls(double from_s, double dt_s);
   void wrap_and_remove();
+  void remove_clear_walls();
   bool check_state();
   void sync_to_engine();
   template <class Fn>
@@ -124,6 +128,8 @@ class Simulation {
   double time_s_ = 0;
   long steps_ = 0;
   int removed_ = 0;
+  std::vector<int> removable_walls_;
+  std::vector<std::string> wall_events_;
   bool any_moving_wall_ = false;
   std::string failure_;
 };

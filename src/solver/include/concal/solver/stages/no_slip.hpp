@@ -32,7 +32,14 @@ CONCAL_HD void no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
     sy += w * p.vy[j];
     sz += w * p.vz[j];
   });
-  if (weight > Real(0)) {
+  const int w = p.wall_id[i];
+  const bool slip = w >= 0 && w < 32 && ((phys.slip_walls >> w) & 1u);
+  if (weight > Real(0) && slip) {
+    // Free slip: the fluid's own (Shepard-averaged) velocity, so the wall exerts no shear.
+    p.vvx[i] = sx / weight;
+    p.vvy[i] = sy / weight;
+    p.vvz[i] = sz / weight;
+  } else if (weight > Real(0)) {
     p.vvx[i] = Real(2) * p.vx[i] - sx / weight;
     p.vvy[i] = Real(2) * p.vy[i] - sy / weight;
     p.vvz[i] = Real(2) * p.vz[i] - sz / weight;
