@@ -14,3 +14,8 @@ OMP_NUM_THREADS=16 $G/test_solver --gtest_filter='*cuda*:BackendParity*' 2>&1 |
 $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" 2>&1 | tee "$OUT/verify_cuda.log"
 $G/sph_bench --backend cuda ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log"
 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 | tee -a "$OUT/bench.log"
+# The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at decreasing dp.
+for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
+  timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
+    --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
+done

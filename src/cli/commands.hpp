@@ -57,6 +57,14 @@ struct VerifyArgs {
   std::string backend = "auto", json_out;
 };
 
+struct SlumpArgs {
+  std::string scene, rheology_json, fit_model, model, backend = "auto", out_dir, json_out;
+  std::optional<double> tau_y_Pa, mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, density_kgm3, dp_m,
+      t_end_s, lift_speed_ms;
+  double vtk_every_s = 0, rest_speed_ms = 1e-3, rest_hold_s = 0.25;
+  bool quiet = false;
+};
+
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);
 void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<int()>& run);
 void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>& run);
@@ -69,5 +77,7 @@ int run_filter(const FilterCommandArgs& args);
 int run_convert(const ConvertArgs& args);
 int run_simulate(const SimulateArgs& args);
 int run_verify(const VerifyArgs& args);
+void add_slump_command(CLI::App& app, SlumpArgs& args, std::function<int()>& run);
+int run_slump(const SlumpArgs& args);
 
 }  // namespace concal::cli

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   concal::cli::VerifyArgs verify_args;
   concal::cli::add_simulate_command(app, simulate_args, run);
   concal::cli::add_verify_command(app, verify_args, run);
+  concal::cli::SlumpArgs slump_args;
+  concal::cli::add_slump_command(app, slump_args, run);
   concal::cli::add_info_command(app, run);
 
   try {

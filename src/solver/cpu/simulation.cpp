@@ -155,6 +155,14 @@ ParticleArrays<Real>& Simulation::particles() {
   return particles_;
 }
 
+const ParticleArrays<Real>& Simulation::snapshot() {
+  if (host_stale_) {
+    engine_->download(&particles_);
+    host_stale_ = false;
+  }
+  return particles_;
+}
+
 void Simulation::sync_to_engine() {
   if (!host_dirty_) return;
   engine_->upload(particles_);

@@ -69,6 +69,8 @@ class Simulation {
   // The particles on the host, brought up to date from the engine; changes made through this
   // reference are sent back before the next step.
   ParticleArrays<Real>& particles();
+  // The same, read-only: nothing is sent back (measurements during a run).
+  const ParticleArrays<Real>& snapshot();
   Engine& engine() { return *engine_; }
   std::string backend_description() const { return engine_->description(); }
   const PhysicsParams<Real>& physics() const { return physics_; }

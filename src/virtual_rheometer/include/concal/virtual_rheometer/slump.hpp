@@ -1,0 +1,71 @@
+// The virtual slump test (issue 6): the Abrams cone scene, the slump and spread measurements, and
+// the run loop that stops when the material has come to rest.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "concal/analytic/rheology.hpp"
+#include "concal/solver/particles.hpp"
+#include "concal/solver/scene.hpp"
+#include "concal/solver/simulation.hpp"
+
+namespace concal::virtual_rheometer {
+
+inline constexpr double kConeHeight_m = 0.3;  // EN 12350-2 / ASTM C143
+
+// The built-in scene: data/scenes/slump.toml, embedded at build time.
+solver::Scene slump_scene();
+const char* slump_scene_toml();
+
+// One measurement of the material (fluid particles) at a time.
+struct SlumpMeasure {
+  double time_s = 0;
+  double slump_mm = 0;        // cone height − height of the highest point at the centre
+  double spread_x_mm = 0;     // diameter along x (through the centre)
+  double spread_y_mm = 0;     // diameter along y
+  double spread_mm = 0;       // mean of the two (the seed's s_af)
+  double spread_area_mm = 0;  // diameter of the circle of the covered plan area
+  double max_speed_ms = 0;
+};
+
+// Pure function of the particle state: the centre column is r ≤ max(2 dp, 20 mm) around the
+// cone axis (x = y = 0); diameters from the particles within dp of each axis; the plan area from
+// the cells of size dp the material covers.
+SlumpMeasure measure_slump(const solver::ParticleArrays<double>& particles, double dp_m,
+                           double time_s, double max_speed_ms);
+
+struct SlumpSettings {
+  double rest_speed_ms = 1e-3;  // at rest: the fastest particle below this ...
+  double rest_hold_s = 0.25;    // ... for this long, after the cone has left
+  std::string out_dir;          // VTK frames and slump_timeseries.csv; empty: none
+  double vtk_every_s = 0;       // 0: no frames
+  bool progress = false;
+};
+
+struct SlumpResult {
+  SlumpMeasure final;
+  std::vector<SlumpMeasure> series;
+  bool stopped = false;      // came to rest (else: the end time)
+  std::string stop_reason;
+  double final_time_s = 0;
+  long steps = 0;
+  double wall_s = 0;
+  int particles = 0;
+  double dp_m = 0;
+  std::string backend;
+  std::string viscosity_integration;
+  std::vector<std::string> stages;
+  std::vector<std::string> events;
+  double cone_clear_s = -1;  // when the cone left the computation
+  // Change over the last second of the run (a regularised fluid creeps: report it).
+  double last_second_slump_change_mm = 0;
+  double last_second_spread_change_mm = 0;
+  bool failed = false;
+  std::string failure;
+};
+
+SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
+                      const SlumpSettings& settings);
+
+}  // namespace concal::virtual_rheometer

@@ -1,0 +1,173 @@
+#include "concal/virtual_rheometer/slump.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <utility>
+
+#include "concal/solver/files.hpp"
+#include "slump_scene.hpp"
+
+namespace concal::virtual_rheometer {
+
+const char* slump_scene_toml() {
+  return embedded::kSlumpToml;
+}
+
+solver::Scene slump_scene() {
+  return solver::parse_scene(embedded::kSlumpToml, "built-in slump scene");
+}
+
+SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, double time_s,
+                           double max_speed_ms) {
+  SlumpMeasure m;
+  m.time_s = time_s;
+  m.max_speed_ms = max_speed_ms;
+  const double centre_radius = std::max(2 * dp, 0.02);
+  double top = -1e9, x_lo = 1e9, x_hi = -1e9, y_lo = 1e9, y_hi = -1e9;
+  std::set<std::pair<long, long>> cells;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
+    const double x = P.x[i], y = P.y[i], z = P.z[i];
+    if (std::hypot(x, y) <= centre_radius) top = std::max(top, z);
+    if (std::abs(y) <= dp) x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+    if (std::abs(x) <= dp) y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
+    cells.insert({std::lround(std::floor(x / dp)), std::lround(std::floor(y / dp))});
+  }
+  // A particle stands for a cube of side dp: the material reaches dp/2 beyond its centre.
+  const double height = top > -1e8 ? top + 0.5 * dp : 0.0;
+  m.slump_mm = 1e3 * (kConeHeight_m - height);
+  m.spread_x_mm = x_hi > x_lo ? 1e3 * (x_hi - x_lo + dp) : 0.0;
+  m.spread_y_mm = y_hi > y_lo ? 1e3 * (y_hi - y_lo + dp) : 0.0;
+  m.spread_mm = 0.5 * (m.spread_x_mm + m.spread_y_mm);
+  const double area = static_cast<double>(cells.size()) * dp * dp;
+  m.spread_area_mm = 1e3 * std::sqrt(4 * area / 3.14159265358979323846);
+  return m;
+}
+
+SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
+                      const SlumpSettings& settings) {
+  namespace fs = std::filesystem;
+  solver::Simulation sim(scene, backend);
+  SlumpResult r;
+  r.dp_m = scene.particle_spacing_m;
+  r.backend = sim.backend_description();
+  r.viscosity_integration = sim.viscosity_choice();
+  r.stages = sim.stage_names();
+  r.particles = sim.engine().size();
+  const bool files = !settings.out_dir.empty();
+  if (files) fs::create_directories(settings.out_dir);
+  std::string pvd;
+  int frame = 0;
+  auto write_frame = [&] {
+    if (!files || settings.vtk_every_s <= 0) return;
+    const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
+    solver::write_vtp((fs::path(settings.out_dir) / name).string(), sim.particles());
+    pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
+                       sim.time_s(), name);
+  };
+  auto sample = [&] {
+    r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(),
+                                     sim.max_fluid_speed_ms()));
+  };
+  sample();
+  write_frame();
+  double next_sample = scene.output_interval_s, next_frame = settings.vtk_every_s;
+  double rest_since = -1;
+  const auto start = std::chrono::steady_clock::now();
+  const bool tty = settings.progress && ::isatty(STDERR_FILENO);
+  auto last_print = start;
+  while (sim.time_s() < scene.end_time_s - 1e-12 && sim.steps() < scene.max_steps) {
+    const auto info = sim.step();
+    if (!sim.failure().empty()) {
+      r.failed = true;
+      r.failure = sim.failure();
+      break;
+    }
+    if (r.cone_clear_s < 0 && !sim.walls_pending_removal() && !sim.wall_events().empty()) {
+      r.cone_clear_s = sim.time_s();
+    }
+    const double t = sim.time_s();
+    if (t >= next_sample - 1e-12) {
+      sample();
+      next_sample += scene.output_interval_s;
+    }
+    if (settings.vtk_every_s > 0 && t >= next_frame - 1e-12) {
+      write_frame();
+      next_frame += settings.vtk_every_s;
+    }
+    // At rest: only once the cone has left (inside it the material is held, not at rest).
+    if (!sim.walls_pending_removal()) {
+      if (sim.max_fluid_speed_ms() < settings.rest_speed_ms) {
+        if (rest_since < 0) rest_since = t;
+        if (t - rest_since >= settings.rest_hold_s) {
+          r.stopped = true;
+          r.stop_reason = fmt::format(
+              "at rest: fastest particle below {:.3g} m/s for {:.3g} s (since t = {:.4g} s)",
+              settings.rest_speed_ms, settings.rest_hold_s, rest_since);
+          break;
+        }
+      } else {
+        rest_since = -1;
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (tty && now - last_print > std::chrono::milliseconds(500)) {
+      last_print = now;
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      const double fraction = t / scene.end_time_s;
+      const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
+      const int bar = static_cast<int>(fraction * 30);
+      const auto& last = r.series.back();
+      std::fprintf(stderr,
+                   "\r  [%-30s] %5.1f %%  t = %.3f s  step %ld  dt %.2g s (%s)  slump %.0f mm  "
+                   "spread %.0f mm  ETA %.0f s ",
+                   std::string(static_cast<std::size_t>(bar), '#').c_str(), 100 * fraction, t,
+                   sim.steps(), info.dt_s, info.limit.c_str(), last.slump_mm, last.spread_mm, eta);
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  if (r.series.back().time_s < sim.time_s()) sample();
+  if (!r.stopped && !r.failed) {
+    r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
+  }
+  if (r.failed) r.stop_reason = "failed: " + r.failure;
+  r.final = r.series.back();
+  r.final_time_s = sim.time_s();
+  r.steps = sim.steps();
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.events = sim.wall_events();
+  // The sample one second before the end (or the first one).
+  const SlumpMeasure* earlier = &r.series.front();
+  for (const auto& s : r.series) {
+    if (s.time_s <= r.final_time_s - 1.0 + 1e-9) earlier = &s;
+  }
+  r.last_second_slump_change_mm = r.final.slump_mm - earlier->slump_mm;
+  r.last_second_spread_change_mm = r.final.spread_mm - earlier->spread_mm;
+  if (files) {
+    write_frame();
+    std::string csv =
+        "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms\n";
+    for (const auto& s : r.series) {
+      csv += fmt::format("{:.6g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.6g}\n", s.time_s,
+                         s.slump_mm, s.spread_mm, s.spread_x_mm, s.spread_y_mm, s.spread_area_mm,
+                         s.max_speed_ms);
+    }
+    solver::write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(),
+                                  csv);
+    if (!pvd.empty()) {
+      std::string index =
+          "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n";
+      index.append("  <Collection>\n").append(pvd).append("  </Collection>\n</VTKFile>\n");
+      solver::write_file_atomically((fs::path(settings.out_dir) / "slump.pvd").string(), index);
+    }
+  }
+  return r;
+}
+
+}  // namespace concal::virtual_rheometer
