@@ -205,7 +205,7 @@ struct EngineImpl : Engine {
       for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
-    add(order), add(cell_start), add(cell_end);
+    add(order), add(cell_start), add(cell_end), add(near_fluid);
     return (bytes + double(exec.temp_bytes())) / double(n);
   }
 
@@ -263,6 +263,22 @@ struct EngineImpl : Engine {
     const auto ph = phys;
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { no_slip_kernel(i, p, g, ph); });
+  }
+  // The no-slip pass; `all`: every particle, marking the walls that have fluid in reach;
+  // otherwise only the marked walls.
+  Buf<std::uint8_t> near_fluid;
+  void ghost_velocities(bool all) {
+    exec.label("no-slip (implicit)");
+    near_fluid.resize(static_cast<std::size_t>(n));
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    std::uint8_t* mark = near_fluid.data();
+    exec.for_each(n, CONCAL_LAMBDA(int i) {
+      if (!all && !p.is_fluid(i) && !mark[i]) return;
+      const bool reached = no_slip_kernel(i, p, g, ph);
+      if (all) mark[i] = reached ? 1 : 0;
+    });
   }
   void rheology() override {
     exec.label("rheology");
@@ -460,8 +476,11 @@ struct EngineImpl : Engine {
           vs.z[i] = v.z[i];
         });
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
-      // η and the wall ghost velocities from the current iterate.
-      if (has_walls) no_slip();
+      // η and the wall ghost velocities from the current iterate. Positions do not move within
+      // the solve, so after the first pass only walls with fluid in reach need a new ghost
+      // velocity (in wall-dominated scenes, the slump's base plate, the full pass per Picard
+      // iteration cost more than the CG itself).
+      if (has_walls) ghost_velocities(picard == 1);
       if (picard > 1) {
         exec.for_each(
             n, CONCAL_LAMBDA(int i) { ep[i] = p.eta[i]; });

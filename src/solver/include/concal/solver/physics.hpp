@@ -27,6 +27,14 @@ struct PhysicsParams {
   unsigned int slip_walls = 0;  // bit w set: wall w is free-slip (stages/no_slip.hpp)
 };
 
+// Whether particle j belongs to a free-slip wall (stages/no_slip.hpp).
+template <class Real, class View>
+CONCAL_HD bool is_slip_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
+  if (p.is_fluid(j)) return false;
+  const int w = p.wall_id[j];
+  return w >= 0 && w < 32 && ((phys.slip_walls >> w) & 1u);
+}
+
 // Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).
 template <class Real>
 CONCAL_HD Real tait_pressure(const PhysicsParams<Real>& p, Real rho) {
