@@ -278,6 +278,41 @@ normal = [0.0, 0.0, 1.0]
   EXPECT_FALSE(fs::exists(path("out2")));
 }
 
+TEST_F(Cli, SimulateSlumpFromAFitResult) {
+  // measure → predict in one step: the recommended model of a fit (Bingham on E1) is simulated
+  // through its stated regularisation; a very short, coarse run checks the JSON's keys.
+  ASSERT_EQ(run("fit " + sample("E1.csv") + " --json " + path("fit.json")).exit_code, 0);
+  const auto r = run("simulate-slump --rheology " + path("fit.json") +
+                     " --dp-m 0.04 --t-end-s 0.03 --backend cpu -q --json " + path("s.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(path("s.json"));
+  const auto j = nlohmann::json::parse(in);
+  for (const char* key :
+       {"slump_mm", "spread_mm", "spread_x_mm", "spread_y_mm", "stopped", "final_time_s", "steps",
+        "wall_s", "particles", "dp_m", "backend", "model", "params", "timeseries", "stop_reason"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["model"], "bi-viscosity");  // Bingham through the seed's regularisation
+  EXPECT_NE(j["model_source"].get<std::string>().find("bi-viscosity with mu_max"),
+            std::string::npos);
+  EXPECT_NEAR(j["params"]["tau_y_Pa"].get<double>(), 400, 10);
+  EXPECT_DOUBLE_EQ(j["dp_m"].get<double>(), 0.04);
+  EXPECT_FALSE(j["stopped"].get<bool>());
+}
+
+TEST_F(Cli, SimulateSlumpRejectsBadInput) {
+  const std::string bad = write("bad.json", "{\"fits\": 3}");
+  auto r = run("simulate-slump --rheology " + bad + " -q --json " + path("out.json"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("out.json")));
+  r = run("simulate-slump --model modified-bingham -q");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("modified Bingham"), std::string::npos) << r.output;
+  r = run("simulate-slump --model bingham --n 0.5 -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+}
+
 TEST_F(Cli, VerifyKernelJson) {
   const RunResult r = run("verify kernel --json " + path("v.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -27,11 +27,10 @@ analytic::RheologyLaw<double> law_from_fit(const std::string& path, const std::s
     throw InputError(fmt::format("{}: not a JSON fit result ({})", path, e.what()));
   }
   if (!fit.contains("fits") || !fit["fits"].is_array()) {
-    throw InputError(fmt::format("{}: no \"fits\" array; expected the output of concal fit --json",
-                                 path));
+    throw InputError(
+        fmt::format("{}: no \"fits\" array; expected the output of concal fit --json", path));
   }
-  const std::string model =
-      wanted.empty() ? fit.value("recommended_model", std::string()) : wanted;
+  const std::string model = wanted.empty() ? fit.value("recommended_model", std::string()) : wanted;
   for (const auto& f : fit["fits"]) {
     if (f.value("model", std::string()) != model) continue;
     const auto kind = analytic::model_kind_from_string(model);
@@ -74,8 +73,8 @@ void regularise(analytic::RheologyLaw<double>* law, const SlumpArgs& a, std::str
 }  // namespace
 
 void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
-  CLI::App* cmd = app.add_subcommand(
-      "simulate-slump", "Virtual slump test on the Abrams cone (slump and spread)");
+  CLI::App* cmd = app.add_subcommand("simulate-slump",
+                                     "Virtual slump test on the Abrams cone (slump and spread)");
   cmd->add_option("--scene", a.scene, "Scene file (default: the built-in data/scenes/slump.toml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--rheology", a.rheology_json, "A `concal fit --json` result to simulate")
@@ -119,8 +118,11 @@ int run_slump(const SlumpArgs& a) {
     note = fmt::format("--model {}", a.model);
   }
   const std::pair<const char*, const std::optional<double>*> given[] = {
-      {"tau_y_Pa", &a.tau_y_Pa}, {"K_Pasn", &a.K_Pasn},         {"n", &a.n},
-      {"m_s", &a.m_s},           {"mu_max_Pas", &a.mu_max_Pas}};
+      {"tau_y_Pa", &a.tau_y_Pa},
+      {"K_Pasn", &a.K_Pasn},
+      {"n", &a.n},
+      {"m_s", &a.m_s},
+      {"mu_max_Pas", &a.mu_max_Pas}};
   if (a.mu_p_Pas) {
     analytic::set_parameter(law, law.kind == analytic::ModelKind::newtonian ? "mu_Pas" : "mu_p_Pas",
                             *a.mu_p_Pas);
@@ -168,8 +170,8 @@ int run_slump(const SlumpArgs& a) {
       "{} steps, {:.1f} s wall on {}; viscosity {}\n",
       r.failed ? "STOPPED" : "done", r.final.slump_mm, r.final.spread_mm, r.final.spread_x_mm,
       r.final.spread_y_mm, r.final.spread_area_mm, r.final_time_s, r.stop_reason,
-      r.last_second_slump_change_mm, r.last_second_spread_change_mm, r.particles, r.steps,
-      r.wall_s, r.backend, r.viscosity_integration);
+      r.last_second_slump_change_mm, r.last_second_spread_change_mm, r.particles, r.steps, r.wall_s,
+      r.backend, r.viscosity_integration);
   for (const auto& e : r.events) fmt::print("  {}\n", e);
   if (!a.json_out.empty()) {
     json series = json::array();

@@ -274,11 +274,12 @@ struct EngineImpl : Engine {
     const auto g = grid();
     const auto ph = phys;
     std::uint8_t* mark = near_fluid.data();
-    exec.for_each(n, CONCAL_LAMBDA(int i) {
-      if (!all && !p.is_fluid(i) && !mark[i]) return;
-      const bool reached = no_slip_kernel(i, p, g, ph);
-      if (all) mark[i] = reached ? 1 : 0;
-    });
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          if (!all && !p.is_fluid(i) && !mark[i]) return;
+          const bool reached = no_slip_kernel(i, p, g, ph);
+          if (all) mark[i] = reached ? 1 : 0;
+        });
   }
   void rheology() override {
     exec.label("rheology");
@@ -407,28 +408,31 @@ struct EngineImpl : Engine {
     exec.label("wall-bottom");
     const auto p = view();
     const Real lift = Real(kLift);
-    const auto m = exec.template maxima<1, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
-      if (p.wall_id[i] == wall) v[0] = lift - p.z[i];
-    });
+    const auto m = exec.template maxima<1, Real>(
+        n, CONCAL_LAMBDA(int i, Real* v) {
+          if (p.wall_id[i] == wall) v[0] = lift - p.z[i];
+        });
     return m[0] > 0 ? kLift - m[0] : kLift;
   }
   double fluid_top_m() override {
     exec.label("fluid-top");
     const auto p = view();
     const Real lift = Real(kLift);
-    const auto m = exec.template maxima<1, Real>(n, CONCAL_LAMBDA(int i, Real* v) {
-      if (p.is_fluid(i)) v[0] = lift + p.z[i];
-    });
+    const auto m = exec.template maxima<1, Real>(
+        n, CONCAL_LAMBDA(int i, Real* v) {
+          if (p.is_fluid(i)) v[0] = lift + p.z[i];
+        });
     return m[0] - kLift;
   }
   int remove_wall(int wall) override {
     exec.label("remove-wall");
     const auto p = view();
-    const int removed = int(exec.sum(n, CONCAL_LAMBDA(int i) {
-      if (p.wall_id[i] != wall || p.is_fluid(i)) return 0.0;
-      p.kind[i] = std::uint8_t(ParticleKind::removed);
-      return 1.0;
-    }));
+    const int removed = int(exec.sum(
+        n, CONCAL_LAMBDA(int i) {
+          if (p.wall_id[i] != wall || p.is_fluid(i)) return 0.0;
+          p.kind[i] = std::uint8_t(ParticleKind::removed);
+          return 1.0;
+        }));
     if (removed > 0) {
       pending_removed = removed;
       neighbour_search();

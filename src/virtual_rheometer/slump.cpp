@@ -72,8 +72,8 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                        sim.time_s(), name);
   };
   auto sample = [&] {
-    r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(),
-                                     sim.max_fluid_speed_ms()));
+    r.series.push_back(
+        measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms()));
   };
   sample();
   write_frame();
@@ -154,9 +154,9 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     std::string csv =
         "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms\n";
     for (const auto& s : r.series) {
-      csv += fmt::format("{:.6g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.6g}\n", s.time_s,
-                         s.slump_mm, s.spread_mm, s.spread_x_mm, s.spread_y_mm, s.spread_area_mm,
-                         s.max_speed_ms);
+      csv +=
+          fmt::format("{:.6g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.6g}\n", s.time_s, s.slump_mm,
+                      s.spread_mm, s.spread_x_mm, s.spread_y_mm, s.spread_area_mm, s.max_speed_ms);
     }
     solver::write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(),
                                   csv);

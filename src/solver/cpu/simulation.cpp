@@ -373,10 +373,10 @@ void Simulation::remove_clear_walls() {
   for (auto it = removable_walls_.begin(); it != removable_walls_.end();) {
     if (engine_->wall_bottom_m(*it) > top + physics_.kernel.support()) {
       const int count = engine_->remove_wall(*it);
-      wall_events_.push_back(fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "
-                                         "fluid and leaves the computation",
-                                         time_s_, scene_.walls[static_cast<std::size_t>(*it)].name,
-                                         count));
+      wall_events_.push_back(
+          fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "
+                      "fluid and leaves the computation",
+                      time_s_, scene_.walls[static_cast<std::size_t>(*it)].name, count));
       it = removable_walls_.erase(it);
     } else {
       ++it;

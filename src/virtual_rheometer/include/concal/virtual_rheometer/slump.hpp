@@ -46,7 +46,7 @@ struct SlumpSettings {
 struct SlumpResult {
   SlumpMeasure final;
   std::vector<SlumpMeasure> series;
-  bool stopped = false;      // came to rest (else: the end time)
+  bool stopped = false;  // came to rest (else: the end time)
   std::string stop_reason;
   double final_time_s = 0;
   long steps = 0;

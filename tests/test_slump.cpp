@@ -1,0 +1,99 @@
+// The virtual slump: measurements on shapes with known answers, the built-in scene, and a short
+// run. Full runs to rest are GPU-sized (docs/benchmarks.md); at CI size the CPU runs a short lift.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "concal/solver/scene.hpp"
+#include "concal/virtual_rheometer/slump.hpp"
+
+namespace {
+
+using namespace concal;
+
+solver::ParticleArrays<double> lattice_cylinder(double radius, double height, double dp) {
+  solver::ParticleArrays<double> p;
+  const int n = static_cast<int>(std::ceil(radius / dp)) + 1;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = 0; (k + 0.5) * dp < height; ++k) {
+        const double x = (i + 0.5) * dp, y = (j + 0.5) * dp;
+        if (std::hypot(x, y) <= radius) {
+          p.add(solver::ParticleKind::fluid, {x, y, (k + 0.5) * dp}, 1000, 1);
+        }
+      }
+  // A wall particle far above must not count as material.
+  p.add(solver::ParticleKind::wall, {0, 0, 0.5}, 1000, 1, 0);
+  return p;
+}
+
+TEST(Slump, MeasuresAKnownCylinder) {
+  // A lattice cylinder of radius 0.15 m and height 0.2 m: slump = 300 − 200 mm, both diameters
+  // and the area-equivalent diameter 300 mm, each within one spacing (the lattice's staircase).
+  const double dp = 0.01;
+  const auto p = lattice_cylinder(0.15, 0.2, dp);
+  const auto m = virtual_rheometer::measure_slump(p, dp, 1.0, 0.0);
+  EXPECT_NEAR(m.slump_mm, 100.0, 1e3 * dp);
+  EXPECT_NEAR(m.spread_x_mm, 300.0, 1e3 * dp);
+  EXPECT_NEAR(m.spread_y_mm, 300.0, 1e3 * dp);
+  EXPECT_NEAR(m.spread_mm, 300.0, 1e3 * dp);
+  EXPECT_NEAR(m.spread_area_mm, 300.0, 1e3 * dp);
+}
+
+TEST(Slump, CentreHeightIgnoresAnOffAxisPeak) {
+  // The standard measures at the centre: a column 0.1 m off the axis, higher than the centre,
+  // must not change the slump.
+  const double dp = 0.01;
+  auto p = lattice_cylinder(0.15, 0.2, dp);
+  for (int k = 0; k < 25; ++k) p.add(solver::ParticleKind::fluid, {0.1, 0.0, 0.2 + k * dp}, 1, 1);
+  const auto m = virtual_rheometer::measure_slump(p, dp, 1.0, 0.0);
+  EXPECT_NEAR(m.slump_mm, 100.0, 1e3 * dp);
+}
+
+TEST(Slump, BuiltInSceneIsTheDataFile) {
+  std::ifstream in(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_EQ(text.str(), virtual_rheometer::slump_scene_toml());
+  const auto s = virtual_rheometer::slump_scene();
+  ASSERT_EQ(s.walls.size(), 2u);
+  EXPECT_FALSE(s.walls[0].slip);  // base: no-slip
+  EXPECT_TRUE(s.walls[1].slip);   // cone: free slip, lifted, removed once clear
+  EXPECT_TRUE(s.walls[1].remove_when_clear);
+  EXPECT_EQ(s.material.law.kind, analytic::ModelKind::bi_viscosity);
+  EXPECT_DOUBLE_EQ(s.walls[1].shape.radius_bottom_m, 0.1);
+  EXPECT_DOUBLE_EQ(s.walls[1].shape.radius_top_m, 0.05);
+  EXPECT_DOUBLE_EQ(s.walls[1].shape.z_max_m - s.walls[1].shape.z_min_m, 0.3);
+  // The fluid fills the cone: Ω = π H (R² + R r + r²)/3 = 5.498 L (validation-references.md).
+  EXPECT_NEAR(M_PI * 0.3 * (0.01 + 0.005 + 0.0025) / 3, 5.498e-3, 1e-6);
+}
+
+TEST(Slump, ShortLiftRunsOnlyThePasteStagesAndStaysFinite) {
+  // 0.15 s of a coarse (30 mm) paste-only slump inside the lifting cone: the stage list has no DEM
+  // or rigid-body pass (paste only), the stiff plateau goes implicit, and every measurement is
+  // finite and physical (no rise above the cone, less than half the cone height of slump).
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.03;
+  s.domain_min_m = {-0.2, -0.2, -0.15};
+  s.domain_max_m = {0.2, 0.2, 0.6};
+  s.end_time_s = 0.15;
+  s.material.sound_speed_ms = 10;
+  const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(r.failed) << r.failure;
+  std::string stages;
+  for (const auto& st : r.stages) stages += st + "|";
+  EXPECT_EQ(stages.find("DEM"), std::string::npos) << stages;
+  EXPECT_EQ(stages.find("rigid"), std::string::npos) << stages;
+  EXPECT_NE(stages.find("wall-motion"), std::string::npos) << stages;
+  EXPECT_NE(stages.find("wall-removal"), std::string::npos) << stages;
+  EXPECT_NE(r.viscosity_integration.find("implicit"), std::string::npos);
+  EXPECT_FALSE(r.stopped);  // still inside the lifting cone
+  EXPECT_TRUE(std::isfinite(r.final.slump_mm));
+  EXPECT_GE(r.final.slump_mm, -1e3 * s.particle_spacing_m);
+  EXPECT_LT(r.final.slump_mm, 150.0);
+  EXPECT_GT(r.series.size(), 2u);
+}
+
+}  // namespace
