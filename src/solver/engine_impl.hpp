@@ -55,6 +55,21 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   return p;
 }
 
+// The stage kernels as function objects, so one neighbour_pass launches any of them.
+#define CONCAL_STAGE_PASS(Name, kernel)                                              \
+  struct Name {                                                                      \
+    template <class R>                                                               \
+    CONCAL_HD void operator()(int i, const ParticleView<R>& p, const GridView<R>& g, \
+                              const PhysicsParams<R>& ph) const {                    \
+      kernel(i, p, g, ph);                                                           \
+    }                                                                                \
+  };
+CONCAL_STAGE_PASS(NoSlipPass, no_slip_kernel)
+CONCAL_STAGE_PASS(RheologyPass, rheology_kernel)
+CONCAL_STAGE_PASS(ContinuityPass, continuity_kernel)
+CONCAL_STAGE_PASS(MomentumPass, momentum_kernel)
+#undef CONCAL_STAGE_PASS
+
 template <class Exec, class Real>
 struct EngineImpl : Engine {
   template <class T>
@@ -111,30 +126,13 @@ struct EngineImpl : Engine {
   int size() const override { return n; }
 
   ParticleView<Real> view() {
-    ParticleView<Real> v;
-    v.count = n;
-    v.x = x.data();
-    v.y = y.data();
-    v.z = z.data();
-    v.vx = vx.data();
-    v.vy = vy.data();
-    v.vz = vz.data();
-    v.rho = rho.data();
-    v.mass = mass.data();
-    v.pressure = pressure.data();
-    v.eta = eta.data();
-    v.shear_rate = shear_rate.data();
-    v.drho = drho.data();
-    v.ax = ax.data();
-    v.ay = ay.data();
-    v.az = az.data();
-    v.signal = signal.data();
+    ParticleView<Real> v = view_of<Real>(*this, n);
     // Without walls there are no ghost velocities: the viscous terms read v itself.
-    v.vvx = has_walls ? vvx.data() : vx.data();
-    v.vvy = has_walls ? vvy.data() : vy.data();
-    v.vvz = has_walls ? vvz.data() : vz.data();
-    v.kind = kind.data();
-    v.wall_id = wall_id.data();
+    if (!has_walls) {
+      v.vvx = v.vx;
+      v.vvy = v.vy;
+      v.vvz = v.vz;
+    }
     return v;
   }
   GridView<Real> grid() const {
@@ -249,6 +247,16 @@ struct EngineImpl : Engine {
   }
 
   // ---- force stages ----------------------------------------------------------------------------
+  // One pass of a stage kernel over every particle, with the grid and the physics.
+  template <class Pass>
+  void neighbour_pass(const char* label, Pass pass) {
+    exec.label(label);
+    const auto p = view();
+    const auto g = grid();
+    const auto ph = phys;
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { pass(i, p, g, ph); });
+  }
   void equation_of_state() override {
     exec.label("equation-of-state");
     const auto p = view();
@@ -256,14 +264,7 @@ struct EngineImpl : Engine {
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { p.pressure[i] = tait_pressure(ph, p.rho[i]); });
   }
-  void no_slip() override {
-    exec.label("no-slip");
-    const auto p = view();
-    const auto g = grid();
-    const auto ph = phys;
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) { no_slip_kernel(i, p, g, ph); });
-  }
+  void no_slip() override { neighbour_pass("no-slip", NoSlipPass{}); }
   // The no-slip pass; `all`: every particle, marking the walls that have fluid in reach;
   // otherwise only the marked walls.
   Buf<std::uint8_t> near_fluid;
@@ -281,30 +282,9 @@ struct EngineImpl : Engine {
           if (all) mark[i] = reached ? 1 : 0;
         });
   }
-  void rheology() override {
-    exec.label("rheology");
-    const auto p = view();
-    const auto g = grid();
-    const auto ph = phys;
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) { rheology_kernel(i, p, g, ph); });
-  }
-  void continuity() override {
-    exec.label("continuity");
-    const auto p = view();
-    const auto g = grid();
-    const auto ph = phys;
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) { continuity_kernel(i, p, g, ph); });
-  }
-  void momentum() override {
-    exec.label("momentum");
-    const auto p = view();
-    const auto g = grid();
-    const auto ph = phys;
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) { momentum_kernel(i, p, g, ph); });
-  }
+  void rheology() override { neighbour_pass("rheology", RheologyPass{}); }
+  void continuity() override { neighbour_pass("continuity", ContinuityPass{}); }
+  void momentum() override { neighbour_pass("momentum", MomentumPass{}); }
 
   // ---- integration -----------------------------------------------------------------------------
   StepMaxima step_maxima() override {
@@ -322,17 +302,17 @@ struct EngineImpl : Engine {
   }
   void save_step_start() override {
     exec.label("save-step-start");
-    const auto p = view();
-    const auto s = start_view();
+    const auto from = state_of(view());
+    const auto to = start_view();
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { save_step_start_kernel(i, p, s); });
+        n, CONCAL_LAMBDA(int i) { copy_state_kernel(i, from, to); });
   }
   void restore_step_start() override {
     exec.label("restore-step-start");
-    const auto p = view();
-    const auto s = start_view();
+    const auto from = start_view();
+    const auto to = state_of(view());
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { restore_step_start_kernel(i, p, s); });
+        n, CONCAL_LAMBDA(int i) { copy_state_kernel(i, from, to); });
   }
   void predictor(double half_dt) override {
     exec.label("predictor");

@@ -354,6 +354,19 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   return r;
 }
 
+// The run summary of a case that drives Simulation::step() itself (to sample mid-run).
+void complete_summary(Simulation& sim, long steps, std::chrono::steady_clock::time_point start,
+                      solver::RunSummary* summary) {
+  summary->steps = steps;
+  summary->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary->particles = sim.engine().size();
+  summary->stages = sim.stage_names();
+  summary->viscosity_integration = sim.viscosity_choice();
+  summary->backend = sim.backend_description();
+  summary->failed = !sim.failure().empty();
+  summary->failure = sim.failure();
+}
+
 // Start-up of Newtonian plane Poiseuille flow from rest (validation-references.md §7; Morris, Fox &
 // Zhu 1997): with y across the channel of half-width L, the series solution is
 //   u(y, t) = F/(2ν) (L² − y²) − Σ_k 16 (−1)^k F L² / (ν π³ (2k+1)³) cos((2k+1)π y/(2L))
@@ -410,14 +423,7 @@ VerificationResult poiseuille_startup(const CaseSettings& c) {
     for (auto& sample : at.profile) r.profile.push_back(sample);
     r.params[fmt::format("error_at_{:.4g}_s", t_sample)] = at.error;
   }
-  summary.steps = steps;
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  summary.particles = sim.engine().size();
-  summary.stages = sim.stage_names();
-  summary.viscosity_integration = sim.viscosity_choice();
-  summary.backend = sim.backend_description();
-  summary.failed = !sim.failure().empty();
-  summary.failure = sim.failure();
+  complete_summary(sim, steps, start, &summary);
   r.error = worst;
   r.error_measure = "max over the sample times and rows |u − u_series(t)| / u_max";
   // The steady case's 8 % (DBC wall position, first order in dp) plus the time-step lag.
@@ -501,14 +507,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
     }
   }
   const double top1 = top();
-  summary.steps = steps;
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  summary.particles = sim.engine().size();
-  summary.stages = sim.stage_names();
-  summary.viscosity_integration = sim.viscosity_choice();
-  summary.backend = sim.backend_description();
-  summary.failed = !sim.failure().empty();
-  summary.failure = sim.failure();
+  complete_summary(sim, steps, start, &summary);
   r.params["max_speed_after_0.5s_ms"] = max_late_speed;
   r.params["top_drop_total_m"] = top0 - top1;
   r.params["top_drop_after_0.5s_m"] = top_at_settle - top1;

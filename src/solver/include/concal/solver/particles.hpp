@@ -59,6 +59,36 @@ struct ParticleView {
   CONCAL_HD bool is_fluid(int i) const { return kind[i] == std::uint8_t(ParticleKind::fluid); }
 };
 
+// A view of any structure-of-arrays storage whose members carry the view's names (the host
+// ParticleArrays, the engines' buffers).
+template <class Real, class Storage>
+ParticleView<Real> view_of(Storage& s, int count) {
+  ParticleView<Real> v;
+  v.count = count;
+  v.x = s.x.data();
+  v.y = s.y.data();
+  v.z = s.z.data();
+  v.vx = s.vx.data();
+  v.vy = s.vy.data();
+  v.vz = s.vz.data();
+  v.rho = s.rho.data();
+  v.mass = s.mass.data();
+  v.pressure = s.pressure.data();
+  v.eta = s.eta.data();
+  v.shear_rate = s.shear_rate.data();
+  v.drho = s.drho.data();
+  v.ax = s.ax.data();
+  v.ay = s.ay.data();
+  v.az = s.az.data();
+  v.signal = s.signal.data();
+  v.vvx = s.vvx.data();
+  v.vvy = s.vvy.data();
+  v.vvz = s.vvz.data();
+  v.kind = s.kind.data();
+  v.wall_id = s.wall_id.data();
+  return v;
+}
+
 template <class Real>
 struct ParticleArrays {
   std::vector<Real> x, y, z, vx, vy, vz, rho, mass, pressure, eta, shear_rate, drho, ax, ay, az,
@@ -98,32 +128,7 @@ struct ParticleArrays {
     apply(wall_id);
   }
 
-  ParticleView<Real> view() {
-    ParticleView<Real> v;
-    v.count = size();
-    v.x = x.data();
-    v.y = y.data();
-    v.z = z.data();
-    v.vx = vx.data();
-    v.vy = vy.data();
-    v.vz = vz.data();
-    v.rho = rho.data();
-    v.mass = mass.data();
-    v.pressure = pressure.data();
-    v.eta = eta.data();
-    v.shear_rate = shear_rate.data();
-    v.drho = drho.data();
-    v.ax = ax.data();
-    v.ay = ay.data();
-    v.az = az.data();
-    v.signal = signal.data();
-    v.vvx = vvx.data();
-    v.vvy = vvy.data();
-    v.vvz = vvz.data();
-    v.kind = kind.data();
-    v.wall_id = wall_id.data();
-    return v;
-  }
+  ParticleView<Real> view() { return view_of<Real>(*this, size()); }
 };
 
 }  // namespace concal::solver

@@ -18,26 +18,21 @@ struct StepStartView {
 };
 
 template <class Real>
-CONCAL_HD void save_step_start_kernel(int i, const ParticleView<Real>& p, StepStartView<Real> s) {
-  s.x[i] = p.x[i];
-  s.y[i] = p.y[i];
-  s.z[i] = p.z[i];
-  s.vx[i] = p.vx[i];
-  s.vy[i] = p.vy[i];
-  s.vz[i] = p.vz[i];
-  s.rho[i] = p.rho[i];
+CONCAL_HD StepStartView<Real> state_of(const ParticleView<Real>& p) {
+  return {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.rho};
 }
 
+// Copies the state (positions, velocities, density) of particle i: saving the start of a step is
+// copy(state_of(p), start), restoring it copy(start, state_of(p)).
 template <class Real>
-CONCAL_HD void restore_step_start_kernel(int i, const ParticleView<Real>& p,
-                                         StepStartView<Real> s) {
-  p.x[i] = s.x[i];
-  p.y[i] = s.y[i];
-  p.z[i] = s.z[i];
-  p.vx[i] = s.vx[i];
-  p.vy[i] = s.vy[i];
-  p.vz[i] = s.vz[i];
-  p.rho[i] = s.rho[i];
+CONCAL_HD void copy_state_kernel(int i, StepStartView<Real> from, StepStartView<Real> to) {
+  to.x[i] = from.x[i];
+  to.y[i] = from.y[i];
+  to.z[i] = from.z[i];
+  to.vx[i] = from.vx[i];
+  to.vy[i] = from.vy[i];
+  to.vz[i] = from.vz[i];
+  to.rho[i] = from.rho[i];
 }
 
 // Predictor: half a step with the start-of-step rates (walls change density only).
