@@ -11,7 +11,7 @@ nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=c
 $G/test_device 2>&1 | tee "$OUT/test_device.log" | grep -E "parity|OK|FAILED|PASSED|SKIPPED" 
 $G/sph_bench --backend cuda ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log"
 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 | tee -a "$OUT/bench.log"
-OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-300} $G/test_solver --gtest_filter='*cuda*:BackendParity*' 2>&1 |
+OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-300} $G/test_solver --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*}" 2>&1 |
   tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" 
 $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" ${VERIFY_CASES:-hydrostatic poiseuille-newtonian couette poiseuille-bingham-hbp poiseuille-bingham-biviscosity poiseuille-startup} 2>&1 | tee "$OUT/verify_cuda.log"
 [ -n "${SKIP_SLUMP:-}" ] && exit 0
