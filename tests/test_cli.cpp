@@ -300,6 +300,23 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
   EXPECT_FALSE(j["stopped"].get<bool>());
 }
 
+TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
+  // Two coarse resolutions and one regularisation point, 20 ms each: one row per run, the finest
+  // resolution is the reference (difference 0), JSON with every run.
+  const auto r =
+      run("study slump --dp-list-m 0.05,0.04 --plateau-ratios 100 --t-end-s 0.02 "
+          "--backend cpu -q --json " +
+          path("study.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("d slump"), std::string::npos) << r.output;
+  std::ifstream in(path("study.json"));
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["runs"].size(), 3u);
+  EXPECT_DOUBLE_EQ(j["runs"][0]["dp_m"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(j["runs"][2]["plateau_over_mu_p"].get<double>(), 100.0);
+  EXPECT_NEAR(j["runs"][1]["plateau_over_mu_p"].get<double>(), 1e4, 1.0);
+}
+
 TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   const std::string bad = write("bad.json", "{\"fits\": 3}");
   auto r = run("simulate-slump --rheology " + bad + " -q --json " + path("out.json"));

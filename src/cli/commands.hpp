@@ -78,6 +78,14 @@ int run_convert(const ConvertArgs& args);
 int run_simulate(const SimulateArgs& args);
 int run_verify(const VerifyArgs& args);
 void add_slump_command(CLI::App& app, SlumpArgs& args, std::function<int()>& run);
+
+struct StudyArgs {
+  SlumpArgs slump;
+  std::vector<double> dps = {0.02, 0.01, 0.0075, 0.005};
+  std::vector<double> plateau_ratios;
+};
+void add_study_command(CLI::App& app, StudyArgs& args, std::function<int()>& run);
+int run_study_slump(const StudyArgs& args);
 int run_slump(const SlumpArgs& args);
 
 }  // namespace concal::cli

@@ -1,6 +1,8 @@
 // `concal simulate-slump`: the virtual slump test from fitted or given rheology.
 #include <fmt/format.h>
+#include <algorithm>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -72,9 +74,10 @@ void regularise(analytic::RheologyLaw<double>* law, const SlumpArgs& a, std::str
 
 }  // namespace
 
-void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
-  CLI::App* cmd = app.add_subcommand("simulate-slump",
-                                     "Virtual slump test on the Abrams cone (slump and spread)");
+namespace {
+
+// The options simulate-slump and study slump share.
+void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--scene", a.scene, "Scene file (default: the built-in data/scenes/slump.toml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--rheology", a.rheology_json, "A `concal fit --json` result to simulate")
@@ -102,14 +105,42 @@ void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
   cmd->add_option("--vtk-every-s", a.vtk_every_s, "Seconds between VTK frames (with --out)");
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
   cmd->add_flag("-q,--quiet", a.quiet, "Only the summary");
+}
+
+}  // namespace
+
+void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand("simulate-slump",
+                                     "Virtual slump test on the Abrams cone (slump and spread)");
+  add_slump_options(cmd, a);
   cmd->callback([&run, &a] { run = [&a] { return run_slump(a); }; });
 }
 
-int run_slump(const SlumpArgs& a) {
+void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
+  CLI::App* study =
+      app.add_subcommand("study", "What accuracy costs: resolution and regularisation sweeps");
+  CLI::App* cmd = study->add_subcommand(
+      "slump", "The slump over resolutions (--dp-m list) and plateau ratios (--plateau-ratios)");
+  add_slump_options(cmd, a.slump);
+  cmd->add_option("--dp-list-m", a.dps, "Particle spacings [m], comma separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--plateau-ratios", a.plateau_ratios,
+                  "Regularisation sweep at the finest dp: plateau viscosity / mu_p, comma "
+                  "separated (bi-viscosity and HBP)")
+      ->delimiter(',');
+  study->require_subcommand(1);
+  cmd->callback([&run, &a] { run = [&a] { return run_study_slump(a); }; });
+}
+
+// The scene of a slump run: the built-in or given scene with the command line's rheology,
+// density, resolution and lift applied and validated; `note` says where the law came from.
+solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
   solver::Scene scene =
       a.scene.empty() ? virtual_rheometer::slump_scene() : solver::load_scene(a.scene);
   auto& law = scene.material.law;
-  std::string note = a.scene.empty() ? "the built-in scene's law" : "the scene's law";
+  std::string& note = *note_out;
+  note = a.scene.empty() ? "the built-in scene's law" : "the scene's law";
   if (!a.rheology_json.empty()) law = law_from_fit(a.rheology_json, a.fit_model, &note);
   if (!a.model.empty()) {
     const auto kind = analytic::model_kind_from_string(a.model);
@@ -143,6 +174,13 @@ int run_slump(const SlumpArgs& a) {
     }
   }
   solver::validate(scene);
+  return scene;
+}
+
+int run_slump(const SlumpArgs& a) {
+  std::string note;
+  solver::Scene scene = prepare_slump(a, &note);
+  auto& law = scene.material.law;
   virtual_rheometer::SlumpSettings settings;
   settings.out_dir = a.out_dir;
   settings.vtk_every_s = a.vtk_every_s;
@@ -215,6 +253,81 @@ int run_slump(const SlumpArgs& a) {
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", r.failure);
     return 2;
+  }
+  return 0;
+}
+
+}  // namespace concal::cli
+
+namespace concal::cli {
+
+int run_study_slump(const StudyArgs& args) {
+  std::string note;
+  const solver::Backend backend = solver::choose_backend(args.slump.backend);
+  struct Row {
+    double dp_m, ratio;
+    virtual_rheometer::SlumpResult r;
+  };
+  std::vector<Row> rows;
+  virtual_rheometer::SlumpSettings settings;
+  settings.rest_speed_ms = args.slump.rest_speed_ms;
+  settings.rest_hold_s = args.slump.rest_hold_s;
+  auto run_one = [&](double dp, double ratio) {
+    SlumpArgs a = args.slump;
+    a.dp_m = dp;
+    solver::Scene scene = prepare_slump(a, &note);
+    auto& law = scene.material.law;
+    if (ratio > 0) {
+      if (law.kind == analytic::ModelKind::bi_viscosity) law.mu_max_Pas = ratio * law.mu;
+      if (law.kind == analytic::ModelKind::hbp && law.tau_y_Pa > 0) {
+        law.m_s = ratio * law.mu / law.tau_y_Pa;
+      }
+    }
+    const double plateau = analytic::apparent_viscosity(law, 0.0) / law.mu;
+    rows.push_back({dp, plateau, virtual_rheometer::run_slump(scene, backend, settings)});
+    const auto& r = rows.back().r;
+    fmt::print(
+        "  dp {:.4g} m, plateau {:.3g} mu_p: slump {:.1f} mm, spread {:.1f} mm, {} "
+        "particles, {} steps, {:.1f} s ({})\n",
+        dp, plateau, r.final.slump_mm, r.final.spread_mm, r.particles, r.steps, r.wall_s,
+        r.stopped  ? "at rest"
+        : r.failed ? "FAILED"
+                   : "end time");
+  };
+  std::vector<double> dps = args.dps;
+  std::sort(dps.begin(), dps.end(), std::greater<>());
+  for (double dp : dps) run_one(dp, 0);
+  for (double ratio : args.plateau_ratios) run_one(dps.back(), ratio);
+  const auto& finest = rows[dps.size() - 1].r.final;
+  fmt::print("\n{}; backend {}\n", note, rows.front().r.backend);
+  fmt::print("{:>8} {:>10} {:>10} {:>8} {:>9} {:>10} {:>10} {:>11} {:>11} {:>8}\n", "dp [m]",
+             "plateau", "particles", "steps", "wall [s]", "slump [mm]", "spread[mm]", "d slump",
+             "d spread", "at rest");
+  for (const auto& row : rows) {
+    const auto& m = row.r.final;
+    fmt::print(
+        "{:>8.4g} {:>10.3g} {:>10} {:>8} {:>9.1f} {:>10.1f} {:>10.1f} {:>+11.1f} {:>+11.1f} "
+        "{:>8}\n",
+        row.dp_m, row.ratio, row.r.particles, row.r.steps, row.r.wall_s, m.slump_mm, m.spread_mm,
+        m.slump_mm - finest.slump_mm, m.spread_mm - finest.spread_mm, row.r.stopped ? "yes" : "no");
+  }
+  fmt::print("(d: difference from the finest resolution at the default plateau)\n");
+  if (!args.slump.json_out.empty()) {
+    json out = json::array();
+    for (const auto& row : rows) {
+      out.push_back({{"dp_m", row.dp_m},
+                     {"plateau_over_mu_p", row.ratio},
+                     {"particles", row.r.particles},
+                     {"steps", row.r.steps},
+                     {"wall_s", row.r.wall_s},
+                     {"slump_mm", row.r.final.slump_mm},
+                     {"spread_mm", row.r.final.spread_mm},
+                     {"stopped", row.r.stopped},
+                     {"final_time_s", row.r.final_time_s},
+                     {"backend", row.r.backend}});
+    }
+    solver::write_file_atomically(args.slump.json_out,
+                                  json{{"model_source", note}, {"runs", out}}.dump(2) + "\n");
   }
   return 0;
 }

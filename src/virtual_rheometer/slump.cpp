@@ -24,7 +24,7 @@ solver::Scene slump_scene() {
 }
 
 SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, double time_s,
-                           double max_speed_ms) {
+                           double max_speed_ms, double initial_height_m) {
   SlumpMeasure m;
   m.time_s = time_s;
   m.max_speed_ms = max_speed_ms;
@@ -41,7 +41,7 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   }
   // A particle stands for a cube of side dp: the material reaches dp/2 beyond its centre.
   const double height = top > -1e8 ? top + 0.5 * dp : 0.0;
-  m.slump_mm = 1e3 * (kConeHeight_m - height);
+  m.slump_mm = 1e3 * (initial_height_m - height);
   m.spread_x_mm = x_hi > x_lo ? 1e3 * (x_hi - x_lo + dp) : 0.0;
   m.spread_y_mm = y_hi > y_lo ? 1e3 * (y_hi - y_lo + dp) : 0.0;
   m.spread_mm = 0.5 * (m.spread_x_mm + m.spread_y_mm);
@@ -71,11 +71,14 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
                        sim.time_s(), name);
   };
+  double initial_height = kConeHeight_m;
   auto sample = [&] {
-    r.series.push_back(
-        measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms()));
+    r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms(),
+                                     initial_height));
   };
   sample();
+  initial_height -= 1e-3 * r.series.front().slump_mm;
+  r.series.front().slump_mm = 0;
   write_frame();
   double next_sample = scene.output_interval_s, next_frame = settings.vtk_every_s;
   double rest_since = -1;

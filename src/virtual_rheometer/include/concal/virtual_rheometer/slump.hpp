@@ -31,9 +31,12 @@ struct SlumpMeasure {
 
 // Pure function of the particle state: the centre column is r ≤ max(2 dp, 20 mm) around the
 // cone axis (x = y = 0); diameters from the particles within dp of each axis; the plan area from
-// the cells of size dp the material covers.
+// the cells of size dp the material covers. The slump is counted from `initial_height_m` (a run
+// passes the height it measured at t = 0, so the lattice's rounding of the cone's 300 mm, up to
+// dp/2, does not show as slump).
 SlumpMeasure measure_slump(const solver::ParticleArrays<double>& particles, double dp_m,
-                           double time_s, double max_speed_ms);
+                           double time_s, double max_speed_ms,
+                           double initial_height_m = kConeHeight_m);
 
 struct SlumpSettings {
   double rest_speed_ms = 1e-3;  // at rest: the fastest particle below this ...
