@@ -66,8 +66,19 @@ TEST(Slump, BuiltInSceneIsTheDataFile) {
   EXPECT_DOUBLE_EQ(s.walls[1].shape.radius_bottom_m, 0.1);
   EXPECT_DOUBLE_EQ(s.walls[1].shape.radius_top_m, 0.05);
   EXPECT_DOUBLE_EQ(s.walls[1].shape.z_max_m - s.walls[1].shape.z_min_m, 0.3);
-  // The fluid fills the cone: Ω = π H (R² + R r + r²)/3 = 5.498 L (validation-references.md).
-  EXPECT_NEAR(M_PI * 0.3 * (0.01 + 0.005 + 0.0025) / 3, 5.498e-3, 1e-6);
+}
+
+TEST(Slump, PasteFillsTheConeVolume) {
+  // At dp = 10 mm the paste particles times dp³ must give the cone's Ω = 5.498 L
+  // (validation-references.md) within the lattice's staircase error, ~ surface × dp/2 / Ω ≈ 6 %.
+  const auto s = virtual_rheometer::slump_scene();
+  solver::Simulation sim(s, solver::Backend::cpu);
+  const auto& p = sim.snapshot();
+  int fluid = 0;
+  for (int i = 0; i < p.size(); ++i)
+    fluid += p.kind[i] == std::uint8_t(solver::ParticleKind::fluid);
+  const double volume = fluid * std::pow(s.particle_spacing_m, 3);
+  EXPECT_NEAR(volume, 5.498e-3, 0.06 * 5.498e-3) << fluid << " particles";
 }
 
 TEST(Slump, ShortLiftRunsOnlyThePasteStagesAndStaysFinite) {

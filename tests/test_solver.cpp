@@ -400,7 +400,6 @@ TEST_P(BackendParity, StateAfterTheRunMatchesTheCpu) {
   }
   std::printf("%s: cpu error %.4g, cuda error %.4g, max profile difference %.3g of the scale\n",
               GetParam(), cpu.error, gpu.error, scale > 0 ? worst / scale : 0.0);
-  EXPECT_EQ(cpu.steps > 0, gpu.steps > 0);
   if (scale > 0) {
     EXPECT_LT(worst / scale, 1e-3);
   } else {

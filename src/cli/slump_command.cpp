@@ -295,6 +295,10 @@ int run_study_slump(const StudyArgs& args) {
                    : "end time");
   };
   std::vector<double> dps = args.dps;
+  if (dps.empty()) throw InputError("--dp-list-m: give at least one particle spacing");
+  for (double dp : dps) {
+    if (!(dp > 0)) throw InputError(fmt::format("--dp-list-m: spacing {} must be > 0", dp));
+  }
   std::sort(dps.begin(), dps.end(), std::greater<>());
   for (double dp : dps) run_one(dp, 0);
   for (double ratio : args.plateau_ratios) run_one(dps.back(), ratio);

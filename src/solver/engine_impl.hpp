@@ -474,7 +474,7 @@ struct EngineImpl : Engine {
       // From the second iteration on, η moves half-way (geometrically) to the law's value at the
       // new strain rate. Plain Picard on a plastic law (η ∝ 1/γ̇) maps a perturbation to minus
       // itself and oscillates without converging; the geometric mean damps that mode to zero and
-      // keeps the fixed point (measured on the stopped block: 30 → a few iterations per step).
+      // keeps the fixed point (measured on the stopped block, 4 rows: 29 → 17 iterations per step).
       if (picard > 1) {
         exec.for_each(
             n, CONCAL_LAMBDA(int i) {

@@ -67,7 +67,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   auto write_frame = [&] {
     if (!files || settings.vtk_every_s <= 0) return;
     const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
-    solver::write_vtp((fs::path(settings.out_dir) / name).string(), sim.particles());
+    solver::write_vtp((fs::path(settings.out_dir) / name).string(), sim.snapshot());
     pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
                        sim.time_s(), name);
   };

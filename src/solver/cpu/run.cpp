@@ -28,7 +28,7 @@ void data_array(std::string& out, const char* name, int components, const Values
 
 }  // namespace
 
-void write_vtp(const std::string& path, ParticleArrays<Real>& P) {
+void write_vtp(const std::string& path, const ParticleArrays<Real>& P) {
   const int n = P.size();
   std::string out;
   out.reserve(static_cast<std::size_t>(n) * 200);
@@ -90,7 +90,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   auto write_frame = [&] {
     if (!files) return;
     const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
-    write_vtp((fs::path(options.out_dir) / name).string(), particles());
+    write_vtp((fs::path(options.out_dir) / name).string(), snapshot());
     pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
                        time_s_, name);
   };
@@ -153,7 +153,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   summary.steps = steps_;
   summary.final_time_s = time_s_;
   summary.bytes_per_particle = engine_->bytes_per_particle();
-  const auto& P = particles();  // also leaves the host mirror current for the caller
+  const auto& P = snapshot();  // also leaves the host mirror current for the caller
   summary.particles = P.size();
   for (int i = 0; i < P.size(); ++i) {
     (P.kind[i] == std::uint8_t(ParticleKind::fluid) ? summary.fluid_particles

@@ -138,6 +138,6 @@ class Simulation {
 
 // Writes one frame as VTK XML PolyData (ParaView): positions, velocity, density, pressure,
 // apparent viscosity, shear rate and particle kind.
-void write_vtp(const std::string& path, ParticleArrays<Real>& particles);
+void write_vtp(const std::string& path, const ParticleArrays<Real>& particles);
 
 }  // namespace concal::solver
