@@ -1,22 +1,48 @@
 #!/usr/bin/env bash
 # Runs on the device machine (one call): GPU tests, CPU–CUDA parity, the verification suite on
-# CUDA, and the benchmarks. Logs go to $OUT; the last lines are the summary table.
+# CUDA, and the benchmarks. Logs go to $OUT; every part has its own time limit so one hang does
+# not cost the whole call. Parts are chosen with PARTS (default: all, in this order).
 set -u
 cd "$(dirname "$0")/.."
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
 OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 G=.gpu
-nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv | tee "$OUT/gpu.txt"
-$G/test_device 2>&1 | tee "$OUT/test_device.log" | grep -E "parity|OK|FAILED|PASSED|SKIPPED" 
-$G/sph_bench --backend cuda ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log"
-$G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 | tee -a "$OUT/bench.log"
-OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-300} $G/test_solver --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*}" 2>&1 |
-  tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" 
-$G/concal verify --backend cuda --json "$OUT/verify_cuda.json" ${VERIFY_CASES:-hydrostatic poiseuille-newtonian couette poiseuille-bingham-hbp poiseuille-bingham-biviscosity poiseuille-startup} 2>&1 | tee "$OUT/verify_cuda.log"
-[ -n "${SKIP_SLUMP:-}" ] && exit 0
-# The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at decreasing dp.
-for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
-  timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
-    --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
+PARTS=${PARTS:-"info device bench concurrent solver verify slump"}
+stamp() { echo "== $1 at $(date +%T) (elapsed ${SECONDS}s)" | tee -a "$OUT/timeline.txt"; }
+for part in $PARTS; do
+  stamp "$part"
+  case $part in
+    info)
+      nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv |
+        tee "$OUT/gpu.txt" ;;
+    device)
+      timeout ${DEVICE_TIMEOUT:-60} $G/test_device 2>&1 | tee "$OUT/test_device.log" |
+        grep -E "parity|OK|FAILED|PASSED|SKIPPED" ;;
+    bench)
+      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 1 \
+        ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log" ;;
+    bench-h)  # neighbour cells of h instead of 2h
+      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
+        ${BENCH_H_SIZES:-100000 1000000 4000000} 2>&1 | tee "$OUT/bench_h.log" ;;
+    concurrent)
+      timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |
+        tee -a "$OUT/bench.log" ;;
+    solver)
+      OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/test_solver \
+        --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*}" 2>&1 |
+        tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" ;;
+    verify)
+      timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" \
+        ${VERIFY_CASES:-hydrostatic poiseuille-newtonian couette poiseuille-bingham-hbp poiseuille-bingham-biviscosity poiseuille-startup} \
+        2>&1 | tee "$OUT/verify_cuda.log" ;;
+    slump)
+      # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
+      for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
+        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
+          --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
+      done ;;
+    *) echo "unknown part $part" ;;
+  esac
 done
+stamp done

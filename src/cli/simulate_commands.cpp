@@ -102,6 +102,12 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
       ->capture_default_str();
   cmd->add_option("--plateau-ratio", args.plateau_ratio,
                   "Bingham cases: plateau viscosity over mu_p (default 41)");
+  cmd->add_option("--picard-tolerance", args.picard_tolerance,
+                  "Implicit runs: RMS velocity change that ends the Picard iterations (0: default)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--picard-max-iterations", args.picard_max_iterations,
+                  "Implicit runs: Picard iterations per step at most (0: default)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--json", args.json_out, "Write every case with its profile as JSON");
   cmd->callback([&run, &args] { run = [&args] { return run_verify(args); }; });
 }
@@ -119,6 +125,8 @@ int run_verify(const VerifyArgs& args) {
     options.viscosity_integration = args.viscosity_integration;
     options.plateau_ratio = args.plateau_ratio;
     options.backend = args.backend;
+    options.picard_tolerance = args.picard_tolerance;
+    options.picard_max_iterations = args.picard_max_iterations;
     const auto r = virtual_rheometer::run_verification(name, options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,

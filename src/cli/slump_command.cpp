@@ -210,6 +210,11 @@ int run_slump(const SlumpArgs& a) {
       r.final.spread_y_mm, r.final.spread_area_mm, r.final_time_s, r.stop_reason,
       r.last_second_slump_change_mm, r.last_second_spread_change_mm, r.particles, r.steps, r.wall_s,
       r.backend, r.viscosity_integration);
+  if (r.picard_iterations > 0) {
+    fmt::print("  implicit viscosity: {:.1f} Picard and {:.1f} CG iterations per step\n",
+               double(r.picard_iterations) / double(std::max(1L, r.steps)),
+               double(r.cg_iterations) / double(std::max(1L, r.steps)));
+  }
   for (const auto& e : r.events) fmt::print("  {}\n", e);
   if (!a.json_out.empty()) {
     json series = json::array();
@@ -235,6 +240,8 @@ int run_slump(const SlumpArgs& a) {
                       {"last_second_spread_change_mm", r.last_second_spread_change_mm},
                       {"steps", r.steps},
                       {"wall_s", r.wall_s},
+                      {"picard_iterations", r.picard_iterations},
+                      {"cg_iterations", r.cg_iterations},
                       {"particles", r.particles},
                       {"dp_m", r.dp_m},
                       {"density_kgm3", scene.material.density_kgm3},

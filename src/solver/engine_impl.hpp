@@ -96,6 +96,7 @@ struct EngineImpl : Engine {
   Buf<std::int32_t> scratch_i32;
   Buf<std::uint32_t> keys, sorted_keys;
   Buf<std::int32_t> order, cell_start, cell_end;
+  Buf<std::uint8_t> cell_has_fluid;
   // Implicit viscosity work vectors (allocated on first use).
   Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
 
@@ -111,7 +112,7 @@ struct EngineImpl : Engine {
       lo[a] = box.lo[a];
       hi[a] = box.active[a] ? box.hi[a] : box.lo[a];
     }
-    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support());
+    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support(), s.cells_per_support);
     has_walls = s.has_walls;
     planar = s.planar;
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
@@ -119,6 +120,7 @@ struct EngineImpl : Engine {
     while ((1L << key_bits) <= cells) ++key_bits;  // the removed key `cells` must fit too
     cell_start.resize(static_cast<std::size_t>(cells));
     cell_end.resize(static_cast<std::size_t>(cells));
+    cell_has_fluid.resize(static_cast<std::size_t>(cells));
   }
 
   Backend backend() const override { return Exec::kBackend; }
@@ -139,6 +141,7 @@ struct EngineImpl : Engine {
     GridView<Real> g = shape;
     g.cell_start = cell_start.data();
     g.cell_end = cell_end.data();
+    g.cell_has_fluid = cell_has_fluid.data();
     return g;
   }
   StepStartView<Real> start_view() {
@@ -203,7 +206,7 @@ struct EngineImpl : Engine {
       for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
-    add(order), add(cell_start), add(cell_end), add(near_fluid);
+    add(order), add(cell_start), add(cell_end), add(near_fluid), add(cell_has_fluid);
     return (bytes + double(exec.temp_bytes())) / double(n);
   }
 
@@ -244,6 +247,10 @@ struct EngineImpl : Engine {
     const int count = n;
     exec.for_each(
         count, CONCAL_LAMBDA(int i) { cell_range_kernel(i, count, sk, cs, ce, removed_key); });
+    const std::uint8_t* kd = kind.data();
+    std::uint8_t* cf = cell_has_fluid.data();
+    exec.for_each(
+        int(removed_key), CONCAL_LAMBDA(int c) { cell_fluid_kernel(c, cs, ce, kd, cf); });
   }
 
   // ---- force stages ----------------------------------------------------------------------------

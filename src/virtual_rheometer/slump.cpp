@@ -87,6 +87,8 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   auto last_print = start;
   while (sim.time_s() < scene.end_time_s - 1e-12 && sim.steps() < scene.max_steps) {
     const auto info = sim.step();
+    r.picard_iterations += std::abs(info.picard_iterations);
+    r.cg_iterations += info.cg_iterations;
     if (!sim.failure().empty()) {
       r.failed = true;
       r.failure = sim.failure();

@@ -78,7 +78,14 @@ struct CaseSettings {
   solver::ViscosityIntegration integration;
   double plateau_ratio;  // 0: the case's default
   solver::Backend backend;
+  solver::ImplicitSolverOptions implicit;
 };
+
+// The scene with the run's implicit-solver settings (the cases build their scenes with defaults).
+Scene configured(Scene scene, const CaseSettings& c) {
+  scene.implicit = c.implicit;
+  return scene;
+}
 
 solver::RunOptions quiet_run() {
   solver::RunOptions options;
@@ -184,7 +191,7 @@ VerificationResult poiseuille_newtonian(const CaseSettings& c) {
               {"u_max_ms", u_max}};
   // c0 = 10 u_max keeps the Mach number at 0.1 (density variations ~1 %); 10 diffusion times
   // (2L)²/(π²ν) = 0.1 s bring the start-up transient below e^{-10}.
-  Simulation sim(channel(c, L, law, rho, 10 * u_max, F, 1.0), c.backend);
+  Simulation sim(configured(channel(c, L, law, rho, 10 * u_max, F, 1.0), c), c.backend);
   const auto summary = sim.run(quiet_run());
   measure_profile(
       sim, [&](double z) { return F / (2 * nu) * (L * L - z * z); }, &r, u_max);
@@ -211,7 +218,7 @@ VerificationResult couette(const CaseSettings& c) {
   Scene scene = channel(c, L, law, rho, 10 * U, 0.0, 1.0);
   scene.walls[1].motion.kind = solver::MotionKind::translate;
   scene.walls[1].motion.velocity_ms = {U, 0, 0};
-  Simulation sim(scene, c.backend);
+  Simulation sim(configured(scene, c), c.backend);
   const auto summary = sim.run(quiet_run());
   measure_profile(
       sim, [&](double z) { return U * (z + L) / (2 * L); }, &r, U);
@@ -253,7 +260,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   else
     r.params["mu_max_Pas"] = law.mu_max_Pas;
   // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
-  Simulation sim(channel(c, L, law, rho, 10 * u_plug, g, 500.0), c.backend);
+  Simulation sim(configured(channel(c, L, law, rho, 10 * u_plug, g, 500.0), c), c.backend);
   const auto summary = sim.run(quiet_run());
   auto exact = [&](double z) {
     const double y = std::abs(z);
@@ -319,7 +326,7 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   right.shape.min_m = {W, 0, 0};
   right.shape.max_m = {W + 3 * dp, 0, 1.2 * H};
   s.walls = {base, left, right};
-  Simulation sim(s, c.backend);
+  Simulation sim(configured(s, c), c.backend);
   const auto summary = sim.run(quiet_run());
   const auto& P = sim.particles();
   double sum2 = 0, top = 0;
@@ -402,7 +409,7 @@ VerificationResult poiseuille_startup(const CaseSettings& c) {
   scene.max_dt_s = tau / 50;
   r.params = {{"rho_kgm3", rho},   {"body_force_ms2", F}, {"half_width_m", L},   {"mu_Pas", law.mu},
               {"u_max_ms", u_max}, {"decay_time_s", tau}, {"max_dt_s", tau / 50}};
-  Simulation sim(scene, c.backend);
+  Simulation sim(configured(scene, c), c.backend);
   double worst = 0;
   long steps = 0;
   solver::RunSummary summary;
@@ -478,7 +485,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
               {"tau_y_Pa", s.material.law.tau_y_Pa},
               {"mu_p_Pas", 40.0},
               {"mu_max_Pas", s.material.law.mu_max_Pas}};
-  Simulation sim(s, c.backend);
+  Simulation sim(configured(s, c), c.backend);
   auto top = [&] {
     const auto& P = sim.particles();
     double z = -1e9;
@@ -539,8 +546,14 @@ std::vector<std::string> verification_case_names() {
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
   CaseSettings c{options.resolution > 0 ? options.resolution : 20,
-                 solver::ViscosityIntegration::explicit_euler, options.plateau_ratio,
-                 solver::choose_backend(options.backend)};
+                 solver::ViscosityIntegration::explicit_euler,
+                 options.plateau_ratio,
+                 solver::choose_backend(options.backend),
+                 {}};
+  if (options.picard_tolerance > 0) c.implicit.picard_tolerance = options.picard_tolerance;
+  if (options.picard_max_iterations > 0) {
+    c.implicit.picard_max_iterations = options.picard_max_iterations;
+  }
   if (options.viscosity_integration == "implicit") {
     c.integration = solver::ViscosityIntegration::implicit;
   } else if (options.viscosity_integration == "auto") {

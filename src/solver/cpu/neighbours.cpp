@@ -21,6 +21,11 @@ void CellGrid<Real>::build(ParticleArrays<Real>& particles) {
     cell_range_kernel(k, n, sorted.data(), cell_start_.data(), cell_end_.data(),
                       static_cast<std::uint32_t>(cells));
   }
+  cell_has_fluid_.assign(static_cast<std::size_t>(cells), 0);
+  for (int c = 0; c < cells; ++c) {
+    cell_fluid_kernel(c, cell_start_.data(), cell_end_.data(), particles.view().kind,
+                      cell_has_fluid_.data());
+  }
 }
 
 template class CellGrid<double>;

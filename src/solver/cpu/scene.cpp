@@ -361,10 +361,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   const toml::table* sim = top.table("simulation");
   if (!sim) top.fail(nullptr, "simulation", "table is required");
   {
-    TableReader t(*sim, source, "simulation",
-                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
-                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "gravity_ms2",
-                   "viscosity_integration", "cg_tolerance", "picard_tolerance"});
+    TableReader t(
+        *sim, source, "simulation",
+        {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s", "output_interval_s",
+         "cfl", "max_dt_s", "max_steps", "cells_per_support", "gravity_ms2",
+         "viscosity_integration", "cg_tolerance", "picard_tolerance", "picard_max_iterations"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -375,6 +376,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     scene.cfl = t.positive("cfl", 0.2);
     scene.max_dt_s = t.positive("max_dt_s", scene.max_dt_s);
     scene.max_steps = t.integer("max_steps", scene.max_steps);
+    const long cells = t.integer("cells_per_support", 0);
+    if (cells < 0 || cells > 2) {
+      t.fail(t.get("cells_per_support"), "cells_per_support",
+             "must be 0 (the backend's choice), 1 (cells of 2h) or 2 (cells of h)");
+    }
+    scene.cells_per_support = static_cast<int>(cells);
     scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
     const std::string integration = t.string("viscosity_integration", "auto");
     if (integration == "auto") {
@@ -389,6 +396,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     }
     scene.implicit.cg_tolerance = t.positive("cg_tolerance", 1e-8);
     scene.implicit.picard_tolerance = t.positive("picard_tolerance", 1e-4);
+    const long picard_max =
+        t.integer("picard_max_iterations", scene.implicit.picard_max_iterations);
+    if (picard_max < 1) {
+      t.fail(t.get("picard_max_iterations"), "picard_max_iterations", "must be at least 1");
+    }
+    scene.implicit.picard_max_iterations = static_cast<int>(picard_max);
     t.finish();
   }
 

@@ -91,6 +91,11 @@ void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
 }
 
 // Active time of a motion within [from, from + dt].
+// Cells of 2h on both backends until the GPU comparison is measured (docs/gpu-notes.md).
+int default_cells_per_support(Backend) {
+  return 1;
+}
+
 double active_time(const Motion& m, double from, double dt) {
   const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
   return std::max(0.0, b - a);
@@ -141,6 +146,8 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   if (scene_.dimension == 2) setup.domain.lo[1] = setup.domain.hi[1] = 0;
   setup.has_walls = !scene_.walls.empty();
   setup.planar = scene_.dimension == 2;
+  setup.cells_per_support =
+      scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup) : make_cpu_engine(setup);
   engine_->upload(particles_);
   build_stages();

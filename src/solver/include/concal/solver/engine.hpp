@@ -19,8 +19,9 @@ enum class Backend { cpu, cuda };
 struct EngineSetup {
   PhysicsParams<double> physics;
   DomainBox<double> domain{};
-  bool has_walls = false;  // without walls the viscous terms read v itself (no ghost velocities)
-  bool planar = false;     // 2-D: y = 0
+  bool has_walls = false;     // without walls the viscous terms read v itself (no ghost velocities)
+  bool planar = false;        // 2-D: y = 0
+  int cells_per_support = 1;  // neighbour cells of 2h (1) or h (2)
 };
 
 struct StepMaxima {

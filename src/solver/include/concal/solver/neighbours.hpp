@@ -1,6 +1,7 @@
 // Cell-linked neighbour search with particles sorted by cell index (the algorithm the GPU uses):
-// cells of size ≥ 2h, a start/end range per cell, and a 3×3(×3) cell stencil per particle.
-// Periodic axes wrap the stencil and use the minimum-image displacement.
+// cells of at least the support 2h (stencil 3×3×3) or of half of it (stencil 5×5×5: 0.58 of the
+// candidates, more cells to visit), a start/end range per cell. Periodic axes wrap the stencil
+// and use the minimum-image displacement.
 #pragma once
 
 #include <cstdint>
@@ -18,8 +19,12 @@ struct GridView {
   Real length[3];  // domain length per axis (used for periodic wrap)
   int cells[3];
   bool periodic[3];
+  int reach = 1;  // stencil half-width in cells: 1 for cells ≥ support, 2 for cells ≥ support/2
   const std::int32_t* cell_start = nullptr;  // first particle of each cell
   const std::int32_t* cell_end = nullptr;    // one past the last
+  // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
+  // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
+  const std::uint8_t* cell_has_fluid = nullptr;
 
   CONCAL_HD int cell_coordinate(Real value, int axis) const {
     int c = static_cast<int>((value - origin[axis]) / cell_size[axis]);
@@ -38,18 +43,16 @@ struct GridView {
     return d;
   }
 
-  // fn(j, dx, dy, dz, r²) for every particle j ≠ i within `support` of particle i, where
-  // (dx, dy, dz) = x_i − x_j (minimum image).
-  template <class Fn>
-  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support,
-                                    Fn&& fn) const {
+  // Whether any cell of particle i's stencil holds fluid (a superset of "fluid within the
+  // support", so a particle for which this is false has no fluid neighbour).
+  CONCAL_HD bool fluid_in_stencil(const ParticleView<Real>& p, int i) const {
+    if (!cell_has_fluid) return true;
     const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
                       cell_coordinate(p.z[i], 2)};
-    const Real support2 = support * support;
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = cells[a] == 1 ? 0 : -1;
-      hi[a] = cells[a] == 1 ? 0 : 1;
+      lo[a] = cells[a] == 1 ? 0 : -reach;
+      hi[a] = cells[a] == 1 ? 0 : reach;
     }
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {
       for (int oy = lo[1]; oy <= hi[1]; ++oy) {
@@ -62,33 +65,97 @@ struct GridView {
               n[a] = (n[a] + cells[a]) % cells[a];
             }
           }
-          if (outside) continue;
-          const int cell = cell_index(n[0], n[1], n[2]);
-          for (int j = cell_start[cell]; j < cell_end[cell]; ++j) {
-            if (j == i) continue;
-            const Real dx = minimum_image(p.x[i] - p.x[j], 0);
-            const Real dy = minimum_image(p.y[i] - p.y[j], 1);
-            const Real dz = minimum_image(p.z[i] - p.z[j], 2);
-            const Real r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 < support2) fn(j, dx, dy, dz, r2);
+          if (!outside && cell_has_fluid[cell_index(n[0], n[1], n[2])]) return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  // fn(j, dx, dy, dz, r²) for every particle j ≠ i within `support` of particle i, where
+  // (dx, dy, dz) = x_i − x_j (minimum image).
+  template <class Fn>
+  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support,
+                                    Fn&& fn) const {
+    const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
+                      cell_coordinate(p.z[i], 2)};
+    const Real support2 = support * support;
+    const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
+    // Candidates j in [first, last) of the sorted order.
+    auto scan = [&](int first, int last) {
+      for (int j = first; j < last; ++j) {
+        if (j == i) continue;
+        const Real dx = minimum_image(xi - p.x[j], 0);
+        const Real dy = minimum_image(yi - p.y[j], 1);
+        const Real dz = minimum_image(zi - p.z[j], 2);
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 < support2) fn(j, dx, dy, dz, r2);
+      }
+    };
+    // Cells x0..x1 of one row are consecutive in the sorted order (x is the fastest index), so
+    // their particles are one range: one loop per row instead of one per cell (same candidates,
+    // same order). Empty cells have start = end = 0 and are passed over.
+    auto scan_row = [&](int row, int x0, int x1) {
+      int first = 0, last = 0;
+      bool any = false;
+      for (int cx = x0; cx <= x1; ++cx) {
+        const int cell = row + cx;
+        if (cell_end[cell] <= cell_start[cell]) continue;
+        if (!any) first = cell_start[cell];
+        last = cell_end[cell];
+        any = true;
+      }
+      if (any) scan(first, last);
+    };
+    const int x_lo = cells[0] == 1 ? 0 : c[0] - reach, x_hi = cells[0] == 1 ? 0 : c[0] + reach;
+    int lo[3], hi[3];
+    for (int a = 1; a < 3; ++a) {
+      lo[a] = cells[a] == 1 ? 0 : -reach;
+      hi[a] = cells[a] == 1 ? 0 : reach;
+    }
+    for (int oz = lo[2]; oz <= hi[2]; ++oz) {
+      for (int oy = lo[1]; oy <= hi[1]; ++oy) {
+        int n[3] = {0, c[1] + oy, c[2] + oz};
+        bool outside = false;
+        for (int a = 1; a < 3; ++a) {
+          if (n[a] < 0 || n[a] >= cells[a]) {
+            if (!periodic[a]) outside = true;
+            n[a] = (n[a] + cells[a]) % cells[a];
           }
         }
+        if (outside) continue;
+        const int row = cell_index(0, n[1], n[2]);
+        // The part of the x stencil inside the grid is one range; a periodic x axis adds the
+        // wrapped cells at the far end as a range of their own.
+        scan_row(row, x_lo < 0 ? 0 : x_lo, x_hi >= cells[0] ? cells[0] - 1 : x_hi);
+        if (periodic[0] && x_lo < 0) scan_row(row, cells[0] + x_lo, cells[0] - 1);
+        if (periodic[0] && x_hi >= cells[0]) scan_row(row, 0, x_hi - cells[0]);
       }
     }
   }
 };
 
-// The grid's shape (no cell tables yet): cells of at least `support` along each axis of [lo, hi];
-// a degenerate axis (2-D) is one cell.
+// The grid's shape (no cell tables yet): cells of at least support/cells_per_support (1 or 2)
+// along each axis of [lo, hi]; a degenerate axis (2-D) is one cell. A periodic axis needs a
+// stencil that does not meet itself (2·reach + 1 cells); a shorter one falls back to cells of the
+// whole support, and its caller must have made it at least 3 supports long.
 template <class Real>
 GridView<Real> make_grid_shape(const Real lo[3], const Real hi[3], const bool periodic[3],
-                               Real support) {
+                               Real support, int cells_per_support = 1) {
   GridView<Real> g{};
+  g.reach = cells_per_support;
+  for (int a = 0; a < 3; ++a) {
+    if (periodic[a] &&
+        hi[a] - lo[a] < Real(2 * cells_per_support + 1) * support / Real(cells_per_support)) {
+      g.reach = 1;
+    }
+  }
+  const Real cell = support / Real(g.reach);
   for (int a = 0; a < 3; ++a) {
     g.origin[a] = lo[a];
     g.length[a] = hi[a] - lo[a];
     g.periodic[a] = periodic[a];
-    int n = g.length[a] > 0 ? static_cast<int>(g.length[a] / support) : 1;
+    int n = g.length[a] > 0 ? static_cast<int>(g.length[a] / cell) : 1;
     g.cells[a] = n < 1 ? 1 : n;
     g.cell_size[a] = g.length[a] > 0 ? g.length[a] / static_cast<Real>(g.cells[a]) : Real(1);
   }
@@ -100,8 +167,9 @@ GridView<Real> make_grid_shape(const Real lo[3], const Real hi[3], const bool pe
 template <class Real>
 class CellGrid {
  public:
-  CellGrid(const Real lo[3], const Real hi[3], const bool periodic[3], Real support)
-      : shape_(make_grid_shape(lo, hi, periodic, support)) {}
+  CellGrid(const Real lo[3], const Real hi[3], const bool periodic[3], Real support,
+           int cells_per_support = 1)
+      : shape_(make_grid_shape(lo, hi, periodic, support, cells_per_support)) {}
 
   // Sorts the particles by cell (permuting every array) and fills the cell ranges.
   void build(ParticleArrays<Real>& particles);
@@ -110,12 +178,14 @@ class CellGrid {
     GridView<Real> v = shape_;
     v.cell_start = cell_start_.data();
     v.cell_end = cell_end_.data();
+    v.cell_has_fluid = cell_has_fluid_.data();
     return v;
   }
 
  private:
   GridView<Real> shape_{};
   std::vector<std::int32_t> cell_start_, cell_end_;
+  std::vector<std::uint8_t> cell_has_fluid_;
 };
 
 }  // namespace concal::solver

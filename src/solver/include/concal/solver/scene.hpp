@@ -4,9 +4,10 @@
 //   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
 //                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
 //                 end_time_s, output_interval_s, cfl (0.2), max_dt_s, max_steps,
+//                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h),
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
-//                 cg_tolerance (1e-8), picard_tolerance (1e-4)
+//                 cg_tolerance (1e-8), picard_tolerance (1e-4), picard_max_iterations (30)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -121,6 +122,9 @@ struct Scene {
   // matters (implicit viscosity lets dt grow far beyond the viscous time scale).
   double max_dt_s = std::numeric_limits<double>::infinity();
   long max_steps = 100000000;
+  // Neighbour-search cells per kernel support: 1 (cells of 2h, 27-cell stencil) or 2 (cells of h,
+  // 125 cells, 0.58 of the candidates); 0: the backend's choice (docs/gpu-notes.md).
+  int cells_per_support = 0;
   ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
   ImplicitSolverOptions implicit;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};

@@ -54,6 +54,9 @@ struct SlumpResult {
   double final_time_s = 0;
   long steps = 0;
   double wall_s = 0;
+  // Implicit viscosity totals over the run (0 when explicit): what the time is spent on.
+  long picard_iterations = 0;
+  long cg_iterations = 0;
   int particles = 0;
   double dp_m = 0;
   std::string backend;

@@ -17,6 +17,10 @@ template <class Real>
 CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys) {
   const bool fluid_i = p.is_fluid(i);
+  if (!fluid_i && !grid.fluid_in_stencil(p, i)) {  // a wall with no fluid in reach
+    p.drho[i] = Real(0);
+    return;
+  }
   Real rate = 0, diffusion = 0;
   grid.for_each_neighbour(
       p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
@@ -34,12 +38,20 @@ CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridV
           const Real dp_h =
               phys.rho0 * (phys.hydrostatic_gravity[0] * dx + phys.hydrostatic_gravity[1] * dy +
                            phys.hydrostatic_gravity[2] * dz);
-          const Real ratio = Real(1) + dp_h / phys.tait_b;
-          // Fourtakas' Tait inversion; its linearisation dp/c0² where the ratio leaves the law's
-          // range.
-          const Real drho_h = ratio > Real(0)
-                                  ? phys.rho0 * (pow(ratio, Real(1) / phys.tait_gamma) - Real(1))
-                                  : dp_h / (phys.c0 * phys.c0);
+          // Fourtakas' Tait inversion ρ0((1 + x)^(1/γ) − 1), x = Δp_H/B. Within a kernel support
+          // |x| ≤ 2h·|g|·γ/c0² is of order 1e-3, where the two-term series errs by ≈ 0.04·x³·ρ0
+          // (1e-10 ρ0, below float rounding) and spares a pow per pair; pow beyond |x| = 0.01, and
+          // the linearisation Δp/c0² where 1 + x leaves the law's range.
+          const Real x = dp_h / phys.tait_b;
+          const Real inv_gamma = Real(1) / phys.tait_gamma;
+          Real drho_h;
+          if (x > Real(-0.01) && x < Real(0.01)) {
+            drho_h = phys.rho0 * x * inv_gamma * (Real(1) + Real(0.5) * (inv_gamma - Real(1)) * x);
+          } else if (x > Real(-1)) {
+            drho_h = phys.rho0 * (pow(Real(1) + x, inv_gamma) - Real(1));
+          } else {
+            drho_h = dp_h / (phys.c0 * phys.c0);
+          }
           diffusion += volume * (p.rho[i] - p.rho[j] - drho_h) * f * r2 / (r2 + phys.eta2);
         }
       });

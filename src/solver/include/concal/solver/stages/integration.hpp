@@ -183,4 +183,15 @@ CONCAL_HD inline void cell_range_kernel(int k, int n, const std::uint32_t* sorte
   if (k == n - 1 || sorted_keys[k + 1] != c) cell_end[c] = k + 1;
 }
 
+// Whether cell c holds a fluid particle (the cell ranges of the sorted order).
+CONCAL_HD inline void cell_fluid_kernel(int c, const std::int32_t* cell_start,
+                                        const std::int32_t* cell_end, const std::uint8_t* kind,
+                                        std::uint8_t* cell_has_fluid) {
+  std::uint8_t any = 0;
+  for (int k = cell_start[c]; k < cell_end[c] && !any; ++k) {
+    any = kind[k] == std::uint8_t(ParticleKind::fluid) ? 1 : 0;
+  }
+  cell_has_fluid[c] = any;
+}
+
 }  // namespace concal::solver

@@ -23,6 +23,12 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
     p.vvz[i] = p.vz[i];
     return true;
   }
+  if (!grid.fluid_in_stencil(p, i)) {  // no fluid in reach: the wall keeps its own velocity
+    p.vvx[i] = p.vx[i];
+    p.vvy[i] = p.vy[i];
+    p.vvz[i] = p.vz[i];
+    return false;
+  }
   Real weight = 0, sx = 0, sy = 0, sz = 0;
   grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
     if (!p.is_fluid(j)) return;
