@@ -40,7 +40,7 @@ for part in $PARTS; do
       # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
       for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
-          --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
+          --profile ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
       done ;;
     *) echo "unknown part $part" ;;
   esac

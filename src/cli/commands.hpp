@@ -63,7 +63,7 @@ struct SlumpArgs {
   std::optional<double> tau_y_Pa, mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, density_kgm3, dp_m, t_end_s,
       lift_speed_ms;
   double vtk_every_s = 0, rest_speed_ms = 1e-3, rest_hold_s = 0.25;
-  bool quiet = false;
+  bool quiet = false, profile = false;
 };
 
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);

@@ -105,6 +105,8 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--vtk-every-s", a.vtk_every_s, "Seconds between VTK frames (with --out)");
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
   cmd->add_flag("-q,--quiet", a.quiet, "Only the summary");
+  cmd->add_flag("--profile", a.profile,
+                "Time each phase of the step and print the breakdown (synchronises the GPU)");
 }
 
 }  // namespace
@@ -185,6 +187,7 @@ int run_slump(const SlumpArgs& a) {
   settings.out_dir = a.out_dir;
   settings.vtk_every_s = a.vtk_every_s;
   settings.progress = !a.quiet;
+  settings.profile = a.profile;
   settings.rest_speed_ms = a.rest_speed_ms;
   settings.rest_hold_s = a.rest_hold_s;
   const solver::Backend backend = solver::choose_backend(a.backend);
@@ -216,6 +219,11 @@ int run_slump(const SlumpArgs& a) {
                double(r.cg_iterations) / double(std::max(1L, r.steps)));
   }
   for (const auto& e : r.events) fmt::print("  {}\n", e);
+  if (a.profile) {
+    fmt::print("  time per phase [s]:");
+    for (const auto& [phase, seconds] : r.phase_seconds) fmt::print(" | {} {:.3g}", phase, seconds);
+    fmt::print("\n");
+  }
   if (!a.json_out.empty()) {
     json series = json::array();
     for (const auto& s : r.series) {

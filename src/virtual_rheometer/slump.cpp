@@ -54,6 +54,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                       const SlumpSettings& settings) {
   namespace fs = std::filesystem;
   solver::Simulation sim(scene, backend);
+  sim.set_profiling(settings.profile);
   SlumpResult r;
   r.dp_m = scene.particle_spacing_m;
   r.backend = sim.backend_description();
@@ -147,6 +148,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.steps = sim.steps();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.events = sim.wall_events();
+  r.phase_seconds = sim.phase_seconds();
   // The sample one second before the end (or the first one).
   const SlumpMeasure* earlier = &r.series.front();
   for (const auto& s : r.series) {

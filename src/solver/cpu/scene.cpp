@@ -394,7 +394,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       t.fail(t.get("viscosity_integration"), "viscosity_integration",
              fmt::format("'{}' is not one of auto, explicit, implicit", integration));
     }
-    scene.implicit.cg_tolerance = t.positive("cg_tolerance", 1e-8);
+    scene.implicit.cg_tolerance = t.positive("cg_tolerance", scene.implicit.cg_tolerance);
     scene.implicit.picard_tolerance = t.positive("picard_tolerance", 1e-4);
     const long picard_max =
         t.integer("picard_max_iterations", scene.implicit.picard_max_iterations);

@@ -38,7 +38,7 @@ struct StateCheck {
 
 struct ImplicitSettings {
   double dt_s = 0;
-  double cg_tolerance = 1e-8;
+  double cg_tolerance = 1e-6;
   int cg_max_iterations = 2000;
   double picard_tolerance = 1e-4;
   int picard_max_iterations = 20;

@@ -7,7 +7,7 @@
 //                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h),
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
-//                 cg_tolerance (1e-8), picard_tolerance (1e-4), picard_max_iterations (30)
+//                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -104,7 +104,10 @@ struct Material {
 enum class ViscosityIntegration { explicit_euler, implicit, automatic };
 
 struct ImplicitSolverOptions {
-  double cg_tolerance = 1e-8;  // ‖r‖/‖b‖ of the preconditioned CG
+  // ‖r‖/‖b‖ of the preconditioned CG: 100× below the Picard tolerance, so the linear solve's error
+  // does not decide when Picard stops; also the floor float (the GPU) reaches. 1e-8 gave the same
+  // slump to 0.01 mm with 40 % more CG iterations (docs/solver.md).
+  double cg_tolerance = 1e-6;
   int cg_max_iterations = 2000;
   double picard_tolerance = 1e-4;  // RMS change of v between Picard iterations / RMS of v
   int picard_max_iterations = 30;

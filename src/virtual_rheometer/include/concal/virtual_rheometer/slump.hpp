@@ -2,6 +2,7 @@
 // the run loop that stops when the material has come to rest.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,7 @@ struct SlumpSettings {
   std::string out_dir;          // VTK frames and slump_timeseries.csv; empty: none
   double vtk_every_s = 0;       // 0: no frames
   bool progress = false;
+  bool profile = false;  // time each phase of the step (synchronising the GPU after each)
 };
 
 struct SlumpResult {
@@ -57,6 +59,7 @@ struct SlumpResult {
   // Implicit viscosity totals over the run (0 when explicit): what the time is spent on.
   long picard_iterations = 0;
   long cg_iterations = 0;
+  std::map<std::string, double> phase_seconds;  // with SlumpSettings::profile
   int particles = 0;
   double dp_m = 0;
   std::string backend;
