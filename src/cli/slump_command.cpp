@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/files.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
@@ -213,6 +214,22 @@ int run_slump(const SlumpArgs& a) {
       r.final.spread_y_mm, r.final.spread_area_mm, r.final_time_s, r.stop_reason,
       r.last_second_slump_change_mm, r.last_second_spread_change_mm, r.particles, r.steps, r.wall_s,
       r.backend, r.viscosity_integration);
+  // The theory beside the simulation (validation-references.md §11–13): the correlation band for
+  // this τy and ρ, and the Roussel–Coussot pancake spread (meaningful for slumps above ~200 mm).
+  const double density = scene.material.density_kgm3, tau_y = law.tau_y_Pa;
+  const analytic::SlumpBand band = analytic::slump_correlation_band(tau_y, density);
+  const double pancake_mm = tau_y > 0
+                                ? 2e3 * analytic::roussel_coussot_spread_radius_m(
+                                            tau_y, density, analytic::AbramsCone{}.volume_m3())
+                                : 0.0;
+  fmt::print(
+      "  theory at tau_y = {:.4g} Pa: slump {:.0f}–{:.0f} mm (Hu–de Larrard, Roussel 2006{})",
+      tau_y, band.low_mm, band.high_mm, band.in_range ? "" : "; outside their range");
+  if (tau_y > 0) {
+    fmt::print(", Roussel–Coussot spread {:.0f} mm{}", pancake_mm,
+               r.final.slump_mm > 200 ? "" : " (spread regime only: slump > 200 mm)");
+  }
+  fmt::print("\n");
   if (r.picard_iterations > 0) {
     fmt::print("  implicit viscosity: {:.1f} Picard and {:.1f} CG iterations per step\n",
                double(r.picard_iterations) / double(std::max(1L, r.steps)),
@@ -235,34 +252,40 @@ int run_slump(const SlumpArgs& a) {
                         {"spread_area_mm", s.spread_area_mm},
                         {"max_speed_ms", s.max_speed_ms}});
     }
-    const json out = {{"slump_mm", r.final.slump_mm},
-                      {"spread_mm", r.final.spread_mm},
-                      {"spread_x_mm", r.final.spread_x_mm},
-                      {"spread_y_mm", r.final.spread_y_mm},
-                      {"spread_area_mm", r.final.spread_area_mm},
-                      {"stopped", r.stopped},
-                      {"stop_reason", r.stop_reason},
-                      {"final_time_s", r.final_time_s},
-                      {"cone_clear_s", r.cone_clear_s},
-                      {"last_second_slump_change_mm", r.last_second_slump_change_mm},
-                      {"last_second_spread_change_mm", r.last_second_spread_change_mm},
-                      {"steps", r.steps},
-                      {"wall_s", r.wall_s},
-                      {"picard_iterations", r.picard_iterations},
-                      {"cg_iterations", r.cg_iterations},
-                      {"particles", r.particles},
-                      {"dp_m", r.dp_m},
-                      {"density_kgm3", scene.material.density_kgm3},
-                      {"backend", r.backend},
-                      {"model", analytic::to_string(law.kind)},
-                      {"model_source", note},
-                      {"params", params_json},
-                      {"viscosity_integration", r.viscosity_integration},
-                      {"stages", r.stages},
-                      {"events", r.events},
-                      {"failed", r.failed},
-                      {"failure", r.failure},
-                      {"timeseries", series}};
+    const json out = {
+        {"slump_mm", r.final.slump_mm},
+        {"spread_mm", r.final.spread_mm},
+        {"spread_x_mm", r.final.spread_x_mm},
+        {"spread_y_mm", r.final.spread_y_mm},
+        {"spread_area_mm", r.final.spread_area_mm},
+        {"stopped", r.stopped},
+        {"stop_reason", r.stop_reason},
+        {"final_time_s", r.final_time_s},
+        {"cone_clear_s", r.cone_clear_s},
+        {"last_second_slump_change_mm", r.last_second_slump_change_mm},
+        {"last_second_spread_change_mm", r.last_second_spread_change_mm},
+        {"steps", r.steps},
+        {"wall_s", r.wall_s},
+        {"picard_iterations", r.picard_iterations},
+        {"cg_iterations", r.cg_iterations},
+        {"particles", r.particles},
+        {"dp_m", r.dp_m},
+        {"density_kgm3", scene.material.density_kgm3},
+        {"backend", r.backend},
+        {"model", analytic::to_string(law.kind)},
+        {"model_source", note},
+        {"params", params_json},
+        {"viscosity_integration", r.viscosity_integration},
+        {"theory",
+         {{"hu_de_larrard_slump_mm", analytic::hu_de_larrard_slump_mm(tau_y, density)},
+          {"roussel_2006_slump_mm", analytic::roussel_2006_slump_mm(tau_y, density)},
+          {"correlations_in_range", band.in_range},
+          {"roussel_coussot_spread_mm", pancake_mm}}},
+        {"stages", r.stages},
+        {"events", r.events},
+        {"failed", r.failed},
+        {"failure", r.failure},
+        {"timeseries", series}};
     solver::write_file_atomically(a.json_out, out.dump(2) + "\n");
   }
   if (r.failed) {

@@ -1,0 +1,53 @@
+// Slump-test theory for the Abrams cone (EN 12350-2 / ASTM C143: top 100 mm, bottom 200 mm,
+// height 300 mm): the formulas a simulated slump is judged against (validation-references.md
+// §11–13). Pure functions, SI units unless the name says otherwise.
+//
+//   - Roussel & Coussot 2005 (J. Rheol. 49:705), spread ("pancake") regime: the static thin-layer
+//     profile h(r) = √(2τy(R − r)/(ρg)) holding the volume Ω gives τy = 225ρgΩ²/(128π²R⁵). Valid
+//     for large spreads (slumps above ~200 mm on the Abrams cone) and τy above ~10 Pa (surface
+//     tension); μp does not enter.
+//   - Pashias et al. 1996 (cylinder layer model): s′ = 1 − 2τ′(1 − ln 2τ′) for τ′ = τy/(ρgH) < 0.5,
+//     no slump above. Disagrees with 3-D results on the Abrams cone by a factor 2–3 in τy: a
+//     formula check, not a solver test.
+//   - Correlations for the Abrams cone: Hu & de Larrard (FEM based) s = 300 − 347(τy − 212)/ρ
+//     [mm, Pa, kg/m³], 100–2000 Pa; Roussel 2006 (FLOW-3D, Mater. Struct. 39:501) S = 25.5 −
+//     17.6τy/ρ [cm, Pa, kg/m³] for 5 < S < 25 cm. Used together as a band.
+#pragma once
+
+namespace concal::analytic {
+
+struct AbramsCone {
+  double radius_top_m = 0.05;
+  double radius_bottom_m = 0.1;
+  double height_m = 0.3;
+  // Frustum volume πH(R² + Rr + r²)/3: 5.498 L for the standard cone.
+  double volume_m3() const;
+};
+
+constexpr double kStandardGravity_ms2 = 9.80665;
+
+// Roussel & Coussot 2005: the yield stress that holds `volume_m3` in a pancake of final spread
+// radius R, and its inverse.
+double roussel_coussot_yield_stress_Pa(double spread_radius_m, double density_kgm3,
+                                       double volume_m3, double g_ms2 = kStandardGravity_ms2);
+double roussel_coussot_spread_radius_m(double tau_y_Pa, double density_kgm3, double volume_m3,
+                                       double g_ms2 = kStandardGravity_ms2);
+
+// Pashias et al. 1996: dimensionless slump s/H at τ′ = τy/(ρgH); 0 for τ′ ≥ 0.5.
+double pashias_dimensionless_slump(double tau_prime);
+
+// Hu & de Larrard, clamped to [0, 300] mm; and its stated range of validity in τy.
+double hu_de_larrard_slump_mm(double tau_y_Pa, double density_kgm3);
+constexpr double kHuDeLarrardMinTauY_Pa = 100, kHuDeLarrardMaxTauY_Pa = 2000;
+
+// Roussel 2006, clamped to [0, 300] mm; valid where it gives 50–250 mm.
+double roussel_2006_slump_mm(double tau_y_Pa, double density_kgm3);
+
+// The band the two correlations span at (τy, ρ), and whether τy lies where both were fitted.
+struct SlumpBand {
+  double low_mm = 0, high_mm = 0;
+  bool in_range = false;
+};
+SlumpBand slump_correlation_band(double tau_y_Pa, double density_kgm3);
+
+}  // namespace concal::analytic

@@ -1,0 +1,56 @@
+#include "concal/analytic/slump.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace concal::analytic {
+
+double AbramsCone::volume_m3() const {
+  const double R = radius_bottom_m, r = radius_top_m;
+  return std::numbers::pi * height_m * (R * R + R * r + r * r) / 3.0;
+}
+
+// Roussel & Coussot 2005, Eq. for the spread regime (validation-references.md §11).
+double roussel_coussot_yield_stress_Pa(double spread_radius_m, double density_kgm3,
+                                       double volume_m3, double g_ms2) {
+  const double pi2 = std::numbers::pi * std::numbers::pi;
+  return 225.0 * density_kgm3 * g_ms2 * volume_m3 * volume_m3 /
+         (128.0 * pi2 * std::pow(spread_radius_m, 5));
+}
+
+double roussel_coussot_spread_radius_m(double tau_y_Pa, double density_kgm3, double volume_m3,
+                                       double g_ms2) {
+  const double pi2 = std::numbers::pi * std::numbers::pi;
+  return std::pow(225.0 * density_kgm3 * g_ms2 * volume_m3 * volume_m3 / (128.0 * pi2 * tau_y_Pa),
+                  0.2);
+}
+
+// Pashias et al. 1996 (validation-references.md §12).
+double pashias_dimensionless_slump(double tau_prime) {
+  if (tau_prime >= 0.5) return 0.0;
+  if (tau_prime <= 0.0) return 1.0;
+  const double t2 = 2.0 * tau_prime;
+  return 1.0 - t2 * (1.0 - std::log(t2));
+}
+
+double hu_de_larrard_slump_mm(double tau_y_Pa, double density_kgm3) {
+  return std::clamp(300.0 - 347.0 * (tau_y_Pa - 212.0) / density_kgm3, 0.0, 300.0);
+}
+
+double roussel_2006_slump_mm(double tau_y_Pa, double density_kgm3) {
+  return std::clamp(10.0 * (25.5 - 17.6 * tau_y_Pa / density_kgm3), 0.0, 300.0);
+}
+
+SlumpBand slump_correlation_band(double tau_y_Pa, double density_kgm3) {
+  const double a = hu_de_larrard_slump_mm(tau_y_Pa, density_kgm3);
+  const double b = roussel_2006_slump_mm(tau_y_Pa, density_kgm3);
+  SlumpBand band;
+  band.low_mm = std::min(a, b);
+  band.high_mm = std::max(a, b);
+  band.in_range = tau_y_Pa >= kHuDeLarrardMinTauY_Pa && tau_y_Pa <= kHuDeLarrardMaxTauY_Pa &&
+                  b >= 50.0 && b <= 250.0;
+  return band;
+}
+
+}  // namespace concal::analytic

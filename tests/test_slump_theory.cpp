@@ -1,0 +1,65 @@
+// Slump-test theory (src/analytic/slump.hpp) against the worked values of
+// validation-references.md §11–13.
+#include <gtest/gtest.h>
+
+#include "concal/analytic/slump.hpp"
+
+namespace concal::analytic {
+namespace {
+
+TEST(SlumpTheory, AbramsConeVolume) {
+  // §"Slump test": Ω = 5.498 L, quoted to 4 digits.
+  EXPECT_NEAR(AbramsCone{}.volume_m3(), 5.498e-3, 0.5e-6);
+}
+
+TEST(SlumpTheory, RousselCoussotMatchesTheWorkedExamples) {
+  // §11, ρ = 2400 kg/m³: spread 600 mm ⇔ 52.2 Pa, 500 mm ⇔ 129.8 Pa, 800 mm ⇔ 12.4 Pa. The values
+  // are rounded to the last digit shown (±0.05 Pa) and do not say which g they used (9.81 vs
+  // 9.80665: 3.5e-4 relative); the tolerance covers both.
+  const double volume = AbramsCone{}.volume_m3();
+  struct Example {
+    double spread_m, tau_y_Pa;
+  };
+  for (const Example e : {Example{0.6, 52.2}, Example{0.5, 129.8}, Example{0.8, 12.4}}) {
+    const double tau = roussel_coussot_yield_stress_Pa(e.spread_m / 2, 2400, volume);
+    EXPECT_NEAR(tau, e.tau_y_Pa, 0.05 + 3.5e-4 * e.tau_y_Pa) << "spread " << e.spread_m;
+    EXPECT_NEAR(roussel_coussot_spread_radius_m(tau, 2400, volume), e.spread_m / 2, 1e-12);
+  }
+  // Only τy/ρ enters: doubling both keeps the radius.
+  EXPECT_NEAR(roussel_coussot_spread_radius_m(100, 2000, volume),
+              roussel_coussot_spread_radius_m(200, 4000, volume), 1e-12);
+}
+
+TEST(SlumpTheory, PashiasMatchesTheWorkedExamples) {
+  // §12: s′ = 0.4781 at τ′ = 0.10 and 0.2335 at 0.20 (4 digits); no slump from τ′ = 0.5, reached
+  // continuously.
+  EXPECT_NEAR(pashias_dimensionless_slump(0.10), 0.4781, 0.5e-4);
+  EXPECT_NEAR(pashias_dimensionless_slump(0.20), 0.2335, 0.5e-4);
+  EXPECT_EQ(pashias_dimensionless_slump(0.5), 0.0);
+  EXPECT_EQ(pashias_dimensionless_slump(2.0), 0.0);
+  EXPECT_NEAR(pashias_dimensionless_slump(0.5 - 1e-6), 0.0, 1e-5);
+  EXPECT_EQ(pashias_dimensionless_slump(0.0), 1.0);
+}
+
+TEST(SlumpTheory, CorrelationBandForTheAbramsCone) {
+  // §13 by hand: τy = 1000 Pa, ρ = 2400 kg/m³: Hu–de Larrard 300 − 347·788/2400 = 186.07 mm,
+  // Roussel 2006 10·(25.5 − 17.6·1000/2400) = 181.67 mm.
+  EXPECT_NEAR(hu_de_larrard_slump_mm(1000, 2400), 186.07, 0.01);
+  EXPECT_NEAR(roussel_2006_slump_mm(1000, 2400), 181.67, 0.01);
+  const SlumpBand band = slump_correlation_band(1000, 2400);
+  EXPECT_NEAR(band.low_mm, 181.67, 0.01);
+  EXPECT_NEAR(band.high_mm, 186.07, 0.01);
+  EXPECT_TRUE(band.in_range);
+  // Hu–de Larrard gives the full 300 mm at 212 Pa; both are clamped to the cone's height and fall
+  // with τy and rise with ρ (seed Figs. 24 and 27).
+  EXPECT_DOUBLE_EQ(hu_de_larrard_slump_mm(212, 2300), 300.0);
+  EXPECT_DOUBLE_EQ(hu_de_larrard_slump_mm(0, 2300), 300.0);
+  EXPECT_DOUBLE_EQ(roussel_2006_slump_mm(1e5, 2300), 0.0);
+  EXPECT_GT(hu_de_larrard_slump_mm(400, 2300), hu_de_larrard_slump_mm(800, 2300));
+  EXPECT_LT(roussel_2006_slump_mm(800, 2000), roussel_2006_slump_mm(800, 2500));
+  EXPECT_FALSE(slump_correlation_band(50, 2300).in_range);
+  EXPECT_FALSE(slump_correlation_band(5000, 2300).in_range);
+}
+
+}  // namespace
+}  // namespace concal::analytic
