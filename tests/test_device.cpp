@@ -121,26 +121,19 @@ void evaluate(Engine& e) {
   e.momentum();
 }
 
-TEST(EngineParity, DensityRateAndAccelerationMatchTheCpu) {
-  // The same stages on the same particles: CUDA (float) against the CPU reference (double). Float
-  // sums over ~300 neighbours carry ~√300 · 6e-8 ≈ 1e-6 relative rounding; 1e-5 (the issue's
-  // bound) leaves a factor ten, norm-wise over all particles.
-  EngineSetup setup;
-  const ParticleArrays<double> start = random_particles(7, 0.01, &setup);
-  std::unique_ptr<Engine> gpu;
-  try {
-    gpu = make_cuda_engine(setup);
-  } catch (const std::exception& e) {
-    GTEST_SKIP() << "no CUDA engine: " << e.what();
-  }
+// The same stages on the same particles: `other` (float) against the CPU reference (double).
+// Float sums over ~300 neighbours carry ~√300 · 6e-8 ≈ 1e-6 relative rounding; 1e-5 (the issue's
+// bound) leaves a factor ten, norm-wise over all particles.
+void expect_parity_with_the_reference(Engine& other, const EngineSetup& setup,
+                                      const ParticleArrays<double>& start) {
   auto cpu = make_cpu_engine(setup);
   cpu->upload(start);
-  gpu->upload(start);
+  other.upload(start);
   evaluate(*cpu);
-  evaluate(*gpu);
+  evaluate(other);
   ParticleArrays<double> a, b;
   cpu->download(&a);
-  gpu->download(&b);
+  other.download(&b);
   ASSERT_EQ(a.size(), b.size());
   // Both sorts are stable over the same keys, but match by position to be independent of order.
   std::map<std::array<double, 3>, int> where;
@@ -148,7 +141,7 @@ TEST(EngineParity, DensityRateAndAccelerationMatchTheCpu) {
   double d_drho = 0, n_drho = 0, d_acc = 0, n_acc = 0, d_eta = 0, n_eta = 0;
   for (int i = 0; i < a.size(); ++i) {
     const auto it = where.find({a.x[i], a.y[i], a.z[i]});
-    ASSERT_NE(it, where.end()) << "particle " << i << " not found on the GPU";
+    ASSERT_NE(it, where.end()) << "particle " << i << " not found in " << other.description();
     const int j = it->second;
     d_drho += std::pow(a.drho[i] - b.drho[j], 2);
     n_drho += a.drho[i] * a.drho[i];
@@ -162,10 +155,32 @@ TEST(EngineParity, DensityRateAndAccelerationMatchTheCpu) {
   const double e_drho = std::sqrt(d_drho / n_drho), e_acc = std::sqrt(d_acc / n_acc),
                e_eta = std::sqrt(d_eta / n_eta);
   std::printf("parity: ‖Δ dρ/dt‖/‖dρ/dt‖ = %.3g, ‖Δa‖/‖a‖ = %.3g, ‖Δη‖/‖η‖ = %.3g (%s)\n", e_drho,
-              e_acc, e_eta, gpu->description().c_str());
+              e_acc, e_eta, other.description().c_str());
   EXPECT_LT(e_drho, 1e-5);
   EXPECT_LT(e_acc, 1e-5);
   EXPECT_LT(e_eta, 1e-5);
+}
+
+TEST(EngineParity, DensityRateAndAccelerationMatchTheCpu) {
+  EngineSetup setup;
+  const ParticleArrays<double> start = random_particles(7, 0.01, &setup);
+  std::unique_ptr<Engine> gpu;
+  try {
+    gpu = make_cuda_engine(setup);
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "no CUDA engine: " << e.what();
+  }
+  expect_parity_with_the_reference(*gpu, setup, start);
+}
+
+TEST(EngineParity, FloatCpuEngineMatchesTheDoubleReference) {
+  // The GPU's arithmetic (float) through the CPU engine: the same bound as the CUDA parity, run
+  // on every machine, so float rounding in the shared kernels is checked without a GPU.
+  EngineSetup setup;
+  const ParticleArrays<double> start = random_particles(7, 0.01, &setup);
+  auto single = make_cpu_engine(setup, /*single_precision=*/true);
+  EXPECT_EQ(single->backend(), Backend::cpu_float);
+  expect_parity_with_the_reference(*single, setup, start);
 }
 
 }  // namespace engine_parity

@@ -47,8 +47,9 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
   cmd->add_option("scene", args.scene, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", args.out_dir, "Output folder for frames, run.pvd and timeseries.csv")
       ->capture_default_str();
-  cmd->add_option("--backend", args.backend, "auto, cpu or cuda")
-      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+  cmd->add_option("--backend", args.backend,
+                  "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--vtk-every-s", args.vtk_every_s, "Seconds between frames (default: scene)");
   cmd->add_option("--json", args.json_out, "Write the run summary as JSON (atomically)");
@@ -93,8 +94,9 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
   cmd->add_option("cases", args.cases, "Cases to run (default: all):" + names);
   cmd->add_option("--resolution", args.resolution,
                   "Particles across the channel/column (0: default)");
-  cmd->add_option("--backend", args.backend, "auto, cpu or cuda")
-      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+  cmd->add_option("--backend", args.backend,
+                  "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--viscosity-integration", args.viscosity_integration,
                   "explicit, implicit or auto")

@@ -99,8 +99,9 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
       ->capture_default_str();
   cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")->capture_default_str();
-  cmd->add_option("--backend", a.backend, "auto, cpu or cuda")
-      ->check(CLI::IsMember({"auto", "cpu", "cuda"}))
+  cmd->add_option("--backend", a.backend,
+                  "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--out", a.out_dir, "Folder for slump_timeseries.csv and VTK frames");
   cmd->add_option("--vtk-every-s", a.vtk_every_s, "Seconds between VTK frames (with --out)");
@@ -236,6 +237,10 @@ int run_slump(const SlumpArgs& a) {
                double(r.cg_iterations) / double(std::max(1L, r.steps)));
   }
   for (const auto& e : r.events) fmt::print("  {}\n", e);
+  if (r.leaked_through_plate) fmt::print("  WARNING: paste went through the base plate\n");
+  if (r.paste_lost > 0) {
+    fmt::print("  {} paste particles left the domain (ran off the plate)\n", r.paste_lost);
+  }
   if (a.profile) {
     fmt::print("  time per phase [s]:");
     for (const auto& [phase, seconds] : r.phase_seconds) fmt::print(" | {} {:.3g}", phase, seconds);

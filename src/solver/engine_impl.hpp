@@ -123,7 +123,10 @@ struct EngineImpl : Engine {
     cell_has_fluid.resize(static_cast<std::size_t>(cells));
   }
 
-  Backend backend() const override { return Exec::kBackend; }
+  Backend backend() const override {
+    return Exec::kBackend == Backend::cpu && sizeof(Real) == 4 ? Backend::cpu_float
+                                                               : Exec::kBackend;
+  }
   std::string description() const override { return exec.describe(sizeof(Real)); }
   int size() const override { return n; }
 

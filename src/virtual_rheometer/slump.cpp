@@ -29,11 +29,13 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   m.time_s = time_s;
   m.max_speed_ms = max_speed_ms;
   const double centre_radius = std::max(2 * dp, 0.02);
-  double top = -1e9, x_lo = 1e9, x_hi = -1e9, y_lo = 1e9, y_hi = -1e9;
+  double top = -1e9, x_lo = 1e9, x_hi = -1e9, y_lo = 1e9, y_hi = -1e9, lowest = 1e9;
   std::set<std::pair<long, long>> cells;
   for (int i = 0; i < P.size(); ++i) {
     if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
     const double x = P.x[i], y = P.y[i], z = P.z[i];
+    ++m.paste_particles;
+    lowest = std::min(lowest, z);
     if (std::hypot(x, y) <= centre_radius) top = std::max(top, z);
     if (std::abs(y) <= dp) x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
     if (std::abs(x) <= dp) y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
@@ -47,6 +49,7 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   m.spread_mm = 0.5 * (m.spread_x_mm + m.spread_y_mm);
   const double area = static_cast<double>(cells.size()) * dp * dp;
   m.spread_area_mm = 1e3 * std::sqrt(4 * area / 3.14159265358979323846);
+  m.lowest_mm = m.paste_particles > 0 ? 1e3 * lowest : 0.0;
   return m;
 }
 
@@ -144,6 +147,10 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   }
   if (r.failed) r.stop_reason = "failed: " + r.failure;
   r.final = r.series.back();
+  r.paste_lost = r.series.front().paste_particles - r.final.paste_particles;
+  for (const auto& m : r.series) {
+    r.leaked_through_plate = r.leaked_through_plate || m.lowest_mm < -500 * r.dp_m;
+  }
   r.final_time_s = sim.time_s();
   r.steps = sim.steps();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -17,17 +17,26 @@ std::string CpuExec::describe(std::size_t real_bytes) const {
 Backend choose_backend(const std::string& name) {
   if (name == "cpu") return Backend::cpu;
   if (name == "cuda") return Backend::cuda;
+  if (name == "cpu-float") return Backend::cpu_float;
   if (name == "auto") {
     return built_with_cuda() && !cuda_devices().empty() ? Backend::cuda : Backend::cpu;
   }
-  throw InputError(fmt::format("backend '{}' is not auto, cpu or cuda", name));
+  throw InputError(fmt::format("backend '{}' is not auto, cpu, cuda or cpu-float", name));
 }
 
 std::string to_string(Backend backend) {
-  return backend == Backend::cuda ? "cuda" : "cpu";
+  switch (backend) {
+    case Backend::cuda:
+      return "cuda";
+    case Backend::cpu_float:
+      return "cpu-float";
+    default:
+      return "cpu";
+  }
 }
 
-std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup) {
+std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup, bool single_precision) {
+  if (single_precision) return std::make_unique<EngineImpl<CpuExec, float>>(setup);
   return std::make_unique<EngineImpl<CpuExec, double>>(setup);
 }
 

@@ -90,12 +90,14 @@ void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
   *hi = {s.center_m[0] + r, s.center_m[1] + r, s.z_max_m};
 }
 
-// Active time of a motion within [from, from + dt].
-// Cells of 2h on both backends until the GPU comparison is measured (docs/gpu-notes.md).
-int default_cells_per_support(Backend) {
-  return 1;
+// Neighbour cells: h on the GPU (1.5× faster than 2h on an H200 at 1–4 M particles,
+// docs/gpu-notes.md row 4), 2h on the CPU (no clear gain measured there; the reference keeps its
+// candidate order).
+int default_cells_per_support(Backend backend) {
+  return backend == Backend::cuda ? 2 : 1;
 }
 
+// Active time of a motion within [from, from + dt].
 double active_time(const Motion& m, double from, double dt) {
   const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
   return std::max(0.0, b - a);
@@ -148,7 +150,8 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   setup.planar = scene_.dimension == 2;
   setup.cells_per_support =
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
-  engine_ = backend == Backend::cuda ? make_cuda_engine(setup) : make_cpu_engine(setup);
+  engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
+                                     : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
   build_stages();
 }
@@ -506,7 +509,7 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   settings.dt_s = dt;
   // Float (the CUDA backend) cannot reach a relative residual much below its 6e-8 rounding over
   // thousands of terms; 1e-6 is the floor there (docs/solver.md).
-  settings.cg_tolerance = engine_->backend() == Backend::cuda
+  settings.cg_tolerance = engine_->backend() != Backend::cpu
                               ? std::max(scene_.implicit.cg_tolerance, 1e-6)
                               : scene_.implicit.cg_tolerance;
   settings.cg_max_iterations = scene_.implicit.cg_max_iterations;

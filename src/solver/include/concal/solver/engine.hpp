@@ -13,7 +13,9 @@
 
 namespace concal::solver {
 
-enum class Backend { cpu, cuda };
+// cpu: the reference, in double. cuda: the GPU, in float. cpu_float: the CPU engine in float, to
+// see the GPU's rounding without a GPU (precision checks in CI; slower than cpu).
+enum class Backend { cpu, cuda, cpu_float };
 
 // What the engine needs to know about the scene besides the physics.
 struct EngineSetup {
@@ -94,7 +96,7 @@ class Engine {
   virtual void synchronize() = 0;  // waits for queued device work (timing)
 };
 
-std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup);
+std::unique_ptr<Engine> make_cpu_engine(const EngineSetup& setup, bool single_precision = false);
 // Throws InputError naming the reason when this build or machine has no usable GPU.
 std::unique_ptr<Engine> make_cuda_engine(const EngineSetup& setup);
 

@@ -28,6 +28,8 @@ struct SlumpMeasure {
   double spread_mm = 0;       // mean of the two (the seed's s_af)
   double spread_area_mm = 0;  // diameter of the circle of the covered plan area
   double max_speed_ms = 0;
+  double lowest_mm = 0;      // lowest paste particle centre (the plate surface is z = 0)
+  long paste_particles = 0;  // paste still in the computation (leaves only off the domain)
 };
 
 // Pure function of the particle state: the centre column is r ≤ max(2 dp, 20 mm) around the
@@ -70,6 +72,10 @@ struct SlumpResult {
   // Change over the last second of the run (a regularised fluid creeps: report it).
   double last_second_slump_change_mm = 0;
   double last_second_spread_change_mm = 0;
+  // Paste particles lost (left the domain) and whether any went below the plate surface by more
+  // than dp/2 (a leak through the plate).
+  long paste_lost = 0;
+  bool leaked_through_plate = false;
   bool failed = false;
   std::string failure;
 };
