@@ -366,6 +366,17 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& param_info) {
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
     });
+// The GPU's float arithmetic through the CPU engine, on every machine: the cases that pass in float.
+// The two Bingham channels (500 s, 21 000 steps) do not yet: 0.111 and 0.129 against their 0.1
+// (docs/gpu-notes.md, "Float and the Bingham channel"); they are run on the GPU (CasesOnTheGpu).
+INSTANTIATE_TEST_SUITE_P(CasesInFloat, Verification,
+                         testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
+                                                          "couette", "poiseuille-startup"),
+                                          testing::Values("cpu-float")),
+                         [](const auto& param_info) {
+                           return case_name(std::get<0>(param_info.param),
+                                            std::get<1>(param_info.param));
+                         });
 // The kernel case runs no solver, so it has no CUDA variant.
 INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",

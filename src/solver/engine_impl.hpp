@@ -130,8 +130,17 @@ struct EngineImpl : Engine {
   std::string description() const override { return exec.describe(sizeof(Real)); }
   int size() const override { return n; }
 
+  // Float engines keep the low part of each position (ParticleView::x_lo).
+  static constexpr bool kCompensated = sizeof(Real) < sizeof(double);
+  Buf<Real> x_lo, y_lo, z_lo;
+
   ParticleView<Real> view() {
     ParticleView<Real> v = view_of<Real>(*this, n);
+    if (kCompensated) {
+      v.x_lo = x_lo.data();
+      v.y_lo = y_lo.data();
+      v.z_lo = z_lo.data();
+    }
     // Without walls there are no ghost velocities: the viscous terms read v itself.
     if (!has_walls) {
       v.vvx = v.vx;
@@ -160,6 +169,18 @@ struct EngineImpl : Engine {
     exec.upload(pressure, h.pressure), exec.upload(shear_rate, h.shear_rate);
     exec.upload(drho, h.drho), exec.upload(ax, h.ax), exec.upload(ay, h.ay), exec.upload(az, h.az);
     exec.upload(kind, h.kind), exec.upload(wall_id, h.wall_id);
+    if (kCompensated) {
+      // The double position split into its float value and the remainder.
+      std::vector<double> lo(static_cast<std::size_t>(n));
+      const std::vector<double>* hs[3] = {&h.x, &h.y, &h.z};
+      Buf<Real>* ls[3] = {&x_lo, &y_lo, &z_lo};
+      for (int a = 0; a < 3; ++a) {
+        for (std::size_t i = 0; i < lo.size(); ++i) {
+          lo[i] = (*hs[a])[i] - double(Real((*hs[a])[i]));
+        }
+        exec.upload(*ls[a], lo);
+      }
+    }
     for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &signal, &vvx, &vvy, &vvz, &scratch}) {
       b->resize(static_cast<std::size_t>(n));
     }
@@ -181,6 +202,15 @@ struct EngineImpl : Engine {
 
   void download(ParticleArrays<double>* h) const override {
     exec.download(x, n, &h->x), exec.download(y, n, &h->y), exec.download(z, n, &h->z);
+    if (kCompensated) {
+      std::vector<double> lo;
+      std::vector<double>* hs[3] = {&h->x, &h->y, &h->z};
+      const Buf<Real>* ls[3] = {&x_lo, &y_lo, &z_lo};
+      for (int a = 0; a < 3; ++a) {
+        exec.download(*ls[a], n, &lo);
+        for (std::size_t i = 0; i < lo.size(); ++i) (*hs[a])[i] += lo[i];
+      }
+    }
     exec.download(vx, n, &h->vx), exec.download(vy, n, &h->vy), exec.download(vz, n, &h->vz);
     exec.download(rho, n, &h->rho), exec.download(mass, n, &h->mass);
     exec.download(pressure, n, &h->pressure), exec.download(eta, n, &h->eta);
@@ -205,6 +235,7 @@ struct EngineImpl : Engine {
           &ay, &az,  &signal, &vvx, &vvy,  &vvz,      &scratch, &diag,       &eta_prev}) {
       add(*b);
     }
+    add(x_lo), add(y_lo), add(z_lo);
     for (int a = 0; a < 3; ++a) {
       for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
     }
@@ -235,6 +266,9 @@ struct EngineImpl : Engine {
     for (auto* b :
          {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0}) {
       gather(*b, scratch);
+    }
+    if (kCompensated) {
+      for (auto* b : {&x_lo, &y_lo, &z_lo}) gather(*b, scratch);
     }
     gather(kind, scratch_u8);
     gather(wall_id, scratch_i32);

@@ -53,6 +53,13 @@ struct ParticleView {
   Real* vvz = nullptr;
   std::uint8_t* kind = nullptr;
   std::int32_t* wall_id = nullptr;  // which wall a wall particle belongs to (−1 for fluid)
+  // Float engines only (null in double): the low part of each position, x_true = x + x_lo, kept
+  // by compensated (Kahan) updates. In float a step's displacement of a slow particle is a few
+  // thousand ulps of x, and rounding it every half step biased the streamwise drift enough to
+  // slow the Bingham channel by 5 % over 21 000 steps (docs/gpu-notes.md).
+  Real* x_lo = nullptr;
+  Real* y_lo = nullptr;
+  Real* z_lo = nullptr;
 
   CONCAL_HD Vec3<Real> position(int i) const { return {x[i], y[i], z[i]}; }
   CONCAL_HD Vec3<Real> velocity(int i) const { return {vx[i], vy[i], vz[i]}; }

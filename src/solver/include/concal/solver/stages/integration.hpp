@@ -36,13 +36,31 @@ CONCAL_HD void copy_state_kernel(int i, StepStartView<Real> from, StepStartView<
 }
 
 // Predictor: half a step with the start-of-step rates (walls change density only).
+// x += dx, compensated when the engine keeps the position's low part (float, see ParticleView).
+template <class Real>
+CONCAL_HD void advance_position(Real* x, Real* lo, int i, Real dx) {
+  if (!lo) {
+    x[i] += dx;
+    return;
+  }
+  const Real y = dx + lo[i];
+  const Real t = x[i] + y;
+  lo[i] = y - (t - x[i]);
+  x[i] = t;
+}
+
+template <class Real>
+CONCAL_HD void advance_positions(const ParticleView<Real>& p, int i, Real dt) {
+  advance_position(p.x, p.x_lo, i, dt * p.vx[i]);
+  advance_position(p.y, p.y_lo, i, dt * p.vy[i]);
+  advance_position(p.z, p.z_lo, i, dt * p.vz[i]);
+}
+
 template <class Real>
 CONCAL_HD void predictor_kernel(int i, const ParticleView<Real>& p, Real half_dt) {
   p.rho[i] += half_dt * p.drho[i];
   if (!p.is_fluid(i)) return;
-  p.x[i] += half_dt * p.vx[i];
-  p.y[i] += half_dt * p.vy[i];
-  p.z[i] += half_dt * p.vz[i];
+  advance_positions(p, i, half_dt);
   p.vx[i] += half_dt * p.ax[i];
   p.vy[i] += half_dt * p.ay[i];
   p.vz[i] += half_dt * p.az[i];
@@ -64,12 +82,11 @@ CONCAL_HD void corrector_kernel(int i, const ParticleView<Real>& p, StepStartVie
 // x^{n+1} = x^{n+½} + ½dt v^{n+1}; a 2-D scene stays in the x–z plane.
 template <class Real>
 CONCAL_HD void drift_kernel(int i, const ParticleView<Real>& p, Real half_dt, bool planar) {
-  if (p.is_fluid(i)) {
-    p.x[i] += half_dt * p.vx[i];
-    p.y[i] += half_dt * p.vy[i];
-    p.z[i] += half_dt * p.vz[i];
+  if (p.is_fluid(i)) advance_positions(p, i, half_dt);
+  if (planar) {
+    p.y[i] = p.vy[i] = Real(0);
+    if (p.y_lo) p.y_lo[i] = Real(0);
   }
-  if (planar) p.y[i] = p.vy[i] = Real(0);
 }
 
 // The motion of one wall over a sub-step, evaluated on the host from the scene's prescription:
