@@ -107,4 +107,28 @@ TEST(Slump, ShortLiftRunsOnlyThePasteStagesAndStaysFinite) {
   EXPECT_GT(r.series.size(), 2u);
 }
 
+TEST(Slump, NewtonianPasteFallsAsTheConeLifts) {
+  // Hard case τy = 0 (a Newtonian 40 Pa·s paste): as the cone lifts the paste must fall, never rise
+  // with it. With walls allowed to pull (negative DBC pressure) the lifted cone carried paste up at
+  // its own 0.12 m/s: in this run (the built-in scene at dp = 25 mm, 0.6 s) the slump was −44 mm.
+  // Now the measured height may wobble by a particle spacing, not more, and the column has fallen
+  // by more than two spacings (115 mm measured).
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.025;
+  s.end_time_s = 0.6;
+  s.material.law.tau_y_Pa = 0;
+  const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(r.failed) << r.failure;
+  const double dp_mm = 1e3 * s.particle_spacing_m;
+  double lowest_so_far = 0;
+  for (const auto& m : r.series) {
+    EXPECT_GT(m.slump_mm, -dp_mm) << "t = " << m.time_s << " s: the paste rose with the cone";
+    EXPECT_GT(m.slump_mm, lowest_so_far - dp_mm) << "t = " << m.time_s << " s";
+    lowest_so_far = std::max(lowest_so_far, m.slump_mm);
+  }
+  EXPECT_GT(r.final.slump_mm, 2 * dp_mm);
+  EXPECT_FALSE(r.leaked_through_plate);
+  EXPECT_EQ(r.paste_lost, 0);
+}
+
 }  // namespace

@@ -306,7 +306,7 @@ struct EngineImpl : Engine {
     const auto p = view();
     const auto ph = phys;
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { p.pressure[i] = tait_pressure(ph, p.rho[i]); });
+        n, CONCAL_LAMBDA(int i) { p.pressure[i] = eos_pressure(ph, p, i); });
   }
   void no_slip() override { neighbour_pass("no-slip", NoSlipPass{}); }
   // The no-slip pass; `all`: every particle, marking the walls that have fluid in reach;

@@ -3,6 +3,7 @@
 
 #include "concal/analytic/rheology.hpp"
 #include "concal/solver/kernel.hpp"
+#include "concal/solver/particles.hpp"
 
 namespace concal::solver {
 
@@ -40,6 +41,17 @@ template <class Real>
 CONCAL_HD Real tait_pressure(const PhysicsParams<Real>& p, Real rho) {
   using std::pow;
   return p.tait_b * (pow(rho / p.rho0, p.tait_gamma) - Real(1));
+}
+
+// The pressure a particle carries: the Tait law, except that a wall never pulls (its pressure is
+// clamped at zero). A DBC wall moving away from the paste loses density and, with the unclamped
+// law, holds the paste by suction: the lifted slump cone carried paste up with it at its own speed
+// (measured, τy = 0 at dp = 25 mm: the centre rose 150 mm in 1.5 s). Real walls push, they do not
+// hold a paste by tension.
+template <class Real>
+CONCAL_HD Real eos_pressure(const PhysicsParams<Real>& phys, const ParticleView<Real>& p, int i) {
+  const Real pressure = tait_pressure(phys, p.rho[i]);
+  return !p.is_fluid(i) && pressure < Real(0) ? Real(0) : pressure;
 }
 
 }  // namespace concal::solver
