@@ -43,6 +43,22 @@ struct GridView {
     return d;
   }
 
+  // The stencil's cell offsets along each axis: ±reach, or 0 along a one-cell (2-D) axis.
+  CONCAL_HD void stencil_offsets(int lo[3], int hi[3]) const {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = cells[a] == 1 ? 0 : -reach;
+      hi[a] = cells[a] == 1 ? 0 : reach;
+    }
+  }
+  // Cell coordinate n along axis a, wrapped on a periodic axis; false when it lies outside a
+  // bounded one.
+  CONCAL_HD bool wrap_cell(int& n, int a) const {
+    if (n >= 0 && n < cells[a]) return true;
+    if (!periodic[a]) return false;
+    n = (n + cells[a]) % cells[a];
+    return true;
+  }
+
   // Whether any cell of particle i's stencil holds fluid (a superset of "fluid within the
   // support", so a particle for which this is false has no fluid neighbour).
   CONCAL_HD bool fluid_in_stencil(const ParticleView<Real>& p, int i) const {
@@ -50,22 +66,13 @@ struct GridView {
     const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
                       cell_coordinate(p.z[i], 2)};
     int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = cells[a] == 1 ? 0 : -reach;
-      hi[a] = cells[a] == 1 ? 0 : reach;
-    }
+    stencil_offsets(lo, hi);
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {
       for (int oy = lo[1]; oy <= hi[1]; ++oy) {
         for (int ox = lo[0]; ox <= hi[0]; ++ox) {
           int n[3] = {c[0] + ox, c[1] + oy, c[2] + oz};
-          bool outside = false;
-          for (int a = 0; a < 3; ++a) {
-            if (n[a] < 0 || n[a] >= cells[a]) {
-              if (!periodic[a]) outside = true;
-              n[a] = (n[a] + cells[a]) % cells[a];
-            }
-          }
-          if (!outside && cell_has_fluid[cell_index(n[0], n[1], n[2])]) return true;
+          const bool inside = wrap_cell(n[0], 0) && wrap_cell(n[1], 1) && wrap_cell(n[2], 2);
+          if (inside && cell_has_fluid[cell_index(n[0], n[1], n[2])]) return true;
         }
       }
     }
@@ -107,23 +114,13 @@ struct GridView {
       }
       if (any) scan(first, last);
     };
-    const int x_lo = cells[0] == 1 ? 0 : c[0] - reach, x_hi = cells[0] == 1 ? 0 : c[0] + reach;
     int lo[3], hi[3];
-    for (int a = 1; a < 3; ++a) {
-      lo[a] = cells[a] == 1 ? 0 : -reach;
-      hi[a] = cells[a] == 1 ? 0 : reach;
-    }
+    stencil_offsets(lo, hi);
+    const int x_lo = c[0] + lo[0], x_hi = c[0] + hi[0];
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {
       for (int oy = lo[1]; oy <= hi[1]; ++oy) {
         int n[3] = {0, c[1] + oy, c[2] + oz};
-        bool outside = false;
-        for (int a = 1; a < 3; ++a) {
-          if (n[a] < 0 || n[a] >= cells[a]) {
-            if (!periodic[a]) outside = true;
-            n[a] = (n[a] + cells[a]) % cells[a];
-          }
-        }
-        if (outside) continue;
+        if (!wrap_cell(n[1], 1) || !wrap_cell(n[2], 2)) continue;
         const int row = cell_index(0, n[1], n[2]);
         // The part of the x stencil inside the grid is one range; a periodic x axis adds the
         // wrapped cells at the far end as a range of their own.
