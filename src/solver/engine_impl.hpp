@@ -357,6 +357,11 @@ struct EngineImpl : Engine {
     const auto to = state_of(view());
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { copy_state_kernel(i, from, to); });
+    // The saved start state holds no low parts: the restored position is the float one (the run
+    // stops after a restore, so this only concerns its last frame).
+    if (kCompensated) {
+      for (auto* b : {&x_lo, &y_lo, &z_lo}) exec.fill(*b, Real(0));
+    }
   }
   void predictor(double half_dt) override {
     exec.label("predictor");
