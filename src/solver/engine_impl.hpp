@@ -99,6 +99,10 @@ struct EngineImpl : Engine {
   Buf<std::uint8_t> cell_has_fluid;
   // Implicit viscosity work vectors (allocated on first use).
   Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
+  // The last implicit step's viscous acceleration (v − v*)/dt per particle, travelling with the
+  // particles through the sort: the next solve starts from v* + dt·a_visc instead of v*.
+  Buf<Real> visc_a[3];
+  bool visc_a_valid = false;
 
   explicit EngineImpl(const EngineSetup& s) : phys(physics_in<Real>(s.physics)) {
     for (int a = 0; a < 3; ++a) {
@@ -162,6 +166,7 @@ struct EngineImpl : Engine {
 
   void upload(const ParticleArrays<double>& h) override {
     n = h.size();
+    visc_a_valid = false;  // a new state: no previous viscous correction to start from
     pending_removed = 0;
     exec.upload(x, h.x), exec.upload(y, h.y), exec.upload(z, h.z);
     exec.upload(vx, h.vx), exec.upload(vy, h.vy), exec.upload(vz, h.vz);
@@ -269,6 +274,9 @@ struct EngineImpl : Engine {
     }
     if (kCompensated) {
       for (auto* b : {&x_lo, &y_lo, &z_lo}) gather(*b, scratch);
+    }
+    if (visc_a_valid) {
+      for (auto& b : visc_a) gather(b, scratch);
     }
     gather(kind, scratch_u8);
     gather(wall_id, scratch_i32);
@@ -501,13 +509,38 @@ struct EngineImpl : Engine {
                          qv = v3(q), vo = v3(old);
     Real* dg = diag.data();
     Real* ep = eta_prev.data();
-    // v* stays fixed; the iterate lives in v (it starts at v*).
+    // v* stays fixed; the iterate lives in v. It starts at v* plus the previous step's viscous
+    // correction (warm start), which the viscous term changes little from one acoustic step to
+    // the next.
+    if (!visc_a_valid) {
+      for (auto& buffer : visc_a) {
+        buffer.resize(static_cast<std::size_t>(n));
+        exec.fill(buffer, Real(0));
+      }
+    }
+    const Vec3View<Real> av = v3(visc_a);
     exec.for_each(
         n, CONCAL_LAMBDA(int i) {
           vs.x[i] = v.x[i];
           vs.y[i] = v.y[i];
           vs.z[i] = v.z[i];
+          if (p.is_fluid(i)) {
+            v.x[i] += dt * av.x[i];
+            v.y[i] += dt * av.y[i];
+            v.z[i] += dt * av.z[i];
+          }
         });
+    // On every way out: the correction this step made, for the next one.
+    auto keep_correction = [&] {
+      const Real inv_dt = Real(1) / dt;
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            av.x[i] = (v.x[i] - vs.x[i]) * inv_dt;
+            av.y[i] = (v.y[i] - vs.y[i]) * inv_dt;
+            av.z[i] = (v.z[i] - vs.z[i]) * inv_dt;
+          });
+      visc_a_valid = true;
+    };
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
       // η and the wall ghost velocities from the current iterate. Positions do not move within
       // the solve, so after the first pass only walls with fluid in reach need a new ghost
@@ -587,6 +620,7 @@ struct EngineImpl : Engine {
       result.picard_iterations = picard;
       if (residual > s.cg_tolerance) {
         result.converged = false;
+        visc_a_valid = false;  // the step is thrown away
         return result;
       }
       // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
@@ -612,11 +646,15 @@ struct EngineImpl : Engine {
             n, CONCAL_LAMBDA(int i) { return p.is_fluid(i) ? 1.0 : 0.0; });
       const double tol = s.picard_tolerance;
       const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
-      if (settled || (s.newtonian && !has_walls)) return result;
+      if (settled || (s.newtonian && !has_walls)) {
+        keep_correction();
+        return result;
+      }
     }
     // Picard did not settle: the last iterate is kept (a backward-Euler step for the η it used);
     // the negative count marks the step in the time series.
     result.picard_iterations = -s.picard_max_iterations;
+    keep_correction();
     return result;
   }
 };
