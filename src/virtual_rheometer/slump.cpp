@@ -1,9 +1,7 @@
 #include "concal/virtual_rheometer/slump.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include <utility>
 
 #include "concal/solver/files.hpp"
+#include "concal/solver/progress.hpp"
 #include "slump_scene.hpp"
 
 namespace concal::virtual_rheometer {
@@ -86,9 +85,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   write_frame();
   double next_sample = scene.output_interval_s, next_frame = settings.vtk_every_s;
   double rest_since = -1;
-  const auto start = std::chrono::steady_clock::now();
-  const bool tty = settings.progress && ::isatty(STDERR_FILENO);
-  auto last_print = start;
+  solver::ProgressBar progress(settings.progress);
   while (sim.time_s() < scene.end_time_s - 1e-12 && sim.steps() < scene.max_steps) {
     const auto info = sim.step();
     r.picard_iterations += std::abs(info.picard_iterations);
@@ -125,22 +122,14 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
         rest_since = -1;
       }
     }
-    const auto now = std::chrono::steady_clock::now();
-    if (tty && now - last_print > std::chrono::milliseconds(500)) {
-      last_print = now;
-      const double elapsed = std::chrono::duration<double>(now - start).count();
-      const double fraction = t / scene.end_time_s;
-      const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
-      const int bar = static_cast<int>(fraction * 30);
-      const auto& last = r.series.back();
-      std::fprintf(stderr,
-                   "\r  [%-30s] %5.1f %%  t = %.3f s  step %ld  dt %.2g s (%s)  slump %.0f mm  "
-                   "spread %.0f mm  ETA %.0f s ",
-                   std::string(static_cast<std::size_t>(bar), '#').c_str(), 100 * fraction, t,
-                   sim.steps(), info.dt_s, info.limit.c_str(), last.slump_mm, last.spread_mm, eta);
-    }
+    const auto& last = r.series.back();
+    progress.update(
+        t / scene.end_time_s,
+        fmt::format("t = {:.3f} s  step {}  dt {:.2g} s ({})  slump {:.0f} mm  "
+                    "spread {:.0f} mm",
+                    t, sim.steps(), info.dt_s, info.limit, last.slump_mm, last.spread_mm));
   }
-  if (tty) std::fprintf(stderr, "\n");
+  progress.finish();
   if (r.series.back().time_s < sim.time_s()) sample();
   if (!r.stopped && !r.failed) {
     r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
@@ -153,7 +142,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   }
   r.final_time_s = sim.time_s();
   r.steps = sim.steps();
-  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.wall_s = progress.elapsed_s();
   r.events = sim.wall_events();
   r.phase_seconds = sim.phase_seconds();
   // The sample one second before the end (or the first one).

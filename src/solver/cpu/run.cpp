@@ -1,8 +1,6 @@
 // The run loop around Simulation::step(): output frames, time series, progress, summary.
 #include <fmt/format.h>
-#include <unistd.h>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +8,7 @@
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/files.hpp"
+#include "concal/solver/progress.hpp"
 #include "concal/solver/simulation.hpp"
 
 namespace concal::solver {
@@ -107,9 +106,7 @@ RunSummary Simulation::run(const RunOptions& options) {
   }
   write_frame();
   double next_frame = frame_every;
-  const auto start = std::chrono::steady_clock::now();
-  const bool tty = options.progress && ::isatty(STDOUT_FILENO);
-  auto last_print = start;
+  ProgressBar progress(options.progress);
   long particle_steps = 0;
   while (time_s_ < scene_.end_time_s - 1e-12 && steps_ < scene_.max_steps) {
     const StepInfo info = step();
@@ -134,22 +131,12 @@ RunSummary Simulation::run(const RunOptions& options) {
       write_frame();
       next_frame += frame_every;
     }
-    const auto now = std::chrono::steady_clock::now();
-    if (tty && now - last_print > std::chrono::milliseconds(500)) {
-      last_print = now;
-      const double elapsed = std::chrono::duration<double>(now - start).count();
-      const double fraction = time_s_ / scene_.end_time_s;
-      const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
-      const int bar = static_cast<int>(fraction * 30);
-      fmt::print(stderr,
-                 "\r  [{:<30}] {:5.1f} %  t = {:.4g} s  step {}  dt {:.3g} s ({})  ETA {:.0f} s ",
-                 std::string(static_cast<std::size_t>(bar), '#'), 100 * fraction, time_s_, steps_,
-                 info.dt_s, info.limit, eta);
-      std::fflush(stdout);
-    }
+    progress.update(time_s_ / scene_.end_time_s,
+                    fmt::format("t = {:.4g} s  step {}  dt {:.3g} s ({})", time_s_, steps_,
+                                info.dt_s, info.limit));
   }
-  if (tty) fmt::print("\n");
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  progress.finish();
+  summary.wall_s = progress.elapsed_s();
   summary.steps = steps_;
   summary.final_time_s = time_s_;
   summary.bytes_per_particle = engine_->bytes_per_particle();
