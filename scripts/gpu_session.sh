@@ -9,6 +9,7 @@ OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 G=.gpu
 PARTS=${PARTS:-"info device bench concurrent solver verify slump"}
+validation_pid=
 stamp() { echo "== $1 at $(date +%T) (elapsed ${SECONDS}s)" | tee -a "$OUT/timeline.txt"; }
 for part in $PARTS; do
   stamp "$part"
@@ -42,6 +43,16 @@ for part in $PARTS; do
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
           --profile ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
       done ;;
+    validation-start)
+      # The slump validation batch (scripts/slump_validation.sh) in the background, while the
+      # following parts run; `validation-wait` collects it into one archive ($OUT's file limit).
+      (BIN=$G/concal BACKEND=cuda DIR=$OUT/validation MAX_WALL=${VALIDATION_WALL:-420} \
+        bash scripts/slump_validation.sh > "$OUT/validation_summary.txt" 2>&1) &
+      validation_pid=$! ;;
+    validation-wait)
+      wait "$validation_pid"
+      cat "$OUT/validation_summary.txt"
+      tar czf "$OUT/validation.tgz" -C "$OUT" validation && rm -rf "$OUT/validation" ;;
     *) echo "unknown part $part" ;;
   esac
 done

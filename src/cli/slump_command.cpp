@@ -99,6 +99,9 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
       ->capture_default_str();
   cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")->capture_default_str();
+  cmd->add_option("--max-wall-s", a.max_wall_s,
+                  "End each run after this much wall time [s] and report it (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--backend", a.backend,
                   "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
@@ -192,6 +195,7 @@ int run_slump(const SlumpArgs& a) {
   settings.profile = a.profile;
   settings.rest_speed_ms = a.rest_speed_ms;
   settings.rest_hold_s = a.rest_hold_s;
+  settings.max_wall_s = a.max_wall_s;
   const solver::Backend backend = solver::choose_backend(a.backend);
   int count = 0;
   const auto params = analytic::named_parameters(law, &count);
@@ -217,7 +221,7 @@ int run_slump(const SlumpArgs& a) {
       r.backend, r.viscosity_integration);
   // The theory beside the simulation (validation-references.md §11–13): the correlation band for
   // this τy and ρ, and the Roussel–Coussot pancake spread (meaningful for slumps above ~200 mm).
-  const double density = scene.material.density_kgm3, tau_y = law.tau_y_Pa;
+  const double density = scene.material.density_kgm3, tau_y = analytic::yield_stress_Pa(law);
   const analytic::SlumpBand band = analytic::slump_correlation_band(tau_y, density);
   const double pancake_mm = tau_y > 0
                                 ? 2e3 * analytic::roussel_coussot_spread_radius_m(
@@ -274,6 +278,8 @@ int run_slump(const SlumpArgs& a) {
         {"picard_iterations", r.picard_iterations},
         {"cg_iterations", r.cg_iterations},
         {"particles", r.particles},
+        {"paste_particles_lost", r.paste_lost},
+        {"leaked_through_plate", r.leaked_through_plate},
         {"dp_m", r.dp_m},
         {"density_kgm3", scene.material.density_kgm3},
         {"backend", r.backend},
@@ -315,6 +321,7 @@ int run_study_slump(const StudyArgs& args) {
   virtual_rheometer::SlumpSettings settings;
   settings.rest_speed_ms = args.slump.rest_speed_ms;
   settings.rest_hold_s = args.slump.rest_hold_s;
+  settings.max_wall_s = args.slump.max_wall_s;
   auto run_one = [&](double dp, double ratio) {
     SlumpArgs a = args.slump;
     a.dp_m = dp;
@@ -333,9 +340,10 @@ int run_study_slump(const StudyArgs& args) {
         "  dp {:.4g} m, plateau {:.3g} mu_p: slump {:.1f} mm, spread {:.1f} mm, {} "
         "particles, {} steps, {:.1f} s ({})\n",
         dp, plateau, r.final.slump_mm, r.final.spread_mm, r.particles, r.steps, r.wall_s,
-        r.stopped  ? "at rest"
-        : r.failed ? "FAILED"
-                   : "end time");
+        r.stopped                                  ? "at rest"
+        : r.failed                                 ? "FAILED"
+        : r.stop_reason.rfind("wall-time", 0) == 0 ? "wall-time limit"
+                                                   : "end time");
   };
   std::vector<double> dps = args.dps;
   if (dps.empty()) throw InputError("--dp-list-m: give at least one particle spacing");

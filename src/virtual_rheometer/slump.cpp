@@ -122,6 +122,11 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
         rest_since = -1;
       }
     }
+    if (settings.max_wall_s > 0 && progress.elapsed_s() > settings.max_wall_s) {
+      r.stop_reason = fmt::format("wall-time limit {:.4g} s reached at t = {:.4g} s (not at rest)",
+                                  settings.max_wall_s, t);
+      break;
+    }
     const auto& last = r.series.back();
     progress.update(
         t / scene.end_time_s,
@@ -131,7 +136,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   }
   progress.finish();
   if (r.series.back().time_s < sim.time_s()) sample();
-  if (!r.stopped && !r.failed) {
+  if (!r.stopped && !r.failed && r.stop_reason.empty()) {
     r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
   }
   if (r.failed) r.stop_reason = "failed: " + r.failure;

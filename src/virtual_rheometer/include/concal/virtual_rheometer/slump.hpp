@@ -47,7 +47,8 @@ struct SlumpSettings {
   std::string out_dir;          // VTK frames and slump_timeseries.csv; empty: none
   double vtk_every_s = 0;       // 0: no frames
   bool progress = false;
-  bool profile = false;  // time each phase of the step (synchronising the GPU after each)
+  bool profile = false;   // time each phase of the step (synchronising the GPU after each)
+  double max_wall_s = 0;  // > 0: end the run after this much wall time (the result says so)
 };
 
 struct SlumpResult {
