@@ -37,6 +37,15 @@ for part in $PARTS; do
       timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" \
         ${VERIFY_CASES:-hydrostatic poiseuille-newtonian couette poiseuille-bingham-hbp poiseuille-bingham-biviscosity poiseuille-startup} \
         2>&1 | tee "$OUT/verify_cuda.log" ;;
+    verify-implicit)
+      timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --viscosity-integration \
+        implicit --json "$OUT/verify_cuda_implicit.json" ${VERIFY_IMPLICIT_CASES:-poiseuille-bingham-hbp \
+        poiseuille-bingham-biviscosity poiseuille-startup stopped-block} 2>&1 |
+        tee "$OUT/verify_cuda_implicit.log" ;;
+    pack)  # $OUT brings back 8 files at most: everything in one archive, the logs beside it
+      (cd "$OUT" && tar czf results.tgz --exclude=results.tgz --exclude=validation.tgz ./* &&
+        find . -maxdepth 1 -type f ! -name results.tgz ! -name validation.tgz \
+          ! -name validation_summary.txt -delete) ;;
     slump)
       # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
       for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
