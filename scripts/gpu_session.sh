@@ -52,6 +52,10 @@ for part in $PARTS; do
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
           --profile ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
       done ;;
+    validate)
+      # concal validate-slump: the whole suite in one process, one CUDA stream per case.
+      $G/concal validate-slump --backend cuda --max-wall-s ${VALIDATE_WALL:-400} \
+        --json "$OUT/validate_slump.json" ${VALIDATE_ARGS:-} 2>&1 | tee "$OUT/validate_slump.log" ;;
     validation-start)
       # The slump validation batch (scripts/slump_validation.sh) in the background, while the
       # following parts run; `validation-wait` collects it into one archive ($OUT's file limit).

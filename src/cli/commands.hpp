@@ -89,4 +89,14 @@ void add_study_command(CLI::App& app, StudyArgs& args, std::function<int()>& run
 int run_study_slump(const StudyArgs& args);
 int run_slump(const SlumpArgs& args);
 
+struct ValidateSlumpArgs {
+  double dp_m = 0.015, spread_dp_m = 0.01, max_wall_s = 0;
+  std::vector<std::string> cases;
+  int jobs = 0;
+  std::string backend = "auto", json_out;
+  bool list = false;
+};
+void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& args, std::function<int()>& run);
+int run_validate_slump(const ValidateSlumpArgs& args);
+
 }  // namespace concal::cli

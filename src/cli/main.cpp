@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   concal::cli::add_slump_command(app, slump_args, run);
   concal::cli::StudyArgs study_args;
   concal::cli::add_study_command(app, study_args, run);
+  concal::cli::ValidateSlumpArgs validate_slump_args;
+  concal::cli::add_validate_slump_command(app, validate_slump_args, run);
   concal::cli::add_info_command(app, run);
 
   try {

@@ -1,0 +1,166 @@
+// `concal validate-slump`: issue 6's validation suite of the virtual slump, all cases at once,
+// checked against slump theory; the exit status says whether every check passed.
+#include <fmt/format.h>
+#include <algorithm>
+#include <functional>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "concal/analytic/errors.hpp"
+#include "concal/analytic/slump.hpp"
+#include "concal/solver/device.hpp"
+#include "concal/solver/files.hpp"
+#include "concal/virtual_rheometer/slump_validation.hpp"
+
+namespace concal::cli {
+
+using nlohmann::json;
+namespace vr = virtual_rheometer;
+
+void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "validate-slump",
+      "The virtual slump's validation suite (yield-stress table, band, monotony, spread regime, "
+      "hard cases); exit status 3 when a check fails");
+  cmd->add_option("--dp-m", a.dp_m, "Particle spacing of the slump-regime cases [m]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--spread-dp-m", a.spread_dp_m,
+                  "Particle spacing of the spread-regime cases (thin layers) [m]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--cases", a.cases, "Only these cases, comma separated (default: all)")
+      ->delimiter(',');
+  cmd->add_option("--jobs", a.jobs,
+                  "Cases run at a time, one thread and CUDA stream each (0: all on CUDA, 1 on the "
+                  "CPU)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--backend", a.backend, "auto, cpu, cuda, or cpu-float")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
+      ->capture_default_str();
+  cmd->add_option("--max-wall-s", a.max_wall_s, "End each case after this much wall time [s]")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--json", a.json_out, "Write cases and checks as JSON (atomically)");
+  cmd->add_flag("--list", a.list, "List the cases and exit");
+  cmd->callback([&run, &a] { run = [&a] { return run_validate_slump(a); }; });
+}
+
+int run_validate_slump(const ValidateSlumpArgs& a) {
+  std::vector<vr::SlumpCase> cases;
+  const auto all = vr::slump_validation_cases();
+  for (const auto& c : all) {
+    if (a.cases.empty() || std::find(a.cases.begin(), a.cases.end(), c.name) != a.cases.end()) {
+      cases.push_back(c);
+    }
+  }
+  for (const auto& name : a.cases) {
+    if (std::none_of(all.begin(), all.end(), [&](const auto& c) { return c.name == name; })) {
+      throw InputError(fmt::format("--cases: no case '{}' (see --list)", name));
+    }
+  }
+  if (a.list) {
+    for (const auto& c : all) {
+      fmt::print(
+          "{:<16} tau_y {:>6.0f} Pa, mu_p {:>6.0f} Pa·s, plateau {:.3g} Pa·s, rho {:.0f}, "
+          "{:.0f} s{}\n",
+          c.name, c.tau_y_Pa, c.mu_p_Pas, c.mu_max_Pas, c.density_kgm3, c.end_time_s,
+          c.regime == vr::SlumpRegime::spread      ? ", spread regime"
+          : c.regime == vr::SlumpRegime::newtonian ? ", Newtonian"
+                                                   : "");
+    }
+    return 0;
+  }
+  const solver::Backend backend = solver::choose_backend(a.backend);
+  const int jobs =
+      a.jobs > 0 ? a.jobs : (backend == solver::Backend::cuda ? static_cast<int>(cases.size()) : 1);
+  vr::SlumpSettings settings;
+  settings.max_wall_s = a.max_wall_s;
+  fmt::print(
+      "concal validate-slump: {} cases, {} at a time on {}; dp {:.4g} m (spread cases {:.4g} "
+      "m)\n",
+      cases.size(), jobs, solver::to_string(backend), a.dp_m, a.spread_dp_m);
+  const auto runs = vr::run_slump_cases(
+      cases, a.dp_m, a.spread_dp_m, backend, settings, jobs, [](const vr::SlumpCaseRun& run) {
+        fmt::print("  {:<16} slump {:6.1f} mm, spread {:6.1f} mm, {} ({:.0f} s)\n", run.c.name,
+                   run.r.final.slump_mm, run.r.final.spread_mm,
+                   run.r.stopped ? "at rest" : run.r.stop_reason, run.r.wall_s);
+        std::fflush(stdout);
+      });
+  const double volume = analytic::AbramsCone{}.volume_m3();
+  fmt::print(
+      "\n{:<16} {:>6} {:>6} {:>5} {:>5} {:>7} {:>7} {:>7} {:>9} {:>6} {:>6} {:>5} {:>7} {:>7} "
+      "{:>6}\n",
+      "case", "tau_y", "mu_p", "rho", "dp", "slump", "spread", "area_d", "band", "R-C", "seed",
+      "rest", "t [s]", "steps", "wall");
+  json cases_json = json::array();
+  for (const auto& run : runs) {
+    const auto& c = run.c;
+    const auto& r = run.r;
+    const auto band = analytic::slump_correlation_band(c.tau_y_Pa, c.density_kgm3);
+    const double rc_mm = c.tau_y_Pa > 0 ? 2e3 * analytic::roussel_coussot_spread_radius_m(
+                                                    c.tau_y_Pa, c.density_kgm3, volume)
+                                        : 0.0;
+    fmt::print(
+        "{:<16} {:>6.0f} {:>6.4g} {:>5.0f} {:>5.1f} {:>7.1f} {:>7.1f} {:>7.1f} {:>4.0f}–{:<4.0f} "
+        "{:>6.0f} {:>6} {:>5} {:>7.2f} {:>7} {:>6.0f}\n",
+        c.name, c.tau_y_Pa, c.mu_p_Pas, c.density_kgm3, 1e3 * r.dp_m, r.final.slump_mm,
+        r.final.spread_mm, r.final.spread_area_mm, band.low_mm, band.high_mm, rc_mm,
+        c.seed_slump_mm > 0 ? fmt::format("{:.0f}", c.seed_slump_mm) : "-",
+        r.stopped ? "yes" : "no", r.final_time_s, r.steps, r.wall_s);
+    cases_json.push_back({{"name", c.name},
+                          {"tau_y_Pa", c.tau_y_Pa},
+                          {"mu_p_Pas", c.mu_p_Pas},
+                          {"mu_max_Pas", c.mu_max_Pas},
+                          {"density_kgm3", c.density_kgm3},
+                          {"dp_m", r.dp_m},
+                          {"slump_mm", r.final.slump_mm},
+                          {"spread_mm", r.final.spread_mm},
+                          {"spread_x_mm", r.final.spread_x_mm},
+                          {"spread_y_mm", r.final.spread_y_mm},
+                          {"spread_area_mm", r.final.spread_area_mm},
+                          {"band_low_mm", band.low_mm},
+                          {"band_high_mm", band.high_mm},
+                          {"roussel_coussot_spread_mm", rc_mm},
+                          {"seed_slump_mm", c.seed_slump_mm},
+                          {"stopped", r.stopped},
+                          {"stop_reason", r.stop_reason},
+                          {"final_time_s", r.final_time_s},
+                          {"cone_clear_s", r.cone_clear_s},
+                          {"last_second_slump_change_mm", r.last_second_slump_change_mm},
+                          {"last_second_spread_change_mm", r.last_second_spread_change_mm},
+                          {"steps", r.steps},
+                          {"wall_s", r.wall_s},
+                          {"particles", r.particles},
+                          {"picard_iterations", r.picard_iterations},
+                          {"cg_iterations", r.cg_iterations},
+                          {"paste_particles_lost", r.paste_lost},
+                          {"leaked_through_plate", r.leaked_through_plate},
+                          {"failed", r.failed},
+                          {"failure", r.failure},
+                          {"backend", r.backend}});
+  }
+  fmt::print(
+      "(mm; band: Hu–de Larrard and Roussel 2006; R-C: Roussel–Coussot pancake diameter; "
+      "seed: the paper's simulated slump, with aggregates)\n\nchecks:\n");
+  const auto checks = vr::check_slump_validation(runs);
+  int passed = 0;
+  json checks_json = json::array();
+  for (const auto& check : checks) {
+    passed += check.pass;
+    fmt::print("  {} {}: {}\n", check.pass ? "PASS" : "FAIL", check.name, check.detail);
+    checks_json.push_back({{"name", check.name}, {"detail", check.detail}, {"pass", check.pass}});
+  }
+  fmt::print("{} of {} checks pass\n", passed, checks.size());
+  if (!a.json_out.empty()) {
+    solver::write_file_atomically(a.json_out,
+                                  json{{"cases", cases_json},
+                                       {"checks", checks_json},
+                                       {"all_pass", passed == static_cast<int>(checks.size())}}
+                                          .dump(2) +
+                                      "\n");
+  }
+  return passed == static_cast<int>(checks.size()) ? 0 : 3;
+}
+
+}  // namespace concal::cli

@@ -1,0 +1,59 @@
+// The virtual slump's validation suite (issue 6): named paste-only cases on the built-in scene,
+// run together (one host thread and one CUDA stream each, so small scenes share one GPU), and the
+// checks their results must pass against slump theory (validation-references.md §11–15) and the
+// seed's yield-stress table. The checks are a pure function of the results.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "concal/solver/engine.hpp"
+#include "concal/virtual_rheometer/slump.hpp"
+
+namespace concal::virtual_rheometer {
+
+enum class SlumpRegime { slump, spread, newtonian };
+
+struct SlumpCase {
+  std::string name;
+  double tau_y_Pa = 400;  // bi-viscosity unless `regime` is newtonian
+  double mu_p_Pas = 40;
+  double mu_max_Pas = 4e5;  // plateau
+  double density_kgm3 = 2300;
+  double end_time_s = 5;  // the seed's 5 s
+  SlumpRegime regime = SlumpRegime::slump;
+  double seed_slump_mm = 0;  // the seed's simulated slump for this τy (with aggregates); 0: none
+};
+
+// The suite: the seed's τy = 400/200/100 Pa, τy = 1000/2000 Pa (band, monotony), densities 2000 and
+// 2600 kg/m³, τy = 0 (Newtonian collapse) and 5000 Pa (no slump), μp = 2 and 1000 Pa·s, and three
+// spread-regime cases (Roussel–Coussot; two viscosities at one τy).
+std::vector<SlumpCase> slump_validation_cases();
+
+// The built-in slump scene with the case's law, density and end time at spacing `dp_m`.
+solver::Scene slump_case_scene(const SlumpCase& c, double dp_m);
+
+struct SlumpCaseRun {
+  SlumpCase c;
+  SlumpResult r;
+};
+
+// Runs the cases, `jobs` at a time (each its own engine; on CUDA its own stream), the spread cases
+// at `spread_dp_m` and the others at `dp_m`. Results come back in the order of `cases`;
+// `on_done` (if set) is called as each finishes, from its thread, one call at a time.
+std::vector<SlumpCaseRun> run_slump_cases(
+    const std::vector<SlumpCase>& cases, double dp_m, double spread_dp_m, solver::Backend backend,
+    const SlumpSettings& settings, int jobs,
+    const std::function<void(const SlumpCaseRun&)>& on_done = {});
+
+struct ValidationCheck {
+  std::string name;    // what is checked
+  std::string detail;  // the measured values against the reference and tolerance
+  bool pass = false;
+};
+
+// Every check whose cases are all present in `runs` (a partial suite checks what it can).
+std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseRun>& runs);
+
+}  // namespace concal::virtual_rheometer

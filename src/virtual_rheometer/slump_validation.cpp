@@ -1,0 +1,267 @@
+#include "concal/virtual_rheometer/slump_validation.hpp"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "concal/analytic/slump.hpp"
+
+namespace concal::virtual_rheometer {
+
+std::vector<SlumpCase> slump_validation_cases() {
+  using R = SlumpRegime;
+  // The plateau stays 4e5 Pa·s (1e4 × the default μp) across the suite, so the regularisation's
+  // creep is the same everywhere and only the named parameter changes (validation-references.md
+  // §15); 5000 Pa needs 4e6 to hold its shape against a stress of order τy.
+  return {
+      {"tau100", 100, 40, 4e5, 2300, 5, R::slump, 237},
+      {"tau200", 200, 40, 4e5, 2300, 5, R::slump, 231},
+      {"tau400", 400, 40, 4e5, 2300, 5, R::slump, 230},
+      {"tau1000", 1000, 40, 4e5, 2300, 5, R::slump, 0},
+      {"tau2000", 2000, 40, 4e5, 2300, 5, R::slump, 0},
+      {"tau5000", 5000, 40, 4e6, 2300, 5, R::slump, 0},
+      {"rho2000", 400, 40, 4e5, 2000, 5, R::slump, 0},
+      {"rho2600", 400, 40, 4e5, 2600, 5, R::slump, 0},
+      {"newtonian", 0, 40, 0, 2300, 5, R::newtonian, 0},
+      {"mu_p2", 400, 2, 4e5, 2300, 5, R::slump, 0},
+      {"mu_p1000", 400, 1000, 1e7, 2300, 5, R::slump, 0},
+      // Spread regime (Roussel–Coussot): 500 and 600 mm pancakes at ρ = 2400 (§11's examples);
+      // low μp so they reach it within the run.
+      {"spread130_mu5", 130, 5, 4e5, 2400, 8, R::spread, 0},
+      {"spread130_mu20", 130, 20, 4e5, 2400, 8, R::spread, 0},
+      {"spread52_mu5", 52, 5, 4e5, 2400, 8, R::spread, 0},
+  };
+}
+
+solver::Scene slump_case_scene(const SlumpCase& c, double dp_m) {
+  solver::Scene scene = slump_scene();
+  auto& law = scene.material.law;
+  if (c.regime == SlumpRegime::newtonian) {
+    law = {};
+    law.kind = analytic::ModelKind::newtonian;
+    law.mu = c.mu_p_Pas;
+  } else {
+    law.kind = analytic::ModelKind::bi_viscosity;
+    law.tau_y_Pa = c.tau_y_Pa;
+    law.mu = c.mu_p_Pas;
+    law.mu_max_Pas = c.mu_max_Pas;
+  }
+  analytic::validate(law);
+  scene.material.density_kgm3 = c.density_kgm3;
+  scene.particle_spacing_m = dp_m;
+  scene.end_time_s = c.end_time_s;
+  solver::validate(scene);
+  return scene;
+}
+
+std::vector<SlumpCaseRun> run_slump_cases(const std::vector<SlumpCase>& cases, double dp_m,
+                                          double spread_dp_m, solver::Backend backend,
+                                          const SlumpSettings& settings, int jobs,
+                                          const std::function<void(const SlumpCaseRun&)>& on_done) {
+  std::vector<SlumpCaseRun> runs(cases.size());
+  // The longest runs (finest spacing, longest end time) first, so they do not start last.
+  std::vector<std::size_t> order(cases.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  auto cost = [&](std::size_t k) {
+    const double dp = cases[k].regime == SlumpRegime::spread ? spread_dp_m : dp_m;
+    return cases[k].end_time_s / std::pow(dp, 4);  // particles ∝ dp⁻³, steps ∝ dp⁻¹
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return cost(a) > cost(b); });
+  std::atomic<std::size_t> next{0};
+  std::mutex report;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < order.size();) {
+      const SlumpCase& c = cases[order[i]];
+      const double dp = c.regime == SlumpRegime::spread ? spread_dp_m : dp_m;
+      SlumpCaseRun& run = runs[order[i]];
+      run.c = c;
+      run.r = run_slump(slump_case_scene(c, dp), backend, settings);
+      if (on_done) {
+        std::lock_guard<std::mutex> lock(report);
+        on_done(run);
+      }
+    }
+  };
+  const int threads = std::clamp(jobs, 1, static_cast<int>(cases.size()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  return runs;
+}
+
+namespace {
+
+// "a 210.3 > b 190.1 > ..." for a chain of runs and one of their values.
+template <class Value>
+std::string chain(const std::vector<const SlumpCaseRun*>& runs, Value value, const char* sep) {
+  std::string s;
+  for (const auto* run : runs) {
+    s += fmt::format("{}{} {:.1f}", s.empty() ? "" : sep, run->c.name, value(*run));
+  }
+  return s;
+}
+
+// A run that ended neither at rest nor at its end time (a wall-time limit) has no final state to
+// judge: a check on it fails and says so rather than judging a state midway.
+bool incomplete(const SlumpCaseRun& run) {
+  return !run.r.stopped && !run.r.failed && run.r.final_time_s < run.c.end_time_s - 1e-9;
+}
+
+// Whether `text` names case `name` as a whole word ("tau100" is not in "tau1000").
+bool mentions(const std::string& text, const std::string& name) {
+  for (auto at = text.find(name); at != std::string::npos; at = text.find(name, at + 1)) {
+    const auto end = at + name.size();
+    const auto word = [&](std::size_t k) {
+      return std::isalnum(static_cast<unsigned char>(text[k])) || text[k] == '_';
+    };
+    if ((at == 0 || !word(at - 1)) && (end >= text.size() || !word(end))) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseRun>& runs) {
+  std::vector<ValidationCheck> checks;
+  const double g = analytic::kStandardGravity_ms2;
+  const double volume = analytic::AbramsCone{}.volume_m3();
+  const double height_mm = 1e3 * kConeHeight_m;
+  // Hard cases first: every run ends without a failure (NaN, solver divergence) and no paste goes
+  // through the plate.
+  for (const auto& run : runs) {
+    const bool ok = !run.r.failed && !run.r.leaked_through_plate;
+    checks.push_back({run.c.name + ": finite, no failure, no leak through the plate",
+                      run.r.failed ? run.r.failure
+                                   : fmt::format("{} ({} paste particles off the plate)",
+                                                 run.r.stop_reason, run.r.paste_lost),
+                      ok});
+  }
+  // Slump regime (validation-references.md §13): inside the band of Hu–de Larrard and Roussel 2006
+  // for τy = 200–2000 Pa. A band, not a tight tolerance: the two correlations differ by up to 70
+  // mm.
+  for (const auto& run : runs) {
+    if (run.c.regime != SlumpRegime::slump || run.c.tau_y_Pa < 200 || run.c.tau_y_Pa > 2000 ||
+        run.c.mu_p_Pas != 40) {
+      continue;
+    }
+    const auto band = analytic::slump_correlation_band(run.c.tau_y_Pa, run.c.density_kgm3);
+    const double s = run.r.final.slump_mm;
+    checks.push_back(
+        {run.c.name + ": slump inside the correlation band",
+         fmt::format("slump {:.1f} mm; band {:.0f}–{:.0f} mm", s, band.low_mm, band.high_mm),
+         s >= band.low_mm && s <= band.high_mm});
+  }
+  // Monotony (seed Figs. 24 and 27): the slump falls as τy rises at one density and μp, and rises
+  // with density at one τy.
+  std::map<double, std::vector<const SlumpCaseRun*>> by_tau, by_density;  // by ρ, by τy
+  for (const auto& run : runs) {
+    if (run.c.regime == SlumpRegime::spread || run.c.mu_p_Pas != 40) continue;
+    by_tau[run.c.density_kgm3].push_back(&run);
+    if (run.c.regime == SlumpRegime::slump) by_density[run.c.tau_y_Pa].push_back(&run);
+  }
+  auto slump = [](const SlumpCaseRun& r) { return r.r.final.slump_mm; };
+  for (auto& [key, list] : by_tau) {
+    if (list.size() < 2) continue;
+    std::sort(list.begin(), list.end(),
+              [](auto* a, auto* b) { return a->c.tau_y_Pa < b->c.tau_y_Pa; });
+    bool ok = true;
+    for (std::size_t k = 1; k < list.size(); ++k) ok = ok && slump(*list[k]) < slump(*list[k - 1]);
+    checks.push_back({fmt::format("slump falls as the yield stress rises (ρ = {:.0f})", key),
+                      chain(list, slump, " > "), ok});
+  }
+  for (auto& [key, list] : by_density) {
+    if (list.size() < 2) continue;
+    std::sort(list.begin(), list.end(),
+              [](auto* a, auto* b) { return a->c.density_kgm3 < b->c.density_kgm3; });
+    bool ok = true;
+    for (std::size_t k = 1; k < list.size(); ++k) ok = ok && slump(*list[k]) > slump(*list[k - 1]);
+    checks.push_back({fmt::format("slump rises with the density (τy = {:.0f} Pa)", key),
+                      chain(list, slump, " < "), ok});
+  }
+  // Spread regime (§11): the area-equivalent radius within 10 % of Roussel–Coussot's, and the
+  // final spread independent of μp (two viscosities within 5 %).
+  std::map<std::pair<double, double>, std::vector<const SlumpCaseRun*>> spread_groups;
+  for (const auto& run : runs) {
+    if (run.c.regime != SlumpRegime::spread) continue;
+    const double r_sim = 0.5e-3 * run.r.final.spread_area_mm;
+    const double r_rc =
+        analytic::roussel_coussot_spread_radius_m(run.c.tau_y_Pa, run.c.density_kgm3, volume, g);
+    checks.push_back({run.c.name + ": spread radius within 10 % of Roussel–Coussot",
+                      fmt::format("radius {:.1f} mm (area-equivalent; two-diameter mean {:.1f}) vs "
+                                  "{:.1f} mm: {:+.1f} %",
+                                  1e3 * r_sim, 0.5 * run.r.final.spread_mm, 1e3 * r_rc,
+                                  100 * (r_sim / r_rc - 1)),
+                      std::abs(r_sim / r_rc - 1) <= 0.10});
+    spread_groups[{run.c.tau_y_Pa, run.c.density_kgm3}].push_back(&run);
+  }
+  for (const auto& [key, list] : spread_groups) {
+    if (list.size() < 2) continue;
+    double lo = 1e300, hi = 0;
+    for (const auto* run : list) {
+      lo = std::min(lo, run->r.final.spread_area_mm);
+      hi = std::max(hi, run->r.final.spread_area_mm);
+    }
+    const double rel = (hi - lo) / (0.5 * (hi + lo));
+    checks.push_back(
+        {fmt::format("spread independent of μp (τy = {:.0f} Pa), within 5 %", key.first),
+         chain(
+             list, [](const SlumpCaseRun& r) { return r.r.final.spread_area_mm; }, ", ") +
+             fmt::format(" mm: {:.1f} %", 100 * rel),
+         rel <= 0.05});
+  }
+  for (const auto& run : runs) {
+    const double dp_mm = 1e3 * run.r.dp_m;
+    if (run.c.regime == SlumpRegime::slump &&
+        run.c.tau_y_Pa >= 0.5 * run.c.density_kgm3 * g * kConeHeight_m) {
+      // Above τ′ = τy/(ρgH) = 0.5 no layer model lets the cone's paste flow (Pashias et al.
+      // 1996): it keeps the cone's shape. The measurement resolves one particle spacing.
+      const double s = run.r.final.slump_mm, d = run.r.final.spread_area_mm;
+      checks.push_back(
+          {run.c.name + ": no slump (keeps the cone's shape)",
+           fmt::format("slump {:.1f} mm (≤ {:.1f}: one spacing), base {:.1f} mm (≤ {:.1f})", s,
+                       std::max(dp_mm, 5.0), d, 200 + 2 * dp_mm),
+           s <= std::max(dp_mm, 5.0) && d <= 200 + 2 * dp_mm});
+    }
+    if (run.c.regime == SlumpRegime::newtonian) {
+      // No yield stress: it cannot come to rest (the rest detector must not fire), and it
+      // collapses far below any yield-stress case. Huppert 1982 (J. Fluid Mech. 121:43) viscous
+      // gravity current R = 0.894 (ρgV³t/(3μ))^(1/8), from release (t = 0 or the cone's clearing).
+      auto huppert_mm = [&](double t) {
+        return t > 0 ? 2e3 * 0.894 *
+                           std::pow(run.c.density_kgm3 * g * std::pow(volume, 3) * t /
+                                        (3 * run.c.mu_p_Pas),
+                                    0.125)
+                     : 0.0;
+      };
+      const double t = run.r.final_time_s;
+      checks.push_back(
+          {run.c.name + ": collapses and keeps flowing",
+           fmt::format("slump {:.1f} mm (> 200), {}; spread {:.1f} mm (Huppert {:.0f}–{:.0f})",
+                       run.r.final.slump_mm, run.r.stopped ? "at rest" : "still flowing",
+                       run.r.final.spread_area_mm,
+                       huppert_mm(t - std::max(0.0, run.r.cone_clear_s)), huppert_mm(t)),
+           !run.r.stopped && run.r.final.slump_mm > 200 && run.r.final.slump_mm < height_mm});
+    }
+  }
+  // Any check built on an incomplete run fails, naming it.
+  for (auto& check : checks) {
+    for (const auto& run : runs) {
+      if (incomplete(run) &&
+          (mentions(check.name, run.c.name) || mentions(check.detail, run.c.name))) {
+        check.pass = false;
+        check.detail +=
+            fmt::format(" [incomplete: {} ended at t = {:.3g} s]", run.c.name, run.r.final_time_s);
+      }
+    }
+  }
+  return checks;
+}
+
+}  // namespace concal::virtual_rheometer
