@@ -30,4 +30,4 @@ concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)
 
 concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)
 
-concal_add_test(test_slump validation test_slump.cpp LIBS concal_virtual_rheometer concal_solver)
+concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp LIBS concal_virtual_rheometer concal_solver)

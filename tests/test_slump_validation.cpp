@@ -1,0 +1,115 @@
+// The validation suite's checks (virtual_rheometer/slump_validation.hpp) on made-up results: each
+// check must pass on a result that meets its reference and fail on one that misses it. The
+// references are validation-references.md's worked values, not the code under test.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "concal/virtual_rheometer/slump_validation.hpp"
+
+namespace vr = concal::virtual_rheometer;
+
+namespace {
+
+vr::SlumpCase find_case(const std::string& name) {
+  for (const auto& c : vr::slump_validation_cases()) {
+    if (c.name == name) return c;
+  }
+  ADD_FAILURE() << "no case " << name;
+  return {};
+}
+
+// A run of case `name` that came to rest with this slump and area-equivalent spread.
+vr::SlumpCaseRun at_rest(const std::string& name, double slump_mm, double spread_area_mm = 300) {
+  vr::SlumpCaseRun run{find_case(name), {}};
+  run.r.stopped = true;
+  run.r.final.slump_mm = slump_mm;
+  run.r.final.spread_area_mm = spread_area_mm;
+  run.r.final.spread_mm = spread_area_mm;
+  run.r.final_time_s = 4;
+  run.r.dp_m = 0.01;
+  return run;
+}
+
+const vr::ValidationCheck& check_named(const std::vector<vr::ValidationCheck>& checks,
+                                       const std::string& start) {
+  for (const auto& c : checks) {
+    if (c.name.rfind(start, 0) == 0) return c;
+  }
+  static const vr::ValidationCheck none{"missing", "", false};
+  ADD_FAILURE() << "no check starting '" << start << "'";
+  return none;
+}
+
+}  // namespace
+
+TEST(SlumpValidation, BandAcceptsTheCorrelationsAndRejectsBelow) {
+  // τy = 400 Pa, ρ = 2300: Hu–de Larrard 300 − 347·188/2300 = 271.6 mm, Roussel 2006
+  // 255 − 176·400/2300 = 224.4 mm (validation-references.md §13).
+  auto inside = vr::check_slump_validation({at_rest("tau400", 250)});
+  EXPECT_TRUE(check_named(inside, "tau400: slump inside").pass);
+  auto below = vr::check_slump_validation({at_rest("tau400", 220)});
+  EXPECT_FALSE(check_named(below, "tau400: slump inside").pass);
+  auto above = vr::check_slump_validation({at_rest("tau400", 275)});
+  EXPECT_FALSE(check_named(above, "tau400: slump inside").pass);
+}
+
+TEST(SlumpValidation, MonotonyInYieldStressAndDensity) {
+  auto ordered = vr::check_slump_validation(
+      {at_rest("tau100", 260), at_rest("tau400", 240), at_rest("tau2000", 80)});
+  EXPECT_TRUE(check_named(ordered, "slump falls as the yield stress rises").pass);
+  auto swapped = vr::check_slump_validation(
+      {at_rest("tau100", 230), at_rest("tau400", 240), at_rest("tau2000", 80)});
+  EXPECT_FALSE(check_named(swapped, "slump falls as the yield stress rises").pass);
+  auto dense = vr::check_slump_validation(
+      {at_rest("rho2000", 230), at_rest("tau400", 240), at_rest("rho2600", 250)});
+  EXPECT_TRUE(check_named(dense, "slump rises with the density").pass);
+  auto light = vr::check_slump_validation(
+      {at_rest("rho2000", 245), at_rest("tau400", 240), at_rest("rho2600", 250)});
+  EXPECT_FALSE(check_named(light, "slump rises with the density").pass);
+}
+
+TEST(SlumpValidation, SpreadAgainstRousselCoussotAndMuPIndependence) {
+  // §11: at ρ = 2400, τy = 129.8 Pa holds the cone's 5.498 L in a 500 mm pancake; the case's
+  // 130 Pa gives 499.8 mm. 520 mm is within 10 % in radius, 560 mm (+12 %) is not.
+  auto good = vr::check_slump_validation(
+      {at_rest("spread130_mu5", 280, 520), at_rest("spread130_mu20", 280, 510)});
+  EXPECT_TRUE(check_named(good, "spread130_mu5: spread radius").pass);
+  EXPECT_TRUE(check_named(good, "spread independent of").pass);  // 2 % apart
+  auto wide = vr::check_slump_validation(
+      {at_rest("spread130_mu5", 280, 560), at_rest("spread130_mu20", 280, 500)});
+  EXPECT_FALSE(check_named(wide, "spread130_mu5: spread radius").pass);
+  EXPECT_TRUE(check_named(wide, "spread130_mu20: spread radius").pass);
+  EXPECT_FALSE(check_named(wide, "spread independent of").pass);  // 11 % apart
+}
+
+TEST(SlumpValidation, HardCases) {
+  // τy = 5000 Pa at ρ = 2300: τ′ = 0.74 > 0.5, no slump; within one spacing (10 mm here).
+  EXPECT_TRUE(
+      check_named(vr::check_slump_validation({at_rest("tau5000", 4, 205)}), "tau5000: no slump")
+          .pass);
+  EXPECT_FALSE(
+      check_named(vr::check_slump_validation({at_rest("tau5000", 30, 205)}), "tau5000: no slump")
+          .pass);
+  // A Newtonian paste must not be declared at rest.
+  auto newtonian = at_rest("newtonian", 270, 600);
+  EXPECT_FALSE(check_named(vr::check_slump_validation({newtonian}), "newtonian: collapses").pass);
+  newtonian.r.stopped = false;
+  newtonian.r.final_time_s = 5;
+  EXPECT_TRUE(check_named(vr::check_slump_validation({newtonian}), "newtonian: collapses").pass);
+  auto failed = at_rest("mu_p2", 200);
+  failed.r.failed = true;
+  failed.r.failure = "NaN";
+  EXPECT_FALSE(check_named(vr::check_slump_validation({failed}), "mu_p2: finite").pass);
+}
+
+TEST(SlumpValidation, AnIncompleteRunFailsEveryCheckItIsIn) {
+  auto cut = at_rest("tau1000", 180);
+  cut.r.stopped = false;
+  cut.r.final_time_s = 3;  // a wall-time limit before the 5 s end
+  const auto checks = vr::check_slump_validation({at_rest("tau100", 260), cut});
+  EXPECT_FALSE(check_named(checks, "tau1000: slump inside").pass);
+  EXPECT_FALSE(check_named(checks, "slump falls as the yield stress rises").pass);
+  // "tau100" is a prefix of "tau1000" but a different case: its own check is unaffected.
+  EXPECT_TRUE(check_named(checks, "tau100: finite").pass);
+}
