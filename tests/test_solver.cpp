@@ -134,6 +134,8 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
        "min.toml:9: domain.max_m: must be an array of 3 numbers"},
       {"syntax", "[material]", "[material", "min.toml:11"},
       {"bad_law", "mu_Pas = 0.001", "mu_Pas = -0.001", "newtonian: mu_Pas = -0.001 is invalid"},
+      {"bad_jitter", "end_time_s = 0.01", "end_time_s = 0.01\nposition_jitter = 0.3",
+       "min.toml:6: simulation.position_jitter: must be in [0, 0.25)"},
   };
   for (const auto& c : cases) {
     std::string text = kMinimalScene;
@@ -148,6 +150,26 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
           << c.name << ": " << e.what();
     }
   }
+}
+
+TEST(Scene, PositionJitterStaysWithinItsBoundAndRepeats) {
+  Scene s = parse_scene(kMinimalScene, "min.toml");
+  Simulation lattice(s);
+  s.position_jitter = 0.1;
+  Simulation a(s), b(s);
+  const auto &L = lattice.particles(), &A = a.particles(), &B = b.particles();
+  ASSERT_EQ(A.size(), L.size());  // the same particles, moved
+  double largest = 0, moved = 0;
+  for (int i = 0; i < A.size(); ++i) {
+    const double dx = A.x[i] - L.x[i], dz = A.z[i] - L.z[i];
+    largest = std::max({largest, std::abs(dx), std::abs(dz)});
+    moved += std::abs(dx) > 0 || std::abs(dz) > 0;
+    EXPECT_EQ(A.y[i], L.y[i]);  // 2-D: y untouched
+    EXPECT_EQ(A.x[i], B.x[i]);  // fixed seed: reproducible
+  }
+  EXPECT_LE(largest, 0.1 * s.particle_spacing_m);
+  EXPECT_GT(largest, 0.05 * s.particle_spacing_m);  // 100 particles × 2 axes fill the range
+  EXPECT_EQ(moved, A.size());
 }
 
 TEST(Scene, PeriodicLengthMustHoldThreeSupports) {
@@ -366,9 +388,10 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& param_info) {
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
     });
-// The GPU's float arithmetic through the CPU engine, on every machine: the cases that pass in float.
-// The two Bingham channels (500 s, 21 000 steps) do not yet: 0.111 and 0.129 against their 0.1
-// (docs/gpu-notes.md, "Float and the Bingham channel"); they are run on the GPU (CasesOnTheGpu).
+// The GPU's float arithmetic through the CPU engine, on every machine: the cases that pass in
+// float. The two Bingham channels (500 s, 21 000 steps) do not yet: 0.111 and 0.129 against their
+// 0.1 (docs/gpu-notes.md, "Float and the Bingham channel"); they are run on the GPU
+// (CasesOnTheGpu).
 INSTANTIATE_TEST_SUITE_P(CasesInFloat, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
                                                           "couette", "poiseuille-startup"),

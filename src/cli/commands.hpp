@@ -53,7 +53,7 @@ struct VerifyArgs {
   std::vector<std::string> cases;
   int resolution = 0;
   std::string viscosity_integration = "explicit";
-  double plateau_ratio = 0, picard_tolerance = 0;
+  double plateau_ratio = 0, picard_tolerance = 0, position_jitter = 0;
   int picard_max_iterations = 0;
   std::string backend = "auto", json_out;
 };

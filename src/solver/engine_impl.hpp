@@ -541,6 +541,20 @@ struct EngineImpl : Engine {
           });
       visc_a_valid = true;
     };
+    // The floors are RMS speeds over the fluid: Picard's compares velocities (fluid count), CG's a
+    // residual of the mass-weighted rows, r = M(b − A v), so a speed u there is u·√Σm².
+    const double fluid = s.rest_speed_ms > 0
+                             ? exec.sum(
+                                   n, CONCAL_LAMBDA(int i) { return p.is_fluid(i) ? 1.0 : 0.0; })
+                             : 0.0;
+    const double mass_norm =
+        s.cg_floor_ms > 0
+            ? std::sqrt(exec.sum(
+                  n,
+                  CONCAL_LAMBDA(int i) {
+                    return p.is_fluid(i) ? double(p.mass[i]) * double(p.mass[i]) : 0.0;
+                  }))
+            : 0.0;
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
       // η and the wall ghost velocities from the current iterate. Positions do not move within
       // the solve, so after the first pass only walls with fluid in reach need a new ghost
@@ -584,9 +598,12 @@ struct EngineImpl : Engine {
           });
       const double b_norm = std::sqrt(dot(b, b));
       double rz = dot(r, zp);
-      double residual = b_norm > 0 ? std::sqrt(dot(r, r)) / b_norm : 0.0;
+      double r_norm = std::sqrt(dot(r, r));
+      // Done at the relative tolerance, or once the RMS residual is below the absolute floor.
+      const double floor_norm = s.cg_floor_ms * mass_norm;
+      auto solved = [&] { return r_norm <= s.cg_tolerance * b_norm || r_norm <= floor_norm; };
       int iterations = 0;
-      while (residual > s.cg_tolerance && iterations < s.cg_max_iterations) {
+      while (!solved() && iterations < s.cg_max_iterations) {
         exec.for_each(
             n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
         const Real alpha = Real(rz / dot(d, qv));
@@ -611,14 +628,14 @@ struct EngineImpl : Engine {
               d.y[i] = zp.y[i] + beta * d.y[i];
               d.z[i] = zp.z[i] + beta * d.z[i];
             });
-        residual = std::sqrt(dot(r, r)) / b_norm;
+        r_norm = std::sqrt(dot(r, r));
         ++iterations;
       }
       result.cg_iterations += iterations;
       result.last_cg_iterations = iterations;
-      result.cg_residual = residual;
+      result.cg_residual = b_norm > 0 ? r_norm / b_norm : 0.0;
       result.picard_iterations = picard;
-      if (residual > s.cg_tolerance) {
+      if (!solved()) {
         result.converged = false;
         visc_a_valid = false;  // the step is thrown away
         return result;
@@ -634,16 +651,12 @@ struct EngineImpl : Engine {
             return ex * ex + ey * ey + ez * ez;
           });
       const double floor2 = s.rest_speed_ms * s.rest_speed_ms;
-      double fluid = 0;
       const double size = exec.sum(
           n, CONCAL_LAMBDA(int i) {
             if (!p.is_fluid(i)) return 0.0;
             return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
                    double(v.z[i]) * double(v.z[i]);
           });
-      if (floor2 > 0)
-        fluid = exec.sum(
-            n, CONCAL_LAMBDA(int i) { return p.is_fluid(i) ? 1.0 : 0.0; });
       const double tol = s.picard_tolerance;
       const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
       if (settled || (s.newtonian && !has_walls)) {

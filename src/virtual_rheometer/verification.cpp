@@ -79,11 +79,13 @@ struct CaseSettings {
   double plateau_ratio;  // 0: the case's default
   solver::Backend backend;
   solver::ImplicitSolverOptions implicit;
+  double position_jitter = 0;
 };
 
 // The scene with the run's implicit-solver settings (the cases build their scenes with defaults).
 Scene configured(Scene scene, const CaseSettings& c) {
   scene.implicit = c.implicit;
+  scene.position_jitter = c.position_jitter;
   return scene;
 }
 
@@ -549,7 +551,8 @@ VerificationResult run_verification(const std::string& name, const VerificationO
                  solver::ViscosityIntegration::explicit_euler,
                  options.plateau_ratio,
                  solver::choose_backend(options.backend),
-                 {}};
+                 {},
+                 options.position_jitter};
   if (options.picard_tolerance > 0) c.implicit.picard_tolerance = options.picard_tolerance;
   if (options.picard_max_iterations > 0) {
     c.implicit.picard_max_iterations = options.picard_max_iterations;

@@ -361,11 +361,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   const toml::table* sim = top.table("simulation");
   if (!sim) top.fail(nullptr, "simulation", "table is required");
   {
-    TableReader t(
-        *sim, source, "simulation",
-        {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s", "output_interval_s",
-         "cfl", "max_dt_s", "max_steps", "cells_per_support", "gravity_ms2",
-         "viscosity_integration", "cg_tolerance", "picard_tolerance", "picard_max_iterations"});
+    TableReader t(*sim, source, "simulation",
+                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
+                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
+                   "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
+                   "picard_max_iterations", "position_jitter"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -402,6 +402,11 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       t.fail(t.get("picard_max_iterations"), "picard_max_iterations", "must be at least 1");
     }
     scene.implicit.picard_max_iterations = static_cast<int>(picard_max);
+    scene.position_jitter = t.number("position_jitter", 0.0);
+    if (!(scene.position_jitter >= 0 && scene.position_jitter < 0.25)) {
+      t.fail(t.get("position_jitter"), "position_jitter",
+             "must be in [0, 0.25) (a fraction of the particle spacing)");
+    }
     t.finish();
   }
 
@@ -508,6 +513,9 @@ Scene load_scene(const std::string& path) {
 void validate(const Scene& s) {
   auto fail = [](const std::string& problem) { throw InputError(problem); };
   if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
+  if (!(s.position_jitter >= 0 && s.position_jitter < 0.25)) {
+    fail(fmt::format("simulation: position_jitter {} must be in [0, 0.25)", s.position_jitter));
+  }
   const double support = 2 * s.smoothing_length_m();
   for (int a = 0; a < 3; ++a) {
     const bool flat = s.dimension == 2 && a == 1;

@@ -280,7 +280,22 @@ void Simulation::build_particles() {
     particles_.add(ParticleKind::wall, {p[0], p[1], p[2]}, density_at(p[2]), rho0 * volume,
                    wall_of[k]);
   }
-  for (const Vec& p : fluid_points) {
+  // Optional jitter: a fixed-seed SplitMix64 stream, so a run is reproducible.
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  auto uniform = [&state] {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;  // [0, 1)
+  };
+  const double jitter = scene_.position_jitter * dp;
+  for (Vec p : fluid_points) {
+    if (jitter > 0) {
+      for (int a = 0; a < 3; ++a) {
+        if (scene_.dimension == 2 && a == 1) continue;  // 2-D scenes are the x–z plane
+        p[a] += jitter * (2 * uniform() - 1);
+      }
+    }
     particles_.add(ParticleKind::fluid, {p[0], p[1], p[2]}, density_at(p[2]), rho0 * volume);
   }
   if (fluid_points.empty()) throw InputError("the fluid regions hold no particle at this spacing");
@@ -519,6 +534,9 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   // 1e-5 c0 (0.1 mm/s at c0 = 10 m/s, a tenth of the stopped-block case's at-rest threshold):
   // 1e-4 c0 let the Picard lag alone reach 1.7 mm/s of creep there (measured, docs/solver.md).
   settings.rest_speed_ms = 1e-5 * physics_.c0;
+  // 1e-7 c0 (2.4 µm/s in the slump scene): bounds the solver's drift to 12 µm over a 5 s slump,
+  // and stops CG from resolving a paste at rest to 1e-6 of its creep speed.
+  settings.cg_floor_ms = 1e-7 * physics_.c0;
   const ImplicitResult r = engine_->implicit_viscosity(settings);
   info->picard_iterations = r.picard_iterations;
   info->cg_iterations = r.cg_iterations;

@@ -49,6 +49,12 @@ struct ImplicitSettings {
   // the relative change of a creeping velocity field settles slowly (η ∝ 1/γ̇ on the plastic
   // branch), and changes far below the speed that counts as "at rest" do not matter.
   double rest_speed_ms = 0;
+  // CG also stops when the RMS residual over the fluid is below this speed [m/s]. The relative
+  // tolerance alone makes CG resolve a nearly stopped paste's tiny velocities to 1e-6 of
+  // themselves, at many iterations. The rows are mass-weighted (M A v = M b, M A ≥ M), so with
+  // equal fluid masses the RMS velocity error of a step is at most this speed, and positions drift
+  // by at most cg_floor_ms × the run time.
+  double cg_floor_ms = 0;
 };
 
 struct ImplicitResult {

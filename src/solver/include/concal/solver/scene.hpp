@@ -7,7 +7,8 @@
 //                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h),
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
-//                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30)
+//                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
+//                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -128,6 +129,9 @@ struct Scene {
   // Neighbour-search cells per kernel support: 1 (cells of 2h, 27-cell stencil) or 2 (cells of h,
   // 125 cells, 0.58 of the candidates); 0: the backend's choice (docs/gpu-notes.md).
   int cells_per_support = 0;
+  // Fluid particles start this fraction of dp (per axis, uniform, fixed seed) off the lattice:
+  // 0 keeps the lattice. A run's sensitivity to its particle arrangement (docs/solver.md).
+  double position_jitter = 0;
   ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
   ImplicitSolverOptions implicit;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};

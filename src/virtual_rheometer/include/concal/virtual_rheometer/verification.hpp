@@ -44,6 +44,7 @@ struct VerificationOptions {
   std::string backend = "cpu";    // "cpu", "cuda" or "auto"
   double picard_tolerance = 0;    // implicit runs; 0: the solver's default
   int picard_max_iterations = 0;  // implicit runs; 0: the solver's default
+  double position_jitter = 0;     // fluid start positions off the lattice, fraction of dp
 };
 
 // Runs one case; throws concal::InputError for an unknown name or option.
