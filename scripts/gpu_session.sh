@@ -56,6 +56,11 @@ for part in $PARTS; do
       # concal validate-slump: the whole suite in one process, one CUDA stream per case.
       $G/concal validate-slump --backend cuda --max-wall-s ${VALIDATE_WALL:-400} \
         --json "$OUT/validate_slump.json" ${VALIDATE_ARGS:-} 2>&1 | tee "$OUT/validate_slump.log" ;;
+    study)
+      # concal study slump: the resolution table (solo runs, one after another).
+      $G/concal study slump --backend cuda --dp-list-m ${STUDY_DPS:-0.02,0.015,0.0125} \
+        --max-wall-s ${STUDY_WALL:-150} --json "$OUT/study_slump.json" ${STUDY_ARGS:-} 2>&1 |
+        tee "$OUT/study_slump.log" ;;
     validation-start)
       # The slump validation batch (scripts/slump_validation.sh) in the background, while the
       # following parts run; `validation-wait` collects it into one archive ($OUT's file limit).
