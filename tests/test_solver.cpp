@@ -388,13 +388,14 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& param_info) {
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
     });
-// The GPU's float arithmetic through the CPU engine, on every machine: the cases that pass in
-// float. The two Bingham channels (500 s, 21 000 steps) do not yet: 0.111 and 0.129 against their
-// 0.1 (docs/gpu-notes.md, "Float and the Bingham channel"); they are run on the GPU
-// (CasesOnTheGpu).
+// The GPU's float arithmetic through the CPU engine, on every machine. The Bingham channels run at
+// their default 30 rows, where their error no longer hangs on the exact lattice (20 rows: 0.074
+// on it, 0.11–0.145 in float or perturbed; docs/solver.md).
 INSTANTIATE_TEST_SUITE_P(CasesInFloat, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
-                                                          "couette", "poiseuille-startup"),
+                                                          "couette", "poiseuille-startup",
+                                                          "poiseuille-bingham-hbp",
+                                                          "poiseuille-bingham-biviscosity"),
                                           testing::Values("cpu-float")),
                          [](const auto& param_info) {
                            return case_name(std::get<0>(param_info.param),

@@ -547,7 +547,12 @@ std::vector<std::string> verification_case_names() {
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
-  CaseSettings c{options.resolution > 0 ? options.resolution : 20,
+  // Default rows across: 20; the Bingham channels 30. At 20 rows their error depends on the
+  // particle arrangement more than on anything else: 0.074 on the exact lattice, 0.13–0.145 once
+  // the start is perturbed by 0.1–5 % of dp (`--position-jitter`) or rounded to float, against a
+  // 0.1 tolerance; at 30 rows 0.081 perturbed, 0.062 / 0.077 in float (docs/solver.md).
+  const bool bingham = name == "poiseuille-bingham-hbp" || name == "poiseuille-bingham-biviscosity";
+  CaseSettings c{options.resolution > 0 ? options.resolution : (bingham ? 30 : 20),
                  solver::ViscosityIntegration::explicit_euler,
                  options.plateau_ratio,
                  solver::choose_backend(options.backend),
