@@ -34,12 +34,8 @@ CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridVie
         const Real v_dot_x = vx * dx + vy * dy + vz * dz;
         const Real mu_ab = h * v_dot_x / (r2 + phys.eta2);
         signal = abs(mu_ab) > signal ? abs(mu_ab) : signal;
-        // Pressure, and artificial viscosity on approaching pairs. Against a wall neighbour the
-        // fluid's own tension does not count either: with p_a < 0 the pair term pulls the paste into
-        // the plate (measured: a perturbed start let a Newtonian paste's centre particle sink
-        // 23 mm through the base plate in 0.6 s at dp = 25 mm). Walls push, they never pull.
-        const Real p_own = !p.is_fluid(j) && p.pressure[i] < Real(0) ? Real(0) : p.pressure[i];
-        Real scalar = -(p_own + p.pressure[j]) / rho_ab;
+        // Pressure, and artificial viscosity on approaching pairs.
+        Real scalar = -(p.pressure[i] + p.pressure[j]) / rho_ab;
         if (phys.artificial_viscosity > Real(0) && v_dot_x < Real(0)) {
           const Real mean_rho = Real(0.5) * (p.rho[i] + p.rho[j]);
           scalar += phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
