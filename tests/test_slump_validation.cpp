@@ -3,6 +3,7 @@
 // references are validation-references.md's worked values, not the code under test.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <string>
 
 #include "concal/virtual_rheometer/slump_validation.hpp"
@@ -112,4 +113,25 @@ TEST(SlumpValidation, AnIncompleteRunFailsEveryCheckItIsIn) {
   EXPECT_FALSE(check_named(checks, "slump falls as the yield stress rises").pass);
   // "tau100" is a prefix of "tau1000" but a different case: its own check is unaffected.
   EXPECT_TRUE(check_named(checks, "tau100: finite").pass);
+}
+
+TEST(SlumpValidation, AStifferPasteSlumpsLessAtCiSize) {
+  // Seed Fig. 24 at CI size: two suite cases run together (two threads, the suite's own runner),
+  // cut to the first 0.8 s at dp = 30 mm. By then a τy = 100 Pa paste has fallen far below the
+  // 2000 Pa one (119.5 vs 57.6 mm measured; 241 vs 80 mm at rest in the 15 mm GPU runs): the
+  // margin of 30 mm is half the gap. The suite's monotony check must
+  // pass on them, and both runs stay finite with no paste through the plate.
+  std::vector<vr::SlumpCase> cases = {find_case("tau100"), find_case("tau2000")};
+  for (auto& c : cases) c.end_time_s = 0.8;
+  const auto runs =
+      vr::run_slump_cases(cases, 0.03, 0.03, concal::solver::Backend::cpu, {}, /*jobs=*/2);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].c.name, "tau100");  // results in the order of the cases
+  const auto checks = vr::check_slump_validation(runs);
+  EXPECT_TRUE(check_named(checks, "tau100: finite").pass);
+  EXPECT_TRUE(check_named(checks, "tau2000: finite").pass);
+  const auto& monotony = check_named(checks, "slump falls as the yield stress rises");
+  std::printf("%s\n", monotony.detail.c_str());
+  EXPECT_TRUE(monotony.pass) << monotony.detail;
+  EXPECT_GT(runs[0].r.final.slump_mm, runs[1].r.final.slump_mm + 30) << monotony.detail;
 }
