@@ -11,6 +11,7 @@
 #include "concal/solver/device.hpp"
 #include "concal/solver/files.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
+#include "slump_json.hpp"
 
 namespace concal::cli {
 
@@ -261,42 +262,20 @@ int run_slump(const SlumpArgs& a) {
                         {"spread_area_mm", s.spread_area_mm},
                         {"max_speed_ms", s.max_speed_ms}});
     }
-    const json out = {
-        {"slump_mm", r.final.slump_mm},
-        {"spread_mm", r.final.spread_mm},
-        {"spread_x_mm", r.final.spread_x_mm},
-        {"spread_y_mm", r.final.spread_y_mm},
-        {"spread_area_mm", r.final.spread_area_mm},
-        {"stopped", r.stopped},
-        {"stop_reason", r.stop_reason},
-        {"final_time_s", r.final_time_s},
-        {"cone_clear_s", r.cone_clear_s},
-        {"last_second_slump_change_mm", r.last_second_slump_change_mm},
-        {"last_second_spread_change_mm", r.last_second_spread_change_mm},
-        {"steps", r.steps},
-        {"wall_s", r.wall_s},
-        {"picard_iterations", r.picard_iterations},
-        {"cg_iterations", r.cg_iterations},
-        {"particles", r.particles},
-        {"paste_particles_lost", r.paste_lost},
-        {"leaked_through_plate", r.leaked_through_plate},
-        {"dp_m", r.dp_m},
-        {"density_kgm3", scene.material.density_kgm3},
-        {"backend", r.backend},
-        {"model", analytic::to_string(law.kind)},
-        {"model_source", note},
-        {"params", params_json},
-        {"viscosity_integration", r.viscosity_integration},
-        {"theory",
-         {{"hu_de_larrard_slump_mm", analytic::hu_de_larrard_slump_mm(tau_y, density)},
-          {"roussel_2006_slump_mm", analytic::roussel_2006_slump_mm(tau_y, density)},
-          {"correlations_in_range", band.in_range},
-          {"roussel_coussot_spread_mm", pancake_mm}}},
-        {"stages", r.stages},
-        {"events", r.events},
-        {"failed", r.failed},
-        {"failure", r.failure},
-        {"timeseries", series}};
+    json out = slump_result_json(r);
+    out.update({{"density_kgm3", scene.material.density_kgm3},
+                {"model", analytic::to_string(law.kind)},
+                {"model_source", note},
+                {"params", params_json},
+                {"viscosity_integration", r.viscosity_integration},
+                {"theory",
+                 {{"hu_de_larrard_slump_mm", analytic::hu_de_larrard_slump_mm(tau_y, density)},
+                  {"roussel_2006_slump_mm", analytic::roussel_2006_slump_mm(tau_y, density)},
+                  {"correlations_in_range", band.in_range},
+                  {"roussel_coussot_spread_mm", pancake_mm}}},
+                {"stages", r.stages},
+                {"events", r.events},
+                {"timeseries", series}});
     solver::write_file_atomically(a.json_out, out.dump(2) + "\n");
   }
   if (r.failed) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
@@ -11,6 +12,7 @@
 #include "concal/solver/device.hpp"
 #include "concal/solver/files.hpp"
 #include "concal/virtual_rheometer/slump_validation.hpp"
+#include "slump_json.hpp"
 
 namespace concal::cli {
 
@@ -108,37 +110,17 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
         r.final.spread_mm, r.final.spread_area_mm, band.low_mm, band.high_mm, rc_mm,
         c.seed_slump_mm > 0 ? fmt::format("{:.0f}", c.seed_slump_mm) : "-",
         r.stopped ? "yes" : "no", r.final_time_s, r.steps, r.wall_s);
-    cases_json.push_back({{"name", c.name},
-                          {"tau_y_Pa", c.tau_y_Pa},
-                          {"mu_p_Pas", c.mu_p_Pas},
-                          {"mu_max_Pas", c.mu_max_Pas},
-                          {"density_kgm3", c.density_kgm3},
-                          {"dp_m", r.dp_m},
-                          {"slump_mm", r.final.slump_mm},
-                          {"spread_mm", r.final.spread_mm},
-                          {"spread_x_mm", r.final.spread_x_mm},
-                          {"spread_y_mm", r.final.spread_y_mm},
-                          {"spread_area_mm", r.final.spread_area_mm},
-                          {"band_low_mm", band.low_mm},
-                          {"band_high_mm", band.high_mm},
-                          {"roussel_coussot_spread_mm", rc_mm},
-                          {"seed_slump_mm", c.seed_slump_mm},
-                          {"stopped", r.stopped},
-                          {"stop_reason", r.stop_reason},
-                          {"final_time_s", r.final_time_s},
-                          {"cone_clear_s", r.cone_clear_s},
-                          {"last_second_slump_change_mm", r.last_second_slump_change_mm},
-                          {"last_second_spread_change_mm", r.last_second_spread_change_mm},
-                          {"steps", r.steps},
-                          {"wall_s", r.wall_s},
-                          {"particles", r.particles},
-                          {"picard_iterations", r.picard_iterations},
-                          {"cg_iterations", r.cg_iterations},
-                          {"paste_particles_lost", r.paste_lost},
-                          {"leaked_through_plate", r.leaked_through_plate},
-                          {"failed", r.failed},
-                          {"failure", r.failure},
-                          {"backend", r.backend}});
+    json entry = slump_result_json(r);
+    entry.update({{"name", c.name},
+                  {"tau_y_Pa", c.tau_y_Pa},
+                  {"mu_p_Pas", c.mu_p_Pas},
+                  {"mu_max_Pas", c.mu_max_Pas},
+                  {"density_kgm3", c.density_kgm3},
+                  {"band_low_mm", band.low_mm},
+                  {"band_high_mm", band.high_mm},
+                  {"roussel_coussot_spread_mm", rc_mm},
+                  {"seed_slump_mm", c.seed_slump_mm}});
+    cases_json.push_back(std::move(entry));
   }
   fmt::print(
       "(mm; band: Hu–de Larrard and Roussel 2006; R-C: Roussel–Coussot pancake diameter; "

@@ -1,0 +1,36 @@
+// The JSON fields of one virtual slump result, shared by simulate-slump and validate-slump so the
+// two write the same keys (units in the names).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "concal/virtual_rheometer/slump.hpp"
+
+namespace concal::cli {
+
+inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r) {
+  return {{"slump_mm", r.final.slump_mm},
+          {"spread_mm", r.final.spread_mm},
+          {"spread_x_mm", r.final.spread_x_mm},
+          {"spread_y_mm", r.final.spread_y_mm},
+          {"spread_area_mm", r.final.spread_area_mm},
+          {"stopped", r.stopped},
+          {"stop_reason", r.stop_reason},
+          {"final_time_s", r.final_time_s},
+          {"cone_clear_s", r.cone_clear_s},
+          {"last_second_slump_change_mm", r.last_second_slump_change_mm},
+          {"last_second_spread_change_mm", r.last_second_spread_change_mm},
+          {"steps", r.steps},
+          {"wall_s", r.wall_s},
+          {"picard_iterations", r.picard_iterations},
+          {"cg_iterations", r.cg_iterations},
+          {"particles", r.particles},
+          {"paste_particles_lost", r.paste_lost},
+          {"leaked_through_plate", r.leaked_through_plate},
+          {"dp_m", r.dp_m},
+          {"backend", r.backend},
+          {"failed", r.failed},
+          {"failure", r.failure}};
+}
+
+}  // namespace concal::cli
