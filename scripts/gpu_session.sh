@@ -9,7 +9,6 @@ OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 G=.gpu
 PARTS=${PARTS:-"info device bench concurrent solver verify slump"}
-validation_pid=
 stamp() { echo "== $1 at $(date +%T) (elapsed ${SECONDS}s)" | tee -a "$OUT/timeline.txt"; }
 for part in $PARTS; do
   stamp "$part"
@@ -42,10 +41,9 @@ for part in $PARTS; do
         implicit --json "$OUT/verify_cuda_implicit.json" ${VERIFY_IMPLICIT_CASES:-poiseuille-bingham-hbp \
         poiseuille-bingham-biviscosity poiseuille-startup stopped-block} 2>&1 |
         tee "$OUT/verify_cuda_implicit.log" ;;
-    pack)  # $OUT brings back 8 files at most: everything in one archive, the logs beside it
-      (cd "$OUT" && tar czf results.tgz --exclude=results.tgz --exclude=validation.tgz ./* &&
-        find . -maxdepth 1 -type f ! -name results.tgz ! -name validation.tgz \
-          ! -name validation_summary.txt -delete) ;;
+    pack)  # $OUT brings back 8 files at most: everything in one archive
+      (cd "$OUT" && tar czf results.tgz --exclude=results.tgz ./* &&
+        find . -maxdepth 1 -type f ! -name results.tgz -delete) ;;
     slump)
       # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
       for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
@@ -61,16 +59,6 @@ for part in $PARTS; do
       $G/concal study slump --backend cuda --dp-list-m ${STUDY_DPS:-0.02,0.015,0.0125} \
         --max-wall-s ${STUDY_WALL:-150} --json "$OUT/study_slump.json" ${STUDY_ARGS:-} 2>&1 |
         tee "$OUT/study_slump.log" ;;
-    validation-start)
-      # The slump validation batch (scripts/slump_validation.sh) in the background, while the
-      # following parts run; `validation-wait` collects it into one archive ($OUT's file limit).
-      (BIN=$G/concal BACKEND=cuda DIR=$OUT/validation MAX_WALL=${VALIDATION_WALL:-420} \
-        bash scripts/slump_validation.sh > "$OUT/validation_summary.txt" 2>&1) &
-      validation_pid=$! ;;
-    validation-wait)
-      wait "$validation_pid"
-      cat "$OUT/validation_summary.txt"
-      tar czf "$OUT/validation.tgz" -C "$OUT" validation && rm -rf "$OUT/validation" ;;
     *) echo "unknown part $part" ;;
   esac
 done
