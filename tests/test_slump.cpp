@@ -132,3 +132,30 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLifts) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
+  // The same short lift with the scene's c0 (24 m/s) and with c0 = 1 m/s: the paste's first fall
+  // (~0.2 m/s in 0.1 s) is Mach 0.01 against the first and 0.2 against the second, where weakly
+  // compressible density errors pass 1 %: only the second run may warn.
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.03;
+  s.end_time_s = 0.1;
+  auto warned = [](const virtual_rheometer::SlumpResult& r) {
+    for (const auto& e : r.events) {
+      if (e.find("WARNING: the paste reached") != std::string::npos) return true;
+    }
+    return false;
+  };
+  const auto fine = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  EXPECT_LT(fine.max_mach, 0.1);
+  EXPECT_FALSE(warned(fine));
+  s.material.sound_speed_ms = 1.0;
+  const auto slow = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(slow.failed) << slow.failure;
+  EXPECT_GT(slow.max_mach, 0.1);
+  EXPECT_TRUE(warned(slow));
+}
+
+}  // namespace

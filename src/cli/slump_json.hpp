@@ -27,6 +27,8 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"particles", r.particles},
           {"paste_particles_lost", r.paste_lost},
           {"leaked_through_plate", r.leaked_through_plate},
+          {"max_speed_ms", r.max_speed_ms},
+          {"max_mach", r.max_mach},
           {"dp_m", r.dp_m},
           {"backend", r.backend},
           {"failed", r.failed},

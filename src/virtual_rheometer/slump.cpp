@@ -144,11 +144,19 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.paste_lost = r.series.front().paste_particles - r.final.paste_particles;
   for (const auto& m : r.series) {
     r.leaked_through_plate = r.leaked_through_plate || m.lowest_mm < -500 * r.dp_m;
+    r.max_speed_ms = std::max(r.max_speed_ms, m.max_speed_ms);
   }
+  r.max_mach = r.max_speed_ms / scene.material.sound_speed_ms;
   r.final_time_s = sim.time_s();
   r.steps = sim.steps();
   r.wall_s = progress.elapsed_s();
   r.events = sim.wall_events();
+  if (r.max_mach > 0.1) {
+    r.events.push_back(fmt::format(
+        "WARNING: the paste reached {:.3g} m/s = {:.2f} c0 (above 0.1 c0 density errors exceed "
+        "1 %): raise the scene's reference_speed_ms or sound_speed_ms",
+        r.max_speed_ms, r.max_mach));
+  }
   r.phase_seconds = sim.phase_seconds();
   // The sample one second before the end (or the first one).
   const SlumpMeasure* earlier = &r.series.front();

@@ -77,6 +77,11 @@ struct SlumpResult {
   // than dp/2 (a leak through the plate).
   long paste_lost = 0;
   bool leaked_through_plate = false;
+  // The fastest paste over the run (sampled at the output interval) and its Mach number against
+  // the scene's c0: weakly compressible SPH keeps density errors near (v/c0)², 1 % at 0.1; above
+  // it the run warns (`events`).
+  double max_speed_ms = 0;
+  double max_mach = 0;
   bool failed = false;
   std::string failure;
 };
