@@ -61,5 +61,20 @@ TEST(SlumpTheory, CorrelationBandForTheAbramsCone) {
   EXPECT_FALSE(slump_correlation_band(5000, 2300).in_range);
 }
 
+TEST(SlumpTheory, AbramsPancakeAndHuppertSpread) {
+  // §11's worked example through the Abrams-cone form: τy = 129.8 Pa at ρ = 2400 ⇔ 500 mm; no
+  // yield stress, no final spread.
+  EXPECT_NEAR(abrams_pancake_spread_mm(129.8, 2400), 500.0, 0.5);
+  EXPECT_EQ(abrams_pancake_spread_mm(0, 2400), 0.0);
+  // Huppert 1982, R = 0.894 (ρgV³t/(3μ))^(1/8), evaluated by hand for the cone's 5.498 L of a
+  // 40 Pa·s, 2300 kg/m³ paste 5 s after release: 0.2989 m; and R ∝ t^(1/8).
+  const double V = AbramsCone{}.volume_m3();
+  EXPECT_NEAR(huppert_spread_radius_m(2300, 40, V, 5), 0.2989, 1e-4);
+  EXPECT_NEAR(
+      huppert_spread_radius_m(2300, 40, V, 5 * 256) / huppert_spread_radius_m(2300, 40, V, 5), 2.0,
+      1e-12);
+  EXPECT_EQ(huppert_spread_radius_m(2300, 40, V, 0), 0.0);
+}
+
 }  // namespace
 }  // namespace concal::analytic

@@ -26,6 +26,18 @@ double roussel_coussot_spread_radius_m(double tau_y_Pa, double density_kgm3, dou
                   0.2);
 }
 
+double abrams_pancake_spread_mm(double tau_y_Pa, double density_kgm3) {
+  if (!(tau_y_Pa > 0)) return 0.0;
+  return 2e3 * roussel_coussot_spread_radius_m(tau_y_Pa, density_kgm3, AbramsCone{}.volume_m3());
+}
+
+double huppert_spread_radius_m(double density_kgm3, double mu_Pas, double volume_m3, double t_s,
+                               double g_ms2) {
+  if (!(t_s > 0)) return 0.0;
+  return 0.894 *
+         std::pow(density_kgm3 * g_ms2 * std::pow(volume_m3, 3) * t_s / (3 * mu_Pas), 0.125);
+}
+
 // Pashias et al. 1996 (validation-references.md §12).
 double pashias_dimensionless_slump(double tau_prime) {
   if (tau_prime >= 0.5) return 0.0;

@@ -224,10 +224,7 @@ int run_slump(const SlumpArgs& a) {
   // this τy and ρ, and the Roussel–Coussot pancake spread (meaningful for slumps above ~200 mm).
   const double density = scene.material.density_kgm3, tau_y = analytic::yield_stress_Pa(law);
   const analytic::SlumpBand band = analytic::slump_correlation_band(tau_y, density);
-  const double pancake_mm = tau_y > 0
-                                ? 2e3 * analytic::roussel_coussot_spread_radius_m(
-                                            tau_y, density, analytic::AbramsCone{}.volume_m3())
-                                : 0.0;
+  const double pancake_mm = analytic::abrams_pancake_spread_mm(tau_y, density);
   fmt::print(
       "  theory at tau_y = {:.4g} Pa: slump {:.0f}–{:.0f} mm (Hu–de Larrard, Roussel 2006{})",
       tau_y, band.low_mm, band.high_mm, band.in_range ? "" : "; outside their range");

@@ -89,7 +89,6 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
                    run.r.stopped ? "at rest" : run.r.stop_reason, run.r.wall_s);
         std::fflush(stdout);
       });
-  const double volume = analytic::AbramsCone{}.volume_m3();
   fmt::print(
       "\n{:<16} {:>6} {:>6} {:>5} {:>5} {:>7} {:>7} {:>7} {:>9} {:>6} {:>6} {:>5} {:>7} {:>7} "
       "{:>6}\n",
@@ -100,9 +99,7 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
     const auto& c = run.c;
     const auto& r = run.r;
     const auto band = analytic::slump_correlation_band(c.tau_y_Pa, c.density_kgm3);
-    const double rc_mm = c.tau_y_Pa > 0 ? 2e3 * analytic::roussel_coussot_spread_radius_m(
-                                                    c.tau_y_Pa, c.density_kgm3, volume)
-                                        : 0.0;
+    const double rc_mm = analytic::abrams_pancake_spread_mm(c.tau_y_Pa, c.density_kgm3);
     fmt::print(
         "{:<16} {:>6.0f} {:>6.4g} {:>5.0f} {:>5.1f} {:>7.1f} {:>7.1f} {:>7.1f} {:>4.0f}–{:<4.0f} "
         "{:>6.0f} {:>6} {:>5} {:>7.2f} {:>7} {:>6.0f}\n",

@@ -167,24 +167,24 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
     if (run.c.regime == SlumpRegime::slump) by_density[run.c.tau_y_Pa].push_back(&run);
   }
   auto slump = [](const SlumpCaseRun& r) { return r.r.final.slump_mm; };
-  for (auto& [key, list] : by_tau) {
-    if (list.size() < 2) continue;
-    std::sort(list.begin(), list.end(),
-              [](auto* a, auto* b) { return a->c.tau_y_Pa < b->c.tau_y_Pa; });
-    bool ok = true;
-    for (std::size_t k = 1; k < list.size(); ++k) ok = ok && slump(*list[k]) < slump(*list[k - 1]);
-    checks.push_back({fmt::format("slump falls as the yield stress rises (ρ = {:.0f})", key),
-                      chain(list, slump, " > "), ok});
-  }
-  for (auto& [key, list] : by_density) {
-    if (list.size() < 2) continue;
-    std::sort(list.begin(), list.end(),
-              [](auto* a, auto* b) { return a->c.density_kgm3 < b->c.density_kgm3; });
-    bool ok = true;
-    for (std::size_t k = 1; k < list.size(); ++k) ok = ok && slump(*list[k]) > slump(*list[k - 1]);
-    checks.push_back({fmt::format("slump rises with the density (τy = {:.0f} Pa)", key),
-                      chain(list, slump, " < "), ok});
-  }
+  // Each group ordered by `key`, its slumps must change strictly in `direction` (+1 rising).
+  auto monotony = [&](auto& groups, auto key, int direction, const char* what, const char* sep) {
+    for (auto& [value, list] : groups) {
+      if (list.size() < 2) continue;
+      std::sort(list.begin(), list.end(), [&](auto* a, auto* b) { return key(*a) < key(*b); });
+      bool ok = true;
+      for (std::size_t k = 1; k < list.size(); ++k) {
+        ok = ok && direction * (slump(*list[k]) - slump(*list[k - 1])) > 0;
+      }
+      checks.push_back({fmt::format(fmt::runtime(what), value), chain(list, slump, sep), ok});
+    }
+  };
+  monotony(
+      by_tau, [](const SlumpCaseRun& r) { return r.c.tau_y_Pa; }, -1,
+      "slump falls as the yield stress rises (ρ = {:.0f})", " > ");
+  monotony(
+      by_density, [](const SlumpCaseRun& r) { return r.c.density_kgm3; }, +1,
+      "slump rises with the density (τy = {:.0f} Pa)", " < ");
   // Spread regime (§11): the area-equivalent radius within 10 % of Roussel–Coussot's, and the
   // final spread independent of μp (two viscosities within 5 %).
   std::map<std::pair<double, double>, std::vector<const SlumpCaseRun*>> spread_groups;
@@ -192,7 +192,7 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
     if (run.c.regime != SlumpRegime::spread) continue;
     const double r_sim = 0.5e-3 * run.r.final.spread_area_mm;
     const double r_rc =
-        analytic::roussel_coussot_spread_radius_m(run.c.tau_y_Pa, run.c.density_kgm3, volume, g);
+        0.5e-3 * analytic::abrams_pancake_spread_mm(run.c.tau_y_Pa, run.c.density_kgm3);
     checks.push_back({run.c.name + ": spread radius within 10 % of Roussel–Coussot",
                       fmt::format("radius {:.1f} mm (area-equivalent; two-diameter mean {:.1f}) vs "
                                   "{:.1f} mm: {:+.1f} %",
@@ -234,11 +234,8 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
       // collapses far below any yield-stress case. Huppert 1982 (J. Fluid Mech. 121:43) viscous
       // gravity current R = 0.894 (ρgV³t/(3μ))^(1/8), from release (t = 0 or the cone's clearing).
       auto huppert_mm = [&](double t) {
-        return t > 0 ? 2e3 * 0.894 *
-                           std::pow(run.c.density_kgm3 * g * std::pow(volume, 3) * t /
-                                        (3 * run.c.mu_p_Pas),
-                                    0.125)
-                     : 0.0;
+        return 2e3 *
+               analytic::huppert_spread_radius_m(run.c.density_kgm3, run.c.mu_p_Pas, volume, t, g);
       };
       const double t = run.r.final_time_s;
       checks.push_back(

@@ -32,6 +32,15 @@ double roussel_coussot_yield_stress_Pa(double spread_radius_m, double density_kg
                                        double volume_m3, double g_ms2 = kStandardGravity_ms2);
 double roussel_coussot_spread_radius_m(double tau_y_Pa, double density_kgm3, double volume_m3,
                                        double g_ms2 = kStandardGravity_ms2);
+// The same as the final spread diameter of the Abrams cone's paste [mm]; 0 for τy ≤ 0 (a paste
+// without yield stress has no final spread).
+double abrams_pancake_spread_mm(double tau_y_Pa, double density_kgm3);
+
+// Huppert 1982 (J. Fluid Mech. 121:43), axisymmetric viscous gravity current of a fixed volume
+// released at t = 0: front radius R = 0.894 (ρ g V³ t / (3 μ))^(1/8), once the current is thin
+// (late times). 0 for t ≤ 0.
+double huppert_spread_radius_m(double density_kgm3, double mu_Pas, double volume_m3, double t_s,
+                               double g_ms2 = kStandardGravity_ms2);
 
 // Pashias et al. 1996: dimensionless slump s/H at τ′ = τy/(ρgH); 0 for τ′ ≥ 0.5.
 double pashias_dimensionless_slump(double tau_prime);
