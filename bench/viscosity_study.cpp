@@ -3,23 +3,60 @@
 // resolution and the viscosity integration, and prints error against the analytic profile,
 // steps and wall time. Explicit runs whose predicted step count exceeds --max-explicit-steps are
 // not run; their cost is extrapolated from the explicit limit and printed as such.
-// Usage: viscosity_study [max_explicit_steps] (default 60000)
-#include <chrono>
+// Usage: viscosity_study [--backend cpu|cuda|cpu-float] [--rows 10,20] [--ratios 41,100,1000,1e4]
+//                        [--max-explicit-steps 60000]
+// (a bare number as the only argument is --max-explicit-steps, as before).
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "concal/virtual_rheometer/verification.hpp"
 
 using concal::virtual_rheometer::run_verification;
 using concal::virtual_rheometer::VerificationOptions;
 
+namespace {
+
+std::vector<double> number_list(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::stod(item));
+  return out;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  const long max_explicit_steps = argc > 1 ? std::stol(argv[1]) : 60000;
-  std::printf("%-8s %6s %10s %10s %9s %10s %s\n", "rows", "model", "plateau", "integration",
-              "error", "steps", "wall [s]");
-  for (int rows : {10, 20}) {
-    for (double ratio : {41.0, 1e2, 1e3, 1e4}) {
+  long max_explicit_steps = 60000;
+  std::string backend = "cpu";
+  std::vector<double> rows_list{10, 20}, ratios{41, 1e2, 1e3, 1e4};
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    const bool has_value = a + 1 < argc;
+    if (arg == "--backend" && has_value) {
+      backend = argv[++a];
+    } else if (arg == "--rows" && has_value) {
+      rows_list = number_list(argv[++a]);
+    } else if (arg == "--ratios" && has_value) {
+      ratios = number_list(argv[++a]);
+    } else if (arg == "--max-explicit-steps" && has_value) {
+      max_explicit_steps = std::stol(argv[++a]);
+    } else if (argc == 2 && !arg.empty() && arg[0] != '-') {
+      max_explicit_steps = std::stol(arg);
+    } else {
+      std::fprintf(stderr, "viscosity_study: unknown argument '%s'\n", arg.c_str());
+      return 2;
+    }
+  }
+  std::printf("backend %s\n%-8s %6s %10s %10s %9s %10s %s\n", backend.c_str(), "rows", "model",
+              "plateau", "integration", "error", "steps", "wall [s]");
+  for (double rows_value : rows_list) {
+    const int rows = static_cast<int>(rows_value);
+    for (double ratio : ratios) {
       for (const char* integration : {"explicit", "implicit"}) {
         // Explicit dt = 0.125 h² ρ/η0 with h = 1.2·√2·(1/rows) m, ρ = 1000, η0 = ratio Pa·s,
         // for 500 s of flow.
@@ -35,6 +72,7 @@ int main(int argc, char** argv) {
         options.resolution = rows;
         options.viscosity_integration = integration;
         options.plateau_ratio = ratio;
+        options.backend = backend;
         const auto r = run_verification("poiseuille-bingham-hbp", options);
         std::printf("%-8d %6s %10.0f %10s %9.4f %10ld %.1f\n", rows, "hbp", ratio, integration,
                     r.error, r.steps, r.wall_s);

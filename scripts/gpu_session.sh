@@ -25,12 +25,17 @@ for part in $PARTS; do
     bench-h)  # neighbour cells of h instead of 2h
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
         ${BENCH_H_SIZES:-100000 1000000 4000000} 2>&1 | tee "$OUT/bench_h.log" ;;
+    queue)  # the pair queue (GridView::pair_queue) on and off, cells of h, one size
+      for q in ${QUEUES:-0 16 32}; do
+        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --pair-queue $q \
+          ${QUEUE_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_queue.log"
+      done ;;
     concurrent)
       timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |
         tee -a "$OUT/bench.log" ;;
     solver)
       OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/test_solver \
-        --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*}" 2>&1 |
+        --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*:*OnTheGpu*}" 2>&1 |
         tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" ;;
     verify)
       timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" \
@@ -41,6 +46,10 @@ for part in $PARTS; do
         implicit --json "$OUT/verify_cuda_implicit.json" ${VERIFY_IMPLICIT_CASES:-poiseuille-bingham-hbp \
         poiseuille-bingham-biviscosity poiseuille-startup stopped-block} 2>&1 |
         tee "$OUT/verify_cuda_implicit.log" ;;
+    viscosity)
+      # What accuracy costs for the Bingham channel on the card (bench/viscosity_study).
+      timeout ${VISC_TIMEOUT:-240} $G/viscosity_study --backend cuda ${VISC_ARGS:-} 2>&1 |
+        tee "$OUT/viscosity_study_cuda.log" ;;
     pack)  # $OUT brings back 8 files at most: everything in one archive
       (cd "$OUT" && tar czf results.tgz --exclude=results.tgz ./* &&
         find . -maxdepth 1 -type f ! -name results.tgz -delete) ;;

@@ -112,36 +112,31 @@ ParticleArrays<double> random_particles(unsigned seed, double dp, EngineSetup* s
   return p;
 }
 
-void evaluate(Engine& e) {
+// The force stages of one evaluation; `fused`: continuity and momentum in their shared pass (what
+// the simulation runs), otherwise each in its own pass.
+void evaluate(Engine& e, bool fused) {
   e.neighbour_search();
   e.equation_of_state();
   e.no_slip();
   e.rheology();
-  e.continuity();
-  e.momentum();
+  if (fused) {
+    e.continuity_and_momentum();
+  } else {
+    e.continuity();
+    e.momentum();
+  }
 }
 
-// The same stages on the same particles: `other` (float) against the CPU reference (double).
-// Float sums over ~300 neighbours carry ~√300 · 6e-8 ≈ 1e-6 relative rounding; 1e-5 (the issue's
-// bound) leaves a factor ten, norm-wise over all particles.
-void expect_parity_with_the_reference(Engine& other, const EngineSetup& setup,
-                                      const ParticleArrays<double>& start) {
-  auto cpu = make_cpu_engine(setup);
-  cpu->upload(start);
-  other.upload(start);
-  evaluate(*cpu);
-  evaluate(other);
-  ParticleArrays<double> a, b;
-  cpu->download(&a);
-  other.download(&b);
-  ASSERT_EQ(a.size(), b.size());
-  // Both sorts are stable over the same keys, but match by position to be independent of order.
+// ‖Δ‖/‖·‖ over all particles of dρ/dt, and over the fluid of a and η, between `a` and `b`
+// (matched by position: both sorts are stable over the same keys, but stay independent of order).
+std::array<double, 3> relative_differences(const ParticleArrays<double>& a,
+                                           const ParticleArrays<double>& b) {
   std::map<std::array<double, 3>, int> where;
   for (int i = 0; i < b.size(); ++i) where[{b.x[i], b.y[i], b.z[i]}] = i;
   double d_drho = 0, n_drho = 0, d_acc = 0, n_acc = 0, d_eta = 0, n_eta = 0;
   for (int i = 0; i < a.size(); ++i) {
     const auto it = where.find({a.x[i], a.y[i], a.z[i]});
-    ASSERT_NE(it, where.end()) << "particle " << i << " not found in " << other.description();
+    if (it == where.end()) return {INFINITY, INFINITY, INFINITY};  // a particle went missing
     const int j = it->second;
     d_drho += std::pow(a.drho[i] - b.drho[j], 2);
     n_drho += a.drho[i] * a.drho[i];
@@ -152,8 +147,24 @@ void expect_parity_with_the_reference(Engine& other, const EngineSetup& setup,
     d_eta += std::pow(a.eta[i] - b.eta[j], 2);
     n_eta += a.eta[i] * a.eta[i];
   }
-  const double e_drho = std::sqrt(d_drho / n_drho), e_acc = std::sqrt(d_acc / n_acc),
-               e_eta = std::sqrt(d_eta / n_eta);
+  return {std::sqrt(d_drho / n_drho), std::sqrt(d_acc / n_acc), std::sqrt(d_eta / n_eta)};
+}
+
+// The same stages on the same particles: `other` (float) against the CPU reference (double).
+// Float sums over ~300 neighbours carry ~√300 · 6e-8 ≈ 1e-6 relative rounding; 1e-5 (the issue's
+// bound) leaves a factor ten, norm-wise over all particles.
+void expect_parity_with_the_reference(Engine& other, const EngineSetup& setup,
+                                      const ParticleArrays<double>& start) {
+  auto cpu = make_cpu_engine(setup);
+  cpu->upload(start);
+  other.upload(start);
+  evaluate(*cpu, /*fused=*/false);
+  evaluate(other, /*fused=*/true);
+  ParticleArrays<double> a, b;
+  cpu->download(&a);
+  other.download(&b);
+  ASSERT_EQ(a.size(), b.size());
+  const auto [e_drho, e_acc, e_eta] = relative_differences(a, b);
   std::printf("parity: ‖Δ dρ/dt‖/‖dρ/dt‖ = %.3g, ‖Δa‖/‖a‖ = %.3g, ‖Δη‖/‖η‖ = %.3g (%s)\n", e_drho,
               e_acc, e_eta, other.description().c_str());
   EXPECT_LT(e_drho, 1e-5);
@@ -181,6 +192,34 @@ TEST(EngineParity, FloatCpuEngineMatchesTheDoubleReference) {
   auto single = make_cpu_engine(setup, /*single_precision=*/true);
   EXPECT_EQ(single->backend(), Backend::cpu_float);
   expect_parity_with_the_reference(*single, setup, start);
+}
+
+TEST(EngineParity, FusedForcesPassMatchesTheSeparateStages) {
+  // stages/forces.hpp adds the continuity and momentum terms in the same order as the two
+  // separate passes, so in double on the CPU the results agree to the last bits (1e-13 leaves
+  // room for a compiler contracting the two loops differently); on the GPU in float the same
+  // order gives agreement to float rounding (1e-6).
+  EngineSetup setup;
+  const ParticleArrays<double> start = random_particles(11, 0.01, &setup);
+  std::vector<std::pair<std::unique_ptr<Engine>, double>> engines;
+  engines.emplace_back(make_cpu_engine(setup), 1e-13);
+  engines.emplace_back(make_cpu_engine(setup, /*single_precision=*/true), 1e-6);
+  try {
+    engines.emplace_back(make_cuda_engine(setup), 1e-6);
+  } catch (const std::exception& e) {
+    std::printf("CUDA engine not compared (%s)\n", e.what());
+  }
+  for (auto& [engine, bound] : engines) {
+    ParticleArrays<double> separate, fused;
+    engine->upload(start);
+    evaluate(*engine, /*fused=*/false);
+    engine->download(&separate);
+    engine->upload(start);
+    evaluate(*engine, /*fused=*/true);
+    engine->download(&fused);
+    const auto d = relative_differences(separate, fused);
+    for (double v : d) EXPECT_LE(v, bound) << engine->description();
+  }
 }
 
 }  // namespace engine_parity

@@ -406,7 +406,7 @@ INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
                                                           "couette", "poiseuille-bingham-hbp",
                                                           "poiseuille-bingham-biviscosity",
-                                                          "poiseuille-startup", "stopped-block"),
+                                                          "poiseuille-startup"),
                                           testing::Values("cuda")),
                          [](const auto& param_info) {
                            return case_name(std::get<0>(param_info.param),
@@ -481,11 +481,17 @@ TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   EXPECT_NEAR(gpu[1], cpu[1], 0.02 * cpu[1]);
 }
 
-TEST(ImplicitViscosity, NewtonianChannelsMatchTheAnalyticProfile) {
+// The implicit-viscosity cases on each backend (CUDA in float; they skip where no GPU is visible).
+class ImplicitViscosityOn : public testing::TestWithParam<const char*> {};
+
+TEST_P(ImplicitViscosityOn, NewtonianChannelsMatchTheAnalyticProfile) {
   // Backward Euler lets dt follow the acoustic limit (151× the explicit viscous limit here): the
   // steady profiles must match the analytic ones as well as the explicit runs do (8 %, DBC wall
   // position, first order in dp).
+  std::string why;
+  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
+  options.backend = GetParam();
   options.viscosity_integration = "implicit";
   for (const char* name : {"poiseuille-newtonian", "couette"}) {
     const auto r = run_verification(name, options);
@@ -495,11 +501,14 @@ TEST(ImplicitViscosity, NewtonianChannelsMatchTheAnalyticProfile) {
   }
 }
 
-TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
+TEST_P(ImplicitViscosityOn, BinghamChannelReachesTheExplicitProfile) {
   // Plateau 41 μp: implicit and explicit integrate the same operator, so their steady profiles
   // agree to within a small fraction of the discretisation error (12 rows keep the test short:
   // both errors are ~20 % there, their difference must stay below 0.5 % of the plug speed).
+  std::string why;
+  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
+  options.backend = GetParam();
   options.resolution = 12;
   const auto explicit_run = run_verification("poiseuille-bingham-hbp", options);
   options.viscosity_integration = "implicit";
@@ -513,11 +522,14 @@ TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
       << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
 }
 
-TEST(ImplicitViscosity, StartUpTransientMatchesTheSeriesSolution) {
+TEST_P(ImplicitViscosityOn, StartUpTransientMatchesTheSeriesSolution) {
   // Morris et al. 1997 start-up of Poiseuille flow: with dt capped at τ/50 (τ the slowest mode's
   // decay time) backward Euler must follow the series solution as closely as explicit Euler,
   // within the steady case's 8 % (first order in dp at the DBC walls).
+  std::string why;
+  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
+  options.backend = GetParam();
   const auto explicit_run = run_verification("poiseuille-startup", options);
   options.viscosity_integration = "implicit";
   const auto implicit_run = run_verification("poiseuille-startup", options);
@@ -528,11 +540,14 @@ TEST(ImplicitViscosity, StartUpTransientMatchesTheSeriesSolution) {
   EXPECT_LT(std::abs(implicit_run.error - explicit_run.error), 0.01);
 }
 
-TEST(ImplicitViscosity, BlockBelowItsYieldStressStopsAndStaysAtRest) {
+TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   // 4 rows (CI size; 10 rows are in docs/solver.md): plateau 1e4 and 1e6 μp, the block must be
   // at rest after 0.5 s (fastest particle < 1 mm/s, top moving < dp/10); plateau 1e2 μp must stay
   // stable but creeps, at the order the regularisation predicts (γ̇ ≈ (ρgH/2)/η0 over H ≈ 25 mm/s).
+  std::string why;
+  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
+  options.backend = GetParam();
   options.resolution = 8;
   options.viscosity_integration = "implicit";
   std::map<double, double> creep;
@@ -547,6 +562,29 @@ TEST(ImplicitViscosity, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   }
   EXPECT_LT(creep[1e2], 0.05);
   EXPECT_GT(creep[1e2], creep[1e4]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cuda"),
+                         [](const testing::TestParamInfo<const char*>& param_info) {
+                           return std::string(param_info.param);
+                         });
+
+TEST(ImplicitViscosity, BinghamChannelsOnTheGpuMatchTheAnalyticAnswer) {
+  // The two Bingham channels at their default 30 rows with implicit viscosity, on CUDA: the same
+  // 0.1 tolerance as the explicit runs (CPU, 30 rows, implicit: too long for CI; the CPU implicit
+  // step is held to the explicit profile at 12 rows above).
+  std::string why;
+  if (!gpu_available(&why)) GTEST_SKIP() << why;
+  concal::virtual_rheometer::VerificationOptions options;
+  options.backend = "cuda";
+  options.viscosity_integration = "implicit";
+  for (const char* name : {"poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity"}) {
+    const auto r = run_verification(name, options);
+    std::printf("%s implicit on cuda: error %.4g, %ld steps, %.1f s\n", name, r.error, r.steps,
+                r.wall_s);
+    EXPECT_TRUE(r.passed) << name << ": error " << r.error << " > " << r.tolerance << " "
+                          << r.notes;
+  }
 }
 
 TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {

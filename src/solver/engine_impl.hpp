@@ -16,6 +16,7 @@
 #include "concal/solver/exec.hpp"
 #include "concal/solver/neighbours.hpp"
 #include "concal/solver/stages/continuity.hpp"
+#include "concal/solver/stages/forces.hpp"
 #include "concal/solver/stages/implicit_viscosity.hpp"
 #include "concal/solver/stages/integration.hpp"
 #include "concal/solver/stages/momentum.hpp"
@@ -68,6 +69,7 @@ CONCAL_STAGE_PASS(NoSlipPass, no_slip_kernel)
 CONCAL_STAGE_PASS(RheologyPass, rheology_kernel)
 CONCAL_STAGE_PASS(ContinuityPass, continuity_kernel)
 CONCAL_STAGE_PASS(MomentumPass, momentum_kernel)
+CONCAL_STAGE_PASS(ContinuityMomentumPass, continuity_momentum_kernel)
 #undef CONCAL_STAGE_PASS
 
 template <class Exec, class Real>
@@ -117,6 +119,7 @@ struct EngineImpl : Engine {
       hi[a] = box.active[a] ? box.hi[a] : box.lo[a];
     }
     shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support(), s.cells_per_support);
+    shape.pair_queue = s.pair_queue;
     has_walls = s.has_walls;
     planar = s.planar;
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
@@ -337,6 +340,9 @@ struct EngineImpl : Engine {
   void rheology() override { neighbour_pass("rheology", RheologyPass{}); }
   void continuity() override { neighbour_pass("continuity", ContinuityPass{}); }
   void momentum() override { neighbour_pass("momentum", MomentumPass{}); }
+  void continuity_and_momentum() override {
+    neighbour_pass("continuity+momentum", ContinuityMomentumPass{});
+  }
 
   // ---- integration -----------------------------------------------------------------------------
   StepMaxima step_maxima() override {

@@ -365,7 +365,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                   {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
                    "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
                    "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
-                   "picard_max_iterations", "position_jitter"});
+                   "picard_max_iterations", "position_jitter", "gpu_pair_queue"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -382,6 +382,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
              "must be 0 (the backend's choice), 1 (cells of 2h) or 2 (cells of h)");
     }
     scene.cells_per_support = static_cast<int>(cells);
+    const long queue = t.integer("gpu_pair_queue", -1);
+    if (queue < -1 || queue > 32) {
+      t.fail(t.get("gpu_pair_queue"), "gpu_pair_queue",
+             "must be -1 (the backend's choice), 0 (pair terms at once) or a queue length 1–32");
+    }
+    scene.gpu_pair_queue = static_cast<int>(queue);
     scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
     const std::string integration = t.string("viscosity_integration", "auto");
     if (integration == "auto") {

@@ -97,6 +97,11 @@ int default_cells_per_support(Backend backend) {
   return backend == Backend::cuda ? 2 : 1;
 }
 
+// Queued pair terms on the GPU (docs/gpu-notes.md row 6); the CPU calls them at once.
+int default_pair_queue(Backend backend) {
+  return backend == Backend::cuda ? 32 : 0;
+}
+
 // Active time of a motion within [from, from + dt].
 double active_time(const Motion& m, double from, double dt) {
   const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
@@ -150,6 +155,8 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   setup.planar = scene_.dimension == 2;
   setup.cells_per_support =
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
+  setup.pair_queue =
+      scene_.gpu_pair_queue >= 0 ? scene_.gpu_pair_queue : default_pair_queue(backend);
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
@@ -318,18 +325,18 @@ void Simulation::build_stages() {
     stages_.push_back({fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)),
                        [e] { e->rheology(); }});
   }
-  stages_.push_back({physics_.density_diffusion > 0
-                         ? "continuity + density diffusion (Fourtakas 2019)"
-                         : "continuity",
-                     [e] { e->continuity(); }});
-  std::string momentum = "momentum (pressure";
+  // Continuity and momentum share their neighbour pass (stages/forces.hpp).
+  std::string forces = physics_.density_diffusion > 0
+                           ? "continuity + density diffusion (Fourtakas 2019)"
+                           : "continuity";
+  forces += " and momentum (pressure";
   const bool gravity =
       scene_.gravity_ms2[0] != 0 || scene_.gravity_ms2[1] != 0 || scene_.gravity_ms2[2] != 0;
-  if (gravity) momentum += ", body force";
-  if (physics_.laminar_viscosity && !physics_.implicit_viscosity) momentum += ", laminar viscosity";
-  if (physics_.artificial_viscosity > 0) momentum += ", artificial viscosity";
-  momentum += ")";
-  stages_.push_back({momentum, [e] { e->momentum(); }});
+  if (gravity) forces += ", body force";
+  if (physics_.laminar_viscosity && !physics_.implicit_viscosity) forces += ", laminar viscosity";
+  if (physics_.artificial_viscosity > 0) forces += ", artificial viscosity";
+  forces += "), one neighbour pass";
+  stages_.push_back({forces, [e] { e->continuity_and_momentum(); }});
   for (const auto& st : stages_) stage_names_.push_back(st.name);
   if (physics_.implicit_viscosity) {
     stage_names_.push_back(

@@ -24,6 +24,7 @@ struct EngineSetup {
   bool has_walls = false;     // without walls the viscous terms read v itself (no ghost velocities)
   bool planar = false;        // 2-D: y = 0
   int cells_per_support = 1;  // neighbour cells of 2h (1) or h (2)
+  int pair_queue = 0;         // CUDA: queued pair terms (GridView::pair_queue), 0: direct
 };
 
 struct StepMaxima {
@@ -83,6 +84,7 @@ class Engine {
   virtual void rheology() = 0;
   virtual void continuity() = 0;
   virtual void momentum() = 0;
+  virtual void continuity_and_momentum() = 0;  // both in one neighbour pass (stages/forces.hpp)
 
   virtual StepMaxima step_maxima() = 0;
   virtual void save_step_start() = 0;

@@ -25,6 +25,10 @@ struct GridView {
   // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
+  // CUDA only: accepted neighbours are queued per thread and the pair terms run when one lane of
+  // the warp has `pair_queue` of them (at most kMaxPairQueue); 0 calls the pair terms at once.
+  int pair_queue = 0;
+  static constexpr int kMaxPairQueue = 32;
 
   CONCAL_HD int cell_coordinate(Real value, int axis) const {
     int c = static_cast<int>((value - origin[axis]) / cell_size[axis]);
@@ -79,26 +83,11 @@ struct GridView {
     return false;
   }
 
-  // fn(j, dx, dy, dz, r²) for every particle j ≠ i within `support` of particle i, where
-  // (dx, dy, dz) = x_i − x_j (minimum image).
-  template <class Fn>
-  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support,
-                                    Fn&& fn) const {
+  // scan(first, last) for every range of candidates j of particle i's stencil (sorted order).
+  template <class Scan>
+  CONCAL_HD void for_each_candidate_range(const ParticleView<Real>& p, int i, Scan&& scan) const {
     const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
                       cell_coordinate(p.z[i], 2)};
-    const Real support2 = support * support;
-    const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
-    // Candidates j in [first, last) of the sorted order.
-    auto scan = [&](int first, int last) {
-      for (int j = first; j < last; ++j) {
-        if (j == i) continue;
-        const Real dx = minimum_image(xi - p.x[j], 0);
-        const Real dy = minimum_image(yi - p.y[j], 1);
-        const Real dz = minimum_image(zi - p.z[j], 2);
-        const Real r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 < support2) fn(j, dx, dy, dz, r2);
-      }
-    };
     // Cells x0..x1 of one row are consecutive in the sorted order (x is the fastest index), so
     // their particles are one range: one loop per row instead of one per cell (same candidates,
     // same order). Empty cells have start = end = 0 and are passed over.
@@ -129,6 +118,61 @@ struct GridView {
         if (periodic[0] && x_hi >= cells[0]) scan_row(row, 0, x_hi - cells[0]);
       }
     }
+  }
+
+  // x_i − x_j (minimum image) and its square; the same expressions on both paths below, so the
+  // queued path gives the direct path's numbers.
+  CONCAL_HD Real separation(const ParticleView<Real>& p, Real xi, Real yi, Real zi, int j,
+                            Real d[3]) const {
+    d[0] = minimum_image(xi - p.x[j], 0);
+    d[1] = minimum_image(yi - p.y[j], 1);
+    d[2] = minimum_image(zi - p.z[j], 2);
+    return d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  }
+
+  // fn(j, dx, dy, dz, r²) for every particle j ≠ i within `support` of particle i, where
+  // (dx, dy, dz) = x_i − x_j (minimum image), in the sorted order of j.
+  template <class Fn>
+  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support,
+                                    Fn&& fn) const {
+    const Real support2 = support * support;
+    const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
+#ifdef __CUDA_ARCH__
+    if (pair_queue > 0) {
+      // A warp's lanes accept different candidates (~27 % of them with cells of h), and calling
+      // the pair terms at once runs them with the warp mostly idle. Queue the accepted j per lane
+      // and run the terms for every lane's queue when one lane's is full: the expensive part then
+      // runs with nearly all lanes busy (docs/gpu-notes.md, optimisation 6).
+      int queue[kMaxPairQueue];
+      int count = 0;
+      const int limit = pair_queue < kMaxPairQueue ? pair_queue : kMaxPairQueue;
+      auto drain = [&] {
+        for (int k = 0; k < count; ++k) {
+          Real d[3];
+          const Real r2 = separation(p, xi, yi, zi, queue[k], d);
+          fn(queue[k], d[0], d[1], d[2], r2);
+        }
+        count = 0;
+      };
+      for_each_candidate_range(p, i, [&](int first, int last) {
+        for (int j = first; j < last; ++j) {
+          Real d[3];
+          if (j != i && separation(p, xi, yi, zi, j, d) < support2) queue[count++] = j;
+          if (__any_sync(__activemask(), count == limit)) drain();
+        }
+      });
+      drain();
+      return;
+    }
+#endif
+    for_each_candidate_range(p, i, [&](int first, int last) {
+      for (int j = first; j < last; ++j) {
+        if (j == i) continue;
+        Real d[3];
+        const Real r2 = separation(p, xi, yi, zi, j, d);
+        if (r2 < support2) fn(j, d[0], d[1], d[2], r2);
+      }
+    });
   }
 };
 

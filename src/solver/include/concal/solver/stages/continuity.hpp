@@ -13,6 +13,55 @@
 
 namespace concal::solver {
 
+// Δρ^H_ab: the density difference of hydrostatic equilibrium between a and b, from
+// p_H(a) − p_H(b) = ρ0 g·(x_a − x_b) through the Tait law.
+template <class Real>
+CONCAL_HD Real hydrostatic_density_difference(const PhysicsParams<Real>& phys, Real dx, Real dy,
+                                              Real dz) {
+  using std::pow;
+  const Real dp_h =
+      phys.rho0 * (phys.hydrostatic_gravity[0] * dx + phys.hydrostatic_gravity[1] * dy +
+                   phys.hydrostatic_gravity[2] * dz);
+  // Fourtakas' Tait inversion ρ0((1 + x)^(1/γ) − 1), x = Δp_H/B. Within a kernel support
+  // |x| ≤ 2h·|g|·γ/c0² is of order 1e-3, where the two-term series errs by ≈ 0.04·x³·ρ0
+  // (1e-10 ρ0, below float rounding) and spares a pow per pair; pow beyond |x| = 0.01, and
+  // the linearisation Δp/c0² where 1 + x leaves the law's range.
+  const Real x = dp_h / phys.tait_b;
+  const Real inv_gamma = Real(1) / phys.tait_gamma;
+  if (x > Real(-0.01) && x < Real(0.01)) {
+    return phys.rho0 * x * inv_gamma * (Real(1) + Real(0.5) * (inv_gamma - Real(1)) * x);
+  }
+  if (x > Real(-1)) return phys.rho0 * (pow(Real(1) + x, inv_gamma) - Real(1));
+  return dp_h / (phys.c0 * phys.c0);
+}
+
+// The continuity sums of one particle a, pair by pair, so that the fused forces pass
+// (stages/forces.hpp) adds the same terms in the same order as this stage's own pass.
+template <class Real>
+struct ContinuitySum {
+  Real rate = 0, diffusion = 0;
+
+  // Pair (a = i, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
+  CONCAL_HD void add(int i, int j, bool fluid_i, bool fluid_j, Real f, Real dx, Real dy, Real dz,
+                     Real r2, const ParticleView<Real>& p, const PhysicsParams<Real>& phys) {
+    if (!fluid_i && !fluid_j) return;  // wall–wall pairs do not interact
+    const Real volume = p.mass[j] / p.rho[j];
+    const Real v_dot_grad =
+        f * ((p.vx[i] - p.vx[j]) * dx + (p.vy[i] - p.vy[j]) * dy + (p.vz[i] - p.vz[j]) * dz);
+    rate += volume * v_dot_grad;
+    if (phys.density_diffusion > Real(0) && fluid_i && fluid_j) {
+      diffusion += volume *
+                   (p.rho[i] - p.rho[j] - hydrostatic_density_difference(phys, dx, dy, dz)) * f *
+                   r2 / (r2 + phys.eta2);
+    }
+  }
+
+  CONCAL_HD Real density_rate(int i, const ParticleView<Real>& p,
+                              const PhysicsParams<Real>& phys) const {
+    return p.rho[i] * rate + Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
+  }
+};
+
 template <class Real>
 CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys) {
@@ -21,42 +70,14 @@ CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridV
     p.drho[i] = Real(0);
     return;
   }
-  Real rate = 0, diffusion = 0;
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
-        const bool fluid_j = p.is_fluid(j);
-        if (!fluid_i && !fluid_j) return;  // wall–wall pairs do not interact
-        using std::sqrt;
-        const Real f = phys.kernel.gradient_factor(sqrt(r2));
-        const Real volume = p.mass[j] / p.rho[j];
-        const Real v_dot_grad =
-            f * ((p.vx[i] - p.vx[j]) * dx + (p.vy[i] - p.vy[j]) * dy + (p.vz[i] - p.vz[j]) * dz);
-        rate += volume * v_dot_grad;
-        if (phys.density_diffusion > Real(0) && fluid_i && fluid_j) {
-          using std::pow;
-          // p_H(a) − p_H(b) = ρ0 g·(x_a − x_b); the Tait law turns it into a density difference.
-          const Real dp_h =
-              phys.rho0 * (phys.hydrostatic_gravity[0] * dx + phys.hydrostatic_gravity[1] * dy +
-                           phys.hydrostatic_gravity[2] * dz);
-          // Fourtakas' Tait inversion ρ0((1 + x)^(1/γ) − 1), x = Δp_H/B. Within a kernel support
-          // |x| ≤ 2h·|g|·γ/c0² is of order 1e-3, where the two-term series errs by ≈ 0.04·x³·ρ0
-          // (1e-10 ρ0, below float rounding) and spares a pow per pair; pow beyond |x| = 0.01, and
-          // the linearisation Δp/c0² where 1 + x leaves the law's range.
-          const Real x = dp_h / phys.tait_b;
-          const Real inv_gamma = Real(1) / phys.tait_gamma;
-          Real drho_h;
-          if (x > Real(-0.01) && x < Real(0.01)) {
-            drho_h = phys.rho0 * x * inv_gamma * (Real(1) + Real(0.5) * (inv_gamma - Real(1)) * x);
-          } else if (x > Real(-1)) {
-            drho_h = phys.rho0 * (pow(Real(1) + x, inv_gamma) - Real(1));
-          } else {
-            drho_h = dp_h / (phys.c0 * phys.c0);
-          }
-          diffusion += volume * (p.rho[i] - p.rho[j] - drho_h) * f * r2 / (r2 + phys.eta2);
-        }
-      });
-  p.drho[i] =
-      p.rho[i] * rate + Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
+  ContinuitySum<Real> sum;
+  grid.for_each_neighbour(p, i, phys.kernel.support(),
+                          [&](int j, Real dx, Real dy, Real dz, Real r2) {
+                            using std::sqrt;
+                            const Real f = phys.kernel.gradient_factor(sqrt(r2));
+                            sum.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
+                          });
+  p.drho[i] = sum.density_rate(i, p, phys);
 }
 
 }  // namespace concal::solver

@@ -14,48 +14,72 @@
 
 namespace concal::solver {
 
+// The momentum sums of one fluid particle a, pair by pair (shared with the fused forces pass,
+// stages/forces.hpp).
+template <class Real>
+struct MomentumSum {
+  Real a[3];
+  Real signal = 0;
+
+  CONCAL_HD explicit MomentumSum(const PhysicsParams<Real>& phys)
+      : a{phys.gravity[0], phys.gravity[1], phys.gravity[2]} {}
+
+  // Pair (a = i, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
+  CONCAL_HD void add(int i, int j, Real f, Real dx, Real dy, Real dz, Real r2,
+                     const ParticleView<Real>& p, const PhysicsParams<Real>& phys) {
+    using std::abs;
+    const Real rho_ab = p.rho[i] * p.rho[j];
+    const Real vx = p.vx[i] - p.vx[j], vy = p.vy[i] - p.vy[j], vz = p.vz[i] - p.vz[j];
+    const Real v_dot_x = vx * dx + vy * dy + vz * dz;
+    const Real mu_ab = phys.kernel.h * v_dot_x / (r2 + phys.eta2);
+    signal = abs(mu_ab) > signal ? abs(mu_ab) : signal;
+    // Pressure, and artificial viscosity on approaching pairs.
+    Real scalar = -(p.pressure[i] + p.pressure[j]) / rho_ab;
+    if (phys.artificial_viscosity > Real(0) && v_dot_x < Real(0)) {
+      const Real mean_rho = Real(0.5) * (p.rho[i] + p.rho[j]);
+      scalar += phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
+    }
+    const Real pm = p.mass[j] * scalar * f;
+    a[0] += pm * dx;
+    a[1] += pm * dy;
+    a[2] += pm * dz;
+    if (phys.laminar_viscosity && !phys.implicit_viscosity) {
+      const Real eta_j = p.is_fluid(j) ? p.eta[j] : p.eta[i];
+      const Real visc = p.mass[j] * (p.eta[i] + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
+      a[0] += visc * (p.vx[i] - p.vvx[j]);
+      a[1] += visc * (p.vy[i] - p.vvy[j]);
+      a[2] += visc * (p.vz[i] - p.vvz[j]);
+    }
+  }
+
+  CONCAL_HD void store(int i, const ParticleView<Real>& p) const {
+    p.ax[i] = a[0];
+    p.ay[i] = a[1];
+    p.az[i] = a[2];
+    p.signal[i] = signal;
+  }
+};
+
+// Walls carry no acceleration of their own (DBC: they move as prescribed).
+template <class Real>
+CONCAL_HD void clear_acceleration(int i, const ParticleView<Real>& p) {
+  p.ax[i] = p.ay[i] = p.az[i] = Real(0);
+}
+
 template <class Real>
 CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                const PhysicsParams<Real>& phys) {
   if (!p.is_fluid(i)) {
-    p.ax[i] = p.ay[i] = p.az[i] = Real(0);
+    clear_acceleration(i, p);
     return;
   }
-  Real a[3] = {phys.gravity[0], phys.gravity[1], phys.gravity[2]};
-  Real signal = 0;
-  const Real h = phys.kernel.h;
+  MomentumSum<Real> sum(phys);
   grid.for_each_neighbour(
       p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
         using std::sqrt;
-        using std::abs;
-        const Real f = phys.kernel.gradient_factor(sqrt(r2));
-        const Real rho_ab = p.rho[i] * p.rho[j];
-        const Real vx = p.vx[i] - p.vx[j], vy = p.vy[i] - p.vy[j], vz = p.vz[i] - p.vz[j];
-        const Real v_dot_x = vx * dx + vy * dy + vz * dz;
-        const Real mu_ab = h * v_dot_x / (r2 + phys.eta2);
-        signal = abs(mu_ab) > signal ? abs(mu_ab) : signal;
-        // Pressure, and artificial viscosity on approaching pairs.
-        Real scalar = -(p.pressure[i] + p.pressure[j]) / rho_ab;
-        if (phys.artificial_viscosity > Real(0) && v_dot_x < Real(0)) {
-          const Real mean_rho = Real(0.5) * (p.rho[i] + p.rho[j]);
-          scalar += phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
-        }
-        const Real pm = p.mass[j] * scalar * f;
-        a[0] += pm * dx;
-        a[1] += pm * dy;
-        a[2] += pm * dz;
-        if (phys.laminar_viscosity && !phys.implicit_viscosity) {
-          const Real eta_j = p.is_fluid(j) ? p.eta[j] : p.eta[i];
-          const Real visc = p.mass[j] * (p.eta[i] + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
-          a[0] += visc * (p.vx[i] - p.vvx[j]);
-          a[1] += visc * (p.vy[i] - p.vvy[j]);
-          a[2] += visc * (p.vz[i] - p.vvz[j]);
-        }
+        sum.add(i, j, phys.kernel.gradient_factor(sqrt(r2)), dx, dy, dz, r2, p, phys);
       });
-  p.ax[i] = a[0];
-  p.ay[i] = a[1];
-  p.az[i] = a[2];
-  p.signal[i] = signal;
+  sum.store(i, p);
 }
 
 }  // namespace concal::solver

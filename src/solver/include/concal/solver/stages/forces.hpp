@@ -1,0 +1,39 @@
+// Stages "continuity" and "momentum" in one neighbour pass (the default of every scene): both
+// sum over the same pairs with the same kernel gradient, so one loop loads each candidate and
+// evaluates ∇W once instead of twice (docs/gpu-notes.md, optimisation 5). The terms and their
+// order are those of the two stages' own passes (ContinuitySum, MomentumSum), so the fused pass
+// gives the same numbers; tests compare the two.
+#pragma once
+
+#include <cmath>
+
+#include "concal/solver/neighbours.hpp"
+#include "concal/solver/physics.hpp"
+#include "concal/solver/stages/continuity.hpp"
+#include "concal/solver/stages/momentum.hpp"
+
+namespace concal::solver {
+
+template <class Real>
+CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
+                                          const GridView<Real>& grid,
+                                          const PhysicsParams<Real>& phys) {
+  if (!p.is_fluid(i)) {  // walls: density rate only
+    continuity_kernel(i, p, grid, phys);
+    clear_acceleration(i, p);
+    return;
+  }
+  ContinuitySum<Real> continuity;
+  MomentumSum<Real> momentum(phys);
+  grid.for_each_neighbour(p, i, phys.kernel.support(),
+                          [&](int j, Real dx, Real dy, Real dz, Real r2) {
+                            using std::sqrt;
+                            const Real f = phys.kernel.gradient_factor(sqrt(r2));
+                            continuity.add(i, j, true, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
+                            momentum.add(i, j, f, dx, dy, dz, r2, p, phys);
+                          });
+  p.drho[i] = continuity.density_rate(i, p, phys);
+  momentum.store(i, p);
+}
+
+}  // namespace concal::solver
