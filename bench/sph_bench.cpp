@@ -3,7 +3,6 @@
 // one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
 //
 // Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2]
-//                  [--pair-queue -1|0..32]
 //                  [fluid_particles...]
 //   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
 //   three timed blocks), pair interactions per second, memory per particle, and a per-phase
@@ -27,12 +26,11 @@ using namespace concal::solver;
 
 namespace {
 
-Scene box_at_rest(long fluid_particles, int cells_per_support, int pair_queue) {
+Scene box_at_rest(long fluid_particles, int cells_per_support) {
   const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
   Scene s;
   s.source = "bench";
   s.cells_per_support = cells_per_support;
-  s.gpu_pair_queue = pair_queue;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;
@@ -83,15 +81,13 @@ double timed_steps(Simulation& sim, int steps) {
 int main(int argc, char** argv) {
   std::vector<long> counts;
   std::string backend_name = "cpu";
-  int steps = 0, concurrent = 0, cells_per_support = 0, pair_queue = -1;
+  int steps = 0, concurrent = 0, cells_per_support = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--backend" && i + 1 < argc) {
       backend_name = argv[++i];
     } else if (a == "--cells-per-support" && i + 1 < argc) {
       cells_per_support = std::stoi(argv[++i]);
-    } else if (a == "--pair-queue" && i + 1 < argc) {
-      pair_queue = std::stoi(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::stoi(argv[++i]);
     } else if (a == "--concurrent" && i + 1 < argc) {
@@ -109,7 +105,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
-    Simulation sim(box_at_rest(n, cells_per_support, pair_queue), backend);
+    Simulation sim(box_at_rest(n, cells_per_support), backend);
     sim.step();  // warm-up: first sort, allocations, module load
     sim.step();
     const double after = gpu_memory_used_bytes();
@@ -151,7 +147,7 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<Simulation>> sims;
     for (int k = 0; k < concurrent; ++k) {
       sims.push_back(
-          std::make_unique<Simulation>(box_at_rest(n, cells_per_support, pair_queue), backend));
+          std::make_unique<Simulation>(box_at_rest(n, cells_per_support), backend));
       sims.back()->step();
     }
     auto t0 = std::chrono::steady_clock::now();

@@ -25,10 +25,10 @@ for part in $PARTS; do
     bench-h)  # neighbour cells of h instead of 2h
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
         ${BENCH_H_SIZES:-100000 1000000 4000000} 2>&1 | tee "$OUT/bench_h.log" ;;
-    queue)  # the pair queue (GridView::pair_queue) on and off, cells of h, one size
-      for q in ${QUEUES:-0 16 32}; do
-        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --pair-queue $q \
-          ${QUEUE_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_queue.log"
+    cells)  # neighbour cells of 2h, h and 2h/3 (rows trimmed to the reach), one size
+      for c in ${CELLS:-1 2 3}; do
+        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support $c \
+          ${CELLS_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_cells.log"
       done ;;
     concurrent)
       timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |

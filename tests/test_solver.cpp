@@ -49,35 +49,39 @@ TEST(Kernel, NormalisedAndSmooth) {
 }
 
 TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
-  // Random particles in a box periodic along x and z: every pair within the support, found once.
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  ParticleArrays<double> p;
-  for (int i = 0; i < 600; ++i) p.add(ParticleKind::fluid, {u(rng), 0.4 * u(rng), u(rng)}, 1, 1);
-  const double lo[3] = {0, 0, 0}, hi[3] = {1, 0.4, 1};
-  const bool periodic[3] = {true, false, true};
-  const double support = 0.12;
-  CellGrid<double> grid(lo, hi, periodic, support);
-  grid.build(p);
-  const auto view = p.view();
-  const auto g = grid.view();
-  long found = 0, expected = 0;
-  for (int i = 0; i < p.size(); ++i) {
-    std::set<int> seen;
-    g.for_each_neighbour(view, i, support, [&](int j, double, double, double, double) {
-      EXPECT_TRUE(seen.insert(j).second) << "pair counted twice";
-      ++found;
-    });
-    for (int j = 0; j < p.size(); ++j) {
-      if (j == i) continue;
-      double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-      dx -= std::round(dx);  // minimum image, period 1
-      dz -= std::round(dz);
-      expected += dx * dx + dy * dy + dz * dz < support * support;
+  // Random particles in a box periodic along x and z: every pair within the support, found once,
+  // with cells of 2h, h and 2h/3 (stencils of 3, 5 and 7 cells per axis, trimmed per row).
+  for (int cells_per_support : {1, 2, 3}) {
+    SCOPED_TRACE(cells_per_support);
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    ParticleArrays<double> p;
+    for (int i = 0; i < 600; ++i) p.add(ParticleKind::fluid, {u(rng), 0.4 * u(rng), u(rng)}, 1, 1);
+    const double lo[3] = {0, 0, 0}, hi[3] = {1, 0.4, 1};
+    const bool periodic[3] = {true, false, true};
+    const double support = 0.12;
+    CellGrid<double> grid(lo, hi, periodic, support, cells_per_support);
+    grid.build(p);
+    const auto view = p.view();
+    const auto g = grid.view();
+    long found = 0, expected = 0;
+    for (int i = 0; i < p.size(); ++i) {
+      std::set<int> seen;
+      g.for_each_neighbour(view, i, support, [&](int j, double, double, double, double) {
+        EXPECT_TRUE(seen.insert(j).second) << "pair counted twice";
+        ++found;
+      });
+      for (int j = 0; j < p.size(); ++j) {
+        if (j == i) continue;
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        dx -= std::round(dx);  // minimum image, period 1
+        dz -= std::round(dz);
+        expected += dx * dx + dy * dy + dz * dz < support * support;
+      }
     }
+    EXPECT_EQ(found, expected);
+    EXPECT_GT(expected, 1000);
   }
-  EXPECT_EQ(found, expected);
-  EXPECT_GT(expected, 1000);
 }
 
 const char* kMinimalScene = R"(
@@ -518,7 +522,14 @@ TEST_P(ImplicitViscosityOn, BinghamChannelReachesTheExplicitProfile) {
   for (std::size_t k = 0; k < explicit_run.profile.size(); ++k) {
     worst = std::max(worst, std::abs(explicit_run.profile[k].u_ms - implicit_run.profile[k].u_ms));
   }
-  EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), 0.005)
+  // In float (cpu-float, cuda) the positions leave the exact lattice by rounding, and off the
+  // lattice this under-resolved channel's profile moves with the particle arrangement by several %
+  // of u_plug (docs/solver.md: 20 rows, 0.074 on the lattice, 0.13–0.145 with 0.1–5 % jitter), so
+  // the two runs, whose arrangements drift apart over 500 s, are held to 3 %: measured 0.024
+  // (cpu-float) and 0.0126 (CUDA, H200). The 30-row runs against the analytic profile are the
+  // accuracy check on the GPU (BinghamChannelsOnTheGpuMatchTheAnalyticAnswer).
+  const double bound = std::string(GetParam()) == "cpu" ? 0.005 : 0.03;
+  EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), bound)
       << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
 }
 
@@ -564,9 +575,11 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   EXPECT_GT(creep[1e2], creep[1e4]);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cuda"),
+INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cpu-float", "cuda"),
                          [](const testing::TestParamInfo<const char*>& param_info) {
-                           return std::string(param_info.param);
+                           std::string n = param_info.param;
+                           for (char& c : n) c = c == '-' ? '_' : c;
+                           return n;
                          });
 
 TEST(ImplicitViscosity, BinghamChannelsOnTheGpuMatchTheAnalyticAnswer) {

@@ -119,7 +119,6 @@ struct EngineImpl : Engine {
       hi[a] = box.active[a] ? box.hi[a] : box.lo[a];
     }
     shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support(), s.cells_per_support);
-    shape.pair_queue = s.pair_queue;
     has_walls = s.has_walls;
     planar = s.planar;
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];

@@ -365,7 +365,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                   {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
                    "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
                    "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
-                   "picard_max_iterations", "position_jitter", "gpu_pair_queue"});
+                   "picard_max_iterations", "position_jitter"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -377,17 +377,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     scene.max_dt_s = t.positive("max_dt_s", scene.max_dt_s);
     scene.max_steps = t.integer("max_steps", scene.max_steps);
     const long cells = t.integer("cells_per_support", 0);
-    if (cells < 0 || cells > 2) {
+    if (cells < 0 || cells > 3) {
       t.fail(t.get("cells_per_support"), "cells_per_support",
-             "must be 0 (the backend's choice), 1 (cells of 2h) or 2 (cells of h)");
+             "must be 0 (the backend's choice), 1 (cells of 2h), 2 (cells of h) or 3 (cells of "
+             "2h/3)");
     }
     scene.cells_per_support = static_cast<int>(cells);
-    const long queue = t.integer("gpu_pair_queue", -1);
-    if (queue < -1 || queue > 32) {
-      t.fail(t.get("gpu_pair_queue"), "gpu_pair_queue",
-             "must be -1 (the backend's choice), 0 (pair terms at once) or a queue length 1–32");
-    }
-    scene.gpu_pair_queue = static_cast<int>(queue);
     scene.gravity_ms2 = t.vec3("gravity_ms2", Vec{0, 0, 0});
     const std::string integration = t.string("viscosity_integration", "auto");
     if (integration == "auto") {

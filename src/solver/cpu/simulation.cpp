@@ -97,11 +97,6 @@ int default_cells_per_support(Backend backend) {
   return backend == Backend::cuda ? 2 : 1;
 }
 
-// Queued pair terms on the GPU (docs/gpu-notes.md row 6); the CPU calls them at once.
-int default_pair_queue(Backend backend) {
-  return backend == Backend::cuda ? 32 : 0;
-}
-
 // Active time of a motion within [from, from + dt].
 double active_time(const Motion& m, double from, double dt) {
   const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
@@ -155,8 +150,6 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   setup.planar = scene_.dimension == 2;
   setup.cells_per_support =
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
-  setup.pair_queue =
-      scene_.gpu_pair_queue >= 0 ? scene_.gpu_pair_queue : default_pair_queue(backend);
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);

@@ -23,8 +23,7 @@ struct EngineSetup {
   DomainBox<double> domain{};
   bool has_walls = false;     // without walls the viscous terms read v itself (no ghost velocities)
   bool planar = false;        // 2-D: y = 0
-  int cells_per_support = 1;  // neighbour cells of 2h (1) or h (2)
-  int pair_queue = 0;         // CUDA: queued pair terms (GridView::pair_queue), 0: direct
+  int cells_per_support = 1;  // neighbour cells of 2h (1), h (2) or 2h/3 (3)
 };
 
 struct StepMaxima {

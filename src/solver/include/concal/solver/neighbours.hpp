@@ -1,9 +1,11 @@
 // Cell-linked neighbour search with particles sorted by cell index (the algorithm the GPU uses):
-// cells of at least the support 2h (stencil 3×3×3) or of half of it (stencil 5×5×5: 0.58 of the
-// candidates, more cells to visit), a start/end range per cell. Periodic axes wrap the stencil
-// and use the minimum-image displacement.
+// cells of at least the support 2h (stencil 3×3×3), of half of it (5×5×5: 0.58 of the
+// candidates, more cells to visit) or of a third (7×7×7), a start/end range per cell, and each
+// stencil row trimmed to the cells within reach. Periodic axes wrap the stencil and use the
+// minimum-image displacement.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -25,10 +27,6 @@ struct GridView {
   // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
-  // CUDA only: accepted neighbours are queued per thread and the pair terms run when one lane of
-  // the warp has `pair_queue` of them (at most kMaxPairQueue); 0 calls the pair terms at once.
-  int pair_queue = 0;
-  static constexpr int kMaxPairQueue = 32;
 
   CONCAL_HD int cell_coordinate(Real value, int axis) const {
     int c = static_cast<int>((value - origin[axis]) / cell_size[axis]);
@@ -83,11 +81,26 @@ struct GridView {
     return false;
   }
 
-  // scan(first, last) for every range of candidates j of particle i's stencil (sorted order).
+  // Distance from coordinate v to the interval of cell n (unwrapped) along axis a; 0 inside it.
+  CONCAL_HD Real distance_to_cell(Real v, int n, int a) const {
+    const Real lo = origin[a] + static_cast<Real>(n) * cell_size[a];
+    const Real hi = lo + cell_size[a];
+    return v < lo ? lo - v : (v > hi ? v - hi : Real(0));
+  }
+  // The (unwrapped, unclamped) cell coordinate of v along axis a.
+  CONCAL_HD int cell_floor(Real v, int a) const {
+    using std::floor;
+    return static_cast<int>(floor((v - origin[a]) / cell_size[a]));
+  }
+
+  // scan(first, last) for every range of candidates j of particle i's stencil (sorted order)
+  // that can hold a particle within `support`.
   template <class Scan>
-  CONCAL_HD void for_each_candidate_range(const ParticleView<Real>& p, int i, Scan&& scan) const {
-    const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
-                      cell_coordinate(p.z[i], 2)};
+  CONCAL_HD void for_each_candidate_range(const ParticleView<Real>& p, int i, Real support,
+                                          Scan&& scan) const {
+    const Real pos[3] = {p.x[i], p.y[i], p.z[i]};
+    const int c[3] = {cell_coordinate(pos[0], 0), cell_coordinate(pos[1], 1),
+                      cell_coordinate(pos[2], 2)};
     // Cells x0..x1 of one row are consecutive in the sorted order (x is the fastest index), so
     // their particles are one range: one loop per row instead of one per cell (same candidates,
     // same order). Empty cells have start = end = 0 and are passed over.
@@ -105,13 +118,28 @@ struct GridView {
     };
     int lo[3], hi[3];
     stencil_offsets(lo, hi);
-    const int x_lo = c[0] + lo[0], x_hi = c[0] + hi[0];
+    // A row whose nearest point (in y and z) is d away holds neighbours only within
+    // √(support² − d²) of x_i along x: rows out of reach are skipped and the others trimmed to
+    // the cells that reach (cells of h: 84 of the 125 stencil cells on average, 0.67 of the
+    // candidates; docs/gpu-notes.md, optimisation 7). The margin keeps the trim conservative
+    // under rounding (a pair at the support edge has ∇W = 0 anyway).
+    const Real reach2 = support * support * Real(1.0001);
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {
+      const Real dz = distance_to_cell(pos[2], c[2] + oz, 2);
       for (int oy = lo[1]; oy <= hi[1]; ++oy) {
+        const Real dy = distance_to_cell(pos[1], c[1] + oy, 1);
+        const Real left = reach2 - dy * dy - dz * dz;
+        if (left <= Real(0)) continue;
         int n[3] = {0, c[1] + oy, c[2] + oz};
         if (!wrap_cell(n[1], 1) || !wrap_cell(n[2], 2)) continue;
         const int row = cell_index(0, n[1], n[2]);
-        // The part of the x stencil inside the grid is one range; a periodic x axis adds the
+        using std::sqrt;
+        const Real w = sqrt(left);
+        int x_lo = cell_floor(pos[0] - w, 0), x_hi = cell_floor(pos[0] + w, 0);
+        if (x_lo < c[0] + lo[0]) x_lo = c[0] + lo[0];
+        if (x_hi > c[0] + hi[0]) x_hi = c[0] + hi[0];
+        if (x_lo > x_hi) continue;
+        // The part of the x range inside the grid is one range; a periodic x axis adds the
         // wrapped cells at the far end as a range of their own.
         scan_row(row, x_lo < 0 ? 0 : x_lo, x_hi >= cells[0] ? cells[0] - 1 : x_hi);
         if (periodic[0] && x_lo < 0) scan_row(row, cells[0] + x_lo, cells[0] - 1);
@@ -120,8 +148,7 @@ struct GridView {
     }
   }
 
-  // x_i − x_j (minimum image) and its square; the same expressions on both paths below, so the
-  // queued path gives the direct path's numbers.
+  // x_i − x_j (minimum image) and its square.
   CONCAL_HD Real separation(const ParticleView<Real>& p, Real xi, Real yi, Real zi, int j,
                             Real d[3]) const {
     d[0] = minimum_image(xi - p.x[j], 0);
@@ -137,35 +164,7 @@ struct GridView {
                                     Fn&& fn) const {
     const Real support2 = support * support;
     const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
-#ifdef __CUDA_ARCH__
-    if (pair_queue > 0) {
-      // A warp's lanes accept different candidates (~27 % of them with cells of h), and calling
-      // the pair terms at once runs them with the warp mostly idle. Queue the accepted j per lane
-      // and run the terms for every lane's queue when one lane's is full: the expensive part then
-      // runs with nearly all lanes busy (docs/gpu-notes.md, optimisation 6).
-      int queue[kMaxPairQueue];
-      int count = 0;
-      const int limit = pair_queue < kMaxPairQueue ? pair_queue : kMaxPairQueue;
-      auto drain = [&] {
-        for (int k = 0; k < count; ++k) {
-          Real d[3];
-          const Real r2 = separation(p, xi, yi, zi, queue[k], d);
-          fn(queue[k], d[0], d[1], d[2], r2);
-        }
-        count = 0;
-      };
-      for_each_candidate_range(p, i, [&](int first, int last) {
-        for (int j = first; j < last; ++j) {
-          Real d[3];
-          if (j != i && separation(p, xi, yi, zi, j, d) < support2) queue[count++] = j;
-          if (__any_sync(__activemask(), count == limit)) drain();
-        }
-      });
-      drain();
-      return;
-    }
-#endif
-    for_each_candidate_range(p, i, [&](int first, int last) {
+    for_each_candidate_range(p, i, support, [&](int first, int last) {
       for (int j = first; j < last; ++j) {
         if (j == i) continue;
         Real d[3];
@@ -176,7 +175,7 @@ struct GridView {
   }
 };
 
-// The grid's shape (no cell tables yet): cells of at least support/cells_per_support (1 or 2)
+// The grid's shape (no cell tables yet): cells of at least support/cells_per_support (1, 2, 3)
 // along each axis of [lo, hi]; a degenerate axis (2-D) is one cell. A periodic axis needs a
 // stencil that does not meet itself (2·reach + 1 cells); a shorter one falls back to cells of the
 // whole support, and its caller must have made it at least 3 supports long.

@@ -4,8 +4,8 @@
 //   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
 //                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
 //                 end_time_s, output_interval_s, cfl (0.2), max_dt_s, max_steps,
-//                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h),
-//                 gpu_pair_queue (−1: the backend's choice, 0: off, 1–32: queue length; CUDA),
+//                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h,
+//                 3: cells of 2h/3),
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
 //                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
@@ -130,9 +130,6 @@ struct Scene {
   // Neighbour-search cells per kernel support: 1 (cells of 2h, 27-cell stencil) or 2 (cells of h,
   // 125 cells, 0.58 of the candidates); 0: the backend's choice (docs/gpu-notes.md).
   int cells_per_support = 0;
-  // CUDA: accepted neighbours queued per thread before the pair terms run (GridView::pair_queue);
-  // −1: the backend's choice, 0: pair terms at once (docs/gpu-notes.md).
-  int gpu_pair_queue = -1;
   // Fluid particles start this fraction of dp (per axis, uniform, fixed seed) off the lattice:
   // 0 keeps the lattice. A run's sensitivity to its particle arrangement (docs/solver.md).
   double position_jitter = 0;
