@@ -35,7 +35,7 @@ for part in $PARTS; do
         tee -a "$OUT/bench.log" ;;
     solver)
       OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/test_solver \
-        --gtest_filter="${TEST_FILTER:-*cuda*:BackendParity*:*OnTheGpu*}" 2>&1 |
+        --gtest_filter="${TEST_FILTER:-*cuda*:*BackendParity*:*OnTheGpu*}" 2>&1 |
         tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" ;;
     verify)
       timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" \

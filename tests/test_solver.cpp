@@ -378,10 +378,16 @@ TEST_P(Verification, MatchesTheAnalyticAnswer) {
                         << r.tolerance << " (" << r.error_measure << ") " << r.notes;
 }
 
-std::string case_name(const char* c, const char* backend) {
-  std::string n = std::string(c) + "_" + backend;
+// A case or backend name as a test-name part (test names cannot hold '-').
+std::string test_name(std::string n) {
   for (char& ch : n) ch = ch == '-' ? '_' : ch;
   return n;
+}
+std::string case_name(const char* c, const char* backend) {
+  return test_name(std::string(c) + "_" + backend);
+}
+std::string param_name(const testing::TestParamInfo<const char*>& param_info) {
+  return test_name(param_info.param);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -450,11 +456,7 @@ INSTANTIATE_TEST_SUITE_P(Cases, BackendParity,
                          testing::Values("hydrostatic", "poiseuille-newtonian", "couette",
                                          "poiseuille-bingham-hbp",
                                          "poiseuille-bingham-biviscosity"),
-                         [](const testing::TestParamInfo<const char*>& param_info) {
-                           std::string n = param_info.param;
-                           for (char& c : n) c = c == '-' ? '_' : c;
-                           return n;
-                         });
+                         param_name);
 
 TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   // `concal simulate` on a bundled scene, both backends, 0.25 s: the surge front (the largest x
@@ -576,11 +578,7 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cpu-float", "cuda"),
-                         [](const testing::TestParamInfo<const char*>& param_info) {
-                           std::string n = param_info.param;
-                           for (char& c : n) c = c == '-' ? '_' : c;
-                           return n;
-                         });
+                         param_name);
 
 TEST(ImplicitViscosity, BinghamChannelsOnTheGpuMatchTheAnalyticAnswer) {
   // The two Bingham channels at their default 30 rows with implicit viscosity, on CUDA: the same

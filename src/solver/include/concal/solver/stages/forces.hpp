@@ -18,22 +18,25 @@ template <class Real>
 CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
                                           const GridView<Real>& grid,
                                           const PhysicsParams<Real>& phys) {
-  if (!p.is_fluid(i)) {  // walls: density rate only
-    continuity_kernel(i, p, grid, phys);
-    clear_acceleration(i, p);
+  const bool fluid_i = p.is_fluid(i);
+  if (!fluid_i) clear_acceleration(i, p);          // walls: density rate only
+  if (!fluid_i && !grid.fluid_in_stencil(p, i)) {  // a wall with no fluid in reach
+    p.drho[i] = Real(0);
     return;
   }
+  // One loop for walls and fluid, so a warp holding both (the paste against the cone and the
+  // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;
   MomentumSum<Real> momentum(phys);
-  grid.for_each_neighbour(p, i, phys.kernel.support(),
-                          [&](int j, Real dx, Real dy, Real dz, Real r2) {
-                            using std::sqrt;
-                            const Real f = phys.kernel.gradient_factor(sqrt(r2));
-                            continuity.add(i, j, true, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
-                            momentum.add(i, j, f, dx, dy, dz, r2, p, phys);
-                          });
+  grid.for_each_neighbour(
+      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
+        using std::sqrt;
+        const Real f = phys.kernel.gradient_factor(sqrt(r2));
+        continuity.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
+        if (fluid_i) momentum.add(i, j, f, dx, dy, dz, r2, p, phys);
+      });
   p.drho[i] = continuity.density_rate(i, p, phys);
-  momentum.store(i, p);
+  if (fluid_i) momentum.store(i, p);
 }
 
 }  // namespace concal::solver
