@@ -507,34 +507,6 @@ TEST_P(ImplicitViscosityOn, NewtonianChannelsMatchTheAnalyticProfile) {
   }
 }
 
-TEST_P(ImplicitViscosityOn, BinghamChannelReachesTheExplicitProfile) {
-  // Plateau 41 μp: implicit and explicit integrate the same operator, so their steady profiles
-  // agree to within a small fraction of the discretisation error (12 rows keep the test short:
-  // both errors are ~20 % there, their difference must stay below 0.5 % of the plug speed).
-  std::string why;
-  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
-  concal::virtual_rheometer::VerificationOptions options;
-  options.backend = GetParam();
-  options.resolution = 12;
-  const auto explicit_run = run_verification("poiseuille-bingham-hbp", options);
-  options.viscosity_integration = "implicit";
-  const auto implicit_run = run_verification("poiseuille-bingham-hbp", options);
-  ASSERT_EQ(explicit_run.profile.size(), implicit_run.profile.size());
-  double worst = 0;
-  for (std::size_t k = 0; k < explicit_run.profile.size(); ++k) {
-    worst = std::max(worst, std::abs(explicit_run.profile[k].u_ms - implicit_run.profile[k].u_ms));
-  }
-  // In float (cpu-float, cuda) the positions leave the exact lattice by rounding, and off the
-  // lattice this under-resolved channel's profile moves with the particle arrangement by several %
-  // of u_plug (docs/solver.md: 20 rows, 0.074 on the lattice, 0.13–0.145 with 0.1–5 % jitter), so
-  // the two runs, whose arrangements drift apart over 500 s, are held to 3 %: measured 0.024
-  // (cpu-float) and 0.0126 (CUDA, H200). The 30-row runs against the analytic profile are the
-  // accuracy check on the GPU (BinghamChannelsOnTheGpuMatchTheAnalyticAnswer).
-  const double bound = std::string(GetParam()) == "cpu" ? 0.005 : 0.03;
-  EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), bound)
-      << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
-}
-
 TEST_P(ImplicitViscosityOn, StartUpTransientMatchesTheSeriesSolution) {
   // Morris et al. 1997 start-up of Poiseuille flow: with dt capped at τ/50 (τ the slowest mode's
   // decay time) backward Euler must follow the series solution as closely as explicit Euler,
@@ -580,23 +552,51 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
 INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cpu-float", "cuda"),
                          param_name);
 
-TEST(ImplicitViscosity, BinghamChannelsOnTheGpuMatchTheAnalyticAnswer) {
-  // The two Bingham channels at their default 30 rows with implicit viscosity, on CUDA: the same
-  // 0.1 tolerance as the explicit runs (CPU, 30 rows, implicit: too long for CI; the CPU implicit
-  // step is held to the explicit profile at 12 rows above).
-  std::string why;
-  if (!gpu_available(&why)) GTEST_SKIP() << why;
+TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
+  // Plateau 41 μp: implicit and explicit integrate the same operator, so their steady profiles
+  // agree to within a small fraction of the discretisation error (12 rows keep the test short:
+  // both errors are ~20 % there, their difference must stay below 0.5 % of the plug speed). In
+  // double the particles stay on the exact lattice; in float they leave it by rounding, and this
+  // under-resolved channel's profile then moves with the arrangement by several % of u_plug
+  // (cpu-float: 2.4 % and, after the predictor fix, 4.3 %; CUDA 1.3 %; docs/solver.md), so the
+  // float backends are checked at 30 rows against the analytic profile instead (below).
   concal::virtual_rheometer::VerificationOptions options;
-  options.backend = "cuda";
+  options.resolution = 12;
+  const auto explicit_run = run_verification("poiseuille-bingham-hbp", options);
+  options.viscosity_integration = "implicit";
+  const auto implicit_run = run_verification("poiseuille-bingham-hbp", options);
+  ASSERT_EQ(explicit_run.profile.size(), implicit_run.profile.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < explicit_run.profile.size(); ++k) {
+    worst = std::max(worst, std::abs(explicit_run.profile[k].u_ms - implicit_run.profile[k].u_ms));
+  }
+  EXPECT_LT(worst / explicit_run.params.at("u_plug_ms"), 0.005)
+      << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
+}
+
+// The two Bingham channels at their default 30 rows with implicit viscosity, in float (cpu-float
+// on every machine, CUDA where a GPU is visible): the explicit runs' tolerance of 0.1. Measured
+// (bi-viscosity): cpu-float 0.0765, 0.0938 before the predictor's viscous kick; H100 0.1001 before
+// it (docs/solver.md).
+class ImplicitBinghamIn : public testing::TestWithParam<const char*> {};
+
+TEST_P(ImplicitBinghamIn, ChannelsMatchTheAnalyticAnswer) {
+  std::string why;
+  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
+  concal::virtual_rheometer::VerificationOptions options;
+  options.backend = GetParam();
   options.viscosity_integration = "implicit";
   for (const char* name : {"poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity"}) {
     const auto r = run_verification(name, options);
-    std::printf("%s implicit on cuda: error %.4g, %ld steps, %.1f s\n", name, r.error, r.steps,
-                r.wall_s);
+    std::printf("%s implicit on %s: error %.4g, %ld steps, %.1f s\n", name, GetParam(), r.error,
+                r.steps, r.wall_s);
     EXPECT_TRUE(r.passed) << name << ": error " << r.error << " > " << r.tolerance << " "
                           << r.notes;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(FloatBackends, ImplicitBinghamIn, testing::Values("cpu-float", "cuda"),
+                         param_name);
 
 TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {
   Scene s = parse_scene(kMinimalScene, "min.toml");
