@@ -146,8 +146,7 @@ int main(int argc, char** argv) {
     const int block = steps > 0 ? steps : 100;
     std::vector<std::unique_ptr<Simulation>> sims;
     for (int k = 0; k < concurrent; ++k) {
-      sims.push_back(
-          std::make_unique<Simulation>(box_at_rest(n, cells_per_support), backend));
+      sims.push_back(std::make_unique<Simulation>(box_at_rest(n, cells_per_support), backend));
       sims.back()->step();
     }
     auto t0 = std::chrono::steady_clock::now();

@@ -5,11 +5,13 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <map>
 #include <random>
 #include <set>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
@@ -364,6 +366,31 @@ bool gpu_available(std::string* why) {
   return true;
 }
 
+// Options on `backend`; false, with the reason in `why`, where that backend cannot run here.
+bool options_on(const char* backend, concal::virtual_rheometer::VerificationOptions* options,
+                std::string* why) {
+  if (options) options->backend = backend;
+  return std::string(backend) != "cuda" || gpu_available(why);
+}
+
+// Runs each case with implicit viscosity on `backend` and expects it to meet its tolerance.
+std::vector<concal::virtual_rheometer::VerificationResult> expect_implicit_runs_pass(
+    const char* backend, std::initializer_list<const char*> names) {
+  concal::virtual_rheometer::VerificationOptions options;
+  options.backend = backend;
+  options.viscosity_integration = "implicit";
+  std::vector<concal::virtual_rheometer::VerificationResult> results;
+  for (const char* name : names) {
+    results.push_back(run_verification(name, options));
+    const auto& r = results.back();
+    std::printf("%s implicit on %s: error %.4g, %ld steps, %.1f s\n", name, backend, r.error,
+                r.steps, r.wall_s);
+    EXPECT_TRUE(r.passed) << name << ": error " << r.error << " > " << r.tolerance << " "
+                          << r.notes;
+  }
+  return results;
+}
+
 // One test body per verification case and backend, at the CI resolution.
 class Verification : public testing::TestWithParam<std::tuple<const char*, const char*>> {};
 
@@ -495,14 +522,9 @@ TEST_P(ImplicitViscosityOn, NewtonianChannelsMatchTheAnalyticProfile) {
   // steady profiles must match the analytic ones as well as the explicit runs do (8 %, DBC wall
   // position, first order in dp).
   std::string why;
-  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
-  concal::virtual_rheometer::VerificationOptions options;
-  options.backend = GetParam();
-  options.viscosity_integration = "implicit";
-  for (const char* name : {"poiseuille-newtonian", "couette"}) {
-    const auto r = run_verification(name, options);
-    EXPECT_TRUE(r.passed) << name << ": error " << r.error << " " << r.notes;
-    EXPECT_LT(r.steps, 20) << name;  // explicit: 1112 steps
+  if (!options_on(GetParam(), nullptr, &why)) GTEST_SKIP() << why;
+  for (const auto& r : expect_implicit_runs_pass(GetParam(), {"poiseuille-newtonian", "couette"})) {
+    EXPECT_LT(r.steps, 20) << r.name;  // explicit: 1112 steps
     EXPECT_NE(r.viscosity_integration.find("implicit"), std::string::npos);
   }
 }
@@ -511,10 +533,9 @@ TEST_P(ImplicitViscosityOn, StartUpTransientMatchesTheSeriesSolution) {
   // Morris et al. 1997 start-up of Poiseuille flow: with dt capped at τ/50 (τ the slowest mode's
   // decay time) backward Euler must follow the series solution as closely as explicit Euler,
   // within the steady case's 8 % (first order in dp at the DBC walls).
-  std::string why;
-  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
-  options.backend = GetParam();
+  std::string why;
+  if (!options_on(GetParam(), &options, &why)) GTEST_SKIP() << why;
   const auto explicit_run = run_verification("poiseuille-startup", options);
   options.viscosity_integration = "implicit";
   const auto implicit_run = run_verification("poiseuille-startup", options);
@@ -529,10 +550,9 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   // 4 rows (CI size; 10 rows are in docs/solver.md): plateau 1e4 and 1e6 μp, the block must be
   // at rest after 0.5 s (fastest particle < 1 mm/s, top moving < dp/10); plateau 1e2 μp must stay
   // stable but creeps, at the order the regularisation predicts (γ̇ ≈ (ρgH/2)/η0 over H ≈ 25 mm/s).
-  std::string why;
-  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
-  options.backend = GetParam();
+  std::string why;
+  if (!options_on(GetParam(), &options, &why)) GTEST_SKIP() << why;
   options.resolution = 8;
   options.viscosity_integration = "implicit";
   std::map<double, double> creep;
@@ -582,17 +602,9 @@ class ImplicitBinghamIn : public testing::TestWithParam<const char*> {};
 
 TEST_P(ImplicitBinghamIn, ChannelsMatchTheAnalyticAnswer) {
   std::string why;
-  if (std::string(GetParam()) == "cuda" && !gpu_available(&why)) GTEST_SKIP() << why;
-  concal::virtual_rheometer::VerificationOptions options;
-  options.backend = GetParam();
-  options.viscosity_integration = "implicit";
-  for (const char* name : {"poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity"}) {
-    const auto r = run_verification(name, options);
-    std::printf("%s implicit on %s: error %.4g, %ld steps, %.1f s\n", name, GetParam(), r.error,
-                r.steps, r.wall_s);
-    EXPECT_TRUE(r.passed) << name << ": error " << r.error << " > " << r.tolerance << " "
-                          << r.notes;
-  }
+  if (!options_on(GetParam(), nullptr, &why)) GTEST_SKIP() << why;
+  expect_implicit_runs_pass(GetParam(),
+                            {"poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity"});
 }
 
 INSTANTIATE_TEST_SUITE_P(FloatBackends, ImplicitBinghamIn, testing::Values("cpu-float", "cuda"),
