@@ -594,6 +594,18 @@ TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
       << "explicit error " << explicit_run.error << ", implicit " << implicit_run.error;
 }
 
+TEST(ImplicitViscosity, OffTheLatticeTheBinghamChannelIsAsAccurateAsExplicit) {
+  // 30 rows started 1 % of dp off the lattice (double): the explicit run ends 0.0915 from the
+  // analytic profile. Without the viscous force in the predictor's half kick the implicit run's
+  // steady state moved with dt (0.155 at the acoustic dt, 0.113 / 0.098 with dt capped at 0.4 /
+  // 0.16 of it); with it 0.0924 (docs/solver.md). The case's tolerance, 0.1, separates the two.
+  concal::virtual_rheometer::VerificationOptions options;
+  options.viscosity_integration = "implicit";
+  options.position_jitter = 0.01;
+  const auto r = run_verification("poiseuille-bingham-biviscosity", options);
+  EXPECT_TRUE(r.passed) << "error " << r.error << " > " << r.tolerance << " " << r.notes;
+}
+
 // The two Bingham channels at their default 30 rows with implicit viscosity, in float (cpu-float
 // on every machine, CUDA where a GPU is visible): the explicit runs' tolerance of 0.1. Measured
 // (bi-viscosity): cpu-float 0.0765, 0.0938 before the predictor's viscous kick; H100 0.1001 before
