@@ -380,25 +380,14 @@ struct EngineImpl : Engine {
     exec.label("predictor");
     const auto p = view();
     const Real h = Real(half_dt);
+    // With implicit viscosity the half kick adds the last solve's viscous acceleration
+    // (stages/integration.hpp).
+    const bool kick = phys.implicit_viscosity && visc_a_valid;
+    const Real* ax_visc = kick ? visc_a[0].data() : nullptr;
+    const Real* ay_visc = kick ? visc_a[1].data() : nullptr;
+    const Real* az_visc = kick ? visc_a[2].data() : nullptr;
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { predictor_kernel(i, p, h); });
-    // With implicit viscosity the forces above hold no viscous term: the half kick adds the last
-    // solve's viscous acceleration (v − v*)/dt, the viscous force of the current state. Without
-    // it the mid-step velocities, from which continuity and pressure are evaluated, miss each
-    // particle's viscous force, which off the lattice is large and noisy (it balances the
-    // pressure noise), and the steady state moves with dt: Bingham channel, 30 rows, 1 % jitter,
-    // error 0.155 at the acoustic dt, 0.113 / 0.098 at dt capped to 0.4 / 0.16 of it, 0.092 with
-    // this kick (explicit: 0.092; docs/solver.md).
-    if (phys.implicit_viscosity && visc_a_valid) {
-      const Vec3View<Real> av = v3(visc_a);
-      exec.for_each(
-          n, CONCAL_LAMBDA(int i) {
-            if (!p.is_fluid(i)) return;
-            p.vx[i] += h * av.x[i];
-            p.vy[i] += h * av.y[i];
-            p.vz[i] += h * av.z[i];
-          });
-    }
+        n, CONCAL_LAMBDA(int i) { predictor_kernel(i, p, h, ax_visc, ay_visc, az_visc); });
   }
   void corrector(double dt) override {
     exec.label("corrector");

@@ -81,6 +81,8 @@ class Engine {
   virtual void equation_of_state() = 0;
   virtual void no_slip() = 0;
   virtual void rheology() = 0;
+  // The two stages in passes of their own (tests compare them with the fused pass below, which
+  // is what a simulation runs).
   virtual void continuity() = 0;
   virtual void momentum() = 0;
   virtual void continuity_and_momentum() = 0;  // both in one neighbour pass (stages/forces.hpp)

@@ -62,14 +62,19 @@ struct ContinuitySum {
   }
 };
 
+// A wall particle with no fluid in reach: its density rate is 0 and it needs no neighbour loop.
+template <class Real>
+CONCAL_HD bool wall_without_fluid(int i, const ParticleView<Real>& p, const GridView<Real>& grid) {
+  if (p.is_fluid(i) || grid.fluid_in_stencil(p, i)) return false;
+  p.drho[i] = Real(0);
+  return true;
+}
+
 template <class Real>
 CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys) {
+  if (wall_without_fluid(i, p, grid)) return;
   const bool fluid_i = p.is_fluid(i);
-  if (!fluid_i && !grid.fluid_in_stencil(p, i)) {  // a wall with no fluid in reach
-    p.drho[i] = Real(0);
-    return;
-  }
   ContinuitySum<Real> sum;
   grid.for_each_neighbour(p, i, phys.kernel.support(),
                           [&](int j, Real dx, Real dy, Real dz, Real r2) {

@@ -19,11 +19,8 @@ CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
                                           const GridView<Real>& grid,
                                           const PhysicsParams<Real>& phys) {
   const bool fluid_i = p.is_fluid(i);
-  if (!fluid_i) clear_acceleration(i, p);          // walls: density rate only
-  if (!fluid_i && !grid.fluid_in_stencil(p, i)) {  // a wall with no fluid in reach
-    p.drho[i] = Real(0);
-    return;
-  }
+  if (!fluid_i) clear_acceleration(i, p);  // walls: density rate only
+  if (wall_without_fluid(i, p, grid)) return;
   // One loop for walls and fluid, so a warp holding both (the paste against the cone and the
   // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;

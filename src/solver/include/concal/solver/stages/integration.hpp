@@ -56,14 +56,23 @@ CONCAL_HD void advance_positions(const ParticleView<Real>& p, int i, Real dt) {
   advance_position(p.z, p.z_lo, i, dt * p.vz[i]);
 }
 
+// Predictor: half a step with the start-of-step rates. `visc_*` (null without implicit viscosity):
+// the last implicit solve's viscous acceleration, the viscous force of the current state, which
+// the explicit forces then leave out. Without it the mid-step velocities, from which continuity
+// and pressure are evaluated, miss each particle's viscous force, which off the lattice is large
+// and noisy (it balances the pressure noise), and the steady state moves with dt: Bingham
+// channel, 30 rows, 1 % jitter, error 0.155 at the acoustic dt, 0.113 / 0.098 at dt capped to
+// 0.4 / 0.16 of it, 0.092 with the viscous kick (explicit: 0.092; docs/solver.md).
 template <class Real>
-CONCAL_HD void predictor_kernel(int i, const ParticleView<Real>& p, Real half_dt) {
+CONCAL_HD void predictor_kernel(int i, const ParticleView<Real>& p, Real half_dt,
+                                const Real* visc_x, const Real* visc_y, const Real* visc_z) {
   p.rho[i] += half_dt * p.drho[i];
   if (!p.is_fluid(i)) return;
   advance_positions(p, i, half_dt);
-  p.vx[i] += half_dt * p.ax[i];
-  p.vy[i] += half_dt * p.ay[i];
-  p.vz[i] += half_dt * p.az[i];
+  const bool kick = visc_x != nullptr;
+  p.vx[i] += half_dt * (p.ax[i] + (kick ? visc_x[i] : Real(0)));
+  p.vy[i] += half_dt * (p.ay[i] + (kick ? visc_y[i] : Real(0)));
+  p.vz[i] += half_dt * (p.az[i] + (kick ? visc_z[i] : Real(0)));
 }
 
 // Corrector: the full step from the saved start state with the mid-step rates.
