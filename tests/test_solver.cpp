@@ -451,9 +451,17 @@ INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
                          });
 
 // The state after a whole verification run (thousands of steps) on both backends: CUDA in float
-// against the CPU in double. Each case converges to a steady state that attracts nearby states, so
-// rounding differences (6e-8 per operation) do not grow; the velocity profiles must agree to 0.1 %
-// of the case's velocity scale, and the hydrostatic pressure error to 1e-3 of ρgH.
+// against the CPU in double. The linear cases converge to a steady state that attracts nearby
+// states, so rounding differences (6e-8 per operation) do not grow; their velocity profiles must
+// agree to 0.1 % of the case's velocity scale, and the hydrostatic pressure error to 1e-3 of ρgH.
+// The Bingham channels do not: the sheared layers keep rearranging, and where they end up depends
+// on rounding. Measured on the CPU at 12 rows (2026-12-12): starting the exact lattice 1e-6 dp off
+// moves the final profile by 6–8 % of u_plug in double and 2.3–2.5 % in float (the exact lattice
+// in double is a symmetric state that rounding in float already breaks: float vs double from it
+// differ 6.8 %). Off the lattice (1e-3 dp) both precisions are in the same disordered regime and
+// double vs float differ by 1.9–2.2 %; so these cases start 1e-3 dp off the lattice on both
+// backends and must agree to 5 % of u_plug (2× the rounding sensitivity; a wrong term in either
+// backend's regularised law or viscous operator moves the profile by far more).
 class BackendParity : public testing::TestWithParam<const char*> {};
 
 TEST_P(BackendParity, StateAfterTheRunMatchesTheCpu) {
@@ -461,6 +469,8 @@ TEST_P(BackendParity, StateAfterTheRunMatchesTheCpu) {
   if (!gpu_available(&why)) GTEST_SKIP() << why;
   concal::virtual_rheometer::VerificationOptions options;
   options.resolution = 12;
+  const bool bingham = std::string(GetParam()).rfind("poiseuille-bingham", 0) == 0;
+  if (bingham) options.position_jitter = 1e-3;
   const auto cpu = run_verification(GetParam(), options);
   options.backend = "cuda";
   const auto gpu = run_verification(GetParam(), options);
@@ -473,7 +483,7 @@ TEST_P(BackendParity, StateAfterTheRunMatchesTheCpu) {
   std::printf("%s: cpu error %.4g, cuda error %.4g, max profile difference %.3g of the scale\n",
               GetParam(), cpu.error, gpu.error, scale > 0 ? worst / scale : 0.0);
   if (scale > 0) {
-    EXPECT_LT(worst / scale, 1e-3);
+    EXPECT_LT(worst / scale, bingham ? 0.05 : 1e-3);
   } else {
     EXPECT_NEAR(cpu.error, gpu.error, 1e-3);
   }
@@ -526,6 +536,35 @@ TEST_P(ImplicitViscosityOn, NewtonianChannelsMatchTheAnalyticProfile) {
   for (const auto& r : expect_implicit_runs_pass(GetParam(), {"poiseuille-newtonian", "couette"})) {
     EXPECT_LT(r.steps, 20) << r.name;  // explicit: 1112 steps
     EXPECT_NE(r.viscosity_integration.find("implicit"), std::string::npos);
+  }
+}
+
+TEST_P(ImplicitViscosityOn, BinghamCouetteReachesTheExplicitProfile) {
+  // Issue 5's Bingham Couette: a plug riding on the moving plate (validation-references.md §9;
+  // the case's header has the analytic profile). Both integrations must match the analytic
+  // profile within the explicit run's tolerance (5 % of the plate speed; measured at 20 rows:
+  // double 1.1 % both, float 2.1 % explicit and 1.1 % implicit). In double both reach the same
+  // discrete steady state (the backward-Euler step's fixed point is the explicit one's): measured
+  // identical to 1e-5 of U, required within 0.1 %. In float the sheared particles' arrangement
+  // depends on rounding (float vs double: 2.2 % of U), so there only the analytic check applies.
+  concal::virtual_rheometer::VerificationOptions options;
+  std::string why;
+  if (!options_on(GetParam(), &options, &why)) GTEST_SKIP() << why;
+  const auto explicit_run = run_verification("couette-bingham", options);
+  options.viscosity_integration = "implicit";
+  const auto implicit_run = run_verification("couette-bingham", options);
+  std::printf("couette-bingham on %s: explicit error %.4g (%ld steps), implicit %.4g (%ld)\n",
+              GetParam(), explicit_run.error, explicit_run.steps, implicit_run.error,
+              implicit_run.steps);
+  EXPECT_TRUE(explicit_run.passed) << explicit_run.error << " " << explicit_run.notes;
+  EXPECT_LE(implicit_run.error, explicit_run.tolerance) << implicit_run.notes;
+  EXPECT_LT(implicit_run.steps, explicit_run.steps);
+  ASSERT_EQ(explicit_run.profile.size(), implicit_run.profile.size());
+  if (std::string(GetParam()) == "cpu") {
+    const double U = explicit_run.params.at("wall_speed_ms");
+    for (std::size_t k = 0; k < explicit_run.profile.size(); ++k) {
+      EXPECT_NEAR(implicit_run.profile[k].u_ms, explicit_run.profile[k].u_ms, 1e-3 * U) << k;
+    }
   }
 }
 

@@ -233,6 +233,30 @@ VerificationResult couette(const CaseSettings& c) {
 // Plane Poiseuille of a Bingham fluid through a regularised law (validation-references.md §8):
 // half-width 0.5 m, ρg = 1 Pa/m, τy = 0.2 Pa, μp = 1 Pa·s: plug half-width 0.2 m, plug speed
 // 0.045 m/s.
+// A Bingham fluid through one of the regularisations (HBP or bi-viscosity) with its plateau at
+// `ratio`·μp: HBP m = (ratio − 1)μp/τy (plateau m τy + μp), bi-viscosity μ_max = (ratio − 1)μp.
+// The law's parameters go into the result with unit-named keys.
+analytic::RheologyLaw<double> regularised_bingham(analytic::ModelKind kind, double tau_y_Pa,
+                                                  double mu_p_Pas, double ratio,
+                                                  VerificationResult* r) {
+  analytic::RheologyLaw<double> law;
+  law.kind = kind;
+  law.tau_y_Pa = tau_y_Pa;
+  law.mu = mu_p_Pas;
+  law.m_s = (ratio - 1.0) * mu_p_Pas / tau_y_Pa;
+  law.n = 1;
+  law.mu_max_Pas = (ratio - 1.0) * mu_p_Pas;
+  r->model = std::string(analytic::to_string(kind));
+  r->params["tau_y_Pa"] = tau_y_Pa;
+  r->params["mu_p_Pas"] = mu_p_Pas;
+  r->params["plateau_ratio"] = ratio;
+  if (kind == analytic::ModelKind::hbp)
+    r->params["m_s"] = law.m_s;
+  else
+    r->params["mu_max_Pas"] = law.mu_max_Pas;
+  return law;
+}
+
 VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind kind) {
   const int resolution = c.resolution;
   VerificationResult r;
@@ -242,25 +266,15 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   const double L = 0.5, rho = 1000, g = 1e-3, tau_y = 0.2, mu_p = 1.0;
   const double y0 = tau_y / (rho * g);
   const double u_plug = rho * g / (2 * mu_p) * (L - y0) * (L - y0);
-  analytic::RheologyLaw<double> law;
-  law.kind = kind;
-  law.tau_y_Pa = tau_y;
-  law.mu = mu_p;
-  // Regularisation: HBP m = 200 s (plateau m τy + μp = 41 Pa·s, 41× μp); bi-viscosity
-  // μ_max = 40 μp (by default). Either plateau keeps the plug's creep below 1 % of the plug speed.
-  const double ratio = c.plateau_ratio > 0 ? c.plateau_ratio : 41.0;
-  law.m_s = (ratio - 1.0) * mu_p / tau_y;  // plateau m τy + μp = ratio·μp (m = 200 s by default)
-  law.n = 1;
-  law.mu_max_Pas = (ratio - 1.0) * mu_p;
-  r.params["plateau_ratio"] = ratio;
-  r.model = std::string(analytic::to_string(kind));
-  r.params = {{"rho_kgm3", rho},    {"body_force_ms2", g}, {"half_width_m", L},
-              {"tau_y_Pa", tau_y},  {"mu_p_Pas", mu_p},    {"plug_half_width_m", y0},
+  r.params = {{"rho_kgm3", rho},
+              {"body_force_ms2", g},
+              {"half_width_m", L},
+              {"plug_half_width_m", y0},
               {"u_plug_ms", u_plug}};
-  if (kind == analytic::ModelKind::hbp)
-    r.params["m_s"] = law.m_s;
-  else
-    r.params["mu_max_Pas"] = law.mu_max_Pas;
+  // Regularisation: plateau 41 μp by default (HBP m = 200 s, bi-viscosity μ_max = 40 μp). Either
+  // keeps the plug's creep below 1 % of the plug speed.
+  const auto law =
+      regularised_bingham(kind, tau_y, mu_p, c.plateau_ratio > 0 ? c.plateau_ratio : 41.0, &r);
   // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
   Simulation sim(configured(channel(c, L, law, rho, 10 * u_plug, g, 500.0), c), c.backend);
   const auto summary = sim.run(quiet_run());
@@ -286,6 +300,59 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   // second order (docs/solver.md: 26 % at 10 rows, 7 % at 20, 2.4 % at 30), plus ≤ 1 % from the
   // regularisation.
   r.tolerance = 0.10;
+  r.resolution = resolution;
+  finish(&r, sim, summary);
+  return r;
+}
+
+// Bingham Couette between plates (validation-references.md §9: "Bingham: plug at the wall where
+// the stress is below τy"): the top plate moves at U and a body force g drives the paste along x
+// too. Momentum gives a linear stress τ(z) = τ0 − ρgz; where |τ| ≤ τy the paste moves as a plug.
+// With U chosen so that the plug reaches the moving plate, the plug spans [z_p, L] and moves at U,
+// and below it du/dz = (τ − τy)/μp with u(−L) = 0 integrates to
+//   u(z) = (ρg/(2μp)) (z + L)(2 z_p + L − z),   U = (ρg/(2μp)) (z_p + L)²,
+// valid while the stress at the plate stays inside the yield surface: L − 2y0 ≤ z_p ≤ L with
+// y0 = τy/(ρg). The plug attached to a moving wall is what tests the walls' part in the implicit
+// solve (issue 5) and the yield surface at a wall, which plane Poiseuille has not.
+VerificationResult couette_bingham(const CaseSettings& c) {
+  const int resolution = c.resolution;
+  VerificationResult r;
+  r.name = "couette-bingham";
+  r.description =
+      "plane Couette flow of a Bingham fluid (bi-viscosity) with a body force, plug on the moving "
+      "plate";
+  // ρg = 0.2 Pa/m and τy = 0.04 Pa: the Poiseuille case's plug ratio y0/L = 0.4 at a fifth of its
+  // stress, so that the plate speed U (≈ the plug speed scale) and the sound speed 10 U, and with
+  // them the steps, stay those of the Poiseuille case.
+  const double L = 0.5, rho = 1000, g = 2e-4, tau_y = 0.04, mu_p = 1.0;
+  const double y0 = tau_y / (rho * g);
+  const double z_p = 0.2;  // plug bottom: inside [L − 2y0, L] = [0.1, 0.5]
+  const double U = rho * g / (2 * mu_p) * (z_p + L) * (z_p + L);
+  r.params = {{"rho_kgm3", rho},      {"body_force_ms2", g},  {"half_width_m", L},
+              {"yield_length_m", y0}, {"plug_bottom_m", z_p}, {"wall_speed_ms", U}};
+  const auto law = regularised_bingham(analytic::ModelKind::bi_viscosity, tau_y, mu_p,
+                                       c.plateau_ratio > 0 ? c.plateau_ratio : 41.0, &r);
+  // The slowest mode of the sheared layer (0.7 m) decays over ρd²/(π²μp) = 50 s: 10 of them (at
+  // 20 rows the error is 2.5 % after 250 s, 1.1 % after 500 s).
+  Scene scene = channel(c, L, law, rho, 10 * U, g, 500.0);
+  scene.walls[1].motion.kind = solver::MotionKind::translate;
+  scene.walls[1].motion.velocity_ms = {U, 0, 0};
+  Simulation sim(configured(scene, c), c.backend);
+  const auto summary = sim.run(quiet_run());
+  measure_profile(
+      sim,
+      [&](double z) {
+        if (z >= z_p) return U;
+        return rho * g / (2 * mu_p) * (z + L) * (2 * z_p + L - z);
+      },
+      &r, U);
+  // Measured 1.1 % (20 rows) and 1.8 % (12 rows), explicit, in double. What limits it is not the
+  // yield surface but the sheared layer's particles leaving their rows: the plate has moved 25
+  // gap widths after 500 s and the profile is a row-binned snapshot (at 12 rows and 1000 s the
+  // error grows to 3.6 %, all of it in the two rows at the fixed wall). Plus ≤ 1 % creep of the
+  // plug through the plateau viscosity. 5 % leaves room for that rearrangement noise, not for a
+  // wrong plug (a plug that does not follow the plate or a yield surface one row off: ≥ 8 %).
+  r.tolerance = 0.05;
   r.resolution = resolution;
   finish(&r, sim, summary);
   return r;
@@ -540,6 +607,7 @@ std::vector<std::string> verification_case_names() {
           "hydrostatic",
           "poiseuille-newtonian",
           "couette",
+          "couette-bingham",
           "poiseuille-bingham-hbp",
           "poiseuille-bingham-biviscosity",
           "poiseuille-startup",
@@ -574,6 +642,7 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   if (name == "hydrostatic") return hydrostatic(c);
   if (name == "poiseuille-newtonian") return poiseuille_newtonian(c);
   if (name == "couette") return couette(c);
+  if (name == "couette-bingham") return couette_bingham(c);
   if (name == "poiseuille-bingham-hbp") return poiseuille_bingham(c, analytic::ModelKind::hbp);
   if (name == "poiseuille-startup") return poiseuille_startup(c);
   if (name == "stopped-block") return stopped_block(c);
