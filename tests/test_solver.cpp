@@ -193,7 +193,8 @@ TEST(Stages, OnlyWhatTheSceneCallsFor) {
     return all;
   };
   const std::string viscous = names(Simulation(s));
-  EXPECT_NE(viscous.find("rheology"), std::string::npos);
+  EXPECT_NE(viscous.find("laminar viscosity"), std::string::npos);
+  EXPECT_EQ(viscous.find("rheology"), std::string::npos);     // a Newtonian η is constant
   EXPECT_EQ(viscous.find("wall-motion"), std::string::npos);  // no moving wall
   EXPECT_EQ(viscous.find("no-slip"), std::string::npos);      // no wall at all
   EXPECT_EQ(viscous.find("periodic"), std::string::npos);
@@ -211,6 +212,40 @@ TEST(Stages, OnlyWhatTheSceneCallsFor) {
   lid.motion.velocity_ms = {0.1, 0, 0};
   s.walls.push_back(lid);
   EXPECT_NE(names(Simulation(s)).find("wall-motion"), std::string::npos);
+  s.material.inviscid = false;
+  s.material.artificial_viscosity = 0;
+  s.material.law.kind = concal::analytic::ModelKind::bingham;
+  s.material.law.tau_y_Pa = 1.0;
+  s.material.law.mu = 0.01;
+  EXPECT_NE(names(Simulation(s)).find("rheology (bingham)"), std::string::npos);
+}
+
+TEST(Stages, NewtonianFramesStillCarryTheStrainRate) {
+  // The Newtonian step has no strain-rate pass; the frames compute γ̇ when they are written.
+  // Steady Newtonian Couette (the bundled Couette cell with a Newtonian paste, 20 Pa·s, gap 0.1 m,
+  // plate 0.05 m/s): γ̇ = U/gap = 0.5 1/s everywhere. After 1 s (8 decay times of the slowest
+  // mode, ρ gap²/(π²μ) = 0.12 s) the profile is linear to < 0.1 %, and the SPH gradient of a
+  // linear field is exact on the lattice where the support is full: 2 % allows for the particles'
+  // drift off the lattice. Only particles two supports from the plates count.
+  Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/couette_bingham_2d.toml");
+  s.material.law = concal::analytic::RheologyLaw<double>{};
+  s.material.law.kind = concal::analytic::ModelKind::newtonian;
+  s.material.law.mu = 20.0;
+  s.end_time_s = 1.0;
+  Simulation sim(s);
+  RunOptions quiet;
+  quiet.quiet = true;
+  const auto summary = sim.run(quiet);
+  ASSERT_FALSE(summary.failed) << summary.failure;
+  const auto& P = sim.snapshot();
+  const double reach = 2 * s.smoothing_length_m() * 2;
+  int counted = 0;
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] != std::uint8_t(ParticleKind::fluid) || std::abs(P.z[i]) > 0.05 - reach) continue;
+    EXPECT_NEAR(P.shear_rate[i], 0.5, 0.01) << "particle " << i << " at z = " << P.z[i];
+    ++counted;
+  }
+  EXPECT_GT(counted, 50);
 }
 
 TEST(WallMotion, TranslationTableAndRotationFollowTheirPrescription) {

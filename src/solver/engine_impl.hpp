@@ -576,7 +576,7 @@ struct EngineImpl : Engine {
         exec.for_each(
             n, CONCAL_LAMBDA(int i) { ep[i] = p.eta[i]; });
       }
-      rheology();
+      if (!s.newtonian) rheology();  // a Newtonian η is constant
       p = view();
       // From the second iteration on, η moves half-way (geometrically) to the law's value at the
       // new strain rate. Plain Picard on a plastic law (η ∝ 1/γ̇) maps a perturbation to minus

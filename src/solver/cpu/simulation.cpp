@@ -167,6 +167,8 @@ ParticleArrays<Real>& Simulation::particles() {
 
 const ParticleArrays<Real>& Simulation::snapshot() {
   if (host_stale_) {
+    // A Newtonian run has no strain-rate pass in its step; the frames still show γ̇.
+    if (physics_.laminar_viscosity && law_is_newtonian()) engine_->rheology();
     engine_->download(&particles_);
     host_stale_ = false;
   }
@@ -315,8 +317,12 @@ void Simulation::build_stages() {
     if (!scene_.walls.empty()) {
       stages_.push_back({"no-slip walls (Adami 2012 ghost velocity)", [e] { e->no_slip(); }});
     }
-    stages_.push_back({fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)),
-                       [e] { e->rheology(); }});
+    // A Newtonian η is the constant set with the particles: no strain-rate pass in the step
+    // (γ̇ for the output frames is computed when they are written: Simulation::snapshot).
+    if (!law_is_newtonian()) {
+      stages_.push_back({fmt::format("rheology ({})", analytic::to_string(physics_.law.kind)),
+                         [e] { e->rheology(); }});
+    }
   }
   // Continuity and momentum share their neighbour pass (stages/forces.hpp).
   std::string forces = physics_.density_diffusion > 0
@@ -333,9 +339,11 @@ void Simulation::build_stages() {
   for (const auto& st : stages_) stage_names_.push_back(st.name);
   if (physics_.implicit_viscosity) {
     stage_names_.push_back(
-        fmt::format("implicit viscosity ({}{}, Picard + Jacobi-PCG, Weiler 2018)",
+        fmt::format("implicit viscosity ({}{}Picard + Jacobi-PCG, Weiler 2018)",
                     scene_.walls.empty() ? "" : "no-slip walls, ",
-                    fmt::format("rheology ({})", analytic::to_string(physics_.law.kind))));
+                    law_is_newtonian()
+                        ? ""
+                        : fmt::format("rheology ({}), ", analytic::to_string(physics_.law.kind))));
   }
   if (any_moving_wall_) stage_names_.push_back("wall-motion (prescribed)");
   if (!removable_walls_.empty()) stage_names_.push_back("wall-removal (once clear of the fluid)");

@@ -124,7 +124,6 @@ class Simulation {
   std::map<std::string, double> phase_s_;
   StateCheck state_{};
   std::vector<Stage> stages_;
-  Stage no_slip_stage_, rheology_stage_;  // run inside the implicit solve when it is on
   std::string viscosity_choice_;
   std::vector<std::string> stage_names_;
   double time_s_ = 0;
