@@ -493,14 +493,6 @@ struct EngineImpl : Engine {
   // ---- implicit viscosity: Picard iterations around a Jacobi-preconditioned CG ------------------
   static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
 
-  double dot(Vec3View<Real> a, Vec3View<Real> b) {
-    return exec.sum(
-        n, CONCAL_LAMBDA(int i) {
-          return double(a.x[i]) * double(b.x[i]) + double(a.y[i]) * double(b.y[i]) +
-                 double(a.z[i]) * double(b.z[i]);
-        });
-  }
-
   ImplicitResult implicit_viscosity(const ImplicitSettings& s) override {
     exec.label("implicit-viscosity");
     for (int a = 0; a < 3; ++a) {
@@ -554,18 +546,13 @@ struct EngineImpl : Engine {
     };
     // The floors are RMS speeds over the fluid: Picard's compares velocities (fluid count), CG's a
     // residual of the mass-weighted rows, r = M(b − A v), so a speed u there is u·√Σm².
-    const double fluid = s.rest_speed_ms > 0
-                             ? exec.sum(
-                                   n, CONCAL_LAMBDA(int i) { return p.is_fluid(i) ? 1.0 : 0.0; })
-                             : 0.0;
-    const double mass_norm =
-        s.cg_floor_ms > 0
-            ? std::sqrt(exec.sum(
-                  n,
-                  CONCAL_LAMBDA(int i) {
-                    return p.is_fluid(i) ? double(p.mass[i]) * double(p.mass[i]) : 0.0;
-                  }))
-            : 0.0;
+    const auto counts = exec.template sums<2>(
+        n, CONCAL_LAMBDA(int i, double* out) {
+          if (!p.is_fluid(i)) return;
+          out[0] = 1.0;
+          out[1] = double(p.mass[i]) * double(p.mass[i]);
+        });
+    const double fluid = counts[0], mass_norm = std::sqrt(counts[1]);
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
       // η and the wall ghost velocities from the current iterate. Positions do not move within
       // the solve, so after the first pass only walls with fluid in reach need a new ghost
@@ -589,37 +576,29 @@ struct EngineImpl : Engine {
               if (p.is_fluid(i)) p.eta[i] = sqrt(ep[i] * p.eta[i]);
             });
       }
-      exec.for_each(
-          n, CONCAL_LAMBDA(int i) {
-            implicit_viscosity_rhs(i, p, g, ph, dt, vs, b, dg);
+      // The solve's start (rhs, preconditioner, residual, first direction) in one neighbour
+      // pass, and each CG iteration in two launches with one transfer of its sums each: the GPU
+      // waits on the host for every dot product, so fewer is faster at slump sizes.
+      const auto start = exec.template sums<3>(
+          n, CONCAL_LAMBDA(int i, double* norms) {
             vo.x[i] = v.x[i];
             vo.y[i] = v.y[i];
             vo.z[i] = v.z[i];
+            implicit_viscosity_start(i, p, g, ph, dt, vs, v, b, dg, r, zp, d, norms);
           });
-      exec.for_each(
-          n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, v, r); });
-      exec.for_each(
-          n, CONCAL_LAMBDA(int i) {
-            r.x[i] = b.x[i] - r.x[i];
-            r.y[i] = b.y[i] - r.y[i];
-            r.z[i] = b.z[i] - r.z[i];
-            d.x[i] = zp.x[i] = r.x[i] / dg[i];
-            d.y[i] = zp.y[i] = r.y[i] / dg[i];
-            d.z[i] = zp.z[i] = r.z[i] / dg[i];
-          });
-      const double b_norm = std::sqrt(dot(b, b));
-      double rz = dot(r, zp);
-      double r_norm = std::sqrt(dot(r, r));
+      const double b_norm = std::sqrt(start[0]);
+      double rz = start[1];
+      double r_norm = std::sqrt(start[2]);
       // Done at the relative tolerance, or once the RMS residual is below the absolute floor.
       const double floor_norm = s.cg_floor_ms * mass_norm;
       auto solved = [&] { return r_norm <= s.cg_tolerance * b_norm || r_norm <= floor_norm; };
       int iterations = 0;
       while (!solved() && iterations < s.cg_max_iterations) {
-        exec.for_each(
-            n, CONCAL_LAMBDA(int i) { implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
-        const Real alpha = Real(rz / dot(d, qv));
-        exec.for_each(
-            n, CONCAL_LAMBDA(int i) {
+        const double d_q = exec.sum(
+            n, CONCAL_LAMBDA(int i) { return implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
+        const Real alpha = Real(rz / d_q);
+        const auto next = exec.template sums<2>(
+            n, CONCAL_LAMBDA(int i, double* out) {
               v.x[i] += alpha * d.x[i];
               v.y[i] += alpha * d.y[i];
               v.z[i] += alpha * d.z[i];
@@ -629,17 +608,20 @@ struct EngineImpl : Engine {
               zp.x[i] = r.x[i] / dg[i];
               zp.y[i] = r.y[i] / dg[i];
               zp.z[i] = r.z[i] / dg[i];
+              out[0] = double(r.x[i]) * double(zp.x[i]) + double(r.y[i]) * double(zp.y[i]) +
+                       double(r.z[i]) * double(zp.z[i]);
+              out[1] = double(r.x[i]) * double(r.x[i]) + double(r.y[i]) * double(r.y[i]) +
+                       double(r.z[i]) * double(r.z[i]);
             });
-        const double next = dot(r, zp);
-        const Real beta = Real(next / rz);
-        rz = next;
+        const Real beta = Real(next[0] / rz);
+        rz = next[0];
         exec.for_each(
             n, CONCAL_LAMBDA(int i) {
               d.x[i] = zp.x[i] + beta * d.x[i];
               d.y[i] = zp.y[i] + beta * d.y[i];
               d.z[i] = zp.z[i] + beta * d.z[i];
             });
-        r_norm = std::sqrt(dot(r, r));
+        r_norm = std::sqrt(next[1]);
         ++iterations;
       }
       result.cg_iterations += iterations;
@@ -653,21 +635,18 @@ struct EngineImpl : Engine {
       }
       // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
       // fluid iterates when there are walls: their ghost velocities follow the fluid's.
-      const double change = exec.sum(
-          n, CONCAL_LAMBDA(int i) {
-            if (!p.is_fluid(i)) return 0.0;
+      const auto change_and_size = exec.template sums<2>(
+          n, CONCAL_LAMBDA(int i, double* out) {
+            if (!p.is_fluid(i)) return;
             const double ex = double(v.x[i]) - double(vo.x[i]),
                          ey = double(v.y[i]) - double(vo.y[i]),
                          ez = double(v.z[i]) - double(vo.z[i]);
-            return ex * ex + ey * ey + ez * ez;
+            out[0] = ex * ex + ey * ey + ez * ez;
+            out[1] = double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
+                     double(v.z[i]) * double(v.z[i]);
           });
+      const double change = change_and_size[0], size = change_and_size[1];
       const double floor2 = s.rest_speed_ms * s.rest_speed_ms;
-      const double size = exec.sum(
-          n, CONCAL_LAMBDA(int i) {
-            if (!p.is_fluid(i)) return 0.0;
-            return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
-                   double(v.z[i]) * double(v.z[i]);
-          });
       const double tol = s.picard_tolerance;
       const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
       if (settled || (s.newtonian && !has_walls)) {

@@ -103,21 +103,29 @@ __device__ inline float warp_max(float v) {
   return v;
 }
 
-template <class F>
-__global__ void sum_kernel(int n, F f, double* out) {
-  double v = 0;
+template <int K, class F>
+__global__ void sums_kernel(int n, F f, double* out) {
+  double acc[K];
+  for (int k = 0; k < K; ++k) acc[k] = 0;
   for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
-    v += f(i);
+    double v[K];
+    for (int k = 0; k < K; ++k) v[k] = 0;
+    f(i, v);
+    for (int k = 0; k < K; ++k) acc[k] += v[k];
   }
-  __shared__ double partial[kReduceThreads / 32];
+  __shared__ double partial[K][kReduceThreads / 32];
   const int lane = threadIdx.x % 32, warp = threadIdx.x / 32;
-  v = warp_sum(v);
-  if (lane == 0) partial[warp] = v;
+  for (int k = 0; k < K; ++k) {
+    const double w = warp_sum(acc[k]);
+    if (lane == 0) partial[k][warp] = w;
+  }
   __syncthreads();
   if (warp == 0) {
-    v = lane < kReduceThreads / 32 ? partial[lane] : 0.0;
-    v = warp_sum(v);
-    if (lane == 0) atomicAdd(out, v);
+    for (int k = 0; k < K; ++k) {
+      double w = lane < kReduceThreads / 32 ? partial[k][lane] : 0.0;
+      w = warp_sum(w);
+      if (lane == 0) atomicAdd(out + k, w);
+    }
   }
 }
 
@@ -174,9 +182,9 @@ struct CudaExec {
     cuda_check(cudaGetDeviceProperties(&prop, device), "cudaGetDeviceProperties");
     reduce_blocks = 2 * prop.multiProcessorCount;
     cuda_check(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking), "cudaStreamCreate");
-    sum_out.resize(1);
+    sum_out.resize(8);
     max_out.resize(8);
-    cuda_check(cudaMallocHost(&host_sum, sizeof(double)), "cudaMallocHost");
+    cuda_check(cudaMallocHost(&host_sum, 8 * sizeof(double)), "cudaMallocHost");
     cuda_check(cudaMallocHost(&host_max, 8 * sizeof(unsigned int)), "cudaMallocHost");
   }
   CudaExec(const CudaExec&) = delete;
@@ -212,18 +220,28 @@ struct CudaExec {
     after_launch();
   }
 
+  // K sums at once (one launch, one transfer): fn(i, out) writes particle i's K terms. The grid
+  // covers every particle once up to 16 blocks per SM, so a neighbour loop run inside fn keeps the
+  // occupancy of a for_each launch.
+  template <int K, class Fn>
+  std::array<double, K> sums(int n, Fn fn) {
+    static_assert(K <= 8, "at most 8 sums at once");
+    std::array<double, K> result{};
+    if (n <= 0) return result;
+    cuda_check(cudaMemsetAsync(sum_out.data(), 0, K * sizeof(double), stream), "cudaMemsetAsync");
+    const int b = std::min(8 * reduce_blocks, blocks(n, detail::kReduceThreads));
+    detail::sums_kernel<K><<<b, detail::kReduceThreads, 0, stream>>>(n, fn, sum_out.data());
+    after_launch();
+    cuda_check(cudaMemcpyAsync(host_sum, sum_out.data(), K * sizeof(double), cudaMemcpyDeviceToHost,
+                               stream),
+               "cudaMemcpyAsync (sums)");
+    cuda_check(cudaStreamSynchronize(stream), label_);
+    for (int k = 0; k < K; ++k) result[k] = host_sum[k];
+    return result;
+  }
   template <class Fn>
   double sum(int n, Fn fn) {
-    if (n <= 0) return 0;
-    cuda_check(cudaMemsetAsync(sum_out.data(), 0, sizeof(double), stream), "cudaMemsetAsync");
-    const int b = std::min(reduce_blocks, blocks(n, detail::kReduceThreads));
-    detail::sum_kernel<<<b, detail::kReduceThreads, 0, stream>>>(n, fn, sum_out.data());
-    after_launch();
-    cuda_check(
-        cudaMemcpyAsync(host_sum, sum_out.data(), sizeof(double), cudaMemcpyDeviceToHost, stream),
-        "cudaMemcpyAsync (sum)");
-    cuda_check(cudaStreamSynchronize(stream), label_);
-    return *host_sum;
+    return sums<1>(n, [=] __device__(int i, double* v) { v[0] = static_cast<double>(fn(i)); })[0];
   }
 
   template <int K, class Real, class Fn>

@@ -3,6 +3,7 @@
 //   Buffer<T>              owning storage with data(), size() and resize(n)
 //   for_each(n, fn)        fn(i) for i in [0, n)
 //   sum(n, fn)             Σ fn(i) in double
+//   sums<K>(n, fn)         K sums at once of what fn(i, double out[K]) writes (one launch)
 //   maxima<K>(n, fn)       per-component max of fn(i, Real out[K]) over i (inputs ≥ 0)
 //   sort_pairs(...)        sort (key, index) pairs by key (stable on the CPU, radix on the GPU)
 // CpuExec runs them with OpenMP; CudaExec (cuda/exec.cuh) launches the same lambdas in kernels.
@@ -49,12 +50,22 @@ struct CpuExec {
     parallel_for(n, fn);
   }
 
+  template <int K, class Fn>
+  std::array<double, K> sums(int n, Fn&& fn) const {
+    double total[K] = {};
+#pragma omp parallel for reduction(+ : total[:K]) schedule(static)
+    for (int i = 0; i < n; ++i) {
+      double v[K] = {};
+      fn(i, v);
+      for (int k = 0; k < K; ++k) total[k] += v[k];
+    }
+    std::array<double, K> result{};
+    for (int k = 0; k < K; ++k) result[k] = total[k];
+    return result;
+  }
   template <class Fn>
   double sum(int n, Fn&& fn) const {
-    double total = 0;
-#pragma omp parallel for reduction(+ : total) schedule(static)
-    for (int i = 0; i < n; ++i) total += static_cast<double>(fn(i));
-    return total;
+    return sums<1>(n, [&](int i, double* v) { v[0] = static_cast<double>(fn(i)); })[0];
   }
 
   template <int K, class Real, class Fn>

@@ -37,56 +37,93 @@ CONCAL_HD Real viscous_coupling(const ParticleView<Real>& p, const PhysicsParams
   return -p.mass[j] * (p.eta[i] + eta_j) / (p.rho[i] * p.rho[j]) * f * r2 / (r2 + phys.eta2);
 }
 
-// out = M A in (fluid rows; wall rows 0): m_a[(1 + dt Σ_b |c_ab|) in_a − dt Σ_{b fluid} |c_ab|
-// in_b].
+// One fluid row of the system, summed over a's neighbours in one loop: the diagonal
+// 1 + dt Σ_b |c_ab|, the fluid part Σ_{b fluid} dt|c_ab| in_b (when `in` is given) and the wall
+// part Σ_{b wall} dt|c_ab| v_ghost,b (when `walls`). The three uses below take what they need.
 template <class Real>
-CONCAL_HD void implicit_viscosity_apply(int i, const ParticleView<Real>& p,
-                                        const GridView<Real>& grid, const PhysicsParams<Real>& phys,
-                                        Real dt, Vec3View<Real> in, Vec3View<Real> out) {
-  if (!p.is_fluid(i)) {
-    out.x[i] = out.y[i] = out.z[i] = Real(0);
-    return;
-  }
-  Real diagonal = Real(1), sx = 0, sy = 0, sz = 0;
+struct ViscousRow {
+  Real diagonal = Real(1);
+  Real fluid[3] = {0, 0, 0};
+  Real wall[3] = {0, 0, 0};
+};
+
+template <class Real>
+CONCAL_HD ViscousRow<Real> viscous_row(int i, const ParticleView<Real>& p,
+                                       const GridView<Real>& grid, const PhysicsParams<Real>& phys,
+                                       Real dt, const Vec3View<Real>* in, bool walls) {
+  ViscousRow<Real> row;
   grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
     const Real c = dt * viscous_coupling(p, phys, i, j, r2);
-    diagonal += c;
+    row.diagonal += c;
     if (p.is_fluid(j)) {
-      sx += c * in.x[j];
-      sy += c * in.y[j];
-      sz += c * in.z[j];
+      if (in) {
+        row.fluid[0] += c * in->x[j];
+        row.fluid[1] += c * in->y[j];
+        row.fluid[2] += c * in->z[j];
+      }
+    } else if (walls) {
+      row.wall[0] += c * p.vvx[j];
+      row.wall[1] += c * p.vvy[j];
+      row.wall[2] += c * p.vvz[j];
     }
   });
-  out.x[i] = p.mass[i] * (diagonal * in.x[i] - sx);
-  out.y[i] = p.mass[i] * (diagonal * in.y[i] - sy);
-  out.z[i] = p.mass[i] * (diagonal * in.z[i] - sz);
+  return row;
 }
 
-// rhs = M (v* + dt Σ_{b wall} |c_ab| v_ghost,b) and the Jacobi preconditioner diag(M A).
+// out = M A in (fluid rows; wall rows 0): m_a[(1 + dt Σ_b |c_ab|) in_a − dt Σ_{b fluid} |c_ab|
+// in_b]. Returns in_a·out_a (the CG's d·Ad, summed in the same launch).
 template <class Real>
-CONCAL_HD void implicit_viscosity_rhs(int i, const ParticleView<Real>& p,
-                                      const GridView<Real>& grid, const PhysicsParams<Real>& phys,
-                                      Real dt, Vec3View<Real> v_star, Vec3View<Real> rhs,
-                                      Real* diagonal_out) {
+CONCAL_HD double implicit_viscosity_apply(int i, const ParticleView<Real>& p,
+                                          const GridView<Real>& grid,
+                                          const PhysicsParams<Real>& phys, Real dt,
+                                          Vec3View<Real> in, Vec3View<Real> out) {
+  if (!p.is_fluid(i)) {
+    out.x[i] = out.y[i] = out.z[i] = Real(0);
+    return 0.0;
+  }
+  const auto row = viscous_row(i, p, grid, phys, dt, &in, false);
+  out.x[i] = p.mass[i] * (row.diagonal * in.x[i] - row.fluid[0]);
+  out.y[i] = p.mass[i] * (row.diagonal * in.y[i] - row.fluid[1]);
+  out.z[i] = p.mass[i] * (row.diagonal * in.z[i] - row.fluid[2]);
+  return double(in.x[i]) * double(out.x[i]) + double(in.y[i]) * double(out.y[i]) +
+         double(in.z[i]) * double(out.z[i]);
+}
+
+// The start of a CG solve in one neighbour pass: rhs b = M (v* + dt Σ_{b wall} |c_ab| v_ghost,b),
+// the Jacobi preconditioner diag(M A), the residual r = b − M A v of the iterate v and the first
+// direction d = z = r/diag. Writes b·b, r·z and r·r to `norms`.
+template <class Real>
+CONCAL_HD void implicit_viscosity_start(int i, const ParticleView<Real>& p,
+                                        const GridView<Real>& grid, const PhysicsParams<Real>& phys,
+                                        Real dt, Vec3View<Real> v_star, Vec3View<Real> v,
+                                        Vec3View<Real> rhs, Real* diagonal_out, Vec3View<Real> r,
+                                        Vec3View<Real> z, Vec3View<Real> d, double* norms) {
   if (!p.is_fluid(i)) {
     rhs.x[i] = rhs.y[i] = rhs.z[i] = Real(0);
+    r.x[i] = r.y[i] = r.z[i] = z.x[i] = z.y[i] = z.z[i] = d.x[i] = d.y[i] = d.z[i] = Real(0);
     diagonal_out[i] = Real(1);
     return;
   }
-  Real diagonal = Real(1), wx = 0, wy = 0, wz = 0;
-  grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
-    const Real c = dt * viscous_coupling(p, phys, i, j, r2);
-    diagonal += c;
-    if (!p.is_fluid(j)) {
-      wx += c * p.vvx[j];
-      wy += c * p.vvy[j];
-      wz += c * p.vvz[j];
-    }
-  });
-  rhs.x[i] = p.mass[i] * (v_star.x[i] + wx);
-  rhs.y[i] = p.mass[i] * (v_star.y[i] + wy);
-  rhs.z[i] = p.mass[i] * (v_star.z[i] + wz);
-  diagonal_out[i] = p.mass[i] * diagonal;
+  const auto row = viscous_row(i, p, grid, phys, dt, &v, true);
+  const Real m = p.mass[i], diagonal = m * row.diagonal;
+  const Real b3[3] = {m * (v_star.x[i] + row.wall[0]), m * (v_star.y[i] + row.wall[1]),
+                      m * (v_star.z[i] + row.wall[2])};
+  const Real v3[3] = {v.x[i], v.y[i], v.z[i]};
+  Real r3[3];
+  for (int k = 0; k < 3; ++k) r3[k] = b3[k] - m * (row.diagonal * v3[k] - row.fluid[k]);
+  rhs.x[i] = b3[0], rhs.y[i] = b3[1], rhs.z[i] = b3[2];
+  r.x[i] = r3[0], r.y[i] = r3[1], r.z[i] = r3[2];
+  Real z3[3];
+  for (int k = 0; k < 3; ++k) z3[k] = r3[k] / diagonal;
+  d.x[i] = z.x[i] = z3[0];
+  d.y[i] = z.y[i] = z3[1];
+  d.z[i] = z.z[i] = z3[2];
+  diagonal_out[i] = diagonal;
+  for (int k = 0; k < 3; ++k) {
+    norms[0] += double(b3[k]) * double(b3[k]);
+    norms[1] += double(r3[k]) * double(z3[k]);
+    norms[2] += double(r3[k]) * double(r3[k]);
+  }
 }
 
 }  // namespace concal::solver
