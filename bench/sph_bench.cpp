@@ -2,14 +2,16 @@
 // a DBC tank, for a range of particle counts, on either backend; and several small scenes sharing
 // one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
 //
-// Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2]
-//                  [fluid_particles...]
+// Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2|3]
+//                  [--smoothing-factor F] [fluid_particles...]
 //   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
 //   three timed blocks), pair interactions per second, memory per particle, and a per-phase
 //   breakdown from a separate profiled block (each phase synchronised).
 //   --concurrent K: additionally K scenes of the first size run one after another, then together
-//   (one host thread and one CUDA stream each). --cells-per-support: neighbour cells of 2h (1) or
-//   h (2); default: the backend's choice.
+//   (one host thread and one CUDA stream each). --cells-per-support: neighbour cells of 2h (1),
+//   h (2) or 2h/3 (3); default: the backend's choice. --smoothing-factor: coefh in h = F·√3·dp
+//   (default 1.2, DualSPHysics' default and the scenes'; 0.75 gives h = 1.3 dp, the ~70
+//   neighbours many SPH codes benchmark with), to show the cost per neighbour.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -26,11 +28,12 @@ using namespace concal::solver;
 
 namespace {
 
-Scene box_at_rest(long fluid_particles, int cells_per_support) {
+Scene box_at_rest(long fluid_particles, int cells_per_support, double smoothing_factor) {
   const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
   Scene s;
   s.source = "bench";
   s.cells_per_support = cells_per_support;
+  s.smoothing_factor = smoothing_factor;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;
@@ -53,13 +56,14 @@ Scene box_at_rest(long fluid_particles, int cells_per_support) {
   return s;
 }
 
-// Neighbours of an interior particle of the cubic lattice within the support 2h (h = 1.2√3 dp).
-int lattice_neighbours() {
-  const double support = 2 * 1.2 * std::sqrt(3.0);
+// Neighbours of an interior particle of the cubic lattice within the support 2h (h = F√3 dp).
+int lattice_neighbours(double smoothing_factor) {
+  const double support = 2 * smoothing_factor * std::sqrt(3.0);
+  const int reach = static_cast<int>(support) + 1;
   int count = 0;
-  for (int i = -5; i <= 5; ++i)
-    for (int j = -5; j <= 5; ++j)
-      for (int k = -5; k <= 5; ++k)
+  for (int i = -reach; i <= reach; ++i)
+    for (int j = -reach; j <= reach; ++j)
+      for (int k = -reach; k <= reach; ++k)
         count += (i || j || k) && i * i + j * j + k * k < support * support;
   return count;
 }
@@ -82,12 +86,15 @@ int main(int argc, char** argv) {
   std::vector<long> counts;
   std::string backend_name = "cpu";
   int steps = 0, concurrent = 0, cells_per_support = 0;
+  double smoothing_factor = 1.2;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--backend" && i + 1 < argc) {
       backend_name = argv[++i];
     } else if (a == "--cells-per-support" && i + 1 < argc) {
       cells_per_support = std::stoi(argv[++i]);
+    } else if (a == "--smoothing-factor" && i + 1 < argc) {
+      smoothing_factor = std::stod(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::stoi(argv[++i]);
     } else if (a == "--concurrent" && i + 1 < argc) {
@@ -98,14 +105,15 @@ int main(int argc, char** argv) {
   }
   if (counts.empty()) counts = {10000, 100000, 1000000};
   const Backend backend = choose_backend(backend_name);
-  const int neighbours = lattice_neighbours();
-  std::printf("interior neighbours per particle (h = 1.2·√3·dp, support 2h): %d\n", neighbours);
+  const int neighbours = lattice_neighbours(smoothing_factor);
+  std::printf("interior neighbours per particle (h = %.3g·√3·dp, support 2h): %d\n",
+              smoothing_factor, neighbours);
   std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps", "ns/p-step",
               "pairs/s", "B/particle", "GPU B/p", "backend");
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
-    Simulation sim(box_at_rest(n, cells_per_support), backend);
+    Simulation sim(box_at_rest(n, cells_per_support, smoothing_factor), backend);
     sim.step();  // warm-up: first sort, allocations, module load
     sim.step();
     const double after = gpu_memory_used_bytes();
@@ -119,10 +127,11 @@ int main(int argc, char** argv) {
     std::sort(per_step.begin(), per_step.end());
     const double t = per_step[1];
     const double ns = 1e9 * t / particles;
-    // Pair interactions per step: rheology, continuity and momentum over the fluid (the last two
-    // in one fused pass since session 5, still counted as two interactions per pair, so the
-    // figure stays comparable), twice (predictor and corrector); no-slip runs over walls only.
-    const double pairs = 6.0 * neighbours * static_cast<double>(n) / t;
+    // Pair interactions per step: continuity and momentum over the fluid (one fused pass since
+    // session 5, still counted as two interactions per pair, so the figure stays comparable),
+    // twice (predictor and corrector); no-slip runs over walls only. Until session 6 the
+    // Newtonian box also ran a rheology pass (a third interaction per pair, counted as 6 then).
+    const double pairs = 4.0 * neighbours * static_cast<double>(n) / t;
     std::printf("%10ld %10d %6d %12.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns, pairs,
                 sim.engine().bytes_per_particle(),
                 backend == Backend::cuda ? (after - before) / particles : 0.0,
@@ -146,7 +155,8 @@ int main(int argc, char** argv) {
     const int block = steps > 0 ? steps : 100;
     std::vector<std::unique_ptr<Simulation>> sims;
     for (int k = 0; k < concurrent; ++k) {
-      sims.push_back(std::make_unique<Simulation>(box_at_rest(n, cells_per_support), backend));
+      sims.push_back(std::make_unique<Simulation>(
+          box_at_rest(n, cells_per_support, smoothing_factor), backend));
       sims.back()->step();
     }
     auto t0 = std::chrono::steady_clock::now();

@@ -30,6 +30,11 @@ for part in $PARTS; do
         timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support $c \
           ${CELLS_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_cells.log"
       done ;;
+    smoothing)  # cost per neighbour: the box with fewer neighbours (h = F·√3·dp), cells of h
+      for f in ${SMOOTHING:-0.75}; do
+        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
+          --smoothing-factor $f ${CELLS_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_smoothing.log"
+      done ;;
     concurrent)
       timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |
         tee -a "$OUT/bench.log" ;;
