@@ -218,11 +218,13 @@ void Simulation::choose_viscosity_integration() {
       break;
     case ViscosityIntegration::automatic:
       physics_.implicit_viscosity = ratio > kImplicitWhenRatioAbove;
+      // Say "below" or "above" as it is: a ratio of 0.02 "below" reads as the wrong way round.
       viscosity_choice_ = fmt::format(
-          "{} (auto: the explicit viscous limit {:.3g} s is {:.3g}x below the acoustic {:.3g} s "
-          "at the plateau viscosity {:.4g} Pa·s; implicit above {:.0f}x)",
-          physics_.implicit_viscosity ? "implicit" : "explicit", dt_viscous, ratio, dt_acoustic,
-          eta_plateau, kImplicitWhenRatioAbove);
+          "{} (auto: at the plateau viscosity {:.4g} Pa·s the explicit viscous limit {:.3g} s is "
+          "{:.3g}x {} the acoustic {:.3g} s; implicit when more than {:.0f}x below)",
+          physics_.implicit_viscosity ? "implicit" : "explicit", eta_plateau, dt_viscous,
+          ratio >= 1 ? ratio : 1 / ratio, ratio >= 1 ? "below" : "above", dt_acoustic,
+          kImplicitWhenRatioAbove);
       break;
   }
 }
