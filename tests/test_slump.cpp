@@ -131,6 +131,28 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLifts) {
   EXPECT_EQ(r.paste_lost, 0);
 }
 
+TEST(Slump, PasteOffTheLatticeStaysOnThePlate) {
+  // Hard case: the Newtonian collapse started 0.1 dp off the lattice. Fluid particles then reach
+  // the hollows of the base plate's square wall lattice, where DBC alone pushes sideways only: with
+  // DBC alone (wall_contact = false) the centre particle sank 8 mm below the plate surface by
+  // 0.25 s and 23 mm (below the first wall layer) by 0.6 s (dp = 25 mm; docs/solver.md). With the
+  // contact force no paste centre may go below the surface by more than a quarter spacing: the
+  // narrowest gap between the first layer's particles is at half a spacing below it.
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.025;
+  s.end_time_s = 0.35;
+  s.position_jitter = 0.1;
+  s.material.law.tau_y_Pa = 0;
+  const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(r.failed) << r.failure;
+  const double dp_mm = 1e3 * s.particle_spacing_m;
+  for (const auto& m : r.series) {
+    EXPECT_GT(m.lowest_mm, -0.25 * dp_mm) << "t = " << m.time_s << " s";
+  }
+  EXPECT_FALSE(r.leaked_through_plate);
+  EXPECT_EQ(r.paste_lost, 0);
+}
+
 }  // namespace
 
 namespace {

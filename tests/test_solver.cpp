@@ -114,6 +114,7 @@ TEST(Scene, ParsesAMinimalScene) {
   EXPECT_EQ(s.fluid.size(), 1u);
   EXPECT_DOUBLE_EQ(s.material.law.mu, 0.001);
   EXPECT_NEAR(s.smoothing_length_m(), 1.2 * std::sqrt(2.0) * 0.01, 1e-15);
+  EXPECT_TRUE(s.wall_contact);  // on unless the scene says wall_contact = false
 }
 
 struct SceneError {
@@ -142,6 +143,8 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
       {"bad_law", "mu_Pas = 0.001", "mu_Pas = -0.001", "newtonian: mu_Pas = -0.001 is invalid"},
       {"bad_jitter", "end_time_s = 0.01", "end_time_s = 0.01\nposition_jitter = 0.3",
        "min.toml:6: simulation.position_jitter: must be in [0, 0.25)"},
+      {"bad_wall_contact", "end_time_s = 0.01", "end_time_s = 0.01\nwall_contact = 1",
+       "min.toml:6: simulation.wall_contact: must be"},
   };
   for (const auto& c : cases) {
     std::string text = kMinimalScene;

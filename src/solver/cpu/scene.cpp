@@ -150,7 +150,8 @@ class TableReader {
   bool boolean(const std::string& key, bool fallback) {
     const toml::node* node = get(key);
     if (!node) return fallback;
-    if (auto v = node->value<bool>()) return *v;
+    // value_exact: value<bool>() would also read an integer (wall_contact = 1) as a boolean.
+    if (auto v = node->value_exact<bool>()) return *v;
     fail(node, key, "must be true or false");
   }
 
@@ -365,7 +366,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                   {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
                    "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
                    "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
-                   "picard_max_iterations", "position_jitter"});
+                   "picard_max_iterations", "position_jitter", "wall_contact"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -408,6 +409,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       t.fail(t.get("position_jitter"), "position_jitter",
              "must be in [0, 0.25) (a fraction of the particle spacing)");
     }
+    scene.wall_contact = t.boolean("wall_contact", true);
     t.finish();
   }
 

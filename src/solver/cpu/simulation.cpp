@@ -124,6 +124,12 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   physics_.artificial_viscosity = scene_.material.artificial_viscosity;
   physics_.laminar_viscosity = !scene_.material.inviscid;
   physics_.law = scene_.material.law;
+  if (!scene_.walls.empty() && scene_.wall_contact) {
+    // stages/momentum.hpp: the range and strength of the fluid–wall contact force.
+    const double dp = scene_.particle_spacing_m;
+    physics_.wall_contact_radius = 0.8 * dp;
+    physics_.wall_contact_accel = 0.5 * physics_.c0 * physics_.c0 / dp;
+  }
   for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
     const Wall& wall = scene_.walls[w];
     any_moving_wall_ = any_moving_wall_ || wall.motion.moves();
@@ -336,6 +342,7 @@ void Simulation::build_stages() {
   if (gravity) forces += ", body force";
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) forces += ", laminar viscosity";
   if (physics_.artificial_viscosity > 0) forces += ", artificial viscosity";
+  if (physics_.wall_contact_radius > 0) forces += ", wall contact";
   forces += "), one neighbour pass";
   stages_.push_back({forces, [e] { e->continuity_and_momentum(); }});
   for (const auto& st : stages_) stage_names_.push_back(st.name);

@@ -26,6 +26,9 @@ struct PhysicsParams {
   bool implicit_viscosity = false;  // the laminar term is integrated implicitly, not in momentum
   analytic::RheologyLaw<Real> law{};
   unsigned int slip_walls = 0;  // bit w set: wall w is free-slip (stages/no_slip.hpp)
+  // Fluid–wall contact force (stages/momentum.hpp): range r0 [m] and strength A [m/s²]; 0: off.
+  Real wall_contact_radius = 0;
+  Real wall_contact_accel = 0;
 };
 
 // Whether particle j belongs to a free-slip wall (stages/no_slip.hpp).

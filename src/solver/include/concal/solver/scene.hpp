@@ -9,7 +9,8 @@
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
 //                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
-//                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25)
+//                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25),
+//                 wall_contact = true (the fluid–wall contact force, stages/momentum.hpp)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -133,6 +134,8 @@ struct Scene {
   // Fluid particles start this fraction of dp (per axis, uniform, fixed seed) off the lattice:
   // 0 keeps the lattice. A run's sensitivity to its particle arrangement (docs/solver.md).
   double position_jitter = 0;
+  // The fluid–wall contact force that keeps fluid out of DBC walls (stages/momentum.hpp).
+  bool wall_contact = true;
   ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
   ImplicitSolverOptions implicit;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};

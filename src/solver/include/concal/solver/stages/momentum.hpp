@@ -4,6 +4,17 @@
 //         1997) − Σ_b m_b Π_ab ∇_a W_ab                                             (Monaghan α,
 //         optional)
 // η_a from the rheology stage; a wall neighbour takes η_a and its no-slip ghost velocity.
+// A wall neighbour closer than r0 (0.8 dp) also pushes with the contact acceleration
+//   A (1 − r/r0) x_ab/r,   A = 0.5 c0²/dp,
+// which DBC lacks where it is needed: ∇W vanishes as r → 0, and the four wall particles around a
+// hollow of a square wall lattice push sideways only, so a fluid particle that has reached the
+// hollow (any start off the lattice) can be pressed through the layers by the column above
+// (measured: 23 mm into the slump's base plate in 0.6 s at dp 25 mm). r0 = 0.8 dp leaves alone
+// the exact lattice (fluid at ≥ dp from walls) and paste resting in a hollow at the surface
+// (0.87 dp), and acts before the hollow's narrowest gap (0.707 dp, half a spacing below the
+// surface); there the four walls' upward sum peaks at ≈ 0.09 A, 9× the ≈ gH/dp ≤ c0²/(200 dp) a
+// column of height H presses with (c0 ≥ 10 √(2gH)). (r0 = 0.9 dp reached the resting paste too
+// and kept the slump creeping at 1 mm/s: docs/solver.md.)
 // Also records max_b |h v_ab·x_ab/(r² + η²)| for the acoustic time-step limit.
 #pragma once
 
@@ -43,6 +54,16 @@ struct MomentumSum {
     a[0] += pm * dx;
     a[1] += pm * dy;
     a[2] += pm * dz;
+    if (!p.is_fluid(j) && r2 < phys.wall_contact_radius * phys.wall_contact_radius) {
+      using std::sqrt;
+      const Real r = sqrt(r2);
+      if (r > Real(1e-6) * phys.wall_contact_radius) {
+        const Real push = phys.wall_contact_accel * (Real(1) - r / phys.wall_contact_radius) / r;
+        a[0] += push * dx;
+        a[1] += push * dy;
+        a[2] += push * dz;
+      }
+    }
     if (phys.laminar_viscosity && !phys.implicit_viscosity) {
       const Real eta_j = p.is_fluid(j) ? p.eta[j] : p.eta[i];
       const Real visc = p.mass[j] * (p.eta[i] + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
