@@ -3,7 +3,7 @@
 // one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
 //
 // Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2|3]
-//                  [--smoothing-factor F] [fluid_particles...]
+//                  [--smoothing-factor F] [--force-evaluations 1|2] [fluid_particles...]
 //   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
 //   three timed blocks), pair interactions per second, memory per particle, and a per-phase
 //   breakdown from a separate profiled block (each phase synchronised).
@@ -12,6 +12,9 @@
 //   h (2) or 2h/3 (3); default: the backend's choice. --smoothing-factor: coefh in h = F·√3·dp
 //   (default 1.2, DualSPHysics' default and the scenes'; 0.75 gives h = 1.3 dp, the ~70
 //   neighbours many SPH codes benchmark with), to show the cost per neighbour.
+//   --force-evaluations 1|2: 1, the predictor reuses the last step's mid-step forces; 2, the
+//   symplectic scheme's fresh start-of-step forces (scene key force_evaluations_per_step; default
+//   the scene's).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,12 +31,14 @@ using namespace concal::solver;
 
 namespace {
 
-Scene box_at_rest(long fluid_particles, int cells_per_support, double smoothing_factor) {
+Scene box_at_rest(long fluid_particles, int cells_per_support, double smoothing_factor,
+                  int force_evaluations) {
   const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
   Scene s;
   s.source = "bench";
   s.cells_per_support = cells_per_support;
   s.smoothing_factor = smoothing_factor;
+  s.force_evaluations_per_step = force_evaluations;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;
@@ -87,6 +92,7 @@ int main(int argc, char** argv) {
   std::string backend_name = "cpu";
   int steps = 0, concurrent = 0, cells_per_support = 0;
   double smoothing_factor = 1.2;
+  int force_evaluations = Scene{}.force_evaluations_per_step;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--backend" && i + 1 < argc) {
@@ -95,6 +101,8 @@ int main(int argc, char** argv) {
       cells_per_support = std::stoi(argv[++i]);
     } else if (a == "--smoothing-factor" && i + 1 < argc) {
       smoothing_factor = std::stod(argv[++i]);
+    } else if (a == "--force-evaluations" && i + 1 < argc) {
+      force_evaluations = std::stoi(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::stoi(argv[++i]);
     } else if (a == "--concurrent" && i + 1 < argc) {
@@ -113,7 +121,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
-    Simulation sim(box_at_rest(n, cells_per_support, smoothing_factor), backend);
+    Simulation sim(box_at_rest(n, cells_per_support, smoothing_factor, force_evaluations), backend);
     sim.step();  // warm-up: first sort, allocations, module load
     sim.step();
     const double after = gpu_memory_used_bytes();
@@ -129,9 +137,9 @@ int main(int argc, char** argv) {
     const double ns = 1e9 * t / particles;
     // Pair interactions per step: continuity and momentum over the fluid (one fused pass since
     // session 5, still counted as two interactions per pair, so the figure stays comparable),
-    // twice (predictor and corrector); no-slip runs over walls only. Until session 6 the
-    // Newtonian box also ran a rheology pass (a third interaction per pair, counted as 6 then).
-    const double pairs = 4.0 * neighbours * static_cast<double>(n) / t;
+    // once per force evaluation; no-slip runs over walls only. Until session 6 the Newtonian
+    // box also ran a rheology pass (a third interaction per pair, counted as 6 then).
+    const double pairs = 2.0 * force_evaluations * neighbours * static_cast<double>(n) / t;
     std::printf("%10ld %10d %6d %12.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns, pairs,
                 sim.engine().bytes_per_particle(),
                 backend == Backend::cuda ? (after - before) / particles : 0.0,
@@ -156,7 +164,7 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<Simulation>> sims;
     for (int k = 0; k < concurrent; ++k) {
       sims.push_back(std::make_unique<Simulation>(
-          box_at_rest(n, cells_per_support, smoothing_factor), backend));
+          box_at_rest(n, cells_per_support, smoothing_factor, force_evaluations), backend));
       sims.back()->step();
     }
     auto t0 = std::chrono::steady_clock::now();

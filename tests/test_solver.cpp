@@ -533,6 +533,45 @@ INSTANTIATE_TEST_SUITE_P(Cases, BackendParity,
                                          "poiseuille-bingham-biviscosity"),
                          param_name);
 
+// The bundled 2-D dam break run to 0.25 s: surge front (largest x of the fluid) [m], kinetic
+// energy [J] and steps.
+std::array<double, 3> dam_break_front_energy_steps(Backend backend, int force_evaluations = 2) {
+  Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
+  s.end_time_s = 0.25;
+  s.force_evaluations_per_step = force_evaluations;
+  Simulation sim(s, backend);
+  const auto summary = sim.run({});
+  EXPECT_FALSE(summary.failed) << summary.failure;
+  double front = -1e9;
+  const auto& P = sim.particles();
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] == std::uint8_t(ParticleKind::fluid)) front = std::max(front, P.x[i]);
+  }
+  return {front, sim.kinetic_energy_J(), double(summary.steps)};
+}
+
+TEST(Integration, OneForceEvaluationPerStepFollowsTheSymplecticStep) {
+  // The predictor reusing the last step's mid-step forces (force_evaluations_per_step = 1) must
+  // be the same integrator to within its O(dt²) change: on the dam break, a violent free-surface
+  // flow, the front must agree with the two-evaluation run to 1 dp and the energy to 2 % (the
+  // backend-parity bounds), and the start-up transient (the one verification case whose answer
+  // is a function of time) must pass with its error within 10 % of the symplectic run's.
+  const double dp = 0.01;  // dam_break_2d.toml
+  const auto two = dam_break_front_energy_steps(Backend::cpu, 2);
+  const auto one = dam_break_front_energy_steps(Backend::cpu, 1);
+  std::printf("dam break at 0.25 s: front %.4f / %.4f m, energy %.5g / %.5g J, steps %g / %g\n",
+              two[0], one[0], two[1], one[1], two[2], one[2]);
+  EXPECT_NEAR(one[0], two[0], dp);
+  EXPECT_NEAR(one[1], two[1], 0.02 * two[1]);
+  concal::virtual_rheometer::VerificationOptions options;
+  const auto symplectic =
+      concal::virtual_rheometer::run_verification("poiseuille-startup", options);
+  options.force_evaluations_per_step = 1;
+  const auto reused = concal::virtual_rheometer::run_verification("poiseuille-startup", options);
+  EXPECT_TRUE(reused.passed) << reused.error;
+  EXPECT_NEAR(reused.error, symplectic.error, 0.1 * symplectic.error);
+}
+
 TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   // `concal simulate` on a bundled scene, both backends, 0.25 s: the surge front (the largest x
   // of the fluid) has run ~0.35 m and the flow is not yet splashing, so rounding differences stay
@@ -540,20 +579,8 @@ TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   std::string why;
   if (!gpu_available(&why)) GTEST_SKIP() << why;
   Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
-  s.end_time_s = 0.25;
-  auto front_and_energy = [&](Backend backend) {
-    Simulation sim(s, backend);
-    const auto summary = sim.run({});
-    EXPECT_FALSE(summary.failed) << summary.failure;
-    double front = -1e9;
-    const auto& P = sim.particles();
-    for (int i = 0; i < P.size(); ++i) {
-      if (P.kind[i] == std::uint8_t(ParticleKind::fluid)) front = std::max(front, P.x[i]);
-    }
-    return std::array<double, 3>{front, sim.kinetic_energy_J(), double(summary.steps)};
-  };
-  const auto cpu = front_and_energy(Backend::cpu);
-  const auto gpu = front_and_energy(Backend::cuda);
+  const auto cpu = dam_break_front_energy_steps(Backend::cpu);
+  const auto gpu = dam_break_front_energy_steps(Backend::cuda);
   std::printf(
       "dam break at 0.25 s: front cpu %.4f m, cuda %.4f m; energy cpu %.5g J, cuda %.5g J; "
       "steps %g / %g\n",

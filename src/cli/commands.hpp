@@ -54,7 +54,7 @@ struct VerifyArgs {
   int resolution = 0;
   std::string viscosity_integration = "explicit";
   double plateau_ratio = 0, picard_tolerance = 0, position_jitter = 0;
-  int picard_max_iterations = 0;
+  int picard_max_iterations = 0, force_evaluations = 0;
   std::string backend = "auto", json_out;
 };
 

@@ -114,6 +114,10 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
                   "Start the fluid this fraction of dp off the lattice (fixed seed): how much a "
                   "result depends on the particle arrangement")
       ->check(CLI::Range(0.0, 0.2499));
+  cmd->add_option("--force-evaluations", args.force_evaluations,
+                  "Force evaluations per step: 1 (the predictor reuses the last step's mid-step "
+                  "forces; the default) or 2 (the symplectic scheme's fresh forces)")
+      ->check(CLI::IsMember({1, 2}));
   cmd->add_option("--json", args.json_out, "Write every case with its profile as JSON");
   cmd->callback([&run, &args] { run = [&args] { return run_verify(args); }; });
 }
@@ -134,6 +138,7 @@ int run_verify(const VerifyArgs& args) {
     options.picard_tolerance = args.picard_tolerance;
     options.picard_max_iterations = args.picard_max_iterations;
     options.position_jitter = args.position_jitter;
+    options.force_evaluations_per_step = args.force_evaluations;
     const auto r = virtual_rheometer::run_verification(name, options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,

@@ -80,12 +80,16 @@ struct CaseSettings {
   solver::Backend backend;
   solver::ImplicitSolverOptions implicit;
   double position_jitter = 0;
+  int force_evaluations_per_step = 0;  // 0: the scene's default
 };
 
 // The scene with the run's implicit-solver settings (the cases build their scenes with defaults).
 Scene configured(Scene scene, const CaseSettings& c) {
   scene.implicit = c.implicit;
   scene.position_jitter = c.position_jitter;
+  if (c.force_evaluations_per_step > 0) {
+    scene.force_evaluations_per_step = c.force_evaluations_per_step;
+  }
   return scene;
 }
 
@@ -625,7 +629,8 @@ VerificationResult run_verification(const std::string& name, const VerificationO
                  options.plateau_ratio,
                  solver::choose_backend(options.backend),
                  {},
-                 options.position_jitter};
+                 options.position_jitter,
+                 options.force_evaluations_per_step};
   if (options.picard_tolerance > 0) c.implicit.picard_tolerance = options.picard_tolerance;
   if (options.picard_max_iterations > 0) {
     c.implicit.picard_max_iterations = options.picard_max_iterations;

@@ -362,11 +362,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   const toml::table* sim = top.table("simulation");
   if (!sim) top.fail(nullptr, "simulation", "table is required");
   {
-    TableReader t(*sim, source, "simulation",
-                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
-                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
-                   "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
-                   "picard_max_iterations", "position_jitter", "wall_contact"});
+    TableReader t(
+        *sim, source, "simulation",
+        {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s", "output_interval_s",
+         "cfl", "max_dt_s", "max_steps", "cells_per_support", "gravity_ms2",
+         "viscosity_integration", "cg_tolerance", "picard_tolerance", "picard_max_iterations",
+         "position_jitter", "wall_contact", "force_evaluations_per_step"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -410,6 +411,13 @@ Scene parse_scene(const std::string& text, const std::string& source) {
              "must be in [0, 0.25) (a fraction of the particle spacing)");
     }
     scene.wall_contact = t.boolean("wall_contact", true);
+    const long evaluations =
+        t.integer("force_evaluations_per_step", Scene{}.force_evaluations_per_step);
+    if (evaluations != 1 && evaluations != 2) {
+      t.fail(t.get("force_evaluations_per_step"), "force_evaluations_per_step",
+             "must be 1 (the predictor reuses the last step's forces) or 2 (symplectic)");
+    }
+    scene.force_evaluations_per_step = static_cast<int>(evaluations);
     t.finish();
   }
 

@@ -186,6 +186,7 @@ void Simulation::sync_to_engine() {
   engine_->upload(particles_);
   host_dirty_ = false;
   state_valid_ = false;
+  forces_current_ = false;
 }
 
 const StateCheck& Simulation::current_state() {
@@ -359,7 +360,10 @@ void Simulation::build_stages() {
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
     stage_names_.push_back("periodic-wrap");
   }
-  stage_names_.push_back("symplectic-integration (variable dt)");
+  stage_names_.push_back(scene_.force_evaluations_per_step == 1
+                             ? "symplectic-integration (variable dt, one force evaluation per "
+                               "step: the predictor reuses the last mid-step forces)"
+                             : "symplectic-integration (variable dt)");
 }
 
 template <class Fn>
@@ -415,6 +419,7 @@ void Simulation::remove_clear_walls() {
   for (auto it = removable_walls_.begin(); it != removable_walls_.end();) {
     if (engine_->wall_bottom_m(*it) > top + physics_.kernel.support()) {
       const int count = engine_->remove_wall(*it);
+      forces_current_ = false;  // the removal re-sorted the particles
       wall_events_.push_back(
           fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "
                       "fluid and leaves the computation",
@@ -469,8 +474,12 @@ StepInfo Simulation::step() {
   host_stale_ = true;
   state_valid_ = false;
   Engine& E = *engine_;
-  // Predictor forces at the start of the step; they also set dt.
-  interact();
+  // Predictor forces at the start of the step; they also set dt. With one evaluation per step
+  // the predictor takes the last step's mid-step forces instead (F^{n−½} for F^n: the half-step
+  // velocity is off by O(dt²), which the corrector's F^{n+½} sees only through v^{n+½}, so the
+  // step stays second order; DualSPHysics' symplectic scheme evaluates twice).
+  if (scene_.force_evaluations_per_step != 1 || !forces_current_) interact();
+  forces_current_ = false;
   const double h = physics_.kernel.h;
   StepMaxima maxima;
   timed("time-step reduction", [&] { maxima = E.step_maxima(); });
@@ -504,6 +513,7 @@ StepInfo Simulation::step() {
     wrap_and_remove();
   });
   interact();  // re-sorts; the start-of-step state travels with its particles
+  forces_current_ = true;
   timed("integration", [&] { E.corrector(dt); });
   // Implicit viscosity acts on v* at the half-step positions the neighbour lists were built for
   // (first-order splitting: pressure and body force explicit, viscosity backward Euler).
@@ -513,6 +523,7 @@ StepInfo Simulation::step() {
   }
   if (!solved) {
     E.restore_step_start();
+    forces_current_ = false;
     info.limit = "failed";
     return info;
   }
@@ -530,6 +541,7 @@ StepInfo Simulation::step() {
     // Back to the state at the start of this step, the last good one, for the final frame.
     E.restore_step_start();
     state_valid_ = false;
+    forces_current_ = false;
     time_s_ -= dt;
     info.limit = "failed";
   }

@@ -10,7 +10,9 @@
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
 //                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
 //                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25),
-//                 wall_contact = true (the fluid–wall contact force, stages/momentum.hpp)
+//                 wall_contact = true (the fluid–wall contact force, stages/momentum.hpp),
+//                 force_evaluations_per_step = 1 | 2 (1: the predictor reuses the last step's
+//                 mid-step forces; 2: the symplectic scheme's fresh start-of-step forces)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -136,6 +138,10 @@ struct Scene {
   double position_jitter = 0;
   // The fluid–wall contact force that keeps fluid out of DBC walls (stages/momentum.hpp).
   bool wall_contact = true;
+  // Force evaluations per step: 2, the symplectic scheme (forces at the start and at mid-step);
+  // 1, its predictor reuses the last step's mid-step forces (docs/solver.md): half the neighbour
+  // passes, still second order, the same results to 1e-5 in the cases measured (session 7).
+  int force_evaluations_per_step = 1;
   ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
   ImplicitSolverOptions implicit;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};

@@ -120,6 +120,10 @@ class Simulation {
   bool host_dirty_ = false;  // the mirror was handed out: upload before the next step
   bool host_stale_ = false;  // the engine has moved on since the last download
   bool state_valid_ = false;
+  // The engine's forces are the last step's mid-step forces, in the current particle order: with
+  // one force evaluation per step the next predictor may use them. Cleared by whatever changes
+  // the state or the order behind the step's back (an upload, a restore, a wall removal).
+  bool forces_current_ = false;
   bool profiling_ = false;
   std::map<std::string, double> phase_s_;
   StateCheck state_{};

@@ -41,10 +41,11 @@ struct VerificationOptions {
   int resolution = 0;                              // particles across; 0: the case's default
   std::string viscosity_integration = "explicit";  // "explicit", "implicit" or "auto"
   double plateau_ratio = 0;  // Bingham cases: plateau viscosity / μp; 0: the case's default (41)
-  std::string backend = "cpu";    // "cpu", "cuda" or "auto"
-  double picard_tolerance = 0;    // implicit runs; 0: the solver's default
-  int picard_max_iterations = 0;  // implicit runs; 0: the solver's default
-  double position_jitter = 0;     // fluid start positions off the lattice, fraction of dp
+  std::string backend = "cpu";         // "cpu", "cuda" or "auto"
+  double picard_tolerance = 0;         // implicit runs; 0: the solver's default
+  int picard_max_iterations = 0;       // implicit runs; 0: the solver's default
+  double position_jitter = 0;          // fluid start positions off the lattice, fraction of dp
+  int force_evaluations_per_step = 0;  // 1 or 2 (solver::Scene); 0: the scene's default
 };
 
 // Runs one case; throws concal::InputError for an unknown name or option.
