@@ -107,15 +107,21 @@ TEST(Slump, ShortLiftRunsOnlyThePasteStagesAndStaysFinite) {
   EXPECT_GT(r.series.size(), 2u);
 }
 
-TEST(Slump, NewtonianPasteFallsAsTheConeLifts) {
-  // Hard case τy = 0 (a Newtonian 40 Pa·s paste): as the cone lifts the paste must fall, never rise
-  // with it. With walls allowed to pull (negative DBC pressure) the lifted cone carried paste up at
-  // its own 0.12 m/s: in this run (the built-in scene at dp = 25 mm, 0.6 s) the slump was −44 mm.
-  // Now the measured height may wobble by a particle spacing, not more, and the column has fallen
-  // by more than two spacings (115 mm measured).
+TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {
+  // Hard case τy = 0 (a Newtonian 40 Pa·s paste), the built-in scene at dp = 25 mm for 0.6 s,
+  // started 0.1 dp off the lattice (the scene's default). (1) As the cone lifts the paste must
+  // fall, never rise with it: with walls allowed to pull (negative DBC pressure) the lifted cone
+  // carried paste up at its own 0.12 m/s (slump −44 mm in this run). The measured height may
+  // wobble by a particle spacing, not more, and the column falls by more than two spacings (115 mm
+  // measured). (2) Off the lattice, fluid reaches the hollows of the base plate's square wall
+  // lattice, where DBC alone pushes sideways only: without the wall contact force the centre
+  // particle sank 8.3 mm below the plate surface by 0.25 s and 23 mm (below the first wall layer)
+  // by 0.6 s (docs/solver.md). With it no paste centre may go below the surface by more than a
+  // quarter spacing (measured: −3.1 mm); the first layer's narrowest gap is half a spacing down.
   auto s = virtual_rheometer::slump_scene();
   s.particle_spacing_m = 0.025;
   s.end_time_s = 0.6;
+  s.position_jitter = 0.1;
   s.material.law.tau_y_Pa = 0;
   const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
   ASSERT_FALSE(r.failed) << r.failure;
@@ -125,30 +131,9 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLifts) {
     EXPECT_GT(m.slump_mm, -dp_mm) << "t = " << m.time_s << " s: the paste rose with the cone";
     EXPECT_GT(m.slump_mm, lowest_so_far - dp_mm) << "t = " << m.time_s << " s";
     lowest_so_far = std::max(lowest_so_far, m.slump_mm);
+    EXPECT_GT(m.lowest_mm, -0.25 * dp_mm) << "t = " << m.time_s << " s: paste inside the plate";
   }
   EXPECT_GT(r.final.slump_mm, 2 * dp_mm);
-  EXPECT_FALSE(r.leaked_through_plate);
-  EXPECT_EQ(r.paste_lost, 0);
-}
-
-TEST(Slump, PasteOffTheLatticeStaysOnThePlate) {
-  // Hard case: the Newtonian collapse started 0.1 dp off the lattice. Fluid particles then reach
-  // the hollows of the base plate's square wall lattice, where DBC alone pushes sideways only: with
-  // DBC alone (wall_contact = false) the centre particle sank 8 mm below the plate surface by
-  // 0.25 s and 23 mm (below the first wall layer) by 0.6 s (dp = 25 mm; docs/solver.md). With the
-  // contact force no paste centre may go below the surface by more than a quarter spacing: the
-  // narrowest gap between the first layer's particles is at half a spacing below it.
-  auto s = virtual_rheometer::slump_scene();
-  s.particle_spacing_m = 0.025;
-  s.end_time_s = 0.35;
-  s.position_jitter = 0.1;
-  s.material.law.tau_y_Pa = 0;
-  const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
-  ASSERT_FALSE(r.failed) << r.failure;
-  const double dp_mm = 1e3 * s.particle_spacing_m;
-  for (const auto& m : r.series) {
-    EXPECT_GT(m.lowest_mm, -0.25 * dp_mm) << "t = " << m.time_s << " s";
-  }
   EXPECT_FALSE(r.leaked_through_plate);
   EXPECT_EQ(r.paste_lost, 0);
 }
