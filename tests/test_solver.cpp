@@ -572,6 +572,48 @@ TEST(Integration, OneForceEvaluationPerStepFollowsTheSymplecticStep) {
   EXPECT_NEAR(reused.error, symplectic.error, 0.1 * symplectic.error);
 }
 
+TEST(Integration, OneForceEvaluationPerStepSurvivesFluidLeavingTheDomain) {
+  // Fluid leaving the domain is removed and the particles are compacted (re-sorted) between
+  // steps; the forces the next predictor reuses are not carried through that sort, so a step
+  // after a removal must evaluate afresh. The dam break with the right wall taken away and the
+  // domain cut at x = 0.5 m: by 0.35 s the surge has run out of it, particles leaving over many
+  // steps. (1) The evaluation count: two per step with 2; with 1, one per step plus the first
+  // step's plus one after each removing step, so more than steps + 1 here and exactly steps + 1
+  // in the closed tank. (A stale-order predictor is hard to see in the flow itself: the sort is
+  // stable, so each particle got a near neighbour's forces.) (2) One and two evaluations must
+  // remove the same fluid to 2 % and keep the energy to 5 % (twice the closed tank's bound: the
+  // open end is less smooth).
+  Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
+  s.end_time_s = 0.35;
+  s.walls.pop_back();  // "right"
+  s.domain_max_m[0] = 0.5;
+  s.walls[0].shape.max_m[0] = 0.5;  // the base ends with the domain
+  auto run = [&](int evaluations) {
+    s.force_evaluations_per_step = evaluations;
+    Simulation sim(s, Backend::cpu);
+    const auto summary = sim.run({});
+    EXPECT_FALSE(summary.failed) << summary.failure;
+    return std::array<double, 4>{double(sim.removed_particles()), sim.kinetic_energy_J(),
+                                 double(summary.steps), double(sim.force_evaluations())};
+  };
+  const auto two = run(2), one = run(1);
+  std::printf(
+      "open dam break at 0.35 s: removed %g / %g, energy %.5g / %.5g J, evaluations %g of %g "
+      "steps / %g of %g steps\n",
+      two[0], one[0], two[1], one[1], two[3], two[2], one[3], one[2]);
+  ASSERT_GT(two[0], 50.0);  // the case must remove fluid to test anything
+  EXPECT_EQ(two[3], 2 * two[2]);
+  EXPECT_GT(one[3], one[2] + 1);
+  EXPECT_LT(one[3], 2 * one[2]);
+  EXPECT_NEAR(one[0], two[0], 0.02 * two[0]);
+  EXPECT_NEAR(one[1], two[1], 0.05 * two[1]);
+  s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
+  s.end_time_s = 0.1;
+  const auto closed = run(1);
+  EXPECT_EQ(closed[0], 0.0);
+  EXPECT_EQ(closed[3], closed[2] + 1);
+}
+
 TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   // `concal simulate` on a bundled scene, both backends, 0.25 s: the surge front (the largest x
   // of the fluid) has run ~0.35 m and the flow is not yet splashing, so rounding differences stay

@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/stages/momentum.hpp"
 
 namespace concal::solver {
 
@@ -127,8 +128,8 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   if (!scene_.walls.empty() && scene_.wall_contact) {
     // stages/momentum.hpp: the range and strength of the fluid–wall contact force.
     const double dp = scene_.particle_spacing_m;
-    physics_.wall_contact_radius = 0.8 * dp;
-    physics_.wall_contact_accel = 0.5 * physics_.c0 * physics_.c0 / dp;
+    physics_.wall_contact_radius = kWallContactRangeDp * dp;
+    physics_.wall_contact_accel = kWallContactStrength * physics_.c0 * physics_.c0 / dp;
   }
   for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
     const Wall& wall = scene_.walls[w];
@@ -382,6 +383,7 @@ void Simulation::timed(const char* phase, Fn&& fn) {
 
 void Simulation::interact() {
   for (const Stage& s : stages_) timed(s.name.c_str(), s.run);
+  ++force_evaluations_;
 }
 
 void Simulation::move_walls(double from_s, double dt_s) {
@@ -432,7 +434,10 @@ void Simulation::remove_clear_walls() {
 }
 
 void Simulation::wrap_and_remove() {
-  removed_ += engine_->wrap_and_remove();
+  const int removed = engine_->wrap_and_remove();
+  // A removal compacts the particles (a re-sort), and the forces are not carried along.
+  if (removed > 0) forces_current_ = false;
+  removed_ += removed;
 }
 
 bool Simulation::check_state() {

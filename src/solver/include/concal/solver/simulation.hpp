@@ -79,6 +79,9 @@ class Simulation {
   bool implicit_viscosity() const { return physics_.implicit_viscosity; }
   const std::string& viscosity_choice() const { return viscosity_choice_; }
   int removed_particles() const { return removed_; }
+  // Force evaluations so far (neighbour search and forces): one per step with
+  // force_evaluations_per_step = 1, plus one after every step that re-sorted between steps.
+  long force_evaluations() const { return force_evaluations_; }
   // Walls that were taken out (remove_when_clear), with the time.
   const std::vector<std::string>& wall_events() const { return wall_events_; }
   bool walls_pending_removal() const { return !removable_walls_.empty(); }
@@ -122,8 +125,10 @@ class Simulation {
   bool state_valid_ = false;
   // The engine's forces are the last step's mid-step forces, in the current particle order: with
   // one force evaluation per step the next predictor may use them. Cleared by whatever changes
-  // the state or the order behind the step's back (an upload, a restore, a wall removal).
+  // the state or the order behind the step's back (an upload, a restore, a re-sort after fluid
+  // or a wall was removed).
   bool forces_current_ = false;
+  long force_evaluations_ = 0;
   bool profiling_ = false;
   std::map<std::string, double> phase_s_;
   StateCheck state_{};

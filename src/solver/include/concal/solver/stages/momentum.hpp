@@ -25,6 +25,10 @@
 
 namespace concal::solver {
 
+// The contact force's range r0 in particle spacings and strength A in c0²/dp (derivation above).
+inline constexpr double kWallContactRangeDp = 0.8;
+inline constexpr double kWallContactStrength = 0.5;
+
 // The momentum sums of one fluid particle a, pair by pair (shared with the fused forces pass,
 // stages/forces.hpp).
 template <class Real>
