@@ -3,7 +3,8 @@
 // one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
 //
 // Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2|3]
-//                  [--smoothing-factor F] [--force-evaluations 1|2] [fluid_particles...]
+//                  [--smoothing-factor F] [--force-evaluations 1|2] [--lanes 0|1|2|4|8]
+//                  [fluid_particles...]
 //   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
 //   three timed blocks), pair interactions per second, memory per particle, and a per-phase
 //   breakdown from a separate profiled block (each phase synchronised).
@@ -14,7 +15,8 @@
 //   neighbours many SPH codes benchmark with), to show the cost per neighbour.
 //   --force-evaluations 1|2: 1, the predictor reuses the last step's mid-step forces; 2, the
 //   symplectic scheme's fresh start-of-step forces (scene key force_evaluations_per_step; default
-//   the scene's).
+//   the scene's). --lanes: GPU threads per particle in the neighbour passes (scene key
+//   neighbour_lanes; 0, the default: chosen from the fluid count).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -31,14 +33,22 @@ using namespace concal::solver;
 
 namespace {
 
-Scene box_at_rest(long fluid_particles, int cells_per_support, double smoothing_factor,
-                  int force_evaluations) {
+// The step settings the command line varies.
+struct StepOptions {
+  int cells_per_support = 0;
+  double smoothing_factor = 1.2;
+  int force_evaluations = Scene{}.force_evaluations_per_step;
+  int lanes = 0;
+};
+
+Scene box_at_rest(long fluid_particles, const StepOptions& o) {
   const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
   Scene s;
   s.source = "bench";
-  s.cells_per_support = cells_per_support;
-  s.smoothing_factor = smoothing_factor;
-  s.force_evaluations_per_step = force_evaluations;
+  s.cells_per_support = o.cells_per_support;
+  s.smoothing_factor = o.smoothing_factor;
+  s.force_evaluations_per_step = o.force_evaluations;
+  s.neighbour_lanes = o.lanes;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;
@@ -90,19 +100,20 @@ double timed_steps(Simulation& sim, int steps) {
 int main(int argc, char** argv) {
   std::vector<long> counts;
   std::string backend_name = "cpu";
-  int steps = 0, concurrent = 0, cells_per_support = 0;
-  double smoothing_factor = 1.2;
-  int force_evaluations = Scene{}.force_evaluations_per_step;
+  int steps = 0, concurrent = 0;
+  StepOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--backend" && i + 1 < argc) {
       backend_name = argv[++i];
     } else if (a == "--cells-per-support" && i + 1 < argc) {
-      cells_per_support = std::stoi(argv[++i]);
+      options.cells_per_support = std::stoi(argv[++i]);
     } else if (a == "--smoothing-factor" && i + 1 < argc) {
-      smoothing_factor = std::stod(argv[++i]);
+      options.smoothing_factor = std::stod(argv[++i]);
     } else if (a == "--force-evaluations" && i + 1 < argc) {
-      force_evaluations = std::stoi(argv[++i]);
+      options.force_evaluations = std::stoi(argv[++i]);
+    } else if (a == "--lanes" && i + 1 < argc) {
+      options.lanes = std::stoi(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::stoi(argv[++i]);
     } else if (a == "--concurrent" && i + 1 < argc) {
@@ -113,15 +124,15 @@ int main(int argc, char** argv) {
   }
   if (counts.empty()) counts = {10000, 100000, 1000000};
   const Backend backend = choose_backend(backend_name);
-  const int neighbours = lattice_neighbours(smoothing_factor);
+  const int neighbours = lattice_neighbours(options.smoothing_factor);
   std::printf("interior neighbours per particle (h = %.3g·√3·dp, support 2h): %d\n",
-              smoothing_factor, neighbours);
+              options.smoothing_factor, neighbours);
   std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps", "ns/p-step",
               "pairs/s", "B/particle", "GPU B/p", "backend");
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
-    Simulation sim(box_at_rest(n, cells_per_support, smoothing_factor, force_evaluations), backend);
+    Simulation sim(box_at_rest(n, options), backend);
     sim.step();  // warm-up: first sort, allocations, module load
     sim.step();
     const double after = gpu_memory_used_bytes();
@@ -139,7 +150,7 @@ int main(int argc, char** argv) {
     // session 5, still counted as two interactions per pair, so the figure stays comparable),
     // once per force evaluation; no-slip runs over walls only. Until session 6 the Newtonian
     // box also ran a rheology pass (a third interaction per pair, counted as 6 then).
-    const double pairs = 2.0 * force_evaluations * neighbours * static_cast<double>(n) / t;
+    const double pairs = 2.0 * options.force_evaluations * neighbours * static_cast<double>(n) / t;
     std::printf("%10ld %10d %6d %12.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns, pairs,
                 sim.engine().bytes_per_particle(),
                 backend == Backend::cuda ? (after - before) / particles : 0.0,
@@ -163,8 +174,7 @@ int main(int argc, char** argv) {
     const int block = steps > 0 ? steps : 100;
     std::vector<std::unique_ptr<Simulation>> sims;
     for (int k = 0; k < concurrent; ++k) {
-      sims.push_back(std::make_unique<Simulation>(
-          box_at_rest(n, cells_per_support, smoothing_factor, force_evaluations), backend));
+      sims.push_back(std::make_unique<Simulation>(box_at_rest(n, options), backend));
       sims.back()->step();
     }
     auto t0 = std::chrono::steady_clock::now();

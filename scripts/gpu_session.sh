@@ -35,6 +35,23 @@ for part in $PARTS; do
         timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
           --smoothing-factor $f ${CELLS_SIZES:-1000000} 2>&1 | tee -a "$OUT/bench_smoothing.log"
       done ;;
+    lanes)  # threads per particle in the neighbour passes (1 = one thread each), one size
+      for l in ${LANES:-1 2 4 8}; do
+        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --lanes $l \
+          ${LANES_SIZES:-100000} 2>&1 | tee -a "$OUT/bench_lanes.log"
+      done ;;
+    slump-lanes)  # the slump scene at each lane count (scene key neighbour_lanes)
+      for l in ${LANES:-1 2 4 8}; do
+        sed "s/^\[simulation\]/[simulation]\nneighbour_lanes = $l/" data/scenes/slump.toml \
+          > "/tmp/slump_lanes_$l.toml"
+        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda \
+          --scene "/tmp/slump_lanes_$l.toml" --dp-m ${SLUMP_LANES_DP:-0.005} -q --profile \
+          ${SLUMP_ARGS:-} --json "$OUT/slump_lanes_$l.json" 2>&1 | tee -a "$OUT/slump_lanes.log"
+      done ;;
+    base-solver)  # the GPU tests of the executables in $G/base (an earlier commit)
+      OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/base/test_solver \
+        --gtest_filter="${TEST_FILTER:-*cuda*:*BackendParity*:*OnTheGpu*}" 2>&1 |
+        tee "$OUT/test_solver_gpu_base.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" ;;
     concurrent)
       timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |
         tee -a "$OUT/bench.log" ;;

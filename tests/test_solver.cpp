@@ -83,6 +83,27 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
     }
     EXPECT_EQ(found, expected);
     EXPECT_GT(expected, 1000);
+    // Split over 2, 4 or 8 lanes (the GPU's threads per particle, lanes.hpp), the lanes' shares
+    // are disjoint and together the same neighbours.
+    for (int count : {2, 4, 8}) {
+      long shared_out = 0;
+      for (int i = 0; i < p.size(); ++i) {
+        std::set<int> whole, lanes;
+        g.for_each_neighbour(view, i, support,
+                             [&](int j, double, double, double, double) { whole.insert(j); });
+        for (int lane = 0; lane < count; ++lane) {
+          g.for_each_neighbour(
+              view, i, support,
+              [&](int j, double, double, double, double) {
+                EXPECT_TRUE(lanes.insert(j).second) << "neighbour on two lanes";
+                ++shared_out;
+              },
+              Lanes{lane, count, 0u});
+        }
+        EXPECT_EQ(lanes, whole) << "particle " << i << ", " << count << " lanes";
+      }
+      EXPECT_EQ(shared_out, expected);
+    }
   }
 }
 

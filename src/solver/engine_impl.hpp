@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -63,8 +64,8 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   struct Name {                                                                      \
     template <class R>                                                               \
     CONCAL_HD void operator()(int i, const ParticleView<R>& p, const GridView<R>& g, \
-                              const PhysicsParams<R>& ph) const {                    \
-      kernel(i, p, g, ph);                                                           \
+                              const PhysicsParams<R>& ph, Lanes lanes) const {       \
+      kernel(i, p, g, ph, lanes);                                                    \
     }                                                                                \
   };
 CONCAL_STAGE_PASS(NoSlipPass, no_slip_kernel)
@@ -87,6 +88,10 @@ struct EngineImpl : Engine {
   int n = 0;
   int pending_removed = 0;
   int key_bits = 32;
+  // Threads per particle in the neighbour passes (lanes.hpp): the setup's choice, or (0) chosen
+  // at upload from the fluid count.
+  int lanes_setting = 0;
+  int lanes = 1;
   // Sorted with the particles.
   Buf<Real> x, y, z, vx, vy, vz, rho, mass;
   Buf<std::uint8_t> kind;
@@ -123,6 +128,7 @@ struct EngineImpl : Engine {
     shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support(), s.cells_per_support);
     has_walls = s.has_walls;
     planar = s.planar;
+    lanes_setting = s.neighbour_lanes;
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
     key_bits = 1;
     while ((1L << key_bits) <= cells) ++key_bits;  // the removed key `cells` must fit too
@@ -135,7 +141,13 @@ struct EngineImpl : Engine {
     return Exec::kBackend == Backend::cpu && sizeof(Real) == 4 ? Backend::cpu_float
                                                                : Exec::kBackend;
   }
-  std::string description() const override { return exec.describe(sizeof(Real)); }
+  std::string description() const override {
+    std::string d = exec.describe(sizeof(Real));
+    if (Exec::kBackend == Backend::cuda) {
+      d += ", " + std::to_string(lanes) + (lanes == 1 ? " thread" : " threads") + " per particle";
+    }
+    return d;
+  }
   int size() const override { return n; }
 
   // Float engines keep the low part of each position (ParticleView::x_lo).
@@ -170,6 +182,7 @@ struct EngineImpl : Engine {
 
   void upload(const ParticleArrays<double>& h) override {
     n = h.size();
+    lanes = choose_lanes(h);
     visc_a_valid = false;  // a new state: no previous viscous correction to start from
     pending_removed = 0;
     exec.upload(x, h.x), exec.upload(y, h.y), exec.upload(z, h.z);
@@ -230,6 +243,21 @@ struct EngineImpl : Engine {
     exec.download(has_walls ? vvy : vy, n, &h->vvy);
     exec.download(has_walls ? vvz : vz, n, &h->vvz);
     exec.download(kind, n, &h->kind), exec.download(wall_id, n, &h->wall_id);
+  }
+
+  int neighbour_lanes() const override { return lanes; }
+  // Auto: the fewest lanes (1, 2, 4, 8) that give each fluid particle's neighbour loop threads
+  // filling half the device's resident threads. The walls' loops are short (most of a plate has
+  // no fluid in reach), so the fluid count is the work that has to fill the card.
+  int choose_lanes(const ParticleArrays<double>& h) const {
+    if (lanes_setting > 0) return lanes_setting;
+    const long resident = exec.resident_threads();
+    if (resident <= 0) return 1;
+    long fluid = 0;
+    for (int i = 0; i < h.size(); ++i) fluid += h.kind[i] == std::uint8_t(ParticleKind::fluid);
+    int l = 1;
+    while (l < 8 && fluid * l * 2 < resident) l *= 2;
+    return l;
   }
 
   double bytes_per_particle() const override {
@@ -310,8 +338,8 @@ struct EngineImpl : Engine {
     const auto p = view();
     const auto g = grid();
     const auto ph = phys;
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) { pass(i, p, g, ph); });
+    exec.for_each_lanes(
+        n, lanes, CONCAL_LAMBDA(int i, Lanes l) { pass(i, p, g, ph, l); });
   }
   void equation_of_state() override {
     exec.label("equation-of-state");
@@ -331,10 +359,10 @@ struct EngineImpl : Engine {
     const auto g = grid();
     const auto ph = phys;
     std::uint8_t* mark = near_fluid.data();
-    exec.for_each(
-        n, CONCAL_LAMBDA(int i) {
+    exec.for_each_lanes(
+        n, lanes, CONCAL_LAMBDA(int i, Lanes l) {
           if (!all && !p.is_fluid(i) && !mark[i]) return;
-          const bool reached = no_slip_kernel(i, p, g, ph);
+          const bool reached = no_slip_kernel(i, p, g, ph, l);
           if (all) mark[i] = reached ? 1 : 0;
         });
   }
@@ -581,12 +609,12 @@ struct EngineImpl : Engine {
       // The solve's start (rhs, preconditioner, residual, first direction) in one neighbour
       // pass, and each CG iteration in two launches with one transfer of its sums each: the GPU
       // waits on the host for every dot product, so fewer is faster at slump sizes.
-      const auto start = exec.template sums<3>(
-          n, CONCAL_LAMBDA(int i, double* norms) {
+      const auto start = exec.template sums_lanes<3>(
+          n, lanes, CONCAL_LAMBDA(int i, Lanes l, double* norms) {
             vo.x[i] = v.x[i];
             vo.y[i] = v.y[i];
             vo.z[i] = v.z[i];
-            implicit_viscosity_start(i, p, g, ph, dt, vs, v, b, dg, r, zp, d, norms);
+            implicit_viscosity_start(i, p, g, ph, dt, vs, v, b, dg, r, zp, d, norms, l);
           });
       const double b_norm = std::sqrt(start[0]);
       double rz = start[1];
@@ -596,8 +624,10 @@ struct EngineImpl : Engine {
       auto solved = [&] { return r_norm <= s.cg_tolerance * b_norm || r_norm <= floor_norm; };
       int iterations = 0;
       while (!solved() && iterations < s.cg_max_iterations) {
-        const double d_q = exec.sum(
-            n, CONCAL_LAMBDA(int i) { return implicit_viscosity_apply(i, p, g, ph, dt, d, qv); });
+        const double d_q = exec.template sums_lanes<1>(
+            n, lanes, CONCAL_LAMBDA(int i, Lanes l, double* out) {
+              out[0] = implicit_viscosity_apply(i, p, g, ph, dt, d, qv, l);
+            })[0];
         const Real alpha = Real(rz / d_q);
         const auto next = exec.template sums<2>(
             n, CONCAL_LAMBDA(int i, double* out) {

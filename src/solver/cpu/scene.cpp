@@ -367,7 +367,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
         {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s", "output_interval_s",
          "cfl", "max_dt_s", "max_steps", "cells_per_support", "gravity_ms2",
          "viscosity_integration", "cg_tolerance", "picard_tolerance", "picard_max_iterations",
-         "position_jitter", "wall_contact", "force_evaluations_per_step"});
+         "position_jitter", "wall_contact", "force_evaluations_per_step", "neighbour_lanes"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -418,6 +418,13 @@ Scene parse_scene(const std::string& text, const std::string& source) {
              "must be 1 (the predictor reuses the last step's forces) or 2 (symplectic)");
     }
     scene.force_evaluations_per_step = static_cast<int>(evaluations);
+    const long lanes = t.integer("neighbour_lanes", 0);
+    if (lanes != 0 && lanes != 1 && lanes != 2 && lanes != 4 && lanes != 8) {
+      t.fail(t.get("neighbour_lanes"), "neighbour_lanes",
+             "must be 0 (chosen from the fluid count), 1, 2, 4 or 8 (threads per particle on the "
+             "GPU)");
+    }
+    scene.neighbour_lanes = static_cast<int>(lanes);
     t.finish();
   }
 

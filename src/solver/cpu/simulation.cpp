@@ -157,6 +157,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   setup.planar = scene_.dimension == 2;
   setup.cells_per_support =
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
+  setup.neighbour_lanes = scene_.neighbour_lanes;
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);

@@ -81,6 +81,15 @@ __global__ void for_each_kernel(int n, F f) {
   if (i < n) f(i);
 }
 
+// `lanes` threads per particle (lanes.hpp); groups of lanes never straddle a warp because lanes
+// divides 32 and the block size is a multiple of 32.
+template <class F>
+__global__ void for_each_lanes_kernel(int n, int lanes, F f) {
+  const long t = long(blockIdx.x) * blockDim.x + threadIdx.x;
+  const int i = static_cast<int>(t / lanes);
+  if (i < n) f(i, lanes_of_thread(t, lanes));
+}
+
 template <class T>
 __global__ void fill_kernel(int n, T* out, T value) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
@@ -103,14 +112,18 @@ __device__ inline float warp_max(float v) {
   return v;
 }
 
+// The grid-stride loop runs over n·lanes threads; its stride is a multiple of 32, so a thread
+// keeps its lane position and a particle's lanes run the same iterations.
 template <int K, class F>
-__global__ void sums_kernel(int n, F f, double* out) {
+__global__ void sums_kernel(int n, int lanes, F f, double* out) {
   double acc[K];
   for (int k = 0; k < K; ++k) acc[k] = 0;
-  for (int i = blockIdx.x * blockDim.x + threadIdx.x; i < n; i += gridDim.x * blockDim.x) {
+  const long threads = long(n) * lanes;
+  for (long t = long(blockIdx.x) * blockDim.x + threadIdx.x; t < threads;
+       t += long(gridDim.x) * blockDim.x) {
     double v[K];
     for (int k = 0; k < K; ++k) v[k] = 0;
-    f(i, v);
+    f(static_cast<int>(t / lanes), lanes_of_thread(t, lanes), v);
     for (int k = 0; k < K; ++k) acc[k] += v[k];
   }
   __shared__ double partial[K][kReduceThreads / 32];
@@ -168,6 +181,7 @@ struct CudaExec {
   cudaStream_t stream = nullptr;
   int device = 0;
   int reduce_blocks = 264;
+  long resident = 0;  // threads resident on the whole device
   mutable const char* label_ = "kernel";
   DeviceBuffer<unsigned char> sort_temp;
   DeviceBuffer<std::int32_t> iota;
@@ -181,6 +195,7 @@ struct CudaExec {
     cudaDeviceProp prop{};
     cuda_check(cudaGetDeviceProperties(&prop, device), "cudaGetDeviceProperties");
     reduce_blocks = 2 * prop.multiProcessorCount;
+    resident = long(prop.multiProcessorCount) * prop.maxThreadsPerMultiProcessor;
     cuda_check(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking), "cudaStreamCreate");
     sum_out.resize(8);
     max_out.resize(8);
@@ -213,10 +228,22 @@ struct CudaExec {
     return (n + threads - 1) / threads;
   }
 
+  long resident_threads() const {
+    return resident;
+  }
+
   template <class Fn>
   void for_each(int n, Fn fn) const {
     if (n <= 0) return;
     detail::for_each_kernel<<<blocks(n, kThreads), kThreads, 0, stream>>>(n, fn);
+    after_launch();
+  }
+  template <class Fn>
+  void for_each_lanes(int n, int lanes, Fn fn) const {
+    if (n <= 0) return;
+    const long threads = long(n) * lanes;
+    const int b = static_cast<int>((threads + kThreads - 1) / kThreads);
+    detail::for_each_lanes_kernel<<<b, kThreads, 0, stream>>>(n, lanes, fn);
     after_launch();
   }
 
@@ -225,12 +252,19 @@ struct CudaExec {
   // occupancy of a for_each launch.
   template <int K, class Fn>
   std::array<double, K> sums(int n, Fn fn) {
+    return sums_lanes<K>(n, 1, [=] __device__(int i, Lanes, double* v) { fn(i, v); });
+  }
+  // With `lanes` threads per particle; fn(i, lanes, out) writes its terms on one lane only.
+  template <int K, class Fn>
+  std::array<double, K> sums_lanes(int n, int lanes, Fn fn) {
     static_assert(K <= 8, "at most 8 sums at once");
     std::array<double, K> result{};
     if (n <= 0) return result;
     cuda_check(cudaMemsetAsync(sum_out.data(), 0, K * sizeof(double), stream), "cudaMemsetAsync");
-    const int b = std::min(8 * reduce_blocks, blocks(n, detail::kReduceThreads));
-    detail::sums_kernel<K><<<b, detail::kReduceThreads, 0, stream>>>(n, fn, sum_out.data());
+    const long threads = long(n) * lanes;
+    const int b = static_cast<int>(std::min<long>(
+        8L * reduce_blocks, (threads + detail::kReduceThreads - 1) / detail::kReduceThreads));
+    detail::sums_kernel<K><<<b, detail::kReduceThreads, 0, stream>>>(n, lanes, fn, sum_out.data());
     after_launch();
     cuda_check(cudaMemcpyAsync(host_sum, sum_out.data(), K * sizeof(double), cudaMemcpyDeviceToHost,
                                stream),

@@ -24,6 +24,9 @@ struct EngineSetup {
   bool has_walls = false;     // without walls the viscous terms read v itself (no ghost velocities)
   bool planar = false;        // 2-D: y = 0
   int cells_per_support = 1;  // neighbour cells of 2h (1), h (2) or 2h/3 (3)
+  // Threads per particle in the neighbour passes on the GPU (1, 2, 4, 8; lanes.hpp); 0: chosen
+  // from the fluid count and the device. The CPU runs one.
+  int neighbour_lanes = 0;
 };
 
 struct StepMaxima {
@@ -75,6 +78,7 @@ class Engine {
   virtual void download(ParticleArrays<double>* host) const = 0;
   virtual int size() const = 0;
   virtual double bytes_per_particle() const = 0;  // device (or host) memory the state takes
+  virtual int neighbour_lanes() const = 0;        // threads per particle in neighbour passes
 
   // The stages (stages/*.hpp), each one pass over the particles.
   virtual void neighbour_search() = 0;  // sort by cell, cut off removed particles, cell ranges

@@ -2,6 +2,9 @@
 // offers
 //   Buffer<T>              owning storage with data(), size() and resize(n)
 //   for_each(n, fn)        fn(i) for i in [0, n)
+//   for_each_lanes(n, L, fn)  fn(i, lanes) with L threads per particle on the GPU (lanes.hpp;
+//                          the CPU runs one lane), and sums_lanes<K>(n, L, fn(i, lanes, out))
+//   resident_threads()     threads the device keeps in flight (0 on the CPU: one lane)
 //   sum(n, fn)             Σ fn(i) in double
 //   sums<K>(n, fn)         K sums at once of what fn(i, double out[K]) writes (one launch)
 //   maxima<K>(n, fn)       per-component max of fn(i, Real out[K]) over i (inputs ≥ 0)
@@ -21,6 +24,7 @@
 
 #include "concal/analytic/hd.hpp"
 #include "concal/solver/engine.hpp"
+#include "concal/solver/lanes.hpp"
 
 #if defined(__CUDACC__)
 #define CONCAL_LAMBDA [=] __host__ __device__
@@ -48,6 +52,17 @@ struct CpuExec {
   template <class Fn>
   void for_each(int n, Fn&& fn) const {
     parallel_for(n, fn);
+  }
+
+  long resident_threads() const { return 0; }
+
+  template <class Fn>
+  void for_each_lanes(int n, int /*lanes*/, Fn&& fn) const {
+    parallel_for(n, [&](int i) { fn(i, Lanes{}); });
+  }
+  template <int K, class Fn>
+  std::array<double, K> sums_lanes(int n, int /*lanes*/, Fn&& fn) const {
+    return sums<K>(n, [&](int i, double* v) { fn(i, Lanes{}, v); });
   }
 
   template <int K, class Fn>

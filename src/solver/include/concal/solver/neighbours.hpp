@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "concal/analytic/hd.hpp"
+#include "concal/solver/lanes.hpp"
 #include "concal/solver/particles.hpp"
 
 namespace concal::solver {
@@ -158,14 +159,15 @@ struct GridView {
   }
 
   // fn(j, dx, dy, dz, r²) for every particle j ≠ i within `support` of particle i, where
-  // (dx, dy, dz) = x_i − x_j (minimum image), in the sorted order of j.
+  // (dx, dy, dz) = x_i − x_j (minimum image), in the sorted order of j. With several lanes
+  // (lanes.hpp) each lane visits its share of the candidates; the caller combines the shares.
   template <class Fn>
-  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support,
-                                    Fn&& fn) const {
+  CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support, Fn&& fn,
+                                    Lanes lanes = {}) const {
     const Real support2 = support * support;
     const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
     for_each_candidate_range(p, i, support, [&](int first, int last) {
-      for (int j = first; j < last; ++j) {
+      for (int j = first + lanes.index; j < last; j += lanes.count) {
         if (j == i) continue;
         Real d[3];
         const Real r2 = separation(p, xi, yi, zi, j, d);

@@ -56,6 +56,12 @@ struct ContinuitySum {
     }
   }
 
+  // With several lanes per particle: every lane's share combined (lanes.hpp).
+  CONCAL_HD void reduce(const Lanes& lanes) {
+    rate = lanes.sum(rate);
+    diffusion = lanes.sum(diffusion);
+  }
+
   CONCAL_HD Real density_rate(int i, const ParticleView<Real>& p,
                               const PhysicsParams<Real>& phys) const {
     return p.rho[i] * rate + Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
@@ -72,16 +78,19 @@ CONCAL_HD bool wall_without_fluid(int i, const ParticleView<Real>& p, const Grid
 
 template <class Real>
 CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
-                                 const PhysicsParams<Real>& phys) {
+                                 const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (wall_without_fluid(i, p, grid)) return;
   const bool fluid_i = p.is_fluid(i);
   ContinuitySum<Real> sum;
-  grid.for_each_neighbour(p, i, phys.kernel.support(),
-                          [&](int j, Real dx, Real dy, Real dz, Real r2) {
-                            using std::sqrt;
-                            const Real f = phys.kernel.gradient_factor(sqrt(r2));
-                            sum.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
-                          });
+  grid.for_each_neighbour(
+      p, i, phys.kernel.support(),
+      [&](int j, Real dx, Real dy, Real dz, Real r2) {
+        using std::sqrt;
+        const Real f = phys.kernel.gradient_factor(sqrt(r2));
+        sum.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
+      },
+      lanes);
+  sum.reduce(lanes);
   p.drho[i] = sum.density_rate(i, p, phys);
 }
 

@@ -17,23 +17,29 @@ namespace concal::solver {
 template <class Real>
 CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
                                           const GridView<Real>& grid,
-                                          const PhysicsParams<Real>& phys) {
+                                          const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   const bool fluid_i = p.is_fluid(i);
   if (!fluid_i) clear_acceleration(i, p);  // walls: density rate only
   if (wall_without_fluid(i, p, grid)) return;
   // One loop for walls and fluid, so a warp holding both (the paste against the cone and the
   // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;
-  MomentumSum<Real> momentum(phys);
+  MomentumSum<Real> momentum(phys, lanes);
   grid.for_each_neighbour(
-      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
+      p, i, phys.kernel.support(),
+      [&](int j, Real dx, Real dy, Real dz, Real r2) {
         using std::sqrt;
         const Real f = phys.kernel.gradient_factor(sqrt(r2));
         continuity.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
         if (fluid_i) momentum.add(i, j, f, dx, dy, dz, r2, p, phys);
-      });
+      },
+      lanes);
+  continuity.reduce(lanes);
   p.drho[i] = continuity.density_rate(i, p, phys);
-  if (fluid_i) momentum.store(i, p);
+  if (fluid_i) {
+    momentum.reduce(lanes);
+    momentum.store(i, p);
+  }
 }
 
 }  // namespace concal::solver

@@ -50,61 +50,72 @@ struct ViscousRow {
 template <class Real>
 CONCAL_HD ViscousRow<Real> viscous_row(int i, const ParticleView<Real>& p,
                                        const GridView<Real>& grid, const PhysicsParams<Real>& phys,
-                                       Real dt, const Vec3View<Real>* in, bool walls) {
+                                       Real dt, const Vec3View<Real>* in, bool walls,
+                                       const Lanes& lanes) {
   ViscousRow<Real> row;
-  grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
-    const Real c = dt * viscous_coupling(p, phys, i, j, r2);
-    row.diagonal += c;
-    if (p.is_fluid(j)) {
-      if (in) {
-        row.fluid[0] += c * in->x[j];
-        row.fluid[1] += c * in->y[j];
-        row.fluid[2] += c * in->z[j];
-      }
-    } else if (walls) {
-      row.wall[0] += c * p.vvx[j];
-      row.wall[1] += c * p.vvy[j];
-      row.wall[2] += c * p.vvz[j];
-    }
-  });
+  Real coupling = 0;  // dt Σ_b |c_ab|
+  grid.for_each_neighbour(
+      p, i, phys.kernel.support(),
+      [&](int j, Real, Real, Real, Real r2) {
+        const Real c = dt * viscous_coupling(p, phys, i, j, r2);
+        coupling += c;
+        if (p.is_fluid(j)) {
+          if (in) {
+            row.fluid[0] += c * in->x[j];
+            row.fluid[1] += c * in->y[j];
+            row.fluid[2] += c * in->z[j];
+          }
+        } else if (walls) {
+          row.wall[0] += c * p.vvx[j];
+          row.wall[1] += c * p.vvy[j];
+          row.wall[2] += c * p.vvz[j];
+        }
+      },
+      lanes);
+  row.diagonal += lanes.sum(coupling);
+  if (in) lanes.sum(row.fluid);
+  if (walls) lanes.sum(row.wall);
   return row;
 }
 
 // out = M A in (fluid rows; wall rows 0): m_a[(1 + dt Σ_b |c_ab|) in_a − dt Σ_{b fluid} |c_ab|
-// in_b]. Returns in_a·out_a (the CG's d·Ad, summed in the same launch).
+// in_b]. Returns in_a·out_a (the CG's d·Ad, summed in the same launch; on the leading lane, 0 on
+// the others).
 template <class Real>
 CONCAL_HD double implicit_viscosity_apply(int i, const ParticleView<Real>& p,
                                           const GridView<Real>& grid,
                                           const PhysicsParams<Real>& phys, Real dt,
-                                          Vec3View<Real> in, Vec3View<Real> out) {
+                                          Vec3View<Real> in, Vec3View<Real> out, Lanes lanes = {}) {
   if (!p.is_fluid(i)) {
     out.x[i] = out.y[i] = out.z[i] = Real(0);
     return 0.0;
   }
-  const auto row = viscous_row(i, p, grid, phys, dt, &in, false);
+  const auto row = viscous_row(i, p, grid, phys, dt, &in, false, lanes);
   out.x[i] = p.mass[i] * (row.diagonal * in.x[i] - row.fluid[0]);
   out.y[i] = p.mass[i] * (row.diagonal * in.y[i] - row.fluid[1]);
   out.z[i] = p.mass[i] * (row.diagonal * in.z[i] - row.fluid[2]);
+  if (!lanes.leader()) return 0.0;
   return double(in.x[i]) * double(out.x[i]) + double(in.y[i]) * double(out.y[i]) +
          double(in.z[i]) * double(out.z[i]);
 }
 
 // The start of a CG solve in one neighbour pass: rhs b = M (v* + dt Σ_{b wall} |c_ab| v_ghost,b),
 // the Jacobi preconditioner diag(M A), the residual r = b − M A v of the iterate v and the first
-// direction d = z = r/diag. Writes b·b, r·z and r·r to `norms`.
+// direction d = z = r/diag. Writes b·b, r·z and r·r to `norms` (on the leading lane).
 template <class Real>
 CONCAL_HD void implicit_viscosity_start(int i, const ParticleView<Real>& p,
                                         const GridView<Real>& grid, const PhysicsParams<Real>& phys,
                                         Real dt, Vec3View<Real> v_star, Vec3View<Real> v,
                                         Vec3View<Real> rhs, Real* diagonal_out, Vec3View<Real> r,
-                                        Vec3View<Real> z, Vec3View<Real> d, double* norms) {
+                                        Vec3View<Real> z, Vec3View<Real> d, double* norms,
+                                        Lanes lanes = {}) {
   if (!p.is_fluid(i)) {
     rhs.x[i] = rhs.y[i] = rhs.z[i] = Real(0);
     r.x[i] = r.y[i] = r.z[i] = z.x[i] = z.y[i] = z.z[i] = d.x[i] = d.y[i] = d.z[i] = Real(0);
     diagonal_out[i] = Real(1);
     return;
   }
-  const auto row = viscous_row(i, p, grid, phys, dt, &v, true);
+  const auto row = viscous_row(i, p, grid, phys, dt, &v, true, lanes);
   const Real m = p.mass[i], diagonal = m * row.diagonal;
   const Real b3[3] = {m * (v_star.x[i] + row.wall[0]), m * (v_star.y[i] + row.wall[1]),
                       m * (v_star.z[i] + row.wall[2])};
@@ -119,6 +130,7 @@ CONCAL_HD void implicit_viscosity_start(int i, const ParticleView<Real>& p,
   d.y[i] = z.y[i] = z3[1];
   d.z[i] = z.z[i] = z3[2];
   diagonal_out[i] = diagonal;
+  if (!lanes.leader()) return;
   for (int k = 0; k < 3; ++k) {
     norms[0] += double(b3[k]) * double(b3[k]);
     norms[1] += double(r3[k]) * double(z3[k]);

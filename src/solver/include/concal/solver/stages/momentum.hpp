@@ -36,8 +36,10 @@ struct MomentumSum {
   Real a[3];
   Real signal = 0;
 
-  CONCAL_HD explicit MomentumSum(const PhysicsParams<Real>& phys)
-      : a{phys.gravity[0], phys.gravity[1], phys.gravity[2]} {}
+  // Gravity enters once: on the leading lane only.
+  CONCAL_HD explicit MomentumSum(const PhysicsParams<Real>& phys, const Lanes& lanes = {})
+      : a{lanes.leader() ? phys.gravity[0] : Real(0), lanes.leader() ? phys.gravity[1] : Real(0),
+          lanes.leader() ? phys.gravity[2] : Real(0)} {}
 
   // Pair (a = i, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
   CONCAL_HD void add(int i, int j, Real f, Real dx, Real dy, Real dz, Real r2,
@@ -77,6 +79,12 @@ struct MomentumSum {
     }
   }
 
+  // With several lanes per particle: every lane's share combined (lanes.hpp).
+  CONCAL_HD void reduce(const Lanes& lanes) {
+    lanes.sum(a);
+    signal = lanes.max(signal);
+  }
+
   CONCAL_HD void store(int i, const ParticleView<Real>& p) const {
     p.ax[i] = a[0];
     p.ay[i] = a[1];
@@ -93,17 +101,20 @@ CONCAL_HD void clear_acceleration(int i, const ParticleView<Real>& p) {
 
 template <class Real>
 CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
-                               const PhysicsParams<Real>& phys) {
+                               const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (!p.is_fluid(i)) {
     clear_acceleration(i, p);
     return;
   }
-  MomentumSum<Real> sum(phys);
+  MomentumSum<Real> sum(phys, lanes);
   grid.for_each_neighbour(
-      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
+      p, i, phys.kernel.support(),
+      [&](int j, Real dx, Real dy, Real dz, Real r2) {
         using std::sqrt;
         sum.add(i, j, phys.kernel.gradient_factor(sqrt(r2)), dx, dy, dz, r2, p, phys);
-      });
+      },
+      lanes);
+  sum.reduce(lanes);
   sum.store(i, p);
 }
 

@@ -16,7 +16,7 @@ namespace concal::solver {
 // Returns whether particle i is a wall with fluid in reach (or fluid).
 template <class Real>
 CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
-                              const PhysicsParams<Real>& phys) {
+                              const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (p.is_fluid(i)) {
     p.vvx[i] = p.vx[i];
     p.vvy[i] = p.vy[i];
@@ -29,16 +29,21 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
     p.vvz[i] = p.vz[i];
     return false;
   }
-  Real weight = 0, sx = 0, sy = 0, sz = 0;
-  grid.for_each_neighbour(p, i, phys.kernel.support(), [&](int j, Real, Real, Real, Real r2) {
-    if (!p.is_fluid(j)) return;
-    using std::sqrt;
-    const Real w = phys.kernel.value(sqrt(r2));
-    weight += w;
-    sx += w * p.vx[j];
-    sy += w * p.vy[j];
-    sz += w * p.vz[j];
-  });
+  Real s[4] = {0, 0, 0, 0};  // Σ W, Σ W v
+  grid.for_each_neighbour(
+      p, i, phys.kernel.support(),
+      [&](int j, Real, Real, Real, Real r2) {
+        if (!p.is_fluid(j)) return;
+        using std::sqrt;
+        const Real w = phys.kernel.value(sqrt(r2));
+        s[0] += w;
+        s[1] += w * p.vx[j];
+        s[2] += w * p.vy[j];
+        s[3] += w * p.vz[j];
+      },
+      lanes);
+  lanes.sum(s);
+  const Real weight = s[0], sx = s[1], sy = s[2], sz = s[3];
   if (weight > Real(0) && is_slip_wall(phys, p, i)) {
     // Free slip (approximate): the wall presents the neighbouring fluid's Shepard-averaged
     // velocity, so it adds almost no shear. Dropping the viscous coupling to slip walls instead

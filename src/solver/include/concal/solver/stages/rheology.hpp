@@ -13,11 +13,12 @@ namespace concal::solver {
 
 template <class Real>
 CONCAL_HD void rheology_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
-                               const PhysicsParams<Real>& phys) {
+                               const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (!p.is_fluid(i)) return;
   Real g[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};  // g[k][l] = ∂v_l/∂x_k
   grid.for_each_neighbour(
-      p, i, phys.kernel.support(), [&](int j, Real dx, Real dy, Real dz, Real r2) {
+      p, i, phys.kernel.support(),
+      [&](int j, Real dx, Real dy, Real dz, Real r2) {
         using std::sqrt;
         const Real f = phys.kernel.gradient_factor(sqrt(r2)) * p.mass[j] / p.rho[j];
         const Real dv[3] = {p.vvx[j] - p.vx[i], p.vvy[j] - p.vy[i], p.vvz[j] - p.vz[i]};
@@ -25,7 +26,9 @@ CONCAL_HD void rheology_kernel(int i, const ParticleView<Real>& p, const GridVie
         for (int k = 0; k < 3; ++k) {
           for (int l = 0; l < 3; ++l) g[k][l] += dv[l] * grad[k];
         }
-      });
+      },
+      lanes);
+  for (auto& row : g) lanes.sum(row);
   Real dd = 0;  // D:D with D = (g + gᵀ)/2
   for (int k = 0; k < 3; ++k) {
     for (int l = 0; l < 3; ++l) {
