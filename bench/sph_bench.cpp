@@ -64,10 +64,22 @@ Scene box_at_rest(long fluid_particles, const StepOptions& o) {
   fluid.min_m = {0, 0, 0};
   fluid.max_m = {side, side, side};
   s.fluid.push_back(fluid);
-  Wall base;
-  base.shape.min_m = {-3 * dp, -3 * dp, -3 * dp};
-  base.shape.max_m = {side + 3 * dp, side + 3 * dp, 0};
-  s.walls.push_back(base);
+  // A DBC tank three layers thick: the base and four side walls up to the fluid's top, so the
+  // water stays at rest and every timed block does the same work. (Until session 8 there was
+  // only the base: the cube collapsed sideways, fluid left the domain after ~0.1 s and the later
+  // steps cost up to 1.7× the first ones; docs/benchmarks.md.)
+  const double t = 3 * dp;
+  auto add_wall = [&](Vec lo, Vec hi) {
+    Wall w;
+    w.shape.min_m = lo;
+    w.shape.max_m = hi;
+    s.walls.push_back(w);
+  };
+  add_wall({-t, -t, -t}, {side + t, side + t, 0});    // base
+  add_wall({-t, -t, 0}, {0, side + t, side});          // x = 0
+  add_wall({side, -t, 0}, {side + t, side + t, side});  // x = side
+  add_wall({0, -t, 0}, {side, 0, side});                // y = 0
+  add_wall({0, side, 0}, {side, side + t, side});       // y = side
   return s;
 }
 
@@ -127,8 +139,10 @@ int main(int argc, char** argv) {
   const int neighbours = lattice_neighbours(options.smoothing_factor);
   std::printf("interior neighbours per particle (h = %.3g·√3·dp, support 2h): %d\n",
               options.smoothing_factor, neighbours);
-  std::printf("%10s %10s %6s %12s %14s %12s %12s %s\n", "fluid", "particles", "steps", "ns/p-step",
-              "pairs/s", "B/particle", "GPU B/p", "backend");
+  // ns/p-step counts every particle, walls included (as DualSPHysics reports); ns/fluid-step
+  // divides the same step time by the fluid particles only.
+  std::printf("%10s %10s %6s %12s %14s %14s %12s %12s %s\n", "fluid", "particles", "steps",
+              "ns/p-step", "ns/fluid-step", "pairs/s", "B/particle", "GPU B/p", "backend");
   std::vector<std::string> breakdowns;
   for (long n : counts) {
     const double before = gpu_memory_used_bytes();
@@ -143,6 +157,7 @@ int main(int argc, char** argv) {
                                     200.0, (backend == Backend::cuda ? 2e8 : 2e6) / particles)));
     std::vector<double> per_step;
     for (int r = 0; r < 3; ++r) per_step.push_back(timed_steps(sim, block) / block);
+    const long evaluations_before = sim.force_evaluations();
     std::sort(per_step.begin(), per_step.end());
     const double t = per_step[1];
     const double ns = 1e9 * t / particles;
@@ -151,15 +166,22 @@ int main(int argc, char** argv) {
     // once per force evaluation; no-slip runs over walls only. Until session 6 the Newtonian
     // box also ran a rheology pass (a third interaction per pair, counted as 6 then).
     const double pairs = 2.0 * options.force_evaluations * neighbours * static_cast<double>(n) / t;
-    std::printf("%10ld %10d %6d %12.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns, pairs,
+    std::printf("%10ld %10d %6d %12.3f %14.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns,
+                1e9 * t / static_cast<double>(n), pairs,
                 sim.engine().bytes_per_particle(),
                 backend == Backend::cuda ? (after - before) / particles : 0.0,
                 sim.backend_description().c_str());
     std::fflush(stdout);
     // Per-phase breakdown from a separate profiled block.
     sim.set_profiling(true);
-    timed_steps(sim, block);
-    std::string line = "  n=" + std::to_string(n) + " ns per particle-step:";
+    const double profiled = timed_steps(sim, block);
+    char head[160];
+    std::snprintf(head, sizeof head,
+                  " (profiled block %.3f ns, %.2f force evaluations per step, %d particles left)"
+                  " ns per particle-step:",
+                  1e9 * profiled / block / particles,
+                  double(sim.force_evaluations() - evaluations_before) / block, sim.engine().size());
+    std::string line = "  n=" + std::to_string(n) + head;
     for (const auto& [phase, seconds] : sim.phase_seconds()) {
       char buf[160];
       std::snprintf(buf, sizeof buf, " | %s %.3f", phase.c_str(),

@@ -19,8 +19,8 @@ for part in $PARTS; do
     device)
       timeout ${DEVICE_TIMEOUT:-60} $G/test_device 2>&1 | tee "$OUT/test_device.log" |
         grep -E "parity|OK|FAILED|PASSED|SKIPPED" ;;
-    bench)
-      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 1 \
+    bench)  # the backend's defaults (cells of h, automatic threads per particle)
+      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda \
         ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log" ;;
     bench-h)  # neighbour cells of h instead of 2h
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
