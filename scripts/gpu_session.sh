@@ -48,6 +48,15 @@ for part in $PARTS; do
           --scene "/tmp/slump_lanes_$l.toml" --dp-m ${SLUMP_LANES_DP:-0.005} -q --profile \
           ${SLUMP_ARGS:-} --json "$OUT/slump_lanes_$l.json" 2>&1 | tee -a "$OUT/slump_lanes.log"
       done ;;
+    slump-smoothing)  # the slump scene at smoothing factors F (h = F·√3·dp): entries F or F@DP
+      for e in ${SLUMP_SMOOTHING:-1.2 1.0}; do
+        f=${e%@*}; dp=${SLUMP_SMOOTHING_DP:-0.01}; [[ $e == *@* ]] && dp=${e#*@}
+        sed "s/^\[simulation\]/[simulation]\nsmoothing_factor = $f/" data/scenes/slump.toml \
+          > "/tmp/slump_h_$f.toml"
+        timeout ${SLUMP_SMOOTHING_TIMEOUT:-100} $G/concal simulate-slump --backend cuda \
+          --scene "/tmp/slump_h_$f.toml" --dp-m $dp -q \
+          --json "$OUT/slump_h_${f}_$dp.json" 2>&1 | tee -a "$OUT/slump_smoothing.log"
+      done ;;
     base-solver)  # the GPU tests of the executables in $G/base (an earlier commit)
       OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/base/test_solver \
         --gtest_filter="${TEST_FILTER:-*cuda*:*BackendParity*:*OnTheGpu*}" 2>&1 |

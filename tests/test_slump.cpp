@@ -118,8 +118,12 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {
   // particle sank 8.3 mm below the plate surface by 0.25 s and 23 mm (below the first wall layer)
   // by 0.6 s (docs/solver.md). With it no paste centre may go below the surface by more than a
   // quarter spacing (measured: −3.1 mm); the first layer's narrowest gap is half a spacing down.
+  // At the scene's smoothing factor 1.0 DBC alone already holds the paste (lowest centre +2.8 mm
+  // without the contact force, +5.3 mm with it, session 8), so the test runs at 1.2 (h = 2.08 dp),
+  // where it does not and the contact force must.
   auto s = virtual_rheometer::slump_scene();
   s.particle_spacing_m = 0.025;
+  s.smoothing_factor = 1.2;
   s.end_time_s = 0.6;
   s.position_jitter = 0.1;
   s.material.law.tau_y_Pa = 0;
@@ -133,6 +137,10 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {
     lowest_so_far = std::max(lowest_so_far, m.slump_mm);
     EXPECT_GT(m.lowest_mm, -0.25 * dp_mm) << "t = " << m.time_s << " s: paste inside the plate";
   }
+  double lowest = 1e9;
+  for (const auto& m : r.series) lowest = std::min(lowest, m.lowest_mm);
+  std::printf("slump %.1f mm at %.2f s, lowest paste centre %.2f mm\n", r.final.slump_mm,
+              r.final_time_s, lowest);
   EXPECT_GT(r.final.slump_mm, 2 * dp_mm);
   EXPECT_FALSE(r.leaked_through_plate);
   EXPECT_EQ(r.paste_lost, 0);
