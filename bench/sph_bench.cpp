@@ -75,8 +75,8 @@ Scene box_at_rest(long fluid_particles, const StepOptions& o) {
     w.shape.max_m = hi;
     s.walls.push_back(w);
   };
-  add_wall({-t, -t, -t}, {side + t, side + t, 0});    // base
-  add_wall({-t, -t, 0}, {0, side + t, side});          // x = 0
+  add_wall({-t, -t, -t}, {side + t, side + t, 0});      // base
+  add_wall({-t, -t, 0}, {0, side + t, side});           // x = 0
   add_wall({side, -t, 0}, {side + t, side + t, side});  // x = side
   add_wall({0, -t, 0}, {side, 0, side});                // y = 0
   add_wall({0, side, 0}, {side, side + t, side});       // y = side
@@ -167,8 +167,7 @@ int main(int argc, char** argv) {
     // box also ran a rheology pass (a third interaction per pair, counted as 6 then).
     const double pairs = 2.0 * options.force_evaluations * neighbours * static_cast<double>(n) / t;
     std::printf("%10ld %10d %6d %12.3f %14.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns,
-                1e9 * t / static_cast<double>(n), pairs,
-                sim.engine().bytes_per_particle(),
+                1e9 * t / static_cast<double>(n), pairs, sim.engine().bytes_per_particle(),
                 backend == Backend::cuda ? (after - before) / particles : 0.0,
                 sim.backend_description().c_str());
     std::fflush(stdout);
@@ -180,7 +179,8 @@ int main(int argc, char** argv) {
                   " (profiled block %.3f ns, %.2f force evaluations per step, %d particles left)"
                   " ns per particle-step:",
                   1e9 * profiled / block / particles,
-                  double(sim.force_evaluations() - evaluations_before) / block, sim.engine().size());
+                  double(sim.force_evaluations() - evaluations_before) / block,
+                  sim.engine().size());
     std::string line = "  n=" + std::to_string(n) + head;
     for (const auto& [phase, seconds] : sim.phase_seconds()) {
       char buf[160];

@@ -119,8 +119,9 @@ TEST(SlumpValidation, AStifferPasteSlumpsLessAtCiSize) {
   // Seed Fig. 24 at CI size: two suite cases run together (two threads, the suite's own runner),
   // cut to the first 0.8 s at dp = 30 mm. By then a τy = 100 Pa paste has fallen far below the
   // 2000 Pa one (149.8 vs 61.8 mm measured at the scene's smoothing factor 1.0, 119.5 vs 57.6 at
-  // 1.2; 241 vs 80 mm at rest in the 15 mm GPU runs): the margin of 30 mm is a third of the gap. The suite's monotony check must
-  // pass on them, and both runs stay finite with no paste through the plate.
+  // 1.2; 241 vs 80 mm at rest in the 15 mm GPU runs): the margin of 30 mm is a third of the gap.
+  // The suite's monotony check must pass on them, and both runs stay finite with no paste through
+  // the plate.
   std::vector<vr::SlumpCase> cases = {find_case("tau100"), find_case("tau2000")};
   for (auto& c : cases) c.end_time_s = 0.8;
   const auto runs =

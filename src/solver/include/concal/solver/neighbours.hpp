@@ -177,6 +177,20 @@ struct GridView {
   }
 };
 
+// fn(j, f, dx, dy, dz, r²) for every neighbour j of i within the kernel's support, where
+// ∇_i W_ij = f·(dx, dy, dz): the loop of every stage that sums over the kernel gradient.
+template <class Real, class Kernel, class Fn>
+CONCAL_HD void for_each_gradient(const GridView<Real>& grid, const ParticleView<Real>& p, int i,
+                                 const Kernel& kernel, Fn&& fn, Lanes lanes = {}) {
+  grid.for_each_neighbour(
+      p, i, kernel.support(),
+      [&](int j, Real dx, Real dy, Real dz, Real r2) {
+        using std::sqrt;
+        fn(j, kernel.gradient_factor(sqrt(r2)), dx, dy, dz, r2);
+      },
+      lanes);
+}
+
 // The grid's shape (no cell tables yet): cells of at least support/cells_per_support (1, 2, 3)
 // along each axis of [lo, hi]; a degenerate axis (2-D) is one cell. A periodic axis needs a
 // stencil that does not meet itself (2·reach + 1 cells); a shorter one falls back to cells of the

@@ -82,11 +82,9 @@ CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridV
   if (wall_without_fluid(i, p, grid)) return;
   const bool fluid_i = p.is_fluid(i);
   ContinuitySum<Real> sum;
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(),
-      [&](int j, Real dx, Real dy, Real dz, Real r2) {
-        using std::sqrt;
-        const Real f = phys.kernel.gradient_factor(sqrt(r2));
+  for_each_gradient(
+      grid, p, i, phys.kernel,
+      [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
         sum.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
       },
       lanes);

@@ -25,11 +25,9 @@ CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
   // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;
   MomentumSum<Real> momentum(phys, lanes);
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(),
-      [&](int j, Real dx, Real dy, Real dz, Real r2) {
-        using std::sqrt;
-        const Real f = phys.kernel.gradient_factor(sqrt(r2));
+  for_each_gradient(
+      grid, p, i, phys.kernel,
+      [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
         continuity.add(i, j, fluid_i, p.is_fluid(j), f, dx, dy, dz, r2, p, phys);
         if (fluid_i) momentum.add(i, j, f, dx, dy, dz, r2, p, phys);
       },

@@ -107,11 +107,10 @@ CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridVie
     return;
   }
   MomentumSum<Real> sum(phys, lanes);
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(),
-      [&](int j, Real dx, Real dy, Real dz, Real r2) {
-        using std::sqrt;
-        sum.add(i, j, phys.kernel.gradient_factor(sqrt(r2)), dx, dy, dz, r2, p, phys);
+  for_each_gradient(
+      grid, p, i, phys.kernel,
+      [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
+        sum.add(i, j, f, dx, dy, dz, r2, p, phys);
       },
       lanes);
   sum.reduce(lanes);

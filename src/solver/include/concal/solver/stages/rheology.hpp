@@ -16,11 +16,10 @@ CONCAL_HD void rheology_kernel(int i, const ParticleView<Real>& p, const GridVie
                                const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (!p.is_fluid(i)) return;
   Real g[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};  // g[k][l] = ∂v_l/∂x_k
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(),
-      [&](int j, Real dx, Real dy, Real dz, Real r2) {
-        using std::sqrt;
-        const Real f = phys.kernel.gradient_factor(sqrt(r2)) * p.mass[j] / p.rho[j];
+  for_each_gradient(
+      grid, p, i, phys.kernel,
+      [&](int j, Real gradient, Real dx, Real dy, Real dz, Real) {
+        const Real f = gradient * p.mass[j] / p.rho[j];
         const Real dv[3] = {p.vvx[j] - p.vx[i], p.vvy[j] - p.vy[i], p.vvz[j] - p.vz[i]};
         const Real grad[3] = {f * dx, f * dy, f * dz};
         for (int k = 0; k < 3; ++k) {
