@@ -1,10 +1,11 @@
 // The `concal` executable end to end: output contract of `fit --json`, the other subcommands, and
 // bad input (clear message naming file and line, non-zero exit, no output file).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
+
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -301,20 +302,28 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
 }
 
 TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
-  // Two coarse resolutions and one regularisation point, 20 ms each: one row per run, the finest
-  // resolution is the reference (difference 0), JSON with every run.
+  // Two coarse resolutions, one regularisation point and one smoothing point, 20 ms each: one row
+  // per run, the finest resolution is the reference (difference 0), JSON with every run.
   const auto r =
-      run("study slump --dp-list-m 0.05,0.04 --plateau-ratios 100 --t-end-s 0.02 "
-          "--backend cpu -q --json " +
+      run("study slump --dp-list-m 0.05,0.04 --plateau-ratios 100 --smoothing-factors 1.2 "
+          "--t-end-s 0.02 --backend cpu -q --json " +
           path("study.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("d slump"), std::string::npos) << r.output;
   std::ifstream in(path("study.json"));
   const auto j = nlohmann::json::parse(in);
-  ASSERT_EQ(j["runs"].size(), 3u);
+  ASSERT_EQ(j["runs"].size(), 4u);
   EXPECT_DOUBLE_EQ(j["runs"][0]["dp_m"].get<double>(), 0.05);
   EXPECT_DOUBLE_EQ(j["runs"][2]["plateau_over_mu_p"].get<double>(), 100.0);
   EXPECT_NEAR(j["runs"][1]["plateau_over_mu_p"].get<double>(), 1e4, 1.0);
+  // The scene's smoothing (F = 1.0: h = √3 dp) on the resolution rows, the sweep's on the last,
+  // at the finest dp with the default plateau.
+  EXPECT_DOUBLE_EQ(j["runs"][1]["smoothing_factor"].get<double>(), 1.0);
+  EXPECT_NEAR(j["runs"][1]["smoothing_length_m"].get<double>(), std::sqrt(3.0) * 0.04, 1e-12);
+  EXPECT_DOUBLE_EQ(j["runs"][3]["smoothing_factor"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(j["runs"][3]["dp_m"].get<double>(), 0.04);
+  EXPECT_NEAR(j["runs"][3]["plateau_over_mu_p"].get<double>(), 1e4, 1.0);
+  EXPECT_NEAR(j["runs"][3]["smoothing_length_m"].get<double>(), 1.2 * std::sqrt(3.0) * 0.04, 1e-12);
 }
 
 TEST_F(Cli, SimulateSlumpRejectsBadInput) {

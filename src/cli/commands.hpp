@@ -61,7 +61,7 @@ struct VerifyArgs {
 struct SlumpArgs {
   std::string scene, rheology_json, fit_model, model, backend = "auto", out_dir, json_out;
   std::optional<double> tau_y_Pa, mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, density_kgm3, dp_m, t_end_s,
-      lift_speed_ms;
+      lift_speed_ms, smoothing_factor;
   double vtk_every_s = 0, rest_speed_ms = 1e-3, rest_hold_s = 0.25, max_wall_s = 0;
   bool quiet = false, profile = false;
 };
@@ -84,6 +84,7 @@ struct StudyArgs {
   SlumpArgs slump;
   std::vector<double> dps = {0.02, 0.01, 0.0075, 0.005};
   std::vector<double> plateau_ratios;
+  std::vector<double> smoothing_factors;
 };
 void add_study_command(CLI::App& app, StudyArgs& args, std::function<int()>& run);
 int run_study_slump(const StudyArgs& args);

@@ -95,6 +95,9 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--mu-max-Pas", a.mu_max_Pas, "Bi-viscosity plateau [Pa·s]");
   cmd->add_option("--density-kgm3", a.density_kgm3, "Density [kg/m³]");
   cmd->add_option("--dp-m", a.dp_m, "Particle spacing [m] (default: scene's, 0.01)");
+  cmd->add_option("--smoothing-factor", a.smoothing_factor,
+                  "Smoothing length h = F·√3·dp (default: the scene's, 1.0)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--t-end-s", a.t_end_s, "End time [s] (default 5)");
   cmd->add_option("--lift-speed-ms", a.lift_speed_ms, "Cone lift speed [m/s] (default 0.12)");
   cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
@@ -128,7 +131,9 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
   CLI::App* study =
       app.add_subcommand("study", "What accuracy costs: resolution and regularisation sweeps");
   CLI::App* cmd = study->add_subcommand(
-      "slump", "The slump over resolutions (--dp-m list) and plateau ratios (--plateau-ratios)");
+      "slump",
+      "The slump over resolutions (--dp-list-m), plateau ratios (--plateau-ratios) and "
+      "smoothing lengths (--smoothing-factors)");
   add_slump_options(cmd, a.slump);
   cmd->add_option("--dp-list-m", a.dps, "Particle spacings [m], comma separated")
       ->delimiter(',')
@@ -137,6 +142,11 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
                   "Regularisation sweep at the finest dp: plateau viscosity / mu_p, comma "
                   "separated (bi-viscosity and HBP)")
       ->delimiter(',');
+  cmd->add_option("--smoothing-factors", a.smoothing_factors,
+                  "Smoothing sweep at the finest dp: F in h = F·√3·dp, comma separated (the "
+                  "slump follows h: docs/benchmarks.md)")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   study->require_subcommand(1);
   cmd->callback([&run, &a] { run = [&a] { return run_study_slump(a); }; });
 }
@@ -173,6 +183,7 @@ solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
   analytic::validate(law);
   if (a.density_kgm3) scene.material.density_kgm3 = *a.density_kgm3;
   if (a.dp_m) scene.particle_spacing_m = *a.dp_m;
+  if (a.smoothing_factor) scene.smoothing_factor = *a.smoothing_factor;
   if (a.t_end_s) scene.end_time_s = *a.t_end_s;
   if (a.lift_speed_ms) {
     for (auto& w : scene.walls) {
@@ -290,7 +301,7 @@ int run_study_slump(const StudyArgs& args) {
   std::string note;
   const solver::Backend backend = solver::choose_backend(args.slump.backend);
   struct Row {
-    double dp_m, ratio;
+    double dp_m, ratio, smoothing_factor, h_m;
     virtual_rheometer::SlumpResult r;
   };
   std::vector<Row> rows;
@@ -298,9 +309,11 @@ int run_study_slump(const StudyArgs& args) {
   settings.rest_speed_ms = args.slump.rest_speed_ms;
   settings.rest_hold_s = args.slump.rest_hold_s;
   settings.max_wall_s = args.slump.max_wall_s;
-  auto run_one = [&](double dp, double ratio) {
+  // ratio, smoothing: 0 keeps the scene's (or the command line's) value.
+  auto run_one = [&](double dp, double ratio, double smoothing) {
     SlumpArgs a = args.slump;
     a.dp_m = dp;
+    if (smoothing > 0) a.smoothing_factor = smoothing;
     solver::Scene scene = prepare_slump(a, &note);
     auto& law = scene.material.law;
     if (ratio > 0) {
@@ -310,12 +323,14 @@ int run_study_slump(const StudyArgs& args) {
       }
     }
     const double plateau = analytic::apparent_viscosity(law, 0.0) / law.mu;
-    rows.push_back({dp, plateau, virtual_rheometer::run_slump(scene, backend, settings)});
+    rows.push_back({dp, plateau, scene.smoothing_factor, scene.smoothing_length_m(),
+                    virtual_rheometer::run_slump(scene, backend, settings)});
     const auto& r = rows.back().r;
     fmt::print(
-        "  dp {:.4g} m, plateau {:.3g} mu_p: slump {:.1f} mm, spread {:.1f} mm, {} "
+        "  dp {:.4g} m, plateau {:.3g} mu_p, h {:.3g} m: slump {:.1f} mm, spread {:.1f} mm, {} "
         "particles, {} steps, {:.1f} s ({})\n",
-        dp, plateau, r.final.slump_mm, r.final.spread_mm, r.particles, r.steps, r.wall_s,
+        dp, plateau, rows.back().h_m, r.final.slump_mm, r.final.spread_mm, r.particles, r.steps,
+        r.wall_s,
         r.stopped                                  ? "at rest"
         : r.failed                                 ? "FAILED"
         : r.stop_reason.rfind("wall-time", 0) == 0 ? "wall-time limit"
@@ -327,27 +342,33 @@ int run_study_slump(const StudyArgs& args) {
     if (!(dp > 0)) throw InputError(fmt::format("--dp-list-m: spacing {} must be > 0", dp));
   }
   std::sort(dps.begin(), dps.end(), std::greater<>());
-  for (double dp : dps) run_one(dp, 0);
-  for (double ratio : args.plateau_ratios) run_one(dps.back(), ratio);
+  for (double dp : dps) run_one(dp, 0, 0);
+  for (double ratio : args.plateau_ratios) run_one(dps.back(), ratio, 0);
+  for (double smoothing : args.smoothing_factors) run_one(dps.back(), 0, smoothing);
   const auto& finest = rows[dps.size() - 1].r.final;
   fmt::print("\n{}; backend {}\n", note, rows.front().r.backend);
-  fmt::print("{:>8} {:>10} {:>10} {:>8} {:>9} {:>10} {:>10} {:>11} {:>11} {:>8}\n", "dp [m]",
-             "plateau", "particles", "steps", "wall [s]", "slump [mm]", "spread[mm]", "d slump",
-             "d spread", "at rest");
+  fmt::print("{:>8} {:>10} {:>6} {:>10} {:>8} {:>9} {:>10} {:>10} {:>11} {:>11} {:>8}\n", "dp [m]",
+             "plateau", "F", "particles", "steps", "wall [s]", "slump [mm]", "spread[mm]",
+             "d slump", "d spread", "at rest");
   for (const auto& row : rows) {
     const auto& m = row.r.final;
     fmt::print(
-        "{:>8.4g} {:>10.3g} {:>10} {:>8} {:>9.1f} {:>10.1f} {:>10.1f} {:>+11.1f} {:>+11.1f} "
-        "{:>8}\n",
-        row.dp_m, row.ratio, row.r.particles, row.r.steps, row.r.wall_s, m.slump_mm, m.spread_mm,
-        m.slump_mm - finest.slump_mm, m.spread_mm - finest.spread_mm, row.r.stopped ? "yes" : "no");
+        "{:>8.4g} {:>10.3g} {:>6.3g} {:>10} {:>8} {:>9.1f} {:>10.1f} {:>10.1f} {:>+11.1f} "
+        "{:>+11.1f} {:>8}\n",
+        row.dp_m, row.ratio, row.smoothing_factor, row.r.particles, row.r.steps, row.r.wall_s,
+        m.slump_mm, m.spread_mm, m.slump_mm - finest.slump_mm, m.spread_mm - finest.spread_mm,
+        row.r.stopped ? "yes" : "no");
   }
-  fmt::print("(d: difference from the finest resolution at the default plateau)\n");
+  fmt::print(
+      "(d: difference from the finest resolution at the default plateau and smoothing; F: h = "
+      "F·√3·dp)\n");
   if (!args.slump.json_out.empty()) {
     json out = json::array();
     for (const auto& row : rows) {
       out.push_back({{"dp_m", row.dp_m},
                      {"plateau_over_mu_p", row.ratio},
+                     {"smoothing_factor", row.smoothing_factor},
+                     {"smoothing_length_m", row.h_m},
                      {"particles", row.r.particles},
                      {"steps", row.r.steps},
                      {"wall_s", row.r.wall_s},
