@@ -166,6 +166,8 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
        "min.toml:6: simulation.position_jitter: must be in [0, 0.25)"},
       {"bad_wall_contact", "end_time_s = 0.01", "end_time_s = 0.01\nwall_contact = 1",
        "min.toml:6: simulation.wall_contact: must be"},
+      {"bad_lanes", "end_time_s = 0.01", "end_time_s = 0.01\nneighbour_lanes = 3",
+       "min.toml:6: simulation.neighbour_lanes: must be 0"},
   };
   for (const auto& c : cases) {
     std::string text = kMinimalScene;
@@ -180,6 +182,18 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
           << c.name << ": " << e.what();
     }
   }
+}
+
+TEST(Scene, NeighbourLanesAreAGpuSettingTheCpuRunsAsOne) {
+  // The key is read (8 lanes asked for), but the CPU engine has one thread per particle whatever
+  // the scene says, and reports it; the GPU's lanes are tested on the card (test_device parity).
+  std::string text = kMinimalScene;
+  const std::string key = "end_time_s = 0.01";
+  text.replace(text.find(key), key.size(), key + "\nneighbour_lanes = 8");
+  const Scene s = parse_scene(text, "min.toml");
+  EXPECT_EQ(s.neighbour_lanes, 8);
+  Simulation sim(s);
+  EXPECT_EQ(sim.engine().neighbour_lanes(), 1);
 }
 
 TEST(Scene, PositionJitterStaysWithinItsBoundAndRepeats) {

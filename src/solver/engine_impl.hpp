@@ -250,9 +250,9 @@ struct EngineImpl : Engine {
   // filling half the device's resident threads. The walls' loops are short (most of a plate has
   // no fluid in reach), so the fluid count is the work that has to fill the card.
   int choose_lanes(const ParticleArrays<double>& h) const {
-    if (lanes_setting > 0) return lanes_setting;
     const long resident = exec.resident_threads();
-    if (resident <= 0) return 1;
+    if (resident <= 0) return 1;  // the CPU: one thread per particle
+    if (lanes_setting > 0) return lanes_setting;
     long fluid = 0;
     for (int i = 0; i < h.size(); ++i) fluid += h.kind[i] == std::uint8_t(ParticleKind::fluid);
     int l = 1;
