@@ -246,9 +246,9 @@ struct EngineImpl : Engine {
   }
 
   int neighbour_lanes() const override { return lanes; }
-  // Auto: the fewest lanes (1, 2, 4, 8) that give each fluid particle's neighbour loop threads
-  // filling half the device's resident threads. The walls' loops are short (most of a plate has
-  // no fluid in reach), so the fluid count is the work that has to fill the card.
+  // Auto: the fewest lanes (1, 2, 4, 8) for which fluid count × lanes threads fill at least half
+  // the device's resident threads. The walls' loops are short (most of a plate has no fluid in
+  // reach), so the fluid count is the work that has to fill the card.
   int choose_lanes(const ParticleArrays<double>& h) const {
     const long resident = exec.resident_threads();
     if (resident <= 0) return 1;  // the CPU: one thread per particle
