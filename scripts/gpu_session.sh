@@ -22,6 +22,17 @@ for part in $PARTS; do
     bench)  # the backend's defaults (cells of h, automatic threads per particle)
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda \
         ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log" ;;
+    bench-nolist)  # the same without the neighbour list (every pass scans the cells)
+      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --neighbour-list 0 \
+        ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench_nolist.log" ;;
+    slump-nolist)  # the slump scene with and without the neighbour list (scene key)
+      for l in true false; do
+        sed "s/^\[simulation\]/[simulation]\nneighbour_list = $l/" data/scenes/slump.toml \
+          > "/tmp/slump_list_$l.toml"
+        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda \
+          --scene "/tmp/slump_list_$l.toml" --dp-m ${SLUMP_LIST_DP:-0.005} -q --profile \
+          ${SLUMP_ARGS:-} --json "$OUT/slump_list_$l.json" 2>&1 | tee -a "$OUT/slump_list.log"
+      done ;;
     bench-h)  # neighbour cells of h instead of 2h
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
         ${BENCH_H_SIZES:-100000 1000000 4000000} 2>&1 | tee "$OUT/bench_h.log" ;;
@@ -61,6 +72,24 @@ for part in $PARTS; do
       OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/base/test_solver \
         --gtest_filter="${TEST_FILTER:-*cuda*:*BackendParity*:*OnTheGpu*}" 2>&1 |
         tee "$OUT/test_solver_gpu_base.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN" ;;
+    ncu)  # Nsight Compute (hardware counters, clocks left alone) on the neighbour passes: the
+      # tank's forces and no-slip launches, then the slump's CG kernels (sums_kernel).
+      NCU=$(command -v ncu || ls /opt/nvidia/nsight-compute/*/ncu 2>/dev/null | head -1)
+      echo "ncu: $NCU"
+      for l in 1 0; do
+        timeout ${NCU_TIMEOUT:-150} $NCU --clock-control none --kernel-name regex:for_each_lanes \
+          --launch-skip ${NCU_SKIP:-20} --launch-count ${NCU_COUNT:-2} --set full \
+          $G/sph_bench --backend cuda --steps 20 --neighbour-list $l ${NCU_SIZE:-1000000} \
+          > "$OUT/ncu_bench_list$l.txt" 2>&1
+        grep -E "for_each_lanes|Duration|Registers Per|Achieved Occupancy|Memory Throughput|L1/TEX Hit|L2 Hit|Compute \(SM\) Throughput|Avg. Active Threads|Avg. Not Predicated" \
+          "$OUT/ncu_bench_list$l.txt" | head -40
+      done
+      timeout ${NCU_TIMEOUT:-150} $NCU --clock-control none --kernel-name regex:sums_kernel \
+        --launch-skip ${NCU_SLUMP_SKIP:-400} --launch-count ${NCU_SLUMP_COUNT:-8} --set full \
+        $G/concal simulate-slump --backend cuda --dp-m ${NCU_SLUMP_DP:-0.005} --t-end-s 0.05 -q \
+        > "$OUT/ncu_slump.txt" 2>&1
+      grep -E "sums_kernel|Duration|Registers Per|Achieved Occupancy|Memory Throughput" \
+        "$OUT/ncu_slump.txt" | head -40 ;;
     concurrent)
       timeout 60 $G/sph_bench --backend cuda --concurrent 8 --steps 200 50000 2>&1 | tail -1 |
         tee -a "$OUT/bench.log" ;;

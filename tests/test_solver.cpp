@@ -649,6 +649,38 @@ TEST(Integration, OneForceEvaluationPerStepSurvivesFluidLeavingTheDomain) {
   EXPECT_EQ(closed[3], closed[2] + 1);
 }
 
+TEST(Integration, NeighbourListGivesTheCellScanResultsBitForBit) {
+  // The list holds the pairs the cell scan finds, in the scan's order, and every pass of a step
+  // reads it at the positions it was built for; on the CPU (one lane) each sum then adds the
+  // same terms in the same order, so the run must be identical to the last bit. The slump scene
+  // exercises every pass that reads it: the moving cone (positions change between sorts), the
+  // implicit solve (ghost velocities, rheology, the CG), the wall contact and fluid removal
+  // checks; 0.15 s at dp 30 mm is ~400 steps.
+  Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml");
+  s.particle_spacing_m = 0.03;
+  s.end_time_s = 0.15;
+  auto run = [&](bool list) {
+    s.neighbour_list = list;
+    Simulation sim(s, Backend::cpu);
+    EXPECT_EQ(sim.engine().neighbour_list(), list);
+    const auto summary = sim.run({});
+    EXPECT_FALSE(summary.failed) << summary.failure;
+    return std::make_pair(sim.particles(), summary.steps);
+  };
+  const auto [with_list, steps_list] = run(true);
+  const auto [scanned, steps_scan] = run(false);
+  ASSERT_EQ(steps_list, steps_scan);
+  ASSERT_GT(steps_list, 100);
+  ASSERT_EQ(with_list.size(), scanned.size());
+  int differing = 0;
+  for (int i = 0; i < scanned.size(); ++i) {
+    differing += with_list.x[i] != scanned.x[i] || with_list.z[i] != scanned.z[i] ||
+                 with_list.vx[i] != scanned.vx[i] || with_list.vz[i] != scanned.vz[i] ||
+                 with_list.rho[i] != scanned.rho[i] || with_list.eta[i] != scanned.eta[i];
+  }
+  EXPECT_EQ(differing, 0) << "of " << scanned.size() << " particles";
+}
+
 TEST(BackendParity, DamBreakSceneMatchesTheCpu) {
   // `concal simulate` on a bundled scene, both backends, 0.25 s: the surge front (the largest x
   // of the fluid) has run ~0.35 m and the flow is not yet splashing, so rounding differences stay

@@ -92,6 +92,12 @@ struct EngineImpl : Engine {
   // at upload from the fluid count.
   int lanes_setting = 0;
   int lanes = 1;
+  // The neighbour list (neighbours.hpp): built after every sort, valid until positions change;
+  // while it is not, the passes scan the cells. Its capacity (entries per particle) grows to the
+  // largest count seen.
+  bool list_setting = true;
+  bool list_valid = false;
+  int list_capacity = 0;
   // Sorted with the particles.
   Buf<Real> x, y, z, vx, vy, vz, rho, mass;
   Buf<std::uint8_t> kind;
@@ -106,6 +112,7 @@ struct EngineImpl : Engine {
   Buf<std::uint32_t> keys, sorted_keys;
   Buf<std::int32_t> order, cell_start, cell_end;
   Buf<std::uint8_t> cell_has_fluid;
+  Buf<std::int32_t> neighbour_entries, neighbour_counts;
   // Implicit viscosity work vectors (allocated on first use).
   Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
   // The last implicit step's viscous acceleration (v − v*)/dt per particle, travelling with the
@@ -129,6 +136,7 @@ struct EngineImpl : Engine {
     has_walls = s.has_walls;
     planar = s.planar;
     lanes_setting = s.neighbour_lanes;
+    list_setting = s.neighbour_list;
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
     key_bits = 1;
     while ((1L << key_bits) <= cells) ++key_bits;  // the removed key `cells` must fit too
@@ -146,6 +154,7 @@ struct EngineImpl : Engine {
     if (Exec::kBackend == Backend::cuda) {
       d += ", " + std::to_string(lanes) + (lanes == 1 ? " thread" : " threads") + " per particle";
     }
+    if (list_setting) d += ", neighbour list";
     return d;
   }
   int size() const override { return n; }
@@ -174,6 +183,11 @@ struct EngineImpl : Engine {
     g.cell_start = cell_start.data();
     g.cell_end = cell_end.data();
     g.cell_has_fluid = cell_has_fluid.data();
+    if (list_valid) {
+      g.list = neighbour_entries.data();
+      g.list_count = neighbour_counts.data();
+      list_strides(&g.list_particle_stride, &g.list_entry_stride);
+    }
     return g;
   }
   StepStartView<Real> start_view() {
@@ -182,6 +196,7 @@ struct EngineImpl : Engine {
 
   void upload(const ParticleArrays<double>& h) override {
     n = h.size();
+    list_valid = false;
     lanes = choose_lanes(h);
     visc_a_valid = false;  // a new state: no previous viscous correction to start from
     pending_removed = 0;
@@ -246,6 +261,7 @@ struct EngineImpl : Engine {
   }
 
   int neighbour_lanes() const override { return lanes; }
+  bool neighbour_list() const override { return list_setting; }
   // Auto: the fewest lanes (1, 2, 4, 8) for which fluid count × lanes threads fill at least half
   // the device's resident threads. The walls' loops are short (most of a plate has no fluid in
   // reach), so the fluid count is the work that has to fill the card.
@@ -278,6 +294,7 @@ struct EngineImpl : Engine {
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
     add(order), add(cell_start), add(cell_end), add(near_fluid), add(cell_has_fluid);
+    add(neighbour_entries), add(neighbour_counts);
     return (bytes + double(exec.temp_bytes())) / double(n);
   }
 
@@ -328,6 +345,43 @@ struct EngineImpl : Engine {
     std::uint8_t* cf = cell_has_fluid.data();
     exec.for_each(
         int(removed_key), CONCAL_LAMBDA(int c) { cell_fluid_kernel(c, cs, ce, kd, cf); });
+    list_valid = false;
+    if (list_setting && n > 0) build_neighbour_list_pass();
+  }
+
+  // Neighbour-major on the GPU, particle-major on the CPU (neighbours.hpp).
+  void list_strides(long* particle, long* entry) const {
+    const bool gpu = Exec::kBackend == Backend::cuda;
+    *particle = gpu ? 1 : list_capacity;
+    *entry = gpu ? n : 1;
+  }
+  // The list from one cell scan; when a particle has more neighbours than the capacity, the
+  // capacity grows (by 1/8 and 8 more, so a slowly compressing scene rarely rebuilds) and the
+  // scan runs again. One thread per particle: the entries of a column are written in order.
+  void build_neighbour_list_pass() {
+    exec.label("neighbour-list");
+    neighbour_counts.resize(static_cast<std::size_t>(n));
+    const auto p = view();
+    const auto g = grid();  // list_valid is false: the cell scan
+    const Real support = phys.kernel.support();
+    for (;;) {
+      long particle_stride = 0, entry_stride = 0;
+      list_strides(&particle_stride, &entry_stride);
+      neighbour_entries.resize(static_cast<std::size_t>(list_capacity > 0 ? list_capacity : 1) *
+                               static_cast<std::size_t>(n));
+      std::int32_t* entries = neighbour_entries.data();
+      std::int32_t* counts = neighbour_counts.data();
+      const int capacity = list_capacity;
+      const auto most = exec.template maxima<1, Real>(
+          n, CONCAL_LAMBDA(int i, Real* v) {
+            v[0] = Real(build_neighbour_list(i, p, g, support, entries, capacity, particle_stride,
+                                             entry_stride, counts));
+          });
+      const int largest = static_cast<int>(most[0]);
+      if (largest <= list_capacity) break;
+      list_capacity = largest + largest / 8 + 8;
+    }
+    list_valid = true;
   }
 
   // ---- force stages ----------------------------------------------------------------------------
@@ -396,6 +450,7 @@ struct EngineImpl : Engine {
   }
   void restore_step_start() override {
     exec.label("restore-step-start");
+    list_valid = false;  // positions change
     const auto from = start_view();
     const auto to = state_of(view());
     exec.for_each(
@@ -408,6 +463,7 @@ struct EngineImpl : Engine {
   }
   void predictor(double half_dt) override {
     exec.label("predictor");
+    list_valid = false;  // positions change
     const auto p = view();
     const Real h = Real(half_dt);
     // With implicit viscosity the half kick adds the last solve's viscous acceleration
@@ -429,6 +485,7 @@ struct EngineImpl : Engine {
   }
   void drift(double half_dt) override {
     exec.label("drift");
+    list_valid = false;  // positions change
     const auto p = view();
     const Real h = Real(half_dt);
     const bool flat = planar;
@@ -437,6 +494,7 @@ struct EngineImpl : Engine {
   }
   void move_walls(const WallMoves& moves) override {
     exec.label("move-walls");
+    list_valid = false;  // positions change
     const auto p = view();
     const WallMoves m = moves;
     exec.for_each(

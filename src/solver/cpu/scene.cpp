@@ -362,12 +362,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   const toml::table* sim = top.table("simulation");
   if (!sim) top.fail(nullptr, "simulation", "table is required");
   {
-    TableReader t(
-        *sim, source, "simulation",
-        {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s", "output_interval_s",
-         "cfl", "max_dt_s", "max_steps", "cells_per_support", "gravity_ms2",
-         "viscosity_integration", "cg_tolerance", "picard_tolerance", "picard_max_iterations",
-         "position_jitter", "wall_contact", "force_evaluations_per_step", "neighbour_lanes"});
+    TableReader t(*sim, source, "simulation",
+                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
+                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
+                   "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
+                   "picard_max_iterations", "position_jitter", "wall_contact",
+                   "force_evaluations_per_step", "neighbour_lanes", "neighbour_list"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
     scene.dimension = static_cast<int>(dimension);
@@ -425,6 +425,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
              "GPU)");
     }
     scene.neighbour_lanes = static_cast<int>(lanes);
+    scene.neighbour_list = t.boolean("neighbour_list", true);
     t.finish();
   }
 

@@ -158,6 +158,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   setup.cells_per_support =
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
   setup.neighbour_lanes = scene_.neighbour_lanes;
+  setup.neighbour_list = scene_.neighbour_list;
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
@@ -321,7 +322,9 @@ void Simulation::build_stages() {
   // Each stage is built only when the scene calls for it (DEVELOPERS.md: no pass for an effect
   // the scene does not have).
   Engine* e = engine_.get();
-  stages_.push_back({"neighbour-search (cell list, sorted)", [e] { e->neighbour_search(); }});
+  stages_.push_back({scene_.neighbour_list ? "neighbour-search (cell list, sorted; neighbour list)"
+                                           : "neighbour-search (cell list, sorted)",
+                     [e] { e->neighbour_search(); }});
   stages_.push_back({"equation-of-state (Tait)", [e] { e->equation_of_state(); }});
   // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) {

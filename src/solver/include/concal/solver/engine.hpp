@@ -27,6 +27,9 @@ struct EngineSetup {
   // Threads per particle in the neighbour passes on the GPU (1, 2, 4, 8; lanes.hpp); 0: chosen
   // from the fluid count and the device. The CPU runs one.
   int neighbour_lanes = 0;
+  // Build a neighbour list after each sort and let every pass of the step read it instead of
+  // scanning the cells (neighbours.hpp; costs 4 B per particle per neighbour).
+  bool neighbour_list = true;
 };
 
 struct StepMaxima {
@@ -79,6 +82,7 @@ class Engine {
   virtual int size() const = 0;
   virtual double bytes_per_particle() const = 0;  // device (or host) memory the state takes
   virtual int neighbour_lanes() const = 0;        // threads per particle in neighbour passes
+  virtual bool neighbour_list() const = 0;        // whether the passes read a neighbour list
 
   // The stages (stages/*.hpp), each one pass over the particles.
   virtual void neighbour_search() = 0;  // sort by cell, cut off removed particles, cell ranges

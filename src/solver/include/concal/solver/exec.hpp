@@ -34,9 +34,13 @@
 
 namespace concal::solver {
 
+// Dynamic chunks: a neighbour pass's cost per particle varies widely (a wall far from the fluid
+// returns at once, a fluid particle loops over its neighbours), and particles sorted by cell put
+// the cheap ones together. Sums keep the static schedule: their partial sums must combine in the
+// same order every run (bitwise-reproducible CPU runs).
 template <class Fn>
 void parallel_for(int n, Fn&& fn) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 256)
   for (int i = 0; i < n; ++i) fn(i);
 }
 
@@ -65,17 +69,29 @@ struct CpuExec {
     return sums<K>(n, [&](int i, double* v) { fn(i, Lanes{}, v); });
   }
 
+  // Fixed chunks summed in chunk order, whichever thread ran each: the result does not depend on
+  // the thread count or the schedule (bitwise-reproducible CPU runs), and the chunks are dealt
+  // out dynamically (a neighbour pass's cost per particle varies, see parallel_for).
   template <int K, class Fn>
   std::array<double, K> sums(int n, Fn&& fn) const {
-    double total[K] = {};
-#pragma omp parallel for reduction(+ : total[:K]) schedule(static)
-    for (int i = 0; i < n; ++i) {
-      double v[K] = {};
-      fn(i, v);
-      for (int k = 0; k < K; ++k) total[k] += v[k];
+    constexpr int kChunk = 256;
+    const int chunks = (n + kChunk - 1) / kChunk;
+    std::vector<std::array<double, K>> partial(static_cast<std::size_t>(chunks));
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int c = 0; c < chunks; ++c) {
+      std::array<double, K> total{};
+      const int end = std::min(n, (c + 1) * kChunk);
+      for (int i = c * kChunk; i < end; ++i) {
+        double v[K] = {};
+        fn(i, v);
+        for (int k = 0; k < K; ++k) total[k] += v[k];
+      }
+      partial[static_cast<std::size_t>(c)] = total;
     }
     std::array<double, K> result{};
-    for (int k = 0; k < K; ++k) result[k] = total[k];
+    for (const auto& total : partial) {
+      for (int k = 0; k < K; ++k) result[k] += total[k];
+    }
     return result;
   }
   template <class Fn>
@@ -85,13 +101,18 @@ struct CpuExec {
 
   template <int K, class Real, class Fn>
   std::array<double, K> maxima(int n, Fn&& fn) const {
-    std::array<double, K> result{};
+    // A maximum does not depend on the order, so the threads' partial maxima give the serial
+    // answer (the neighbour-list build runs its cell scan through this).
+    double most[K] = {};
+#pragma omp parallel for reduction(max : most[:K]) schedule(dynamic, 256)
     for (int i = 0; i < n; ++i) {
       Real v[K];
       for (int k = 0; k < K; ++k) v[k] = Real(0);
       fn(i, v);
-      for (int k = 0; k < K; ++k) result[k] = std::max(result[k], static_cast<double>(v[k]));
+      for (int k = 0; k < K; ++k) most[k] = std::max(most[k], static_cast<double>(v[k]));
     }
+    std::array<double, K> result{};
+    for (int k = 0; k < K; ++k) result[k] = most[k];
     return result;
   }
 

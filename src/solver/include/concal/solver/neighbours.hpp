@@ -28,6 +28,17 @@ struct GridView {
   // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
+  // A neighbour list built at the current positions (build_neighbour_list below); null: scan the
+  // cells. Entry k of particle i sits at list[i·particle_stride + k·entry_stride]:
+  // neighbour-major on the GPU (entry_stride = particle count, so a warp's consecutive particles
+  // read one cache line per entry), particle-major on the CPU (a core writes and reads its
+  // particle's entries in one run of memory). Why: with the cell scan, a warp's
+  // threads test different candidates and most fail the distance test, so the pair body runs
+  // with a fraction of the warp active; a list holds only the pairs (docs/gpu-notes.md,
+  // optimisation 13).
+  const std::int32_t* list = nullptr;
+  const std::int32_t* list_count = nullptr;
+  long list_particle_stride = 0, list_entry_stride = 0;
 
   CONCAL_HD int cell_coordinate(Real value, int axis) const {
     int c = static_cast<int>((value - origin[axis]) / cell_size[axis]);
@@ -166,6 +177,18 @@ struct GridView {
                                     Lanes lanes = {}) const {
     const Real support2 = support * support;
     const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
+    if (list) {
+      // The list holds the pairs within the kernel's support at these positions, in the scan's
+      // order; the test stays in case a caller asks for a smaller support.
+      const int count = list_count[i];
+      for (int k = lanes.index; k < count; k += lanes.count) {
+        const int j = list[i * list_particle_stride + k * list_entry_stride];
+        Real d[3];
+        const Real r2 = separation(p, xi, yi, zi, j, d);
+        if (r2 < support2) fn(j, d[0], d[1], d[2], r2);
+      }
+      return;
+    }
     for_each_candidate_range(p, i, support, [&](int first, int last) {
       for (int j = first + lanes.index; j < last; j += lanes.count) {
         if (j == i) continue;
@@ -176,6 +199,26 @@ struct GridView {
     });
   }
 };
+
+// Particle i's neighbours within `support`, found by the cell scan (`grid` without a list), into
+// entries 0, 1, … of its column of `list` while they fit in `capacity`; returns their count
+// (also beyond the capacity, so the caller can grow it). Walls with no fluid in their stencil get
+// none: every stage skips them before its neighbour loop.
+template <class Real>
+CONCAL_HD int build_neighbour_list(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
+                                   Real support, std::int32_t* list, int capacity,
+                                   long particle_stride, long entry_stride,
+                                   std::int32_t* count_out) {
+  int count = 0;
+  if (p.is_fluid(i) || grid.fluid_in_stencil(p, i)) {
+    grid.for_each_neighbour(p, i, support, [&](int j, Real, Real, Real, Real) {
+      if (count < capacity) list[i * particle_stride + count * entry_stride] = j;
+      ++count;
+    });
+  }
+  count_out[i] = count;
+  return count;
+}
 
 // fn(j, f, dx, dy, dz, r²) for every neighbour j of i within the kernel's support, where
 // ∇_i W_ij = f·(dx, dy, dz): the loop of every stage that sums over the kernel gradient.
