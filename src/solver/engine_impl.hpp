@@ -355,15 +355,16 @@ struct EngineImpl : Engine {
     *particle = gpu ? 1 : list_capacity;
     *entry = gpu ? n : 1;
   }
-  // The list from one cell scan; when a particle has more neighbours than the capacity, the
-  // capacity grows (by 1/8 and 8 more, so a slowly compressing scene rarely rebuilds) and the
-  // scan runs again. One thread per particle: the entries of a column are written in order.
+  // The list from one cell scan (with the passes' threads per particle); when a particle has
+  // more neighbours than the capacity, the capacity grows (by 1/8 and 8 more, so a slowly
+  // compressing scene rarely rebuilds) and the scan runs again.
   void build_neighbour_list_pass() {
     exec.label("neighbour-list");
     neighbour_counts.resize(static_cast<std::size_t>(n));
     const auto p = view();
     const auto g = grid();  // list_valid is false: the cell scan
     const Real support = phys.kernel.support();
+    const std::int32_t* counted = neighbour_counts.data();
     for (;;) {
       long particle_stride = 0, entry_stride = 0;
       list_strides(&particle_stride, &entry_stride);
@@ -372,11 +373,13 @@ struct EngineImpl : Engine {
       std::int32_t* entries = neighbour_entries.data();
       std::int32_t* counts = neighbour_counts.data();
       const int capacity = list_capacity;
-      const auto most = exec.template maxima<1, Real>(
-          n, CONCAL_LAMBDA(int i, Real* v) {
-            v[0] = Real(build_neighbour_list(i, p, g, support, entries, capacity, particle_stride,
-                                             entry_stride, counts));
+      exec.for_each_lanes(
+          n, lanes, CONCAL_LAMBDA(int i, Lanes l) {
+            build_neighbour_list(i, p, g, support, entries, capacity, particle_stride,
+                                 entry_stride, counts, l);
           });
+      const auto most = exec.template maxima<1, Real>(
+          n, CONCAL_LAMBDA(int i, Real* v) { v[0] = Real(counted[i]); });
       const int largest = static_cast<int>(most[0]);
       if (largest <= list_capacity) break;
       list_capacity = largest + largest / 8 + 8;
