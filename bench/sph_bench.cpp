@@ -4,7 +4,7 @@
 //
 // Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2|3]
 //                  [--smoothing-factor F] [--force-evaluations 1|2] [--lanes 0|1|2|4|8]
-//                  [--neighbour-list 0|1]
+//                  [--neighbour-list 0|1] [--neighbour-skin S]
 //                  [fluid_particles...]
 //   default counts 10000 100000 1000000. Per size: full-step ns per particle-step (median of
 //   three timed blocks), pair interactions per second, memory per particle, and a per-phase
@@ -18,7 +18,9 @@
 //   symplectic scheme's fresh start-of-step forces (scene key force_evaluations_per_step; default
 //   the scene's). --lanes: GPU threads per particle in the neighbour passes (scene key
 //   neighbour_lanes; 0, the default: chosen from the fluid count). --neighbour-list 0: every pass
-//   scans the cells instead of reading the list built after each sort (scene key neighbour_list).
+//   scans the cells instead of reading the list built after each sort (scene key neighbour_list);
+//   --neighbour-skin S: the list's margin as a fraction of 2h, kept while no particle has moved
+//   S·h (scene key neighbour_skin; 0: a new list every step).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -42,6 +44,7 @@ struct StepOptions {
   int force_evaluations = Scene{}.force_evaluations_per_step;
   int lanes = 0;
   bool neighbour_list = Scene{}.neighbour_list;
+  double neighbour_skin = Scene{}.neighbour_skin;
 };
 
 Scene box_at_rest(long fluid_particles, const StepOptions& o) {
@@ -53,6 +56,7 @@ Scene box_at_rest(long fluid_particles, const StepOptions& o) {
   s.force_evaluations_per_step = o.force_evaluations;
   s.neighbour_lanes = o.lanes;
   s.neighbour_list = o.neighbour_list;
+  s.neighbour_skin = o.neighbour_skin;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;
@@ -132,6 +136,8 @@ int main(int argc, char** argv) {
       options.lanes = std::stoi(argv[++i]);
     } else if (a == "--neighbour-list" && i + 1 < argc) {
       options.neighbour_list = std::stoi(argv[++i]) != 0;
+    } else if (a == "--neighbour-skin" && i + 1 < argc) {
+      options.neighbour_skin = std::stod(argv[++i]);
     } else if (a == "--steps" && i + 1 < argc) {
       steps = std::stoi(argv[++i]);
     } else if (a == "--concurrent" && i + 1 < argc) {

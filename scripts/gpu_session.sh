@@ -33,6 +33,27 @@ for part in $PARTS; do
           --scene "/tmp/slump_list_$l.toml" --dp-m ${SLUMP_LIST_DP:-0.005} -q --profile \
           ${SLUMP_ARGS:-} --json "$OUT/slump_list_$l.json" 2>&1 | tee -a "$OUT/slump_list.log"
       done ;;
+    bench-variants)  # sph_bench with other options: entries "--opt,value,--opt,value" or "default"
+      for e in ${BENCH_VARIANTS:-default}; do
+        args=""; [ "$e" != default ] && args=${e//,/ }
+        echo "== sph_bench $args" | tee -a "$OUT/bench_variants.log"
+        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda $args \
+          ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee -a "$OUT/bench_variants.log"
+      done ;;
+    slump-variants)  # the slump scene with [simulation] keys set: entries "key=value,..." or "default"
+      for e in ${SLUMP_VARIANTS:-default}; do
+        f=/tmp/slump_variant.toml
+        cp data/scenes/slump.toml $f
+        if [ "$e" != default ]; then
+          for kv in ${e//,/ }; do
+            sed -i "s/^\[simulation\]/[simulation]\n${kv%%=*} = ${kv#*=}/" $f
+          done
+        fi
+        echo "== slump $e" | tee -a "$OUT/slump_variants.log"
+        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --scene $f \
+          --dp-m ${SLUMP_VARIANT_DP:-0.005} -q --profile ${SLUMP_ARGS:-} \
+          --json "$OUT/slump_variant_${e//[=,.]/_}.json" 2>&1 | tee -a "$OUT/slump_variants.log"
+      done ;;
     bench-h)  # neighbour cells of h instead of 2h
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --cells-per-support 2 \
         ${BENCH_H_SIZES:-100000 1000000 4000000} 2>&1 | tee "$OUT/bench_h.log" ;;

@@ -570,12 +570,16 @@ INSTANTIATE_TEST_SUITE_P(Cases, BackendParity,
 
 // The bundled 2-D dam break run to 0.25 s: surge front (largest x of the fluid) [m], kinetic
 // energy [J] and steps.
-std::array<double, 3> dam_break_front_energy_steps(Backend backend, int force_evaluations = 2) {
+std::array<double, 3> dam_break_front_energy_steps(Backend backend, int force_evaluations = 2,
+                                                   double neighbour_skin = -1,
+                                                   long* list_builds = nullptr) {
   Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
   s.end_time_s = 0.25;
   s.force_evaluations_per_step = force_evaluations;
+  if (neighbour_skin >= 0) s.neighbour_skin = neighbour_skin;
   Simulation sim(s, backend);
   const auto summary = sim.run({});
+  if (list_builds) *list_builds = sim.engine().neighbour_list_builds();
   EXPECT_FALSE(summary.failed) << summary.failure;
   double front = -1e9;
   const auto& P = sim.particles();
@@ -661,6 +665,7 @@ TEST(Integration, NeighbourListGivesTheCellScanResultsBitForBit) {
   s.end_time_s = 0.15;
   auto run = [&](bool list) {
     s.neighbour_list = list;
+    s.neighbour_skin = 0;  // a new list after every sort: the scan's order, bit for bit
     Simulation sim(s, Backend::cpu);
     EXPECT_EQ(sim.engine().neighbour_list(), list);
     const auto summary = sim.run({});
@@ -679,6 +684,33 @@ TEST(Integration, NeighbourListGivesTheCellScanResultsBitForBit) {
                  with_list.rho[i] != scanned.rho[i] || with_list.eta[i] != scanned.eta[i];
   }
   EXPECT_EQ(differing, 0) << "of " << scanned.size() << " particles";
+}
+
+TEST(Integration, NeighbourSkinKeepsTheListAndTheFlow) {
+  // With a skin the list reaches beyond the support and is kept, unsorted, while no particle has
+  // moved half the skin; the loop still takes only the pairs within the support, so a step sums
+  // the same pairs as a fresh scan, in an older order. The dam break (the most violent bundled
+  // flow) must then (1) build far fewer lists than it has steps, and (2) end where the fresh
+  // list does to within what double rounding in another summation order does over 1 600 steps:
+  // measured 6 digits, so 0.01 dp on the front and 1e-4 on the energy. A list that loses pairs
+  // does not come close (keeping the list regardless of motion: front off by several dp).
+  long fresh_builds = 0, skin_builds = 0, wide_builds = 0;
+  const auto fresh = dam_break_front_energy_steps(Backend::cpu, 1, 0.0, &fresh_builds);
+  const auto skin = dam_break_front_energy_steps(Backend::cpu, 1, 0.05, &skin_builds);
+  const auto wide = dam_break_front_energy_steps(Backend::cpu, 1, 0.3, &wide_builds);
+  std::printf(
+      "dam break at 0.25 s, skin 0 / 0.05 / 0.3: front %.5f / %.5f / %.5f m, energy %.6g / %.6g / "
+      "%.6g J, list builds %ld / %ld / %ld in %g / %g / %g steps\n",
+      fresh[0], skin[0], wide[0], fresh[1], skin[1], wide[1], fresh_builds, skin_builds,
+      wide_builds, fresh[2], skin[2], wide[2]);
+  EXPECT_GE(fresh_builds, long(fresh[2]));  // one per step (and the first step's)
+  EXPECT_LT(skin_builds, long(skin[2]) / 2);
+  EXPECT_LT(wide_builds, skin_builds);
+  const double dp = 0.01;  // dam_break_2d.toml
+  for (const auto& r : {skin, wide}) {
+    EXPECT_NEAR(r[0], fresh[0], 0.01 * dp);
+    EXPECT_NEAR(r[1], fresh[1], 1e-4 * fresh[1]);
+  }
 }
 
 TEST(BackendParity, DamBreakSceneMatchesTheCpu) {

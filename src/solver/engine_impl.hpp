@@ -98,6 +98,14 @@ struct EngineImpl : Engine {
   bool list_setting = true;
   bool list_valid = false;
   int list_capacity = 0;
+  // With a skin: the list reaches support + skin, and while every particle is within skin/2 of
+  // where it was at the build, every pair within the support is still in it (each of the two
+  // moved at most skin/2), so the step neither sorts nor scans. list_built: a list exists for the
+  // current particle order.
+  Real skin_m = 0;
+  bool list_built = false;
+  long list_builds = 0;
+  Buf<Real> x_built, y_built, z_built;
   // Sorted with the particles.
   Buf<Real> x, y, z, vx, vy, vz, rho, mass;
   Buf<std::uint8_t> kind;
@@ -132,7 +140,12 @@ struct EngineImpl : Engine {
       lo[a] = box.lo[a];
       hi[a] = box.active[a] ? box.hi[a] : box.lo[a];
     }
-    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support(), s.cells_per_support);
+    if (s.neighbour_list && s.neighbour_skin > 0) {
+      skin_m = Real(s.neighbour_skin) * phys.kernel.support();
+    }
+    // Cells sized for the list's reach, so the build's stencil covers support + skin.
+    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support() + skin_m,
+                            s.cells_per_support);
     has_walls = s.has_walls;
     planar = s.planar;
     lanes_setting = s.neighbour_lanes;
@@ -196,7 +209,7 @@ struct EngineImpl : Engine {
 
   void upload(const ParticleArrays<double>& h) override {
     n = h.size();
-    list_valid = false;
+    list_valid = list_built = false;
     lanes = choose_lanes(h);
     visc_a_valid = false;  // a new state: no previous viscous correction to start from
     pending_removed = 0;
@@ -262,6 +275,7 @@ struct EngineImpl : Engine {
 
   int neighbour_lanes() const override { return lanes; }
   bool neighbour_list() const override { return list_setting; }
+  long neighbour_list_builds() const override { return list_builds; }
   // Auto: the fewest lanes (1, 2, 4, 8) for which fluid count × lanes threads fill at least half
   // the device's resident threads. The walls' loops are short (most of a plate has no fluid in
   // reach), so the fluid count is the work that has to fill the card.
@@ -294,7 +308,7 @@ struct EngineImpl : Engine {
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
     add(order), add(cell_start), add(cell_end), add(near_fluid), add(cell_has_fluid);
-    add(neighbour_entries), add(neighbour_counts);
+    add(neighbour_entries), add(neighbour_counts), add(x_built), add(y_built), add(z_built);
     return (bytes + double(exec.temp_bytes())) / double(n);
   }
 
@@ -309,7 +323,32 @@ struct EngineImpl : Engine {
     std::swap(values, spare);
   }
 
+  // The list is still good when no particle has moved more than skin/2 since it was built (no
+  // removal pending: that needs the sort).
+  bool reuse_list() {
+    if (list_valid) return true;
+    if (!list_built || skin_m <= 0 || pending_removed > 0) return false;
+    exec.label("neighbour-list-check");
+    const auto p = view();
+    const Real* xb = x_built.data();
+    const Real* yb = y_built.data();
+    const Real* zb = z_built.data();
+    const auto moved = exec.template maxima<1, Real>(
+        n, CONCAL_LAMBDA(int i, Real* v) {
+          const Real dx = p.x[i] - xb[i], dy = p.y[i] - yb[i], dz = p.z[i] - zb[i];
+          v[0] = dx * dx + dy * dy + dz * dz;
+        });
+    list_valid = 4 * moved[0] < double(skin_m) * double(skin_m);
+    return list_valid;
+  }
+  // Before a neighbour pass: the list when it is still good, else the cell scan (never a sort
+  // here: the forces the next predictor reuses are in the current order).
+  void prepare_pass() {
+    if (list_setting) reuse_list();
+  }
+
   void neighbour_search() override {
+    if (list_setting && reuse_list()) return;
     exec.label("neighbour-search");
     const auto p = view();
     const auto g = shape;
@@ -345,7 +384,7 @@ struct EngineImpl : Engine {
     std::uint8_t* cf = cell_has_fluid.data();
     exec.for_each(
         int(removed_key), CONCAL_LAMBDA(int c) { cell_fluid_kernel(c, cs, ce, kd, cf); });
-    list_valid = false;
+    list_valid = list_built = false;
     if (list_setting && n > 0) build_neighbour_list_pass();
   }
 
@@ -363,7 +402,7 @@ struct EngineImpl : Engine {
     neighbour_counts.resize(static_cast<std::size_t>(n));
     const auto p = view();
     const auto g = grid();  // list_valid is false: the cell scan
-    const Real support = phys.kernel.support();
+    const Real support = phys.kernel.support() + skin_m;
     const std::int32_t* counted = neighbour_counts.data();
     for (;;) {
       long particle_stride = 0, entry_stride = 0;
@@ -384,13 +423,27 @@ struct EngineImpl : Engine {
       if (largest <= list_capacity) break;
       list_capacity = largest + largest / 8 + 8;
     }
-    list_valid = true;
+    list_valid = list_built = true;
+    ++list_builds;
+    if (skin_m > 0) {
+      for (auto* b : {&x_built, &y_built, &z_built}) b->resize(static_cast<std::size_t>(n));
+      Real* xb = x_built.data();
+      Real* yb = y_built.data();
+      Real* zb = z_built.data();
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            xb[i] = p.x[i];
+            yb[i] = p.y[i];
+            zb[i] = p.z[i];
+          });
+    }
   }
 
   // ---- force stages ----------------------------------------------------------------------------
   // One pass of a stage kernel over every particle, with the grid and the physics.
   template <class Pass>
   void neighbour_pass(const char* label, Pass pass) {
+    prepare_pass();
     exec.label(label);
     const auto p = view();
     const auto g = grid();
@@ -585,6 +638,7 @@ struct EngineImpl : Engine {
   static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
 
   ImplicitResult implicit_viscosity(const ImplicitSettings& s) override {
+    prepare_pass();
     exec.label("implicit-viscosity");
     for (int a = 0; a < 3; ++a) {
       for (auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) {

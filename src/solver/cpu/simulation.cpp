@@ -159,6 +159,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
       scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
   setup.neighbour_lanes = scene_.neighbour_lanes;
   setup.neighbour_list = scene_.neighbour_list;
+  setup.neighbour_skin = scene_.neighbour_skin;
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);

@@ -30,6 +30,10 @@ struct EngineSetup {
   // Build a neighbour list after each sort and let every pass of the step read it instead of
   // scanning the cells (neighbours.hpp; costs 4 B per particle per neighbour).
   bool neighbour_list = true;
+  // The list's margin beyond the support 2h, as a fraction of it: the list is kept (no sort, no
+  // scan) while no particle has moved more than half the margin since it was built. 0: built
+  // after every sort at exactly the support.
+  double neighbour_skin = 0;
 };
 
 struct StepMaxima {
@@ -83,6 +87,7 @@ class Engine {
   virtual double bytes_per_particle() const = 0;  // device (or host) memory the state takes
   virtual int neighbour_lanes() const = 0;        // threads per particle in neighbour passes
   virtual bool neighbour_list() const = 0;        // whether the passes read a neighbour list
+  virtual long neighbour_list_builds() const = 0;  // sorts with a list build so far
 
   // The stages (stages/*.hpp), each one pass over the particles.
   virtual void neighbour_search() = 0;  // sort by cell, cut off removed particles, cell ranges

@@ -16,7 +16,10 @@
 //                 neighbour_lanes = 0 | 1 | 2 | 4 | 8 (GPU threads per particle in the neighbour
 //                 passes; 0: chosen from the fluid count; the CPU runs one),
 //                 neighbour_list = true (false: every pass scans the cells; the list costs 4 B
-//                 per particle per neighbour and makes the passes read only the pairs)
+//                 per particle per neighbour and makes the passes read only the pairs),
+//                 neighbour_skin (0.05: the list reaches this fraction of 2h beyond the support
+//                 and is kept, with no sort, until a particle has moved half of that; 0: a new
+//                 list after every sort)
 //   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
 //   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
 //                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
@@ -146,6 +149,7 @@ struct Scene {
   int neighbour_lanes = 0;
   // A neighbour list per sort, read by every pass of the step (neighbours.hpp).
   bool neighbour_list = true;
+  double neighbour_skin = 0.05;
   // Force evaluations per step: 2, the symplectic scheme (forces at the start and at mid-step);
   // 1, its predictor reuses the last step's mid-step forces (docs/solver.md): half the neighbour
   // passes, still second order, the same results to 1e-5 in the cases measured (session 7).
