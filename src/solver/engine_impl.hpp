@@ -144,8 +144,8 @@ struct EngineImpl : Engine {
       skin_m = Real(s.neighbour_skin) * phys.kernel.support();
     }
     // Cells sized for the list's reach, so the build's stencil covers support + skin.
-    shape = make_grid_shape(lo, hi, box.periodic, phys.kernel.support() + skin_m,
-                            s.cells_per_support);
+    shape =
+        make_grid_shape(lo, hi, box.periodic, phys.kernel.support() + skin_m, s.cells_per_support);
     has_walls = s.has_walls;
     planar = s.planar;
     lanes_setting = s.neighbour_lanes;
@@ -414,8 +414,8 @@ struct EngineImpl : Engine {
       const int capacity = list_capacity;
       exec.for_each_lanes(
           n, lanes, CONCAL_LAMBDA(int i, Lanes l) {
-            build_neighbour_list(i, p, g, support, entries, capacity, particle_stride,
-                                 entry_stride, counts, l);
+            build_neighbour_list(i, p, g, support, entries, capacity, particle_stride, entry_stride,
+                                 counts, l);
           });
       const auto most = exec.template maxima<1, Real>(
           n, CONCAL_LAMBDA(int i, Real* v) { v[0] = Real(counted[i]); });

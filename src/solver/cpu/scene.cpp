@@ -363,11 +363,25 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   if (!sim) top.fail(nullptr, "simulation", "table is required");
   {
     TableReader t(*sim, source, "simulation",
-                  {"dimension", "particle_spacing_m", "smoothing_factor", "end_time_s",
-                   "output_interval_s", "cfl", "max_dt_s", "max_steps", "cells_per_support",
-                   "gravity_ms2", "viscosity_integration", "cg_tolerance", "picard_tolerance",
-                   "picard_max_iterations", "position_jitter", "wall_contact",
-                   "force_evaluations_per_step", "neighbour_lanes", "neighbour_list",
+                  {"dimension",
+                   "particle_spacing_m",
+                   "smoothing_factor",
+                   "end_time_s",
+                   "output_interval_s",
+                   "cfl",
+                   "max_dt_s",
+                   "max_steps",
+                   "cells_per_support",
+                   "gravity_ms2",
+                   "viscosity_integration",
+                   "cg_tolerance",
+                   "picard_tolerance",
+                   "picard_max_iterations",
+                   "position_jitter",
+                   "wall_contact",
+                   "force_evaluations_per_step",
+                   "neighbour_lanes",
+                   "neighbour_list",
                    "neighbour_skin"});
     const long dimension = t.integer("dimension", 3);
     if (dimension != 2 && dimension != 3) t.fail(t.get("dimension"), "dimension", "must be 2 or 3");
