@@ -84,9 +84,9 @@ class Engine {
   virtual void upload(const ParticleArrays<double>& host) = 0;
   virtual void download(ParticleArrays<double>* host) const = 0;
   virtual int size() const = 0;
-  virtual double bytes_per_particle() const = 0;  // device (or host) memory the state takes
-  virtual int neighbour_lanes() const = 0;        // threads per particle in neighbour passes
-  virtual bool neighbour_list() const = 0;        // whether the passes read a neighbour list
+  virtual double bytes_per_particle() const = 0;   // device (or host) memory the state takes
+  virtual int neighbour_lanes() const = 0;         // threads per particle in neighbour passes
+  virtual bool neighbour_list() const = 0;         // whether the passes read a neighbour list
   virtual long neighbour_list_builds() const = 0;  // sorts with a list build so far
 
   // The stages (stages/*.hpp), each one pass over the particles.

@@ -209,8 +209,8 @@ struct GridView {
 template <class Real>
 CONCAL_HD int build_neighbour_list(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                    Real support, std::int32_t* list, int capacity,
-                                   long particle_stride, long entry_stride,
-                                   std::int32_t* count_out, Lanes lanes = {}) {
+                                   long particle_stride, long entry_stride, std::int32_t* count_out,
+                                   Lanes lanes = {}) {
   int count = 0;
   if (p.is_fluid(i) || grid.fluid_in_stencil(p, i)) {
     const Real support2 = support * support;
