@@ -104,6 +104,46 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
       }
       EXPECT_EQ(shared_out, expected);
     }
+    // The neighbour list (build_neighbour_list) in both layouts, particle-major (the CPU's) and
+    // neighbour-major (the GPU's): read back through the grid, each particle's neighbours in the
+    // scan's order; over 4 lanes, lane k takes entries k, k + 4, …; a capacity of 0 still counts
+    // them all.
+    std::vector<std::int32_t> counts(static_cast<std::size_t>(p.size()));
+    int largest = 0;
+    for (int i = 0; i < p.size(); ++i) {
+      largest = std::max(
+          largest, build_neighbour_list(i, view, g, support, nullptr, 0, 0, 0, counts.data()));
+    }
+    for (const bool neighbour_major : {false, true}) {
+      std::vector<std::int32_t> entries(static_cast<std::size_t>(largest) * p.size(), -1);
+      const long particle_stride = neighbour_major ? 1 : largest;
+      const long entry_stride = neighbour_major ? p.size() : 1;
+      for (int i = 0; i < p.size(); ++i) {
+        build_neighbour_list(i, view, g, support, entries.data(), largest, particle_stride,
+                             entry_stride, counts.data());
+      }
+      auto listed = g;
+      listed.list = entries.data();
+      listed.list_count = counts.data();
+      listed.list_particle_stride = particle_stride;
+      listed.list_entry_stride = entry_stride;
+      for (int i = 0; i < p.size(); ++i) {
+        std::vector<int> scanned, read;
+        g.for_each_neighbour(view, i, support,
+                             [&](int j, double, double, double, double) { scanned.push_back(j); });
+        listed.for_each_neighbour(
+            view, i, support, [&](int j, double, double, double, double) { read.push_back(j); });
+        ASSERT_EQ(read, scanned) << "particle " << i << ", neighbour-major " << neighbour_major;
+        for (int lane = 0; lane < 4; ++lane) {
+          std::vector<int> share, expected_share;
+          listed.for_each_neighbour(
+              view, i, support, [&](int j, double, double, double, double) { share.push_back(j); },
+              Lanes{lane, 4, 0u});
+          for (std::size_t k = lane; k < read.size(); k += 4) expected_share.push_back(read[k]);
+          ASSERT_EQ(share, expected_share) << "particle " << i << ", lane " << lane;
+        }
+      }
+    }
   }
 }
 

@@ -394,7 +394,7 @@ struct EngineImpl : Engine {
     *particle = gpu ? 1 : list_capacity;
     *entry = gpu ? n : 1;
   }
-  // The list from one cell scan (with the passes' threads per particle); when a particle has
+  // The list from one cell scan (one thread per particle); when a particle has
   // more neighbours than the capacity, the capacity grows (by 1/8 and 8 more, so a slowly
   // compressing scene rarely rebuilds) and the scan runs again.
   void build_neighbour_list_pass() {
@@ -412,10 +412,10 @@ struct EngineImpl : Engine {
       std::int32_t* entries = neighbour_entries.data();
       std::int32_t* counts = neighbour_counts.data();
       const int capacity = list_capacity;
-      exec.for_each_lanes(
-          n, lanes, CONCAL_LAMBDA(int i, Lanes l) {
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
             build_neighbour_list(i, p, g, support, entries, capacity, particle_stride, entry_stride,
-                                 counts, l);
+                                 counts);
           });
       const auto most = exec.template maxima<1, Real>(
           n, CONCAL_LAMBDA(int i, Real* v) { v[0] = Real(counted[i]); });

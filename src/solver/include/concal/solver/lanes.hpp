@@ -38,27 +38,11 @@ struct Lanes {
 #endif
     return v;
   }
-  // Bit k set when lane k of this particle passes `predicate` (every lane must call it).
-  CONCAL_HD unsigned ballot(bool predicate) const {
-#if defined(__CUDA_ARCH__)
-    return (__ballot_sync(mask, predicate) & mask) >> (__ffs(mask) - 1);
-#else
-    return predicate ? 1u : 0u;
-#endif
-  }
   template <class T, int N>
   CONCAL_HD void sum(T (&values)[N]) const {
     for (int k = 0; k < N; ++k) values[k] = sum(values[k]);
   }
 };
-
-CONCAL_HD inline int bit_count(unsigned v) {
-#if defined(__CUDA_ARCH__)
-  return __popc(v);
-#else
-  return __builtin_popcount(v);
-#endif
-}
 
 // The lanes of thread `thread` (a global index) when each particle has `count` of them: particle
 // thread / count, lane thread % count.

@@ -201,38 +201,23 @@ struct GridView {
 };
 
 // Particle i's neighbours within `support`, found by the cell scan (`grid` without a list), into
-// entries 0, 1, … of its column of `list` while they fit in `capacity`; returns their count
-// (also beyond the capacity, so the caller can grow it). Walls with no fluid in their stencil get
-// none: every stage skips them before its neighbour loop. With several lanes, lane k tests
-// candidate base + k of each group of `count` and a ballot gives each hit its slot, so the list
-// keeps the candidates' order whatever the lane count (the passes' sums do not depend on it).
+// entries 0, 1, … of its column of `list` while they fit in `capacity`, in the scan's order;
+// returns their count (also beyond the capacity, so the caller can grow it). Walls with no fluid
+// in their stencil get none: every stage skips them before its neighbour loop. One thread per
+// particle (the list is built once per several steps with a skin, so its cost is spread).
 template <class Real>
 CONCAL_HD int build_neighbour_list(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                    Real support, std::int32_t* list, int capacity,
-                                   long particle_stride, long entry_stride, std::int32_t* count_out,
-                                   Lanes lanes = {}) {
+                                   long particle_stride, long entry_stride,
+                                   std::int32_t* count_out) {
   int count = 0;
   if (p.is_fluid(i) || grid.fluid_in_stencil(p, i)) {
-    const Real support2 = support * support;
-    const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
-    const unsigned below = (1u << lanes.index) - 1u;
-    grid.for_each_candidate_range(p, i, support, [&](int first, int last) {
-      // Every lane runs the same iterations (the ballot needs them all).
-      for (int base = first; base < last; base += lanes.count) {
-        const int j = base + lanes.index;
-        bool hit = false;
-        if (j < last && j != i) {
-          Real d[3];
-          hit = grid.separation(p, xi, yi, zi, j, d) < support2;
-        }
-        const unsigned hits = lanes.ballot(hit);
-        const int slot = count + bit_count(hits & below);
-        if (hit && slot < capacity) list[i * particle_stride + slot * entry_stride] = j;
-        count += bit_count(hits);
-      }
+    grid.for_each_neighbour(p, i, support, [&](int j, Real, Real, Real, Real) {
+      if (count < capacity) list[i * particle_stride + count * entry_stride] = j;
+      ++count;
     });
   }
-  if (lanes.leader()) count_out[i] = count;
+  count_out[i] = count;
   return count;
 }
 
