@@ -22,25 +22,16 @@ for part in $PARTS; do
     bench)  # the backend's defaults (cells of h, automatic threads per particle)
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda \
         ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log" ;;
-    bench-nolist)  # the same without the neighbour list (every pass scans the cells)
-      timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --neighbour-list 0 \
-        ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench_nolist.log" ;;
-    slump-nolist)  # the slump scene with and without the neighbour list (scene key)
-      for l in true false; do
-        sed "s/^\[simulation\]/[simulation]\nneighbour_list = $l/" data/scenes/slump.toml \
-          > "/tmp/slump_list_$l.toml"
-        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda \
-          --scene "/tmp/slump_list_$l.toml" --dp-m ${SLUMP_LIST_DP:-0.005} -q --profile \
-          ${SLUMP_ARGS:-} --json "$OUT/slump_list_$l.json" 2>&1 | tee -a "$OUT/slump_list.log"
-      done ;;
-    bench-variants)  # sph_bench with other options: entries "--opt,value,--opt,value" or "default"
+    bench-variants)  # sph_bench with other options: entries "--opt,value,--opt,value" or
+      # "default" (e.g. BENCH_VARIANTS="default --neighbour-list,0 --neighbour-skin,0 --lanes,2")
       for e in ${BENCH_VARIANTS:-default}; do
         args=""; [ "$e" != default ] && args=${e//,/ }
         echo "== sph_bench $args" | tee -a "$OUT/bench_variants.log"
         timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda $args \
           ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee -a "$OUT/bench_variants.log"
       done ;;
-    slump-variants)  # the slump scene with [simulation] keys set: entries "key=value,..." or "default"
+    slump-variants)  # the slump scene with [simulation] keys set: entries "key=value,..." or
+      # "default" (e.g. SLUMP_VARIANTS="neighbour_lanes=1 neighbour_lanes=4 neighbour_list=false")
       for e in ${SLUMP_VARIANTS:-default}; do
         f=/tmp/slump_variant.toml
         cp data/scenes/slump.toml $f
@@ -71,14 +62,6 @@ for part in $PARTS; do
       for l in ${LANES:-1 2 4 8}; do
         timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda --lanes $l \
           ${LANES_SIZES:-100000} 2>&1 | tee -a "$OUT/bench_lanes.log"
-      done ;;
-    slump-lanes)  # the slump scene at each lane count (scene key neighbour_lanes)
-      for l in ${LANES:-1 2 4 8}; do
-        sed "s/^\[simulation\]/[simulation]\nneighbour_lanes = $l/" data/scenes/slump.toml \
-          > "/tmp/slump_lanes_$l.toml"
-        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda \
-          --scene "/tmp/slump_lanes_$l.toml" --dp-m ${SLUMP_LANES_DP:-0.005} -q --profile \
-          ${SLUMP_ARGS:-} --json "$OUT/slump_lanes_$l.json" 2>&1 | tee -a "$OUT/slump_lanes.log"
       done ;;
     slump-smoothing)  # the slump scene at smoothing factors F (h = F·√3·dp): entries F or F@DP
       for e in ${SLUMP_SMOOTHING:-1.2 1.0}; do
