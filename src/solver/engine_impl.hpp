@@ -92,9 +92,10 @@ struct EngineImpl : Engine {
   // at upload from the fluid count.
   int lanes_setting = 0;
   int lanes = 1;
-  // The neighbour list (neighbours.hpp): built after every sort, valid until positions change;
-  // while it is not, the passes scan the cells. Its capacity (entries per particle) grows to the
-  // largest count seen.
+  // The neighbour list (neighbours.hpp): built after every sort; valid at the positions it was
+  // built for, or (with a skin, below) until a particle has moved half the skin; while it is not,
+  // the passes scan the cells. Its capacity (entries per particle) grows to the largest count
+  // seen.
   bool list_setting = true;
   bool list_valid = false;
   int list_capacity = 0;
@@ -142,6 +143,14 @@ struct EngineImpl : Engine {
     }
     if (s.neighbour_list && s.neighbour_skin > 0) {
       skin_m = Real(s.neighbour_skin) * phys.kernel.support();
+      // A periodic axis must hold three cells of the list's reach (make_grid_shape); the scene
+      // guarantees three supports, so a shorter axis keeps the list without a skin.
+      for (int a = 0; a < 3; ++a) {
+        if (box.periodic[a] && box.active[a] &&
+            box.hi[a] - box.lo[a] < Real(3) * (phys.kernel.support() + skin_m)) {
+          skin_m = 0;
+        }
+      }
     }
     // Cells sized for the list's reach, so the build's stencil covers support + skin.
     shape =

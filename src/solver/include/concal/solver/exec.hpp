@@ -36,8 +36,8 @@ namespace concal::solver {
 
 // Dynamic chunks: a neighbour pass's cost per particle varies widely (a wall far from the fluid
 // returns at once, a fluid particle loops over its neighbours), and particles sorted by cell put
-// the cheap ones together. Sums keep the static schedule: their partial sums must combine in the
-// same order every run (bitwise-reproducible CPU runs).
+// the cheap ones together. (Sums below take the same dynamic chunks and add their partial sums in
+// chunk order, so they stay bitwise reproducible.)
 template <class Fn>
 void parallel_for(int n, Fn&& fn) {
 #pragma omp parallel for schedule(dynamic, 256)
