@@ -28,14 +28,13 @@ struct GridView {
   // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
-  // A neighbour list built at the current positions (build_neighbour_list below); null: scan the
-  // cells. Entry k of particle i sits at list[i·particle_stride + k·entry_stride]:
+  // A neighbour list holding every pair within the support at the current positions, and with
+  // a skin a few more (build_neighbour_list below); null: scan the cells. Entry k of particle i sits at list[i·particle_stride + k·entry_stride]:
   // neighbour-major on the GPU (entry_stride = particle count, so a warp's consecutive particles
   // read one cache line per entry), particle-major on the CPU (a core writes and reads its
-  // particle's entries in one run of memory). Why: with the cell scan, a warp's
-  // threads test different candidates and most fail the distance test, so the pair body runs
-  // with a fraction of the warp active; a list holds only the pairs (docs/gpu-notes.md,
-  // optimisation 13).
+  // particle's entries in one run of memory). Why: a pass's cost is the scan over 3–4× as many
+  // candidates as pairs (docs/gpu-notes.md, row 6), and one scan per list then serves every pass
+  // of the step, or of several steps with a skin (rows 13–14).
   const std::int32_t* list = nullptr;
   const std::int32_t* list_count = nullptr;
   long list_particle_stride = 0, list_entry_stride = 0;
@@ -178,8 +177,8 @@ struct GridView {
     const Real support2 = support * support;
     const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
     if (list) {
-      // The list holds the pairs within the kernel's support at these positions, in the scan's
-      // order; the test stays in case a caller asks for a smaller support.
+      // The list holds every pair within the support (in the scan's order when just built); with
+      // a skin it holds pairs a little farther too, which this test leaves out.
       const int count = list_count[i];
       for (int k = lanes.index; k < count; k += lanes.count) {
         const int j = list[i * list_particle_stride + k * list_entry_stride];
