@@ -29,12 +29,13 @@ struct GridView {
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
   // A neighbour list holding every pair within the support at the current positions, and with
-  // a skin a few more (build_neighbour_list below); null: scan the cells. Entry k of particle i sits at list[i·particle_stride + k·entry_stride]:
-  // neighbour-major on the GPU (entry_stride = particle count, so a warp's consecutive particles
-  // read one cache line per entry), particle-major on the CPU (a core writes and reads its
-  // particle's entries in one run of memory). Why: a pass's cost is the scan over 3–4× as many
-  // candidates as pairs (docs/gpu-notes.md, row 6), and one scan per list then serves every pass
-  // of the step, or of several steps with a skin (rows 13–14).
+  // a skin a few more (build_neighbour_list below); null: scan the cells. Entry k of particle i
+  // sits at list[i·particle_stride + k·entry_stride]: neighbour-major on the GPU (entry_stride =
+  // particle count, so a warp's consecutive particles read one cache line per entry),
+  // particle-major on the CPU (a core writes and reads its particle's entries in one run of
+  // memory). Why: a pass's cost is the scan over 3–4× as many candidates as pairs
+  // (docs/gpu-notes.md, row 6), and one scan per list then serves every pass of the step, or of
+  // several steps with a skin (rows 13–14).
   const std::int32_t* list = nullptr;
   const std::int32_t* list_count = nullptr;
   long list_particle_stride = 0, list_entry_stride = 0;
