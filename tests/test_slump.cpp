@@ -105,6 +105,17 @@ TEST(Slump, ShortLiftRunsOnlyThePasteStagesAndStaysFinite) {
   EXPECT_GE(r.final.slump_mm, -1e3 * s.particle_spacing_m);
   EXPECT_LT(r.final.slump_mm, 150.0);
   EXPECT_GT(r.series.size(), 2u);
+  // The series carries the run's totals so far: they never fall, start at zero and end at the
+  // result's totals (the implicit solve iterates, so CG counts rise).
+  EXPECT_EQ(r.series.front().steps, 0);
+  for (std::size_t k = 1; k < r.series.size(); ++k) {
+    EXPECT_GE(r.series[k].steps, r.series[k - 1].steps);
+    EXPECT_GE(r.series[k].cg_iterations, r.series[k - 1].cg_iterations);
+  }
+  EXPECT_EQ(r.series.back().steps, r.steps);
+  EXPECT_EQ(r.series.back().picard_iterations, r.picard_iterations);
+  EXPECT_EQ(r.series.back().cg_iterations, r.cg_iterations);
+  EXPECT_GT(r.cg_iterations, 0);
 }
 
 TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {

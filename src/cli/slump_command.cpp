@@ -268,7 +268,10 @@ int run_slump(const SlumpArgs& a) {
                         {"spread_x_mm", s.spread_x_mm},
                         {"spread_y_mm", s.spread_y_mm},
                         {"spread_area_mm", s.spread_area_mm},
-                        {"max_speed_ms", s.max_speed_ms}});
+                        {"max_speed_ms", s.max_speed_ms},
+                        {"steps", s.steps},
+                        {"picard_iterations", s.picard_iterations},
+                        {"cg_iterations", s.cg_iterations}});
     }
     json out = slump_result_json(r);
     out.update({{"density_kgm3", scene.material.density_kgm3},

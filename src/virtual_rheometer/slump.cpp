@@ -78,6 +78,10 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   auto sample = [&] {
     r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms(),
                                      initial_height));
+    auto& m = r.series.back();
+    m.steps = sim.steps();
+    m.picard_iterations = r.picard_iterations;
+    m.cg_iterations = r.cg_iterations;
   };
   sample();
   initial_height -= 1e-3 * r.series.front().slump_mm;
@@ -168,11 +172,12 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   if (files) {
     write_frame();
     std::string csv =
-        "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms\n";
+        "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms,steps,"
+        "picard_iterations,cg_iterations\n";
     for (const auto& s : r.series) {
-      csv +=
-          fmt::format("{:.6g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.6g}\n", s.time_s, s.slump_mm,
-                      s.spread_mm, s.spread_x_mm, s.spread_y_mm, s.spread_area_mm, s.max_speed_ms);
+      csv += fmt::format("{:.6g},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.6g},{},{},{}\n", s.time_s,
+                         s.slump_mm, s.spread_mm, s.spread_x_mm, s.spread_y_mm, s.spread_area_mm,
+                         s.max_speed_ms, s.steps, s.picard_iterations, s.cg_iterations);
     }
     solver::write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(),
                                   csv);

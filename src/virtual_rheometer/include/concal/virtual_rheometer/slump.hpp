@@ -30,6 +30,11 @@ struct SlumpMeasure {
   double max_speed_ms = 0;
   double lowest_mm = 0;      // lowest paste particle centre (the plate surface is z = 0)
   long paste_particles = 0;  // paste still in the computation (leaves only off the domain)
+  // Run totals up to this sample (set by run_slump): differences between samples show where the
+  // implicit solve's cost goes over the run.
+  long steps = 0;
+  long picard_iterations = 0;
+  long cg_iterations = 0;
 };
 
 // Pure function of the particle state: the centre column is r ≤ max(2 dp, 20 mm) around the
