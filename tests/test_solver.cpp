@@ -208,6 +208,8 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
        "min.toml:6: simulation.wall_contact: must be"},
       {"bad_lanes", "end_time_s = 0.01", "end_time_s = 0.01\nneighbour_lanes = 3",
        "min.toml:6: simulation.neighbour_lanes: must be 0"},
+      {"bad_cg_floor", "end_time_s = 0.01", "end_time_s = 0.01\ncg_floor_c0 = 0",
+       "min.toml:6: simulation.cg_floor_c0: must be > 0"},
   };
   for (const auto& c : cases) {
     std::string text = kMinimalScene;

@@ -377,6 +377,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
                    "cg_tolerance",
                    "picard_tolerance",
                    "picard_max_iterations",
+                   "cg_floor_c0",
+                   "picard_floor_c0",
                    "position_jitter",
                    "wall_contact",
                    "force_evaluations_per_step",
@@ -420,6 +422,8 @@ Scene parse_scene(const std::string& text, const std::string& source) {
       t.fail(t.get("picard_max_iterations"), "picard_max_iterations", "must be at least 1");
     }
     scene.implicit.picard_max_iterations = static_cast<int>(picard_max);
+    scene.implicit.cg_floor_c0 = t.positive("cg_floor_c0", scene.implicit.cg_floor_c0);
+    scene.implicit.picard_floor_c0 = t.positive("picard_floor_c0", scene.implicit.picard_floor_c0);
     scene.position_jitter = t.number("position_jitter", 0.0);
     if (!(scene.position_jitter >= 0 && scene.position_jitter < 0.25)) {
       t.fail(t.get("position_jitter"), "position_jitter",

@@ -572,10 +572,10 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   settings.newtonian = law_is_newtonian();
   // 1e-5 c0 (0.1 mm/s at c0 = 10 m/s, a tenth of the stopped-block case's at-rest threshold):
   // 1e-4 c0 let the Picard lag alone reach 1.7 mm/s of creep there (measured, docs/solver.md).
-  settings.rest_speed_ms = 1e-5 * physics_.c0;
+  settings.rest_speed_ms = scene_.implicit.picard_floor_c0 * physics_.c0;
   // 1e-7 c0 (2.4 µm/s in the slump scene): bounds the solver's drift to 12 µm over a 5 s slump,
   // and stops CG from resolving a paste at rest to 1e-6 of its creep speed.
-  settings.cg_floor_ms = 1e-7 * physics_.c0;
+  settings.cg_floor_ms = scene_.implicit.cg_floor_c0 * physics_.c0;
   const ImplicitResult r = engine_->implicit_viscosity(settings);
   info->picard_iterations = r.picard_iterations;
   info->cg_iterations = r.cg_iterations;

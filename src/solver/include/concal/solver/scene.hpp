@@ -9,6 +9,7 @@
 //                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
 //                 viscosity_integration = "auto" | "explicit" | "implicit",
 //                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
+//                 cg_floor_c0 (1e-7), picard_floor_c0 (1e-5) (absolute floors, fractions of c0),
 //                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25),
 //                 wall_contact = true (the fluid–wall contact force, stages/momentum.hpp),
 //                 force_evaluations_per_step = 1 | 2 (1: the predictor reuses the last step's
@@ -123,6 +124,11 @@ struct ImplicitSolverOptions {
   int cg_max_iterations = 2000;
   double picard_tolerance = 1e-4;  // RMS change of v between Picard iterations / RMS of v
   int picard_max_iterations = 30;
+  // Absolute floors as fractions of c0 (RMS speeds over the fluid): Picard also stops once the
+  // RMS change is below picard_floor_c0·c0, CG once the RMS residual speed is below
+  // cg_floor_c0·c0 (why these values: Simulation::solve_implicit_viscosity).
+  double picard_floor_c0 = 1e-5;
+  double cg_floor_c0 = 1e-7;
 };
 
 struct Scene {
