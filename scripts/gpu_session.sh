@@ -41,8 +41,9 @@ for part in $PARTS; do
           done
         fi
         echo "== slump $e" | tee -a "$OUT/slump_variants.log"
-        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --scene $f \
-          --dp-m ${SLUMP_VARIANT_DP:-0.005} -q --profile ${SLUMP_ARGS:-} \
+        timeout ${SLUMP_VARIANT_TIMEOUT:-${SLUMP_TIMEOUT:-150}} $G/concal simulate-slump \
+          --backend cuda --scene $f \
+          --dp-m ${SLUMP_VARIANT_DP:-0.005} -q --profile ${SLUMP_VARIANT_ARGS-${SLUMP_ARGS:-}} \
           --json "$OUT/slump_variant_${e//[=,.]/_}.json" 2>&1 | tee -a "$OUT/slump_variants.log"
       done ;;
     bench-h)  # neighbour cells of h instead of 2h
@@ -120,8 +121,10 @@ for part in $PARTS; do
     slump)
       # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
       for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
+        # SLUMP_PROFILE="" for the wall time alone (--profile synchronises after every phase)
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda --dp-m $dp -q \
-          --profile ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 | tee -a "$OUT/slump.log"
+          ${SLUMP_PROFILE---profile} ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 |
+          tee -a "$OUT/slump.log"
       done ;;
     validate)
       # concal validate-slump: the whole suite in one process, one CUDA stream per case.
