@@ -5,13 +5,18 @@
 set -u
 cd "$(dirname "$0")/.."
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
-OUT=${OUT:-/tmp/out}
-mkdir -p "$OUT"
+# Logs go to a scratch folder, packed into $OUT/results.tgz after every part: $OUT brings back 8
+# files at most, and a call killed at its time limit still returns what finished.
+RESULTS=${OUT:-/tmp/out}
+OUT=$(mktemp -d)
+mkdir -p "$RESULTS"
+pack() { tar czf "$RESULTS/results.tgz" -C "$OUT" . ; }
 G=.gpu
 PARTS=${PARTS:-"info device bench concurrent solver verify slump"}
 stamp() { echo "== $1 at $(date +%T) (elapsed ${SECONDS}s)" | tee -a "$OUT/timeline.txt"; }
 for part in $PARTS; do
   stamp "$part"
+  [ "$part" = pack ] && continue  # packed after every part anyway
   case $part in
     info)
       nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv |
@@ -115,9 +120,6 @@ for part in $PARTS; do
       # What accuracy costs for the Bingham channel on the card (bench/viscosity_study).
       timeout ${VISC_TIMEOUT:-240} $G/viscosity_study --backend cuda ${VISC_ARGS:-} 2>&1 |
         tee "$OUT/viscosity_study_cuda.log" ;;
-    pack)  # $OUT brings back 8 files at most: everything in one archive
-      (cd "$OUT" && tar czf results.tgz --exclude=results.tgz ./* &&
-        find . -maxdepth 1 -type f ! -name results.tgz -delete) ;;
     slump)
       # The virtual slump on the GPU: the seed's scene (τy = 400 Pa, bi-viscosity) at each dp.
       for dp in ${SLUMP_DPS:-0.02 0.01 0.005}; do
@@ -137,5 +139,7 @@ for part in $PARTS; do
         tee "$OUT/study_slump.log" ;;
     *) echo "unknown part $part" ;;
   esac
+  pack
 done
 stamp done
+pack
