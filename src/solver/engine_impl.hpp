@@ -802,7 +802,7 @@ struct EngineImpl : Engine {
                      double(v.z[i]) * double(v.z[i]);
           });
       const double change = change_and_size[0], size = change_and_size[1];
-      const double floor2 = s.rest_speed_ms * s.rest_speed_ms;
+      const double floor2 = s.picard_floor_ms * s.picard_floor_ms;
       const double tol = s.picard_tolerance;
       const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
       if (settled || (s.newtonian && !has_walls)) {

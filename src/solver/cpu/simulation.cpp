@@ -572,7 +572,7 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   settings.newtonian = law_is_newtonian();
   // Default 1e-5 c0 (0.1 mm/s at c0 = 10 m/s, a tenth of the stopped-block case's at-rest
   // threshold): 1e-4 c0 let the Picard lag alone reach 1.7 mm/s of creep there (docs/solver.md).
-  settings.rest_speed_ms = scene_.implicit.picard_floor_c0 * physics_.c0;
+  settings.picard_floor_ms = scene_.implicit.picard_floor_c0 * physics_.c0;
   // Default 1e-7 c0: bounds the solver's drift by 1e-7 c0 × the run time, and stops CG from
   // resolving a paste at rest to 1e-6 of its creep speed. The slump scene sets 1e-6 c0 (24 µm/s,
   // 1/40 of its at-rest speed; drift ≤ 0.12 mm over 5 s): the same slump in 0.71× the time.

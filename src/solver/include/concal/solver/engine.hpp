@@ -58,7 +58,7 @@ struct ImplicitSettings {
   // Picard also stops when the RMS change of v between iterations is below this speed: near rest
   // the relative change of a creeping velocity field settles slowly (η ∝ 1/γ̇ on the plastic
   // branch), and changes far below the speed that counts as "at rest" do not matter.
-  double rest_speed_ms = 0;
+  double picard_floor_ms = 0;
   // CG also stops when the RMS residual over the fluid is below this speed [m/s]. The relative
   // tolerance alone makes CG resolve a nearly stopped paste's tiny velocities to 1e-6 of
   // themselves, at many iterations. The rows are mass-weighted (M A v = M b, M A ≥ M), so with
