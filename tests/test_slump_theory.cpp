@@ -2,6 +2,9 @@
 // validation-references.md §11–13.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 #include "concal/analytic/slump.hpp"
 
 namespace concal::analytic {
@@ -74,6 +77,29 @@ TEST(SlumpTheory, AbramsPancakeAndHuppertSpread) {
       huppert_spread_radius_m(2300, 40, V, 5 * 256) / huppert_spread_radius_m(2300, 40, V, 5), 2.0,
       1e-12);
   EXPECT_EQ(huppert_spread_radius_m(2300, 40, V, 0), 0.0);
+}
+
+TEST(SlumpTheory, PlanarPancakeHoldsItsAreaUnderTheStaticProfile) {
+  // Independent of the closed form: integrate the static thin-layer profile
+  // h(x) = √(2τy(L − x)/(ρg)) over the predicted length by the midpoint rule (the integrand's
+  // square-root end makes the rule's error ~N^(-3/2): 1e6 intervals give ~1e-9 relative), and the
+  // same profile revolved (2π r h(r)) for Roussel–Coussot's radius, from which both formulas come.
+  const double tau = 50, rho = 2400, g = 9.81, area = 0.1 * 0.2;
+  const double L = planar_pancake_length_m(tau, rho, area, g);
+  const double R = roussel_coussot_spread_radius_m(tau, rho, AbramsCone{}.volume_m3(), g);
+  const int n = 1000000;
+  double planar = 0, revolved = 0;
+  for (int k = 0; k < n; ++k) {
+    const double x = (k + 0.5) * L / n, r = (k + 0.5) * R / n;
+    planar += std::sqrt(2 * tau * (L - x) / (rho * g)) * L / n;
+    revolved += 2 * std::numbers::pi * r * std::sqrt(2 * tau * (R - r) / (rho * g)) * R / n;
+  }
+  EXPECT_NEAR(planar / area, 1.0, 1e-6);
+  EXPECT_NEAR(revolved / AbramsCone{}.volume_m3(), 1.0, 1e-6);
+  // Hand value: √(2·50/(2400·9.81)) = 0.065172 m^½, L = (1.5·0.02/0.065172)^(2/3) = 0.596176 m;
+  // the wall height is the profile at x = 0.
+  EXPECT_NEAR(L, 0.596176, 1e-6);
+  EXPECT_NEAR(planar_pancake_height_m(tau, rho, L, g), std::sqrt(2 * tau * L / (rho * g)), 1e-15);
 }
 
 }  // namespace

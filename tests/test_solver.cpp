@@ -856,6 +856,25 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   EXPECT_GT(creep[1e2], creep[1e4]);
 }
 
+TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsToTheThinLayerLength) {
+  // The spread regime in 2-D (verification case column-collapse): the front against the planar
+  // thin-layer length L = 596.2 mm. 10 rows (CI size): the column is 10 particles wide and the
+  // final layer 5 thick at the wall; measured −6.3 % (20 rows: −4 %, docs/benchmarks.md), inside
+  // the case's 10 %. The front must still be approaching slowly (< 5 mm in the last second: the
+  // approach at μp = 80 Pa·s takes ~10 s, and a front running on at the end would be a paste
+  // that has not stopped) and the height at the wall within 10 % of the profile's √(2τyL/(ρg)).
+  concal::virtual_rheometer::VerificationOptions options;
+  std::string why;
+  if (!options_on(GetParam(), &options, &why)) GTEST_SKIP() << why;
+  options.resolution = 10;
+  const auto r = run_verification("column-collapse", options);
+  EXPECT_TRUE(r.passed) << r.error << " " << r.notes;
+  EXPECT_LT(std::abs(r.params.at("front_change_last_second_m")), 5e-3) << r.notes;
+  EXPECT_NEAR(r.params.at("height_at_wall_m") / r.params.at("theory_height_at_wall_m"), 1.0, 0.1)
+      << r.notes;
+  EXPECT_EQ(r.params.at("fluid_particles_lost"), 0.0) << r.notes;
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cpu-float", "cuda"),
                          param_name);
 

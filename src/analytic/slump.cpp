@@ -31,6 +31,16 @@ double abrams_pancake_spread_mm(double tau_y_Pa, double density_kgm3) {
   return 2e3 * roussel_coussot_spread_radius_m(tau_y_Pa, density_kgm3, AbramsCone{}.volume_m3());
 }
 
+double planar_pancake_length_m(double tau_y_Pa, double density_kgm3, double area_m2, double g_ms2) {
+  const double scale = std::sqrt(2 * tau_y_Pa / (density_kgm3 * g_ms2));  // h² = scale²·(L − x)
+  return std::pow(1.5 * area_m2 / scale, 2.0 / 3.0);
+}
+
+double planar_pancake_height_m(double tau_y_Pa, double density_kgm3, double length_m,
+                               double g_ms2) {
+  return std::sqrt(2 * tau_y_Pa * length_m / (density_kgm3 * g_ms2));
+}
+
 double huppert_spread_radius_m(double density_kgm3, double mu_Pas, double volume_m3, double t_s,
                                double g_ms2) {
   if (!(t_s > 0)) return 0.0;

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/simulation.hpp"
@@ -604,6 +605,129 @@ VerificationResult stopped_block(const CaseSettings& c) {
   return r;
 }
 
+// A 2-D column of bi-viscosity paste released on a no-slip plate spreads until the stress at its
+// base falls to τy; the front must come to rest at the static thin-layer length, the plane form
+// of Roussel & Coussot's pancake (analytic/slump.hpp, validation-references.md §11): the spread
+// regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The column (W wide
+// against a free-slip wall at x = 0, the symmetry plane of a 2W column; H high) uses the slump
+// scene's numerics: h = 1.0·√2·dp, 0.1 dp start jitter, CG floor 1e-6 c0.
+//  - μp = 80 Pa·s keeps inertia small (Re = ρUW/μp ≈ 1.5 at the ~0.5 m/s peak), so the front does
+//    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 8 % past it, μp = 5 Pa·s left the
+//    1 m plate (docs/benchmarks.md, session 11). The price is a slow approach from below (front
+//    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the 12 s run.
+//  - Pass: front within 10 % of L, the tolerance for the same theory in radius, which is
+//    itself good to O(h/L) ≈ 8 %.
+VerificationResult column_collapse(const CaseSettings& c) {
+  VerificationResult r;
+  r.name = "column-collapse";
+  r.description = "a 2-D yield-stress column spreads to the static thin-layer length";
+  const double W = 0.1, H = 0.2, rho = 2400, g = 9.81, tau_y = 50, mu_p = 80;
+  const double ratio = c.plateau_ratio > 0 ? c.plateau_ratio : 5e3;  // 4e5 Pa·s, as the slump's
+  const int rows = c.resolution > 0 ? c.resolution : 20;
+  const double dp = W / rows, plate_m = 1.0;
+  const double length_m = analytic::planar_pancake_length_m(tau_y, rho, W * H, g);
+  const double height_m = analytic::planar_pancake_height_m(tau_y, rho, length_m, g);
+  Scene s;
+  s.source = "column-collapse";
+  s.dimension = 2;
+  // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: "explicit" (the
+  // other cases' default) runs as "auto", which picks implicit here.
+  s.viscosity_integration = c.integration == solver::ViscosityIntegration::explicit_euler
+                                ? solver::ViscosityIntegration::automatic
+                                : c.integration;
+  s.particle_spacing_m = dp;
+  s.smoothing_factor = 1.0;
+  s.end_time_s = 12.0;
+  s.output_interval_s = 1.0;
+  s.gravity_ms2 = {0, 0, -g};
+  s.domain_min_m = {-4 * dp, 0, -4 * dp};
+  s.domain_max_m = {plate_m + 4 * dp, 0, 2 * H};
+  s.material.density_kgm3 = rho;
+  s.material.sound_speed_ms = 10 * std::sqrt(2 * g * H);  // 10 × the free-fall speed
+  s.material.density_diffusion = 0.1;
+  s.material.law.kind = analytic::ModelKind::bi_viscosity;
+  s.material.law.tau_y_Pa = tau_y;
+  s.material.law.mu = mu_p;
+  s.material.law.mu_max_Pas = ratio * mu_p;
+  Shape column;
+  column.min_m = {0, 0, 0};
+  column.max_m = {W, 0, H};
+  s.fluid.push_back(column);
+  Wall plate, symmetry;
+  plate.name = "plate";
+  plate.shape.min_m = {-3 * dp, 0, -3 * dp};
+  plate.shape.max_m = {plate_m, 0, 0};
+  symmetry.name = "symmetry";
+  symmetry.shape.min_m = {-3 * dp, 0, 0};
+  symmetry.shape.max_m = {0, 0, 1.25 * H};
+  symmetry.slip = true;
+  s.walls = {plate, symmetry};
+  s = configured(s, c);
+  if (c.position_jitter == 0) s.position_jitter = 0.1;
+  s.implicit.cg_floor_c0 = 1e-6;
+  r.model = "bi-viscosity";
+  r.params = {{"rho_kgm3", rho},
+              {"column_width_m", W},
+              {"column_height_m", H},
+              {"tau_y_Pa", tau_y},
+              {"mu_p_Pas", mu_p},
+              {"mu_max_Pas", s.material.law.mu_max_Pas},
+              {"theory_length_m", length_m},
+              {"theory_height_at_wall_m", height_m}};
+  Simulation sim(s, c.backend);
+  // The front: the largest fluid x plus the half spacing a particle stands for; the height at the
+  // wall likewise, over the first two columns of particles.
+  struct Shape2d {
+    double front_m = 0, wall_height_m = 0;
+    int fluid = 0;
+  };
+  auto shape = [&] {
+    const auto& P = sim.particles();
+    Shape2d out;
+    for (int i = 0; i < P.size(); ++i) {
+      if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
+      ++out.fluid;
+      out.front_m = std::max(out.front_m, P.x[i] + 0.5 * dp);
+      if (P.x[i] < 2 * dp) out.wall_height_m = std::max(out.wall_height_m, P.z[i] + 0.5 * dp);
+    }
+    return out;
+  };
+  const int fluid_at_start = shape().fluid;
+  long steps = 0;
+  const auto start = std::chrono::steady_clock::now();
+  solver::RunSummary summary;
+  double front_last_second = 0;
+  bool sampled = false;
+  while (sim.time_s() < s.end_time_s - 1e-12 && sim.failure().empty()) {
+    const auto info = sim.step();
+    summary.picard_iterations += std::abs(info.picard_iterations);
+    summary.cg_iterations += info.cg_iterations;
+    ++steps;
+    if (!sampled && sim.time_s() >= s.end_time_s - 1.0) {
+      front_last_second = shape().front_m;
+      sampled = true;
+    }
+  }
+  const Shape2d end = shape();
+  const double front = end.front_m, wall_height = end.wall_height_m;
+  complete_summary(sim, steps, start, &summary);
+  r.params["fluid_particles_lost"] = fluid_at_start - end.fluid;
+  r.params["front_m"] = front;
+  r.params["height_at_wall_m"] = wall_height;
+  r.params["front_change_last_second_m"] = front - front_last_second;
+  r.params["max_speed_at_end_ms"] = sim.max_fluid_speed_ms();
+  r.error = std::abs(front - length_m) / length_m;
+  r.error_measure = "|front − L| / L (planar thin-layer length L)";
+  r.tolerance = 0.1;
+  r.resolution = rows;
+  finish(&r, sim, summary);
+  r.notes += fmt::format(" front {:.1f} mm (theory {:.1f}), wall height {:.1f} mm (theory {:.1f});",
+                         1e3 * front, 1e3 * length_m, 1e3 * wall_height, 1e3 * height_m);
+  r.notes +=
+      fmt::format(" front moved {:.1f} mm in the last second", 1e3 * (front - front_last_second));
+  return r;
+}
+
 }  // namespace
 
 std::vector<std::string> verification_case_names() {
@@ -615,7 +739,8 @@ std::vector<std::string> verification_case_names() {
           "poiseuille-bingham-hbp",
           "poiseuille-bingham-biviscosity",
           "poiseuille-startup",
-          "stopped-block"};
+          "stopped-block",
+          "column-collapse"};
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
@@ -651,6 +776,7 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   if (name == "poiseuille-bingham-hbp") return poiseuille_bingham(c, analytic::ModelKind::hbp);
   if (name == "poiseuille-startup") return poiseuille_startup(c);
   if (name == "stopped-block") return stopped_block(c);
+  if (name == "column-collapse") return column_collapse(c);
   if (name == "poiseuille-bingham-biviscosity") {
     return poiseuille_bingham(c, analytic::ModelKind::bi_viscosity);
   }

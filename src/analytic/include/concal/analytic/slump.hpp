@@ -36,6 +36,16 @@ double roussel_coussot_spread_radius_m(double tau_y_Pa, double density_kgm3, dou
 // without yield stress has no final spread).
 double abrams_pancake_spread_mm(double tau_y_Pa, double density_kgm3);
 
+// The same static thin-layer profile in a plane (2-D) flow: a layer h(x) = √(2τy(L − x)/(ρg))
+// behind a front at x = L on a no-slip plate holds the area A = (2/3)√(2τy/(ρg)) L^(3/2) per unit
+// width, so a column of area A released against a symmetry wall at x = 0 comes to rest with its
+// front at L = (3A/(2√(2τy/(ρg))))^(2/3) and a height √(2τy L/(ρg)) at the wall. Valid while
+// that height is small against L (the shallow-layer assumption, as for Roussel–Coussot).
+double planar_pancake_length_m(double tau_y_Pa, double density_kgm3, double area_m2,
+                               double g_ms2 = kStandardGravity_ms2);
+double planar_pancake_height_m(double tau_y_Pa, double density_kgm3, double length_m,
+                               double g_ms2 = kStandardGravity_ms2);
+
 // Huppert 1982 (J. Fluid Mech. 121:43), axisymmetric viscous gravity current of a fixed volume
 // released at t = 0: front radius R = 0.894 (ρ g V³ t / (3 μ))^(1/8), once the current is thin
 // (late times). 0 for t ≤ 0.
