@@ -300,6 +300,34 @@ TEST(Stages, OnlyWhatTheSceneCallsFor) {
   EXPECT_NE(names(Simulation(s)).find("rheology (bingham)"), std::string::npos);
 }
 
+TEST(Scenes, ColumnCollapseFileIsTheVerificationCase) {
+  // data/scenes/column_collapse_2d.toml is the editable copy of `concal verify column-collapse`:
+  // it must load and hold the case's paste and column, whose thin-layer length its header quotes
+  // (596.2 mm, from the hand value in SlumpTheory.PlanarPancakeHoldsItsAreaUnderTheStaticProfile).
+  const Scene s =
+      load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/column_collapse_2d.toml");
+  ASSERT_EQ(s.fluid.size(), 1u);
+  const auto& column = s.fluid[0];
+  const double width = column.max_m[0] - column.min_m[0],
+               height = column.max_m[2] - column.min_m[2];
+  EXPECT_EQ(s.material.law.kind, concal::analytic::ModelKind::bi_viscosity);
+  EXPECT_EQ(s.material.law.tau_y_Pa, 50.0);
+  EXPECT_EQ(s.material.law.mu, 80.0);
+  EXPECT_EQ(s.material.law.mu_max_Pas, 4e5);
+  EXPECT_EQ(s.material.density_kgm3, 2400.0);
+  EXPECT_NEAR(width, 0.1, 1e-12);
+  EXPECT_NEAR(height, 0.2, 1e-12);
+  const auto r = run_verification("column-collapse", 4);  // 4 rows: the parameters, not the result
+  EXPECT_NEAR(r.params.at("theory_length_m"), 0.5962, 1e-4);
+  EXPECT_EQ(r.params.at("tau_y_Pa"), s.material.law.tau_y_Pa);
+  EXPECT_EQ(r.params.at("mu_p_Pas"), s.material.law.mu);
+  EXPECT_EQ(r.params.at("column_width_m"), 0.1);
+  // The plate reaches the case's 1 m, past which the inertial runs (μp ≤ 5 Pa·s) leave it.
+  ASSERT_GE(s.walls.size(), 2u);
+  EXPECT_NEAR(s.walls[0].shape.max_m[0], 1.0, 1e-12);
+  EXPECT_TRUE(s.walls[1].slip);
+}
+
 TEST(Stages, NewtonianFramesStillCarryTheStrainRate) {
   // The Newtonian step has no strain-rate pass; the frames compute γ̇ when they are written.
   // Steady Newtonian Couette (the bundled Couette cell with a Newtonian paste, 20 Pa·s, gap 0.1 m,
