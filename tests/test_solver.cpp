@@ -876,6 +876,10 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
     const auto r = run_verification("stopped-block", options);
     ASSERT_TRUE(std::isfinite(r.error)) << ratio << ": " << r.notes;
     creep[ratio] = r.params.at("max_speed_after_0.5s_ms");
+    // Picard converges in a step or two: 1.06 / 1.48 / 1.47 iterations per step measured (CPU).
+    // With the plate's ghost velocities undamped it was 1.05 / 20.3 / 23.8, a period-2
+    // oscillation of the lagged ghost (stages/no_slip.hpp); 3 separates the two.
+    EXPECT_LT(r.params.at("picard_iterations") / static_cast<double>(r.steps), 3.0) << ratio;
     if (ratio >= 1e4) {
       EXPECT_TRUE(r.passed) << ratio << ": creep " << r.error << " " << r.notes;
     }

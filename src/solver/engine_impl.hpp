@@ -478,10 +478,13 @@ struct EngineImpl : Engine {
     const auto g = grid();
     const auto ph = phys;
     std::uint8_t* mark = near_fluid.data();
+    // After the first pass of a solve, a no-slip wall's ghost velocity moves half-way to its new
+    // value: undamped, its one-iteration lag is a period-2 oscillation (no_slip.hpp).
+    const Real keep = all ? Real(0) : Real(0.5);
     exec.for_each_lanes(
         n, lanes, CONCAL_LAMBDA(int i, Lanes l) {
           if (!all && !p.is_fluid(i) && !mark[i]) return;
-          const bool reached = no_slip_kernel(i, p, g, ph, l);
+          const bool reached = no_slip_kernel(i, p, g, ph, l, keep);
           if (all) mark[i] = reached ? 1 : 0;
         });
   }

@@ -13,10 +13,16 @@
 
 namespace concal::solver {
 
-// Returns whether particle i is a wall with fluid in reach (or fluid).
+// Returns whether particle i is a wall with fluid in reach (or fluid). `keep` > 0 relaxes a
+// no-slip wall's ghost velocity: keep·old + (1 − keep)·new. Inside the implicit solve the ghost
+// velocity lags the fluid by one Picard iteration, and 2 v_wall − ṽ answers a fluid velocity with
+// minus itself, so the undamped lag is a period-2 oscillation that decays by only ~2 % per
+// iteration (the stopped block: 20 Picard iterations per step); keep = 1/2 damps it like the
+// geometric mean damps η's (engine_impl.hpp). The fixed point is unchanged.
 template <class Real>
 CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
-                              const PhysicsParams<Real>& phys, Lanes lanes = {}) {
+                              const PhysicsParams<Real>& phys, Lanes lanes = {},
+                              Real keep = Real(0)) {
   if (p.is_fluid(i)) {
     p.vvx[i] = p.vx[i];
     p.vvy[i] = p.vy[i];
@@ -29,6 +35,8 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
     p.vvz[i] = p.vz[i];
     return false;
   }
+  // Read before the lanes' sums below (a synchronisation point), so no lane sees another's write.
+  const Real old_x = p.vvx[i], old_y = p.vvy[i], old_z = p.vvz[i];
   Real s[4] = {0, 0, 0, 0};  // Σ W, Σ W v
   grid.for_each_neighbour(
       p, i, phys.kernel.support(),
@@ -53,9 +61,10 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
     p.vvy[i] = sy / weight;
     p.vvz[i] = sz / weight;
   } else if (weight > Real(0)) {
-    p.vvx[i] = Real(2) * p.vx[i] - sx / weight;
-    p.vvy[i] = Real(2) * p.vy[i] - sy / weight;
-    p.vvz[i] = Real(2) * p.vz[i] - sz / weight;
+    const Real fresh = Real(1) - keep;
+    p.vvx[i] = keep * old_x + fresh * (Real(2) * p.vx[i] - sx / weight);
+    p.vvy[i] = keep * old_y + fresh * (Real(2) * p.vy[i] - sy / weight);
+    p.vvz[i] = keep * old_z + fresh * (Real(2) * p.vz[i] - sz / weight);
   } else {
     p.vvx[i] = p.vx[i];
     p.vvy[i] = p.vy[i];
