@@ -74,13 +74,13 @@ TEST(SlumpValidation, SpreadAgainstRousselCoussotAndMuPIndependence) {
   // §11: at ρ = 2400, τy = 129.8 Pa holds the cone's 5.498 L in a 500 mm pancake; the case's
   // 130 Pa gives 499.8 mm. 520 mm is within 10 % in radius, 560 mm (+12 %) is not.
   auto good = vr::check_slump_validation(
-      {at_rest("spread130_mu5", 280, 520), at_rest("spread130_mu20", 280, 510)});
-  EXPECT_TRUE(check_named(good, "spread130_mu5: spread radius").pass);
+      {at_rest("spread130_mu40", 280, 520), at_rest("spread130_mu80", 280, 510)});
+  EXPECT_TRUE(check_named(good, "spread130_mu40: spread radius").pass);
   EXPECT_TRUE(check_named(good, "spread independent of").pass);  // 2 % apart
   auto wide = vr::check_slump_validation(
-      {at_rest("spread130_mu5", 280, 560), at_rest("spread130_mu20", 280, 500)});
-  EXPECT_FALSE(check_named(wide, "spread130_mu5: spread radius").pass);
-  EXPECT_TRUE(check_named(wide, "spread130_mu20: spread radius").pass);
+      {at_rest("spread130_mu40", 280, 560), at_rest("spread130_mu80", 280, 500)});
+  EXPECT_FALSE(check_named(wide, "spread130_mu40: spread radius").pass);
+  EXPECT_TRUE(check_named(wide, "spread130_mu80: spread radius").pass);
   EXPECT_FALSE(check_named(wide, "spread independent of").pass);  // 11 % apart
 }
 

@@ -30,11 +30,15 @@ std::vector<SlumpCase> slump_validation_cases() {
       {"newtonian", 0, 40, 0, 2300, 5, R::newtonian, 0},
       {"mu_p2", 400, 2, 4e5, 2300, 5, R::slump, 0},
       {"mu_p1000", 400, 1000, 1e7, 2300, 5, R::slump, 0},
-      // Spread regime (Roussel–Coussot): 500 and 600 mm pancakes at ρ = 2400 (§11's examples);
-      // low μp so they reach it within the run.
-      {"spread130_mu5", 130, 5, 4e5, 2400, 8, R::spread, 0},
-      {"spread130_mu20", 130, 20, 4e5, 2400, 8, R::spread, 0},
-      {"spread52_mu5", 52, 5, 4e5, 2400, 8, R::spread, 0},
+      // Spread regime (Roussel–Coussot): 500 and 600 mm pancakes at ρ = 2400 (§11's examples).
+      // The pancake neglects inertia, and §11's independence of μp holds "while inertia is
+      // small": μp = 40 and 80 Pa·s, the lower SCC range. Below ~40 Pa·s the collapse carries the
+      // paste past the static shape (2-D column: +9 % at 20 Pa·s; 3-D at dp 10 mm: 494 / 466 mm
+      // at 5 / 20 Pa·s against 432 / 423 at 40 / 80), so the session-10 pair 5 / 20 mixed inertia
+      // into both checks (docs/benchmarks.md, session 11). 8 s covers the slower approach.
+      {"spread130_mu40", 130, 40, 4e5, 2400, 8, R::spread, 0},
+      {"spread130_mu80", 130, 80, 4e5, 2400, 8, R::spread, 0},
+      {"spread52_mu40", 52, 40, 4e5, 2400, 8, R::spread, 0},
   };
 }
 
