@@ -612,7 +612,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
 // against a free-slip wall at x = 0, the symmetry plane of a 2W column; H high) uses the slump
 // scene's numerics: h = 1.0·√2·dp, 0.1 dp start jitter, CG floor 1e-6 c0.
 //  - μp = 80 Pa·s keeps inertia small (Re = ρUW/μp ≈ 1.5 at the ~0.5 m/s peak), so the front does
-//    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 8 % past it, μp = 5 Pa·s left the
+//    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 9 % past it, μp = 5 Pa·s left the
 //    1 m plate (docs/benchmarks.md, session 11). The price is a slow approach from below (front
 //    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the 12 s run.
 //  - Pass: front within 10 % of L, the tolerance for the same theory in radius, which is
