@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/neighbours.hpp"
@@ -300,30 +301,27 @@ TEST(Stages, OnlyWhatTheSceneCallsFor) {
   EXPECT_NE(names(Simulation(s)).find("rheology (bingham)"), std::string::npos);
 }
 
-TEST(Scenes, ColumnCollapseFileIsTheVerificationCase) {
-  // data/scenes/column_collapse_2d.toml is the editable copy of `concal verify column-collapse`:
-  // it must load and hold the case's paste and column, whose thin-layer length its header quotes
-  // (596.2 mm, from the hand value in SlumpTheory.PlanarPancakeHoldsItsAreaUnderTheStaticProfile).
+TEST(Scenes, ColumnCollapseFileHoldsTheLengthItsHeaderQuotes) {
+  // data/scenes/column_collapse_2d.toml is the verification case column-collapse (embedded at
+  // build time). Its header quotes L = 596.2 mm and 50.3 mm at the wall for its column and paste;
+  // an edit to one without the other shows here (hand values in
+  // SlumpTheory.PlanarPancakeHoldsItsAreaUnderTheStaticProfile).
   const Scene s =
       load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/column_collapse_2d.toml");
   ASSERT_EQ(s.fluid.size(), 1u);
   const auto& column = s.fluid[0];
-  const double width = column.max_m[0] - column.min_m[0],
-               height = column.max_m[2] - column.min_m[2];
-  EXPECT_EQ(s.material.law.kind, concal::analytic::ModelKind::bi_viscosity);
-  EXPECT_EQ(s.material.law.tau_y_Pa, 50.0);
-  EXPECT_EQ(s.material.law.mu, 80.0);
-  EXPECT_EQ(s.material.law.mu_max_Pas, 4e5);
-  EXPECT_EQ(s.material.density_kgm3, 2400.0);
-  EXPECT_NEAR(width, 0.1, 1e-12);
-  EXPECT_NEAR(height, 0.2, 1e-12);
-  const auto r = run_verification("column-collapse", 4);  // 4 rows: the parameters, not the result
-  EXPECT_NEAR(r.params.at("theory_length_m"), 0.5962, 1e-4);
-  EXPECT_EQ(r.params.at("tau_y_Pa"), s.material.law.tau_y_Pa);
-  EXPECT_EQ(r.params.at("mu_p_Pas"), s.material.law.mu);
-  EXPECT_EQ(r.params.at("column_width_m"), 0.1);
-  // The plate reaches the case's 1 m, past which the inertial runs (μp ≤ 5 Pa·s) leave it.
-  ASSERT_GE(s.walls.size(), 2u);
+  const double area = (column.max_m[0] - column.min_m[0]) * (column.max_m[2] - column.min_m[2]);
+  const double g = -s.gravity_ms2[2];
+  const double L = concal::analytic::planar_pancake_length_m(s.material.law.tau_y_Pa,
+                                                             s.material.density_kgm3, area, g);
+  EXPECT_NEAR(L, 0.5962, 0.5e-4);
+  EXPECT_NEAR(concal::analytic::planar_pancake_height_m(s.material.law.tau_y_Pa,
+                                                        s.material.density_kgm3, L, g),
+              0.0503, 0.5e-4);
+  // The case resizes the walls at x = 0 and below z = 0 with dp: the plate first, no-slip, and
+  // reaching 1 m (past which the inertial runs, μp ≤ 5 Pa·s, leave it); the symmetry wall slips.
+  ASSERT_EQ(s.walls.size(), 2u);
+  EXPECT_FALSE(s.walls[0].slip);
   EXPECT_NEAR(s.walls[0].shape.max_m[0], 1.0, 1e-12);
   EXPECT_TRUE(s.walls[1].slip);
 }

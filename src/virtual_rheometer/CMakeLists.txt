@@ -1,8 +1,12 @@
-# The built-in slump scene is data/scenes/slump.toml itself, embedded at configure time.
+# The built-in slump scene and the column-collapse verification case are the files in
+# data/scenes/ themselves, embedded at configure time.
 file(READ ${PROJECT_SOURCE_DIR}/data/scenes/slump.toml CONCAL_SLUMP_TOML)
-configure_file(slump_scene.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/slump_scene.hpp @ONLY)
+file(READ ${PROJECT_SOURCE_DIR}/data/scenes/column_collapse_2d.toml CONCAL_COLUMN_COLLAPSE_TOML)
+configure_file(embedded_scenes.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenes.hpp
+               @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
-             ${PROJECT_SOURCE_DIR}/data/scenes/slump.toml)
+             ${PROJECT_SOURCE_DIR}/data/scenes/slump.toml
+             ${PROJECT_SOURCE_DIR}/data/scenes/column_collapse_2d.toml)
 
 add_library(concal_virtual_rheometer STATIC verification.cpp slump.cpp slump_validation.cpp)
 target_include_directories(concal_virtual_rheometer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -10,7 +10,7 @@
 
 #include "concal/solver/files.hpp"
 #include "concal/solver/progress.hpp"
-#include "slump_scene.hpp"
+#include "embedded_scenes.hpp"
 
 namespace concal::virtual_rheometer {
 

@@ -11,6 +11,7 @@
 #include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/simulation.hpp"
+#include "embedded_scenes.hpp"
 
 namespace concal::virtual_rheometer {
 
@@ -608,69 +609,53 @@ VerificationResult stopped_block(const CaseSettings& c) {
 // A 2-D column of bi-viscosity paste released on a no-slip plate spreads until the stress at its
 // base falls to τy; the front must come to rest at the static thin-layer length, the plane form
 // of Roussel & Coussot's pancake (analytic/slump.hpp, validation-references.md §11): the spread
-// regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The column (W wide
-// against a free-slip wall at x = 0, the symmetry plane of a 2W column; H high) uses the slump
-// scene's numerics: h = 1.0·√2·dp, 0.1 dp start jitter, CG floor 1e-6 c0.
+// regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The scene is
+// data/scenes/column_collapse_2d.toml (embedded; why its paste and numerics: its header and
+// docs/solver.md): a column against a free-slip wall at x = 0, the symmetry plane of a column
+// twice as wide. Here only the spacing changes, with the walls' thickness and the domain's margin
+// kept at 3 and 4 spacings.
 //  - μp = 80 Pa·s keeps inertia small (Re = ρUW/μp ≈ 1.5 at the ~0.5 m/s peak), so the front does
 //    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 9 % past it, μp = 5 Pa·s left the
 //    1 m plate (docs/benchmarks.md, session 11). The price is a slow approach from below (front
-//    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the 12 s run.
+//    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the file's 12 s run.
 //  - Pass: front within 10 % of L, the tolerance for the same theory in radius, which is
 //    itself good to O(h/L) ≈ 8 %.
 VerificationResult column_collapse(const CaseSettings& c) {
   VerificationResult r;
   r.name = "column-collapse";
   r.description = "a 2-D yield-stress column spreads to the static thin-layer length";
-  const double W = 0.1, H = 0.2, rho = 2400, g = 9.81, tau_y = 50, mu_p = 80;
-  const double ratio = c.plateau_ratio > 0 ? c.plateau_ratio : 5e3;  // 4e5 Pa·s, as the slump's
+  Scene s = solver::parse_scene(embedded::kColumnCollapseToml, "built-in column-collapse scene");
+  const Shape column = s.fluid.at(0);
+  const double W = column.max_m[0] - column.min_m[0], H = column.max_m[2] - column.min_m[2];
+  const double rho = s.material.density_kgm3, g = -s.gravity_ms2[2];
+  const auto& law = s.material.law;
   const int rows = c.resolution > 0 ? c.resolution : 20;
-  const double dp = W / rows, plate_m = 1.0;
-  const double length_m = analytic::planar_pancake_length_m(tau_y, rho, W * H, g);
-  const double height_m = analytic::planar_pancake_height_m(tau_y, rho, length_m, g);
-  Scene s;
-  s.source = "column-collapse";
-  s.dimension = 2;
-  // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: "explicit" (the
-  // other cases' default) runs as "auto", which picks implicit here.
-  s.viscosity_integration = c.integration == solver::ViscosityIntegration::explicit_euler
-                                ? solver::ViscosityIntegration::automatic
-                                : c.integration;
+  const double dp = W / rows;
+  const double length_m = analytic::planar_pancake_length_m(law.tau_y_Pa, rho, W * H, g);
+  const double height_m = analytic::planar_pancake_height_m(law.tau_y_Pa, rho, length_m, g);
   s.particle_spacing_m = dp;
-  s.smoothing_factor = 1.0;
-  s.end_time_s = 12.0;
-  s.output_interval_s = 1.0;
-  s.gravity_ms2 = {0, 0, -g};
-  s.domain_min_m = {-4 * dp, 0, -4 * dp};
-  s.domain_max_m = {plate_m + 4 * dp, 0, 2 * H};
-  s.material.density_kgm3 = rho;
-  s.material.sound_speed_ms = 10 * std::sqrt(2 * g * H);  // 10 × the free-fall speed
-  s.material.density_diffusion = 0.1;
-  s.material.law.kind = analytic::ModelKind::bi_viscosity;
-  s.material.law.tau_y_Pa = tau_y;
-  s.material.law.mu = mu_p;
-  s.material.law.mu_max_Pas = ratio * mu_p;
-  Shape column;
-  column.min_m = {0, 0, 0};
-  column.max_m = {W, 0, H};
-  s.fluid.push_back(column);
-  Wall plate, symmetry;
-  plate.name = "plate";
-  plate.shape.min_m = {-3 * dp, 0, -3 * dp};
-  plate.shape.max_m = {plate_m, 0, 0};
-  symmetry.name = "symmetry";
-  symmetry.shape.min_m = {-3 * dp, 0, 0};
-  symmetry.shape.max_m = {0, 0, 1.25 * H};
-  symmetry.slip = true;
-  s.walls = {plate, symmetry};
+  s.domain_min_m[0] = s.domain_min_m[2] = -4 * dp;
+  for (Wall& w : s.walls) {
+    w.shape.min_m[0] = -3 * dp;
+    if (!w.slip) w.shape.min_m[2] = -3 * dp;  // the plate's thickness; the symmetry wall's width
+  }
+  s.domain_max_m[0] = s.walls.at(0).shape.max_m[0] + 4 * dp;
+  if (c.plateau_ratio > 0) s.material.law.mu_max_Pas = c.plateau_ratio * law.mu;
+  // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: "explicit" (the
+  // other cases' default) keeps the file's "auto", which picks implicit here.
+  if (c.integration != solver::ViscosityIntegration::explicit_euler) {
+    s.viscosity_integration = c.integration;
+  }
+  const double file_jitter = s.position_jitter, file_cg_floor = s.implicit.cg_floor_c0;
   s = configured(s, c);
-  if (c.position_jitter == 0) s.position_jitter = 0.1;
-  s.implicit.cg_floor_c0 = 1e-6;
+  if (c.position_jitter == 0) s.position_jitter = file_jitter;
+  s.implicit.cg_floor_c0 = file_cg_floor;
   r.model = "bi-viscosity";
   r.params = {{"rho_kgm3", rho},
               {"column_width_m", W},
               {"column_height_m", H},
-              {"tau_y_Pa", tau_y},
-              {"mu_p_Pas", mu_p},
+              {"tau_y_Pa", law.tau_y_Pa},
+              {"mu_p_Pas", law.mu},
               {"mu_max_Pas", s.material.law.mu_max_Pas},
               {"theory_length_m", length_m},
               {"theory_height_at_wall_m", height_m}};
