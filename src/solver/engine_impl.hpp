@@ -648,6 +648,10 @@ struct EngineImpl : Engine {
 
   // ---- implicit viscosity: Picard iterations around a Jacobi-preconditioned CG ------------------
   static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
+  static CONCAL_HD double squared_speed(const Vec3View<Real>& v, int i) {
+    return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
+           double(v.z[i]) * double(v.z[i]);
+  }
 
   ImplicitResult implicit_viscosity(const ImplicitSettings& s) override {
     prepare_pass();
@@ -701,15 +705,6 @@ struct EngineImpl : Engine {
           });
       visc_a_valid = true;
     };
-    // The floors are RMS speeds over the fluid: Picard's compares velocities (fluid count), CG's a
-    // residual of the mass-weighted rows, r = M(b − A v), so a speed u there is u·√Σm².
-    const auto counts = exec.template sums<2>(
-        n, CONCAL_LAMBDA(int i, double* out) {
-          if (!p.is_fluid(i)) return;
-          out[0] = 1.0;
-          out[1] = double(p.mass[i]) * double(p.mass[i]);
-        });
-    const double fluid = counts[0], mass_norm = std::sqrt(counts[1]);
     for (int picard = 1; picard <= s.picard_max_iterations; ++picard) {
       // η and the wall ghost velocities from the current iterate. Positions do not move within
       // the solve, so after the first pass only walls with fluid in reach need a new ghost
@@ -735,17 +730,29 @@ struct EngineImpl : Engine {
       }
       // The solve's start (rhs, preconditioner, residual, first direction) in one neighbour
       // pass, and each CG iteration in two launches with one transfer of its sums each: the GPU
-      // waits on the host for every dot product, so fewer is faster at slump sizes.
-      const auto start = exec.template sums_lanes<3>(
+      // waits on the host for every dot product, so fewer is faster at slump sizes. The start's
+      // launch also sums what the floors and the Picard test need (fluid count, Σm², Σ|v|²), and
+      // the CG update the Picard change, so neither costs a launch and a wait of its own.
+      const auto start = exec.template sums_lanes<6>(
           n, lanes, CONCAL_LAMBDA(int i, Lanes l, double* norms) {
             vo.x[i] = v.x[i];
             vo.y[i] = v.y[i];
             vo.z[i] = v.z[i];
             implicit_viscosity_start(i, p, g, ph, dt, vs, v, b, dg, r, zp, d, norms, l);
+            if (!l.leader() || !p.is_fluid(i)) return;
+            norms[3] = 1.0;
+            norms[4] = double(p.mass[i]) * double(p.mass[i]);
+            norms[5] = squared_speed(v, i);
           });
       const double b_norm = std::sqrt(start[0]);
       double rz = start[1];
       double r_norm = std::sqrt(start[2]);
+      // The floors are RMS speeds over the fluid: Picard's compares velocities (fluid count),
+      // CG's a residual of the mass-weighted rows, r = M(b − A v), so a speed u there is u·√Σm².
+      const double fluid = start[3], mass_norm = std::sqrt(start[4]);
+      // Picard's test: the RMS change of the fluid velocity over the solve against its RMS (no
+      // CG iteration: the iterate did not change).
+      double change = 0.0, size = start[5];
       // Done at the relative tolerance, or once the RMS residual is below the absolute floor.
       const double floor_norm = s.cg_floor_ms * mass_norm;
       auto solved = [&] { return r_norm <= s.cg_tolerance * b_norm || r_norm <= floor_norm; };
@@ -756,7 +763,7 @@ struct EngineImpl : Engine {
               out[0] = implicit_viscosity_apply(i, p, g, ph, dt, d, qv, l);
             })[0];
         const Real alpha = Real(rz / d_q);
-        const auto next = exec.template sums<2>(
+        const auto next = exec.template sums<4>(
             n, CONCAL_LAMBDA(int i, double* out) {
               v.x[i] += alpha * d.x[i];
               v.y[i] += alpha * d.y[i];
@@ -771,7 +778,15 @@ struct EngineImpl : Engine {
                        double(r.z[i]) * double(zp.z[i]);
               out[1] = double(r.x[i]) * double(r.x[i]) + double(r.y[i]) * double(r.y[i]) +
                        double(r.z[i]) * double(r.z[i]);
+              if (!p.is_fluid(i)) return;
+              const double ex = double(v.x[i]) - double(vo.x[i]),
+                           ey = double(v.y[i]) - double(vo.y[i]),
+                           ez = double(v.z[i]) - double(vo.z[i]);
+              out[2] = ex * ex + ey * ey + ez * ez;
+              out[3] = squared_speed(v, i);
             });
+        change = next[2];
+        size = next[3];
         const Real beta = Real(next[0] / rz);
         rz = next[0];
         exec.for_each(
@@ -794,17 +809,6 @@ struct EngineImpl : Engine {
       }
       // Picard convergence: RMS change of the fluid velocity relative to its RMS. Even a Newtonian
       // fluid iterates when there are walls: their ghost velocities follow the fluid's.
-      const auto change_and_size = exec.template sums<2>(
-          n, CONCAL_LAMBDA(int i, double* out) {
-            if (!p.is_fluid(i)) return;
-            const double ex = double(v.x[i]) - double(vo.x[i]),
-                         ey = double(v.y[i]) - double(vo.y[i]),
-                         ez = double(v.z[i]) - double(vo.z[i]);
-            out[0] = ex * ex + ey * ey + ez * ez;
-            out[1] = double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
-                     double(v.z[i]) * double(v.z[i]);
-          });
-      const double change = change_and_size[0], size = change_and_size[1];
       const double floor2 = s.picard_floor_ms * s.picard_floor_ms;
       const double tol = s.picard_tolerance;
       const bool settled = change <= tol * tol * size || change <= floor2 * fluid;
