@@ -597,13 +597,17 @@ struct EngineImpl : Engine {
     StateCheck c;
     c.finite = m[0] == 0;
     c.max_speed_ms = m[1];
-    c.kinetic_energy_J = exec.sum(
+    return c;
+  }
+  double kinetic_energy_J() override {
+    exec.label("kinetic-energy");
+    const auto p = view();
+    return exec.sum(
         n, CONCAL_LAMBDA(int i) {
           if (!p.is_fluid(i)) return 0.0;
           return 0.5 * double(p.mass[i]) *
                  double(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
         });
-    return c;
   }
   // Heights through the non-negative maxima reduction: a shift by `lift` above any coordinate.
   // 100 m: above any coordinate of a lab-scale scene, and float keeps 8 µm at that size.

@@ -597,7 +597,8 @@ double Simulation::max_fluid_speed_ms() {
 }
 
 double Simulation::kinetic_energy_J() {
-  return current_state().kinetic_energy_J;
+  sync_to_engine();
+  return engine_->kinetic_energy_J();
 }
 
 }  // namespace concal::solver

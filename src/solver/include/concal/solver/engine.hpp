@@ -45,7 +45,6 @@ struct StepMaxima {
 struct StateCheck {
   bool finite = true;       // every fluid position, velocity and density finite
   double max_speed_ms = 0;  // over fluid
-  double kinetic_energy_J = 0;
 };
 
 struct ImplicitSettings {
@@ -107,8 +106,9 @@ class Engine {
   virtual void corrector(double dt) = 0;
   virtual void drift(double half_dt) = 0;
   virtual void move_walls(const WallMoves& moves) = 0;
-  virtual int wrap_and_remove() = 0;  // returns the number of fluid particles removed
-  virtual StateCheck check_state() = 0;
+  virtual int wrap_and_remove() = 0;      // returns the number of fluid particles removed
+  virtual StateCheck check_state() = 0;   // every step: one reduction
+  virtual double kinetic_energy_J() = 0;  // of the fluid, on demand (a reduction of its own)
   // Lowest z of a wall's particles and highest z of the fluid (for removing a lifted wall).
   virtual double wall_bottom_m(int wall_id) = 0;
   virtual double fluid_top_m() = 0;
