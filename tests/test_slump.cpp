@@ -168,6 +168,29 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {
 
 namespace {
 
+TEST(Slump, AStiffPasteStaysInTheConeShapeAsTheConeLifts) {
+  // Hard case τy = 5000 Pa at ρ = 2300: τy/(ρgH) = 0.74 > 0.5, so no part of the cone yields and
+  // the paste keeps its shape (validation-references.md §13; the suite's tau5000 case, plateau
+  // 4e6 Pa·s). The built-in scene at dp = 30 mm for 0.5 s of the standard lift. The plateau's
+  // creep in that time is of order τ t H / μ_max = 5000·0.5·0.3/4e6 ≈ 0.2 mm and the measured
+  // top is a particle's centre, so a quarter spacing (7.5 mm) bounds the slump. Before a receding
+  // wall was kept from stretching the paste (stages/continuity.hpp) the lift put the paste in
+  // tension, it yielded, and the top sank 32.4 mm in this run.
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.03;
+  s.end_time_s = 0.5;
+  s.material.law.tau_y_Pa = 5000;
+  s.material.law.mu_max_Pas = 4e6;
+  const auto r = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(r.failed) << r.failure;
+  const double dp_mm = 1e3 * s.particle_spacing_m;
+  for (const auto& m : r.series) {
+    EXPECT_LT(std::abs(m.slump_mm), 0.25 * dp_mm) << "t = " << m.time_s << " s";
+  }
+  EXPECT_FALSE(r.leaked_through_plate);
+  EXPECT_EQ(r.paste_lost, 0);
+}
+
 TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
   // The same short lift with the scene's c0 (24 m/s) and with c0 = 1 m/s: the paste's first fall
   // (~0.2 m/s in 0.1 s) is Mach 0.01 against the first and 0.2 against the second, where weakly

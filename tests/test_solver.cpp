@@ -20,6 +20,7 @@
 #include "concal/solver/neighbours.hpp"
 #include "concal/solver/scene.hpp"
 #include "concal/solver/simulation.hpp"
+#include "concal/solver/stages/continuity.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
 namespace {
@@ -467,6 +468,40 @@ TEST(Geometry, ShapesFillTheirVolume) {
   EXPECT_NEAR(fluid, expected, 0.03 * expected);
   const double rows_per_layer = std::round(0.4 / 0.005 + 1) * std::round(0.4 / 0.005 + 1);
   EXPECT_NEAR(wall, 3 * rows_per_layer, 3 * 2 * std::round(0.4 / 0.005 + 1) + 1);
+}
+
+TEST(Continuity, ARecedingWallUnloadsThePasteButDoesNotStretchIt) {
+  // One fluid particle a at the origin and one particle b of wall 0, a spacing above it. The
+  // continuity sum (seed Eq. 7) gives dρ_a/dt = ρ_a V_b v_ab·∇_a W_ab; with b receding at
+  // 0.1 m/s that is negative. A moving wall may take the paste down to ρ0 (p = 0), not below
+  // (stages/continuity.hpp); an approaching wall always compresses; a static wall keeps the
+  // standard DBC sum in both directions.
+  PhysicsParams<double> phys;
+  phys.kernel = WendlandC2<double>::make(3, 0.02);
+  phys.rho0 = 1000;
+  phys.c0 = 20;
+  const double dp = 0.01;
+  auto rate = [&](double rho_a, double wall_vz, unsigned moving) {
+    phys.moving_walls = moving;
+    ParticleArrays<double> p;
+    p.add(ParticleKind::fluid, {0, 0, 0}, rho_a, phys.rho0 * dp * dp * dp);
+    p.add(ParticleKind::wall, {0, 0, dp}, phys.rho0, phys.rho0 * dp * dp * dp, 0);
+    p.vz[1] = wall_vz;
+    const auto v = p.view();
+    const double dz = -dp, r = dp;
+    const double f = phys.kernel.gradient_factor(r);  // ∇_a W_ab = f x_ab
+    ContinuitySum<double> sum;
+    sum.add(0, 1, true, false, f, 0, 0, dz, r * r, v, phys);
+    return sum.density_rate(0, v, phys);
+  };
+  EXPECT_LT(rate(1010, 0.1, 1u), 0);  // compressed paste unloads as the wall leaves
+  EXPECT_EQ(rate(1000, 0.1, 1u), 0);  // at ρ0 the paste just stays behind: no suction
+  EXPECT_EQ(rate(990, 0.1, 1u), 0);   // nor below it
+  EXPECT_GT(rate(990, -0.1, 1u), 0);  // an approaching wall compresses from any density
+  EXPECT_LT(rate(1000, 0.1, 0u), 0);  // a static wall: standard DBC, both signs
+  // The size of the unloading rate is the plain sum's: ρ_a V_b v_ab·∇W (v_ab = (0, 0, −0.1)).
+  const double expected = 1010 * dp * dp * dp * (-0.1 * -dp) * phys.kernel.gradient_factor(dp);
+  EXPECT_NEAR(rate(1010, 0.1, 1u), expected, 1e-12 * std::abs(expected));
 }
 
 TEST(Robustness, ParticlesLeavingTheDomainAreRemovedAndCounted) {

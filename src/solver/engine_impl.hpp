@@ -54,6 +54,7 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   p.law.c_Pas2 = Real(l.c_Pas2);
   p.law.shear_rate_floor_s = Real(l.shear_rate_floor_s);
   p.slip_walls = d.slip_walls;
+  p.moving_walls = d.moving_walls;
   p.wall_contact_radius = Real(d.wall_contact_radius);
   p.wall_contact_accel = Real(d.wall_contact_accel);
   return p;

@@ -135,6 +135,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     const Wall& wall = scene_.walls[w];
     any_moving_wall_ = any_moving_wall_ || wall.motion.moves();
     if (wall.slip && w < 32) physics_.slip_walls |= 1u << w;
+    if (wall.motion.moves() && w < 32) physics_.moving_walls |= 1u << w;
     if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
   }
   build_particles();

@@ -25,7 +25,8 @@ struct PhysicsParams {
   bool laminar_viscosity = true;    // seed Eq. 8 laminar term with per-particle η
   bool implicit_viscosity = false;  // the laminar term is integrated implicitly, not in momentum
   analytic::RheologyLaw<Real> law{};
-  unsigned int slip_walls = 0;  // bit w set: wall w is free-slip (stages/no_slip.hpp)
+  unsigned int slip_walls = 0;    // bit w set: wall w is free-slip (stages/no_slip.hpp)
+  unsigned int moving_walls = 0;  // bit w set: wall w moves (stages/continuity.hpp)
   // Fluid–wall contact force (stages/momentum.hpp): range r0 [m] and strength A [m/s²]; 0: off.
   Real wall_contact_radius = 0;
   Real wall_contact_accel = 0;
@@ -37,6 +38,14 @@ CONCAL_HD bool is_slip_wall(const PhysicsParams<Real>& phys, const View& p, int 
   if (p.is_fluid(j)) return false;
   const int w = p.wall_id[j];
   return w >= 0 && w < 32 && ((phys.slip_walls >> w) & 1u);
+}
+
+// Whether particle j belongs to a moving wall (stages/continuity.hpp).
+template <class Real, class View>
+CONCAL_HD bool is_moving_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
+  if (p.is_fluid(j)) return false;
+  const int w = p.wall_id[j];
+  return w >= 0 && w < 32 && ((phys.moving_walls >> w) & 1u);
 }
 
 // Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).

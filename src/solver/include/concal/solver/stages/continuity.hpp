@@ -4,6 +4,17 @@
 // Fluids 190), fluid–fluid only:
 //   D_a = 2δ h c0 Σ_b V_b (ρ_a − ρ_b − Δρ^H_ab) x_ab·∇_a W_ab / (r² + η²),
 // where Δρ^H_ab is the hydrostatic density difference, so a column at rest stays at rest.
+//
+// A moving wall that leaves the paste (the lifted slump cone) lowers the density of the fluid
+// beside it through the fluid–wall terms of the sum. Down to ρ0 that is the paste unloading
+// (p → 0, the free surface it becomes); below ρ0 it is suction: the paste would be put in
+// tension by a wall it has already left. So a moving wall's part of a fluid particle's rate may
+// take its density down to ρ0 but not below, as eos_pressure keeps a wall from pulling
+// (physics.hpp). Measured before this rule, τy = 5000 Pa (dp 25 mm): the lift put the cone of
+// paste at −2 to −26 kPa within 0.05 s, the tension yielded it, and its top sank 49 mm where
+// theory says it does not move; with it, 1.0 mm (docs/benchmarks.md, session 14). Static walls
+// keep the plain sum: applied to the base plate too, the rule changed no slump measured (τy 400
+// Pa, dp 15 mm: 216.0 mm either way) and the verification channels need none.
 #pragma once
 
 #include <cmath>
@@ -39,7 +50,7 @@ CONCAL_HD Real hydrostatic_density_difference(const PhysicsParams<Real>& phys, R
 // (stages/forces.hpp) adds the same terms in the same order as this stage's own pass.
 template <class Real>
 struct ContinuitySum {
-  Real rate = 0, diffusion = 0;
+  Real rate = 0, wall_rate = 0, diffusion = 0;  // wall_rate: a fluid particle's fluid–wall pairs
 
   // Pair (a = i, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
   CONCAL_HD void add(int i, int j, bool fluid_i, bool fluid_j, Real f, Real dx, Real dy, Real dz,
@@ -48,7 +59,7 @@ struct ContinuitySum {
     const Real volume = p.mass[j] / p.rho[j];
     const Real v_dot_grad =
         f * ((p.vx[i] - p.vx[j]) * dx + (p.vy[i] - p.vy[j]) * dy + (p.vz[i] - p.vz[j]) * dz);
-    rate += volume * v_dot_grad;
+    (fluid_i && is_moving_wall(phys, p, j) ? wall_rate : rate) += volume * v_dot_grad;
     if (phys.density_diffusion > Real(0) && fluid_i && fluid_j) {
       diffusion += volume *
                    (p.rho[i] - p.rho[j] - hydrostatic_density_difference(phys, dx, dy, dz)) * f *
@@ -59,12 +70,16 @@ struct ContinuitySum {
   // With several lanes per particle: every lane's share combined (lanes.hpp).
   CONCAL_HD void reduce(const Lanes& lanes) {
     rate = lanes.sum(rate);
+    wall_rate = lanes.sum(wall_rate);
     diffusion = lanes.sum(diffusion);
   }
 
   CONCAL_HD Real density_rate(int i, const ParticleView<Real>& p,
                               const PhysicsParams<Real>& phys) const {
-    return p.rho[i] * rate + Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
+    // A receding wall (wall_rate < 0) unloads a fluid particle to ρ0, no further (see above).
+    const Real from_walls = wall_rate < Real(0) && p.rho[i] <= phys.rho0 ? Real(0) : wall_rate;
+    return p.rho[i] * (rate + from_walls) +
+           Real(2) * phys.density_diffusion * phys.kernel.h * phys.c0 * diffusion;
   }
 };
 
