@@ -32,20 +32,24 @@ struct PhysicsParams {
   Real wall_contact_accel = 0;
 };
 
+// Whether particle j belongs to a wall whose bit is set in `walls` (one bit per wall).
+template <class View>
+CONCAL_HD bool in_walls(unsigned int walls, const View& p, int j) {
+  if (p.is_fluid(j)) return false;
+  const int w = p.wall_id[j];
+  return w >= 0 && w < 32 && ((walls >> w) & 1u);
+}
+
 // Whether particle j belongs to a free-slip wall (stages/no_slip.hpp).
 template <class Real, class View>
 CONCAL_HD bool is_slip_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
-  if (p.is_fluid(j)) return false;
-  const int w = p.wall_id[j];
-  return w >= 0 && w < 32 && ((phys.slip_walls >> w) & 1u);
+  return in_walls(phys.slip_walls, p, j);
 }
 
 // Whether particle j belongs to a moving wall (stages/continuity.hpp).
 template <class Real, class View>
 CONCAL_HD bool is_moving_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
-  if (p.is_fluid(j)) return false;
-  const int w = p.wall_id[j];
-  return w >= 0 && w < 32 && ((phys.moving_walls >> w) & 1u);
+  return in_walls(phys.moving_walls, p, j);
 }
 
 // Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).
