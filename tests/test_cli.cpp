@@ -301,6 +301,39 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
   EXPECT_FALSE(j["stopped"].get<bool>());
 }
 
+TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {
+  // --model herschel-bulkley with its three parameters runs as HBP whose consistency is --K-Pasn
+  // and whose default m = 1e4 K / τy follows the given τy and K (not the scene's 400 Pa and
+  // 40 Pa·s); a 20 ms run at dp 40 mm only checks what was simulated.
+  auto r =
+      run("simulate-slump --model herschel-bulkley --tau-y-Pa 200 --K-Pasn 50 --n 0.5 --dp-m 0.04 "
+          "--t-end-s 0.02 --backend cpu -q --json " +
+          path("hb.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream hb_in(path("hb.json"));
+  const auto hb = nlohmann::json::parse(hb_in);
+  EXPECT_EQ(hb["model"], "hbp");
+  EXPECT_DOUBLE_EQ(hb["params"]["tau_y_Pa"].get<double>(), 200.0);
+  EXPECT_DOUBLE_EQ(hb["params"]["mu_Pasn"].get<double>(), 50.0);
+  EXPECT_DOUBLE_EQ(hb["params"]["n"].get<double>(), 0.5);
+  EXPECT_NEAR(hb["params"]["m_s"].get<double>(), 1e4 * 50.0 / 200.0, 1e-9);
+  // An HBP law takes --K-Pasn as its consistency and --m-s as its own parameter.
+  r =
+      run("simulate-slump --model hbp --tau-y-Pa 300 --K-Pasn 30 --n 0.8 --m-s 100 --dp-m 0.04 "
+          "--t-end-s 0.02 --backend cpu -q --json " +
+          path("hbp.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream hbp_in(path("hbp.json"));
+  const auto hbp = nlohmann::json::parse(hbp_in);
+  EXPECT_DOUBLE_EQ(hbp["params"]["mu_Pasn"].get<double>(), 30.0);
+  EXPECT_DOUBLE_EQ(hbp["params"]["m_s"].get<double>(), 100.0);
+  // An option the model has no parameter for names the option and the model's parameters.
+  r = run("simulate-slump --model bingham --K-Pasn 3 -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--K-Pasn"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mu_p_Pas"), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
   // Two coarse resolutions, one regularisation point and one smoothing point, 20 ms each: one row
   // per run, the finest resolution is the reference (difference 0), JSON with every run.

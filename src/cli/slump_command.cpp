@@ -51,6 +51,42 @@ analytic::RheologyLaw<double> law_from_fit(const std::string& path, const std::s
   throw InputError(fmt::format("{}: no fit of model '{}'", path, model));
 }
 
+// The command line's parameters, set on the law of the named (or the scene's) model before it is
+// regularised, so that a default plateau follows the final τy and μ. --mu-p-Pas is a Newtonian's
+// μ and --K-Pasn an HBP's μ too; --m-s and --mu-max-Pas of a Herschel–Bulkley or Bingham law are
+// their regularisation's and are taken by regularise(). An option the model has no parameter for
+// is an error that lists the ones it has.
+void set_given_parameters(analytic::RheologyLaw<double>* law, const SlumpArgs& a) {
+  using analytic::ModelKind;
+  const ModelKind kind = law->kind;
+  const char* mu_key = kind == ModelKind::newtonian ? "mu_Pas" : "mu_p_Pas";
+  const char* k_key = kind == ModelKind::hbp ? "mu_Pasn" : "K_Pasn";
+  const char* regularisation = kind == ModelKind::bingham            ? "; --mu-max-Pas its plateau"
+                               : kind == ModelKind::herschel_bulkley ? "; --m-s its regularisation"
+                                                                     : "";
+  const struct {
+    const char* option;
+    const char* key;
+    const std::optional<double>& value;
+  } given[] = {{"--tau-y-Pa", "tau_y_Pa", a.tau_y_Pa},
+               {"--mu-p-Pas", mu_key, a.mu_p_Pas},
+               {"--K-Pasn", k_key, a.K_Pasn},
+               {"--n", "n", a.n},
+               {"--m-s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", a.m_s},
+               {"--mu-max-Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", a.mu_max_Pas}};
+  for (const auto& g : given) {
+    if (!g.value || !g.key) continue;
+    try {
+      analytic::set_parameter(*law, g.key, *g.value);
+    } catch (const InvalidParameter&) {
+      std::string keys;
+      for (const auto& p : analytic::parameter_list(kind)) keys += fmt::format(" {}", p.key);
+      throw InputError(fmt::format("{}: the {} model has no such parameter (its parameters:{}{})",
+                                   g.option, analytic::to_string(kind), keys, regularisation));
+    }
+  }
+}
+
 // Ideal yield-stress laws have an unbounded viscosity at rest; the solver needs a plateau. Bingham
 // goes through the seed's bi-viscosity, Herschel–Bulkley through Papanastasiou (HBP), both with a
 // plateau of 1e4 × the plastic viscosity unless --mu-max-Pas / --m-s say otherwise.
@@ -64,7 +100,8 @@ void regularise(analytic::RheologyLaw<double>* law, const SlumpArgs& a, std::str
                          law->mu_max_Pas);
   } else if (law->kind == ModelKind::herschel_bulkley) {
     law->kind = ModelKind::hbp;
-    law->m_s = a.m_s.value_or(law->tau_y_Pa > 0 ? kPlateauRatio * law->mu / law->tau_y_Pa : 0.0);
+    // Without a yield stress m has nothing to regularise (a power law); 1 s keeps the law valid.
+    law->m_s = a.m_s.value_or(law->tau_y_Pa > 0 ? kPlateauRatio * law->mu / law->tau_y_Pa : 1.0);
     *note += fmt::format("; Herschel-Bulkley simulated as HBP (Papanastasiou) with m = {:.4g} s",
                          law->m_s);
   } else if (law->kind == ModelKind::modified_bingham) {
@@ -166,20 +203,8 @@ solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
     law.kind = *kind;
     note = fmt::format("--model {}", a.model);
   }
-  const std::pair<const char*, const std::optional<double>*> given[] = {
-      {"tau_y_Pa", &a.tau_y_Pa},
-      {"K_Pasn", &a.K_Pasn},
-      {"n", &a.n},
-      {"m_s", &a.m_s},
-      {"mu_max_Pas", &a.mu_max_Pas}};
-  if (a.mu_p_Pas) {
-    analytic::set_parameter(law, law.kind == analytic::ModelKind::newtonian ? "mu_Pas" : "mu_p_Pas",
-                            *a.mu_p_Pas);
-  }
+  set_given_parameters(&law, a);
   regularise(&law, a, &note);
-  for (const auto& [key, value] : given) {
-    if (*value) analytic::set_parameter(law, key, **value);
-  }
   analytic::validate(law);
   if (a.density_kgm3) scene.material.density_kgm3 = *a.density_kgm3;
   if (a.dp_m) scene.particle_spacing_m = *a.dp_m;
