@@ -370,6 +370,22 @@ TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   EXPECT_NE(r.output.find("modified Bingham"), std::string::npos) << r.output;
   r = run("simulate-slump --model bingham --n 0.5 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
+  // A spacing wider than half the cone's 100 mm top leaves no cone to lift (dp 0.3 m used to
+  // "measure" a 150 mm slump and a 0 mm spread).
+  r = run("simulate-slump --dp-m 0.3 --backend cpu -q --json " + path("out.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("not resolved"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("out.json")));
+  // h below dp: too few neighbours for the sums to mean anything.
+  r = run("simulate-slump --smoothing-factor 0.1 --backend cpu -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("smoothing_factor 0.1"), std::string::npos) << r.output;
+  for (const char* option : {"--dp-m -0.01", "--t-end-s 0", "--density-kgm3 0",
+                             "--lift-speed-ms -0.1", "--rest-hold-s -1"}) {
+    r = run(std::string("simulate-slump -q ") + option);
+    EXPECT_NE(r.exit_code, 0) << option;
+    EXPECT_NE(r.output.find("must be"), std::string::npos) << option << ": " << r.output;
+  }
 }
 
 TEST_F(Cli, VerifyKernelJson) {

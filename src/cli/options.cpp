@@ -2,10 +2,33 @@
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
+#include <cmath>
 
 #include "concal/analytic/errors.hpp"
 
 namespace concal::cli {
+
+namespace {
+
+CLI::Validator number_check(bool (*ok)(double), const char* rule) {
+  return CLI::Validator(
+      [ok, rule](std::string& text) -> std::string {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(text, value)) return "'" + text + "' is not a number";
+        return std::isfinite(value) && ok(value) ? "" : text + " must be " + rule;
+      },
+      rule);
+}
+
+}  // namespace
+
+CLI::Validator positive_number() {
+  return number_check([](double v) { return v > 0; }, "> 0");
+}
+
+CLI::Validator non_negative_number() {
+  return number_check([](double v) { return v >= 0; }, ">= 0");
+}
 
 void add_geometry_options(CLI::App& app, GeometryArgs& args) {
   app.add_option("--geometry", args.file, "Vane geometry file (TOML, keys as the options below)")

@@ -10,6 +10,11 @@
 
 namespace concal::cli {
 
+// Checks for numeric options that say the rule and the value given (CLI11's PositiveNumber
+// prints the whole range of a double instead).
+CLI::Validator positive_number();
+CLI::Validator non_negative_number();
+
 struct GeometryArgs {
   std::string file;  // --geometry FILE (TOML)
   std::optional<double> vane_diameter_m, vane_height_m, depth_below_m, depth_above_m,

@@ -106,10 +106,10 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
                   "Bingham cases: plateau viscosity over mu_p (default 41)");
   cmd->add_option("--picard-tolerance", args.picard_tolerance,
                   "Implicit runs: RMS velocity change that ends the Picard iterations (0: default)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--picard-max-iterations", args.picard_max_iterations,
                   "Implicit runs: Picard iterations per step at most (0: default)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--position-jitter", args.position_jitter,
                   "Start the fluid this fraction of dp off the lattice (fixed seed): how much a "
                   "result depends on the particle arrangement")

@@ -130,25 +130,31 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--n", a.n, "Flow index n");
   cmd->add_option("--m-s", a.m_s, "Papanastasiou m [s]");
   cmd->add_option("--mu-max-Pas", a.mu_max_Pas, "Bi-viscosity plateau [Pa·s]");
-  cmd->add_option("--density-kgm3", a.density_kgm3, "Density [kg/m³]");
-  cmd->add_option("--dp-m", a.dp_m, "Particle spacing [m] (default: scene's, 0.01)");
+  cmd->add_option("--density-kgm3", a.density_kgm3, "Density [kg/m³]")->check(positive_number());
+  cmd->add_option("--dp-m", a.dp_m, "Particle spacing [m] (default: scene's, 0.01)")
+      ->check(positive_number());
   cmd->add_option("--smoothing-factor", a.smoothing_factor,
                   "Smoothing length h = F·√3·dp (default: the scene's, 1.0)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--t-end-s", a.t_end_s, "End time [s] (default 5)");
-  cmd->add_option("--lift-speed-ms", a.lift_speed_ms, "Cone lift speed [m/s] (default 0.12)");
+      ->check(positive_number());
+  cmd->add_option("--t-end-s", a.t_end_s, "End time [s] (default 5)")->check(positive_number());
+  cmd->add_option("--lift-speed-ms", a.lift_speed_ms, "Cone lift speed [m/s] (default 0.12)")
+      ->check(positive_number());
   cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
+      ->check(non_negative_number())
       ->capture_default_str();
-  cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")->capture_default_str();
+  cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")
+      ->check(non_negative_number())
+      ->capture_default_str();
   cmd->add_option("--max-wall-s", a.max_wall_s,
                   "End each run after this much wall time [s] and report it (0: no limit)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--backend", a.backend,
                   "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--out", a.out_dir, "Folder for slump_timeseries.csv and VTK frames");
-  cmd->add_option("--vtk-every-s", a.vtk_every_s, "Seconds between VTK frames (with --out)");
+  cmd->add_option("--vtk-every-s", a.vtk_every_s, "Seconds between VTK frames (with --out)")
+      ->check(positive_number());
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
   cmd->add_flag("-q,--quiet", a.quiet, "Only the summary");
   cmd->add_flag("--profile", a.profile,
@@ -183,7 +189,7 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
                   "Smoothing sweep at the finest dp: F in h = F·√3·dp, comma separated (the "
                   "slump follows h: docs/benchmarks.md)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   study->require_subcommand(1);
   cmd->callback([&run, &a] { run = [&a] { return run_study_slump(a); }; });
 }

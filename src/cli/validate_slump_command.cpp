@@ -25,24 +25,24 @@ void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::functi
       "The virtual slump's validation suite (yield-stress table, band, monotony, spread regime, "
       "hard cases); exit status 3 when a check fails");
   cmd->add_option("--dp-m", a.dp_m, "Particle spacing of the slump-regime cases [m]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--spread-dp-m", a.spread_dp_m,
                   "Particle spacing of the spread-regime cases (thin layers) [m]")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--cases", a.cases, "Only these cases, comma separated (default: all)")
       ->delimiter(',');
   cmd->add_option("--jobs", a.jobs,
                   "Cases run at a time, one thread and CUDA stream each (0: all on CUDA, 1 on the "
                   "CPU)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_option("--backend", a.backend, "auto, cpu, cuda, or cpu-float")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--max-wall-s", a.max_wall_s, "End each case after this much wall time [s]")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->add_option("--json", a.json_out, "Write cases and checks as JSON (atomically)");
   cmd->add_flag("--list", a.list, "List the cases and exit");
   cmd->callback([&run, &a] { run = [&a] { return run_validate_slump(a); }; });

@@ -8,6 +8,7 @@
 #include <set>
 #include <utility>
 
+#include "concal/analytic/errors.hpp"
 #include "concal/solver/files.hpp"
 #include "concal/solver/progress.hpp"
 #include "embedded_scenes.hpp"
@@ -60,9 +61,38 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   return m;
 }
 
+namespace {
+
+// The narrowest width of the paste as placed (the cone's top diameter in the standard scene).
+double paste_width_m(const solver::Scene& scene) {
+  double width = 1e300;
+  for (const auto& f : scene.fluid) {
+    if (f.kind == solver::ShapeKind::box) {
+      for (int a = 0; a < 3; ++a) {
+        if (scene.dimension == 3 || a != 1) width = std::min(width, f.max_m[a] - f.min_m[a]);
+      }
+    } else {
+      width = std::min({width, 2 * f.radius_bottom_m, 2 * f.radius_top_m, f.z_max_m - f.z_min_m});
+    }
+  }
+  return width;
+}
+
+}  // namespace
+
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                       const SlumpSettings& settings) {
   namespace fs = std::filesystem;
+  // Fewer than 2 particles across the cone's top leave no cone to lift (at dp = 0.3 m the
+  // "spread" was 0 and the "slump" 150 mm): refuse. Below 5 the run still shows stability and
+  // trends, and says it is not a measurement.
+  const double across = paste_width_m(scene) / scene.particle_spacing_m;
+  if (across < 2) {
+    throw InputError(fmt::format(
+        "dp = {} m puts {:.2g} particles across the paste's narrowest width ({:.0f} mm, the "
+        "cone's top): the cone is not resolved; use dp <= {:.3g} m (0.005-0.015 m to measure)",
+        scene.particle_spacing_m, across, 1e3 * paste_width_m(scene), paste_width_m(scene) / 2));
+  }
   solver::Simulation sim(scene, backend);
   sim.set_profiling(settings.profile);
   SlumpResult r;
@@ -163,6 +193,13 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.steps = sim.steps();
   r.wall_s = progress.elapsed_s();
   r.events = sim.wall_events();
+  if (across < 5) {
+    r.events.push_back(fmt::format(
+        "WARNING: dp = {} m puts only {:.2g} particles across the cone's top: a check of "
+        "stability and trends, not a measurement (docs/benchmarks.md: the slump has converged "
+        "to ~1 mm at dp = 0.015 m)",
+        scene.particle_spacing_m, across));
+  }
   if (r.max_mach > 0.1) {
     r.events.push_back(fmt::format(
         "WARNING: the paste reached {:.3g} m/s = {:.2f} c0 (above 0.1 c0 density errors exceed "

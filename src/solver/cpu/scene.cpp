@@ -556,6 +556,26 @@ Scene load_scene(const std::string& path) {
 void validate(const Scene& s) {
   auto fail = [](const std::string& problem) { throw InputError(problem); };
   if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
+  // The values a command line may override after load are checked here again.
+  if (!(std::isfinite(s.particle_spacing_m) && s.particle_spacing_m > 0)) {
+    fail(fmt::format("simulation: particle_spacing_m {} must be > 0", s.particle_spacing_m));
+  }
+  // h below dp leaves a particle a handful of neighbours (the sums stop being integrals); above
+  // 4 dp the neighbour count (~(2h/dp)³) costs memory and time for no accuracy the scenes need.
+  const double h_over_dp = s.smoothing_length_m() / s.particle_spacing_m;
+  if (!(h_over_dp >= 1.0 && h_over_dp <= 4.0)) {
+    fail(fmt::format(
+        "simulation: smoothing_factor {} gives h = {:.3g} dp; it must give h in [1, 4] dp "
+        "(smoothing_factor in [{:.3g}, {:.3g}] in {}-D)",
+        s.smoothing_factor, h_over_dp, 1.0 / std::sqrt(double(s.dimension)),
+        4.0 / std::sqrt(double(s.dimension)), s.dimension));
+  }
+  if (!(std::isfinite(s.end_time_s) && s.end_time_s > 0)) {
+    fail(fmt::format("simulation: end_time_s {} must be > 0", s.end_time_s));
+  }
+  if (!(std::isfinite(s.material.density_kgm3) && s.material.density_kgm3 > 0)) {
+    fail(fmt::format("material: density_kgm3 {} must be > 0", s.material.density_kgm3));
+  }
   if (!(s.position_jitter >= 0 && s.position_jitter < 0.25)) {
     fail(fmt::format("simulation: position_jitter {} must be in [0, 0.25)", s.position_jitter));
   }
