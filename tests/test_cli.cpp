@@ -299,6 +299,24 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
   EXPECT_NEAR(j["params"]["tau_y_Pa"].get<double>(), 400, 10);
   EXPECT_DOUBLE_EQ(j["dp_m"].get<double>(), 0.04);
   EXPECT_FALSE(j["stopped"].get<bool>());
+  // Every simulable fit of the result is accepted as it is written (the bi-viscosity fit also
+  // lists its derived critical shear rate, which is no parameter of the law), with the fit's
+  // values: a 10 ms run each.
+  std::ifstream fit_in(path("fit.json"));
+  const auto fit = nlohmann::json::parse(fit_in);
+  for (const char* model : {"herschel-bulkley", "hbp", "bi-viscosity"}) {
+    const auto rm =
+        run(std::string("simulate-slump --rheology ") + path("fit.json") + " --fit-model " + model +
+            " --dp-m 0.04 --t-end-s 0.01 --backend cpu -q --json " + path("m.json"));
+    ASSERT_EQ(rm.exit_code, 0) << model << ": " << rm.output;
+    std::ifstream m_in(path("m.json"));
+    const auto m = nlohmann::json::parse(m_in);
+    for (const auto& f : fit["fits"]) {
+      if (f["model"] != model) continue;
+      EXPECT_DOUBLE_EQ(m["params"]["tau_y_Pa"].get<double>(), f["params"]["tau_y_Pa"].get<double>())
+          << model;
+    }
+  }
 }
 
 TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {

@@ -41,8 +41,15 @@ analytic::RheologyLaw<double> law_from_fit(const std::string& path, const std::s
     if (!kind) throw InputError(fmt::format("{}: unknown model '{}'", path, model));
     analytic::RheologyLaw<double> law;
     law.kind = *kind;
-    for (const auto& [key, value] : f.at("params").items()) {
-      analytic::set_parameter(law, key, value.get<double>());
+    // The model's own parameters; the fit also lists derived values (the bi-viscosity's
+    // critical shear rate), which the law does not take.
+    const auto& params = f.value("params", json::object());
+    for (const auto& p : analytic::parameter_list(*kind)) {
+      if (!params.contains(p.key) || !params[p.key].is_number()) {
+        throw InputError(
+            fmt::format("{}: the {} fit has no number \"{}\" in its params", path, model, p.key));
+      }
+      analytic::set_parameter(law, p.key, params[p.key].get<double>());
     }
     *note = fmt::format("{} from {} ({})", model, path,
                         wanted.empty() ? "its recommended model" : "--fit-model");
