@@ -298,6 +298,7 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
             std::string::npos);
   EXPECT_NEAR(j["params"]["tau_y_Pa"].get<double>(), 400, 10);
   EXPECT_DOUBLE_EQ(j["dp_m"].get<double>(), 0.04);
+  EXPECT_DOUBLE_EQ(j["cfl"].get<double>(), 0.3);  // the scene's
   EXPECT_FALSE(j["stopped"].get<bool>());
   // Every simulable fit of the result is accepted as it is written (the bi-viscosity fit also
   // lists its derived critical shear rate, which is no parameter of the law), with the fit's
@@ -395,6 +396,9 @@ TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   EXPECT_NE(r.output.find("not resolved"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(path("out.json")));
   // h below dp: too few neighbours for the sums to mean anything.
+  r = run("simulate-slump --cfl 1.5 --backend cpu -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("cfl 1.5 must be in (0, 1]"), std::string::npos) << r.output;
   r = run("simulate-slump --smoothing-factor 0.1 --backend cpu -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("smoothing_factor 0.1"), std::string::npos) << r.output;

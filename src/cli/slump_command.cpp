@@ -143,6 +143,10 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--smoothing-factor", a.smoothing_factor,
                   "Smoothing length h = F·√3·dp (default: the scene's, 1.0)")
       ->check(positive_number());
+  cmd->add_option("--cfl", a.cfl,
+                  "Time step dt = CFL·h/(c0 + signal) (default: the scene's, 0.3; above 0.4 the "
+                  "run warns: 0.5 starts to go unstable)")
+      ->check(positive_number());
   cmd->add_option("--t-end-s", a.t_end_s, "End time [s] (default 5)")->check(positive_number());
   cmd->add_option("--lift-speed-ms", a.lift_speed_ms, "Cone lift speed [m/s] (default 0.12)")
       ->check(positive_number());
@@ -222,6 +226,7 @@ solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
   if (a.density_kgm3) scene.material.density_kgm3 = *a.density_kgm3;
   if (a.dp_m) scene.particle_spacing_m = *a.dp_m;
   if (a.smoothing_factor) scene.smoothing_factor = *a.smoothing_factor;
+  if (a.cfl) scene.cfl = *a.cfl;
   if (a.t_end_s) scene.end_time_s = *a.t_end_s;
   if (a.lift_speed_ms) virtual_rheometer::set_lift_speed(scene, *a.lift_speed_ms);
   solver::validate(scene);

@@ -30,6 +30,7 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"max_speed_ms", r.max_speed_ms},
           {"max_mach", r.max_mach},
           {"dp_m", r.dp_m},
+          {"cfl", r.cfl},
           {"backend", r.backend},
           {"failed", r.failed},
           {"failure", r.failure}};

@@ -97,6 +97,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   sim.set_profiling(settings.profile);
   SlumpResult r;
   r.dp_m = scene.particle_spacing_m;
+  r.cfl = scene.cfl;
   r.backend = sim.backend_description();
   r.viscosity_integration = sim.viscosity_choice();
   r.stages = sim.stage_names();
@@ -193,6 +194,14 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.steps = sim.steps();
   r.wall_s = progress.elapsed_s();
   r.events = sim.wall_events();
+  // Measured on seven slump cases at dp 20 mm (docs/benchmarks.md, session 15): 0.4 as 0.2 to
+  // 0.8 mm, 0.5 lopsided fast flows, 0.6 a blow-up.
+  if (scene.cfl > 0.4) {
+    r.events.push_back(fmt::format(
+        "WARNING: cfl {} is above 0.4, the largest measured to give the slump of cfl 0.2; fast "
+        "flows go lopsided at 0.5 and unstable at 0.6",
+        scene.cfl));
+  }
   if (across < 5) {
     r.events.push_back(fmt::format(
         "WARNING: dp = {} m puts only {:.2g} particles across the cone's top: a check of "

@@ -570,6 +570,8 @@ void validate(const Scene& s) {
         s.smoothing_factor, h_over_dp, 1.0 / std::sqrt(double(s.dimension)),
         4.0 / std::sqrt(double(s.dimension)), s.dimension));
   }
+  // The symplectic step's acoustic bound is about 0.4–0.5 (docs/solver.md, "Time step").
+  if (!(s.cfl > 0 && s.cfl <= 1)) fail(fmt::format("simulation: cfl {} must be in (0, 1]", s.cfl));
   if (!(std::isfinite(s.end_time_s) && s.end_time_s > 0)) {
     fail(fmt::format("simulation: end_time_s {} must be > 0", s.end_time_s));
   }

@@ -77,6 +77,7 @@ struct SlumpResult {
   std::map<std::string, double> phase_seconds;  // with SlumpSettings::profile
   int particles = 0;
   double dp_m = 0;
+  double cfl = 0;  // the time step's CFL number
   std::string backend;
   std::string viscosity_integration;
   std::vector<std::string> stages;
