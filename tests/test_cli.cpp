@@ -51,6 +51,16 @@ class Cli : public testing::Test {
     std::ofstream(path(name)) << text;
     return path(name);
   }
+  // A 20 ms slump at dp 40 mm (to check what is simulated, not how it slumps): its JSON, or null
+  // with a failure when the run fails.
+  nlohmann::json short_slump(const std::string& args, const std::string& name) const {
+    const RunResult r = run("simulate-slump " + args +
+                            " --dp-m 0.04 --t-end-s 0.02 --backend cpu -q --json " + path(name));
+    EXPECT_EQ(r.exit_code, 0) << args << ": " << r.output;
+    if (r.exit_code != 0) return nullptr;
+    std::ifstream in(path(name));
+    return nlohmann::json::parse(in);
+  }
   fs::path dir_;
 };
 
@@ -302,16 +312,13 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
   EXPECT_FALSE(j["stopped"].get<bool>());
   // Every simulable fit of the result is accepted as it is written (the bi-viscosity fit also
   // lists its derived critical shear rate, which is no parameter of the law), with the fit's
-  // values: a 10 ms run each.
+  // values.
   std::ifstream fit_in(path("fit.json"));
   const auto fit = nlohmann::json::parse(fit_in);
   for (const char* model : {"herschel-bulkley", "hbp", "bi-viscosity"}) {
-    const auto rm =
-        run(std::string("simulate-slump --rheology ") + path("fit.json") + " --fit-model " + model +
-            " --dp-m 0.04 --t-end-s 0.01 --backend cpu -q --json " + path("m.json"));
-    ASSERT_EQ(rm.exit_code, 0) << model << ": " << rm.output;
-    std::ifstream m_in(path("m.json"));
-    const auto m = nlohmann::json::parse(m_in);
+    const auto m = short_slump(
+        std::string("--rheology ") + path("fit.json") + " --fit-model " + model, "m.json");
+    ASSERT_FALSE(m.is_null()) << model;
     for (const auto& f : fit["fits"]) {
       if (f["model"] != model) continue;
       EXPECT_DOUBLE_EQ(m["params"]["tau_y_Pa"].get<double>(), f["params"]["tau_y_Pa"].get<double>())
@@ -324,30 +331,22 @@ TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {
   // --model herschel-bulkley with its three parameters runs as HBP whose consistency is --K-Pasn
   // and whose default m = 1e4 K / τy follows the given τy and K (not the scene's 400 Pa and
   // 40 Pa·s); a 20 ms run at dp 40 mm only checks what was simulated.
-  auto r =
-      run("simulate-slump --model herschel-bulkley --tau-y-Pa 200 --K-Pasn 50 --n 0.5 --dp-m 0.04 "
-          "--t-end-s 0.02 --backend cpu -q --json " +
-          path("hb.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::ifstream hb_in(path("hb.json"));
-  const auto hb = nlohmann::json::parse(hb_in);
+  const auto hb =
+      short_slump("--model herschel-bulkley --tau-y-Pa 200 --K-Pasn 50 --n 0.5", "hb.json");
+  ASSERT_FALSE(hb.is_null());
   EXPECT_EQ(hb["model"], "hbp");
   EXPECT_DOUBLE_EQ(hb["params"]["tau_y_Pa"].get<double>(), 200.0);
   EXPECT_DOUBLE_EQ(hb["params"]["mu_Pasn"].get<double>(), 50.0);
   EXPECT_DOUBLE_EQ(hb["params"]["n"].get<double>(), 0.5);
   EXPECT_NEAR(hb["params"]["m_s"].get<double>(), 1e4 * 50.0 / 200.0, 1e-9);
   // An HBP law takes --K-Pasn as its consistency and --m-s as its own parameter.
-  r =
-      run("simulate-slump --model hbp --tau-y-Pa 300 --K-Pasn 30 --n 0.8 --m-s 100 --dp-m 0.04 "
-          "--t-end-s 0.02 --backend cpu -q --json " +
-          path("hbp.json"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::ifstream hbp_in(path("hbp.json"));
-  const auto hbp = nlohmann::json::parse(hbp_in);
+  const auto hbp =
+      short_slump("--model hbp --tau-y-Pa 300 --K-Pasn 30 --n 0.8 --m-s 100", "hbp.json");
+  ASSERT_FALSE(hbp.is_null());
   EXPECT_DOUBLE_EQ(hbp["params"]["mu_Pasn"].get<double>(), 30.0);
   EXPECT_DOUBLE_EQ(hbp["params"]["m_s"].get<double>(), 100.0);
   // An option the model has no parameter for names the option and the model's parameters.
-  r = run("simulate-slump --model bingham --K-Pasn 3 -q");
+  const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("--K-Pasn"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("mu_p_Pas"), std::string::npos) << r.output;
