@@ -375,6 +375,10 @@ TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
   EXPECT_DOUBLE_EQ(j["runs"][3]["dp_m"].get<double>(), 0.04);
   EXPECT_NEAR(j["runs"][3]["plateau_over_mu_p"].get<double>(), 1e4, 1.0);
   EXPECT_NEAR(j["runs"][3]["smoothing_length_m"].get<double>(), 1.2 * std::sqrt(3.0) * 0.04, 1e-12);
+  // A plateau below μp is no regularisation: refused before any run.
+  const auto bad = run("study slump --plateau-ratios 0.5 --backend cpu -q");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("0.5 must be > 1"), std::string::npos) << bad.output;
 }
 
 TEST_F(Cli, SimulateSlumpRejectsBadInput) {

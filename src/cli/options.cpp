@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 #include <cmath>
+#include <functional>
 
 #include "concal/analytic/errors.hpp"
 
@@ -10,7 +11,7 @@ namespace concal::cli {
 
 namespace {
 
-CLI::Validator number_check(bool (*ok)(double), const char* rule) {
+CLI::Validator number_check(std::function<bool(double)> ok, const std::string& rule) {
   return CLI::Validator(
       [ok, rule](std::string& text) -> std::string {
         double value = 0;
@@ -23,11 +24,15 @@ CLI::Validator number_check(bool (*ok)(double), const char* rule) {
 }  // namespace
 
 CLI::Validator positive_number() {
-  return number_check([](double v) { return v > 0; }, "> 0");
+  return number_above(0);
 }
 
 CLI::Validator non_negative_number() {
   return number_check([](double v) { return v >= 0; }, ">= 0");
+}
+
+CLI::Validator number_above(double bound) {
+  return number_check([bound](double v) { return v > bound; }, fmt::format("> {}", bound));
 }
 
 void add_geometry_options(CLI::App& app, GeometryArgs& args) {

@@ -14,6 +14,7 @@ namespace concal::cli {
 // prints the whole range of a double instead).
 CLI::Validator positive_number();
 CLI::Validator non_negative_number();
+CLI::Validator number_above(double bound);
 
 struct GeometryArgs {
   std::string file;  // --geometry FILE (TOML)

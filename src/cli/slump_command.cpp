@@ -195,7 +195,8 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
   cmd->add_option("--plateau-ratios", a.plateau_ratios,
                   "Regularisation sweep at the finest dp: plateau viscosity / mu_p, comma "
                   "separated (bi-viscosity and HBP)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(number_above(1));
   cmd->add_option("--smoothing-factors", a.smoothing_factors,
                   "Smoothing sweep at the finest dp: F in h = F·√3·dp, comma separated (the "
                   "slump follows h: docs/benchmarks.md)")
@@ -361,6 +362,7 @@ int run_study_slump(const StudyArgs& args) {
       if (law.kind == analytic::ModelKind::hbp && law.tau_y_Pa > 0) {
         law.m_s = ratio * law.mu / law.tau_y_Pa;
       }
+      analytic::validate(law);  // a plateau below μp is no regularisation
     }
     const double plateau = analytic::apparent_viscosity(law, 0.0) / law.mu;
     rows.push_back({dp, plateau, scene.smoothing_factor, scene.smoothing_length_m(),
