@@ -86,12 +86,13 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   // Fewer than 2 particles across the cone's top leave no cone to lift (at dp = 0.3 m the
   // "spread" was 0 and the "slump" 150 mm): refuse. Below 5 the run still shows stability and
   // trends, and says it is not a measurement.
-  const double across = paste_width_m(scene) / scene.particle_spacing_m;
+  const double width_m = paste_width_m(scene);
+  const double across = width_m / scene.particle_spacing_m;
   if (across < 2) {
     throw InputError(fmt::format(
         "dp = {} m puts {:.2g} particles across the paste's narrowest width ({:.0f} mm, the "
         "cone's top): the cone is not resolved; use dp <= {:.3g} m (0.005-0.015 m to measure)",
-        scene.particle_spacing_m, across, 1e3 * paste_width_m(scene), paste_width_m(scene) / 2));
+        scene.particle_spacing_m, across, 1e3 * width_m, width_m / 2));
   }
   solver::Simulation sim(scene, backend);
   sim.set_profiling(settings.profile);
