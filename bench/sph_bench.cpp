@@ -25,7 +25,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -115,6 +117,31 @@ double timed_steps(Simulation& sim, int steps) {
   return seconds_since(t0);
 }
 
+// "--steps: 'x' is not a number of at least 1".
+std::string fmt_value(const std::string& option, const std::string& text, double min) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", min);
+  return option + ": '" + text + "' is not a number of at least " + buf;
+}
+
+// The usage lines of the header comment, printed for --help and after a bad argument.
+constexpr const char* kUsage =
+    "usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support "
+    "1|2|3]\n"
+    "                 [--smoothing-factor F] [--force-evaluations 1|2] [--lanes 0|1|2|4|8]\n"
+    "                 [--neighbour-list 0|1] [--neighbour-skin S] [fluid_particles...]\n";
+
+// A whole-string number or nullopt ("1e6" is a count too: the sizes are often written so).
+std::optional<double> parse_number(const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,28 +149,49 @@ int main(int argc, char** argv) {
   std::string backend_name = "cpu";
   int steps = 0, concurrent = 0;
   StepOptions options;
+  auto fail = [](const std::string& why) {
+    std::fprintf(stderr, "sph_bench: %s\n%s", why.c_str(), kUsage);
+    std::exit(2);
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--backend" && i + 1 < argc) {
+    if (a == "-h" || a == "--help") {
+      std::printf("%s", kUsage);
+      return 0;
+    }
+    // The value of option `a`, at least `min`.
+    auto value = [&](double min) {
+      if (i + 1 >= argc) fail(a + " needs a value");
+      const std::string text = argv[++i];
+      const auto v = parse_number(text);
+      if (!v || *v < min) fail(fmt_value(a, text, min));
+      return *v;
+    };
+    if (a == "--backend") {
+      if (i + 1 >= argc) fail(a + " needs a value");
       backend_name = argv[++i];
-    } else if (a == "--cells-per-support" && i + 1 < argc) {
-      options.cells_per_support = std::stoi(argv[++i]);
-    } else if (a == "--smoothing-factor" && i + 1 < argc) {
-      options.smoothing_factor = std::stod(argv[++i]);
-    } else if (a == "--force-evaluations" && i + 1 < argc) {
-      options.force_evaluations = std::stoi(argv[++i]);
-    } else if (a == "--lanes" && i + 1 < argc) {
-      options.lanes = std::stoi(argv[++i]);
-    } else if (a == "--neighbour-list" && i + 1 < argc) {
-      options.neighbour_list = std::stoi(argv[++i]) != 0;
-    } else if (a == "--neighbour-skin" && i + 1 < argc) {
-      options.neighbour_skin = std::stod(argv[++i]);
-    } else if (a == "--steps" && i + 1 < argc) {
-      steps = std::stoi(argv[++i]);
-    } else if (a == "--concurrent" && i + 1 < argc) {
-      concurrent = std::stoi(argv[++i]);
+    } else if (a == "--cells-per-support") {
+      options.cells_per_support = static_cast<int>(value(1));
+    } else if (a == "--smoothing-factor") {
+      options.smoothing_factor = value(1e-3);
+    } else if (a == "--force-evaluations") {
+      options.force_evaluations = static_cast<int>(value(1));
+    } else if (a == "--lanes") {
+      options.lanes = static_cast<int>(value(0));
+    } else if (a == "--neighbour-list") {
+      options.neighbour_list = value(0) != 0;
+    } else if (a == "--neighbour-skin") {
+      options.neighbour_skin = value(0);
+    } else if (a == "--steps") {
+      steps = static_cast<int>(value(1));
+    } else if (a == "--concurrent") {
+      concurrent = static_cast<int>(value(1));
+    } else if (a.rfind("-", 0) == 0) {
+      fail("unknown option " + a);
     } else {
-      counts.push_back(std::stol(a));
+      const auto n = parse_number(a);
+      if (!n || *n < 1) fail("'" + a + "' is neither an option nor a particle count");
+      counts.push_back(std::lround(*n));
     }
   }
   if (counts.empty()) counts = {10000, 100000, 1000000};

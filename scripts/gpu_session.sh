@@ -28,12 +28,14 @@ for part in $PARTS; do
       timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda \
         ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee "$OUT/bench.log" ;;
     bench-variants)  # sph_bench with other options: entries "--opt,value,--opt,value" or
-      # "default" (e.g. BENCH_VARIANTS="default --neighbour-list,0 --neighbour-skin,0 --lanes,2")
+      # "default" (e.g. BENCH_VARIANTS="default --neighbour-list,0 --neighbour-skin,0 --lanes,2");
+      # BENCH_VARIANT_SIZES and BENCH_VARIANT_TIMEOUT default to the bench part's
       for e in ${BENCH_VARIANTS:-default}; do
         args=""; [ "$e" != default ] && args=${e//,/ }
         echo "== sph_bench $args" | tee -a "$OUT/bench_variants.log"
-        timeout ${BENCH_TIMEOUT:-150} $G/sph_bench --backend cuda $args \
-          ${BENCH_SIZES:-100000 1000000 4000000 16000000} 2>&1 | tee -a "$OUT/bench_variants.log"
+        timeout ${BENCH_VARIANT_TIMEOUT:-${BENCH_TIMEOUT:-150}} $G/sph_bench --backend cuda $args \
+          ${BENCH_VARIANT_SIZES:-${BENCH_SIZES:-100000 1000000 4000000 16000000}} 2>&1 |
+          tee -a "$OUT/bench_variants.log"
       done ;;
     slump-variants)  # the slump scene with [simulation] keys set: entries "key=value,..." or
       # "default" (e.g. SLUMP_VARIANTS="neighbour_lanes=1 neighbour_lanes=4 neighbour_list=false")
