@@ -345,6 +345,11 @@ TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {
   ASSERT_FALSE(hbp.is_null());
   EXPECT_DOUBLE_EQ(hbp["params"]["mu_Pasn"].get<double>(), 30.0);
   EXPECT_DOUBLE_EQ(hbp["params"]["m_s"].get<double>(), 100.0);
+  // Named HBP on the built-in bi-viscosity scene (which has no m) without --m-s: the same default
+  // m = 1e4 K / τy as Herschel–Bulkley's, not "m_s = 0 is invalid" (session 16's bug).
+  const auto hbp_default = short_slump("--model hbp --tau-y-Pa 300 --K-Pasn 30", "hbp0.json");
+  ASSERT_FALSE(hbp_default.is_null());
+  EXPECT_NEAR(hbp_default["params"]["m_s"].get<double>(), 1e4 * 30.0 / 300.0, 1e-9);
   // An option the model has no parameter for names the option and the model's parameters.
   const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
@@ -365,6 +370,9 @@ TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
   const auto j = nlohmann::json::parse(in);
   ASSERT_EQ(j["runs"].size(), 4u);
   EXPECT_DOUBLE_EQ(j["runs"][0]["dp_m"].get<double>(), 0.05);
+  // After 20 ms the paste still stands on the cone's 200 mm base: its area-equivalent diameter is
+  // that to within a spacing either side (40–50 mm here).
+  EXPECT_NEAR(j["runs"][1]["spread_area_mm"].get<double>(), 200.0, 40.0);
   EXPECT_DOUBLE_EQ(j["runs"][2]["plateau_over_mu_p"].get<double>(), 100.0);
   EXPECT_NEAR(j["runs"][1]["plateau_over_mu_p"].get<double>(), 1e4, 1.0);
   // The scene's smoothing (F = 1.0: h = √3 dp) on the resolution rows, the sweep's on the last,

@@ -1006,6 +1006,17 @@ TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {
   for (const auto& n : stiff.stage_names()) stages += n + "|";
   EXPECT_NE(stages.find("implicit viscosity"), std::string::npos);
   EXPECT_EQ(stages.find("laminar viscosity"), std::string::npos);  // not in the explicit momentum
+  // The switch sits at an acoustic/viscous step ratio of 2, where an implicit step of a slow
+  // paste (1 Picard, ~0.5 CG) already costs less than the explicit steps it replaces (measured
+  // 2.3× faster at 3, docs/benchmarks.md, session 16). The ratio is (cfl h / c0) / (h² ρ / 8η):
+  // the plateau that gives ratio r is η = r c0 h ρ / (8 cfl).
+  const double plateau_per_ratio_Pas =
+      s.material.sound_speed_ms * s.smoothing_length_m() * s.material.density_kgm3 / (8 * s.cfl);
+  s.material.law.mu = 1e-3 * plateau_per_ratio_Pas;
+  s.material.law.mu_max_Pas = 1.5 * plateau_per_ratio_Pas;
+  EXPECT_FALSE(Simulation(s).implicit_viscosity()) << Simulation(s).viscosity_choice();
+  s.material.law.mu_max_Pas = 3 * plateau_per_ratio_Pas;
+  EXPECT_TRUE(Simulation(s).implicit_viscosity()) << Simulation(s).viscosity_choice();
   s.viscosity_integration = ViscosityIntegration::explicit_euler;
   EXPECT_FALSE(Simulation(s).implicit_viscosity());
 }

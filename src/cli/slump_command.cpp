@@ -96,10 +96,17 @@ void set_given_parameters(analytic::RheologyLaw<double>* law, const SlumpArgs& a
 
 // Ideal yield-stress laws have an unbounded viscosity at rest; the solver needs a plateau. Bingham
 // goes through the seed's bi-viscosity, Herschel–Bulkley through Papanastasiou (HBP), both with a
-// plateau of 1e4 × the plastic viscosity unless --mu-max-Pas / --m-s say otherwise.
+// plateau of 1e4 × the plastic viscosity unless --mu-max-Pas / --m-s say otherwise. A law named
+// as bi-viscosity or HBP whose plateau is given by neither the option nor its source (e.g.
+// `--model hbp` on the built-in bi-viscosity scene, which has no m) gets the same default.
 void regularise(analytic::RheologyLaw<double>* law, const SlumpArgs& a, std::string* note) {
   using analytic::ModelKind;
   constexpr double kPlateauRatio = 1e4;
+  // Papanastasiou's plateau is μ + τy·m; without a yield stress m has nothing to regularise (a
+  // power law) and 1 s keeps the law valid.
+  const auto default_m_s = [&] {
+    return law->tau_y_Pa > 0 ? kPlateauRatio * law->mu / law->tau_y_Pa : 1.0;
+  };
   if (law->kind == ModelKind::bingham) {
     law->kind = ModelKind::bi_viscosity;
     law->mu_max_Pas = a.mu_max_Pas.value_or(kPlateauRatio * law->mu);
@@ -107,10 +114,15 @@ void regularise(analytic::RheologyLaw<double>* law, const SlumpArgs& a, std::str
                          law->mu_max_Pas);
   } else if (law->kind == ModelKind::herschel_bulkley) {
     law->kind = ModelKind::hbp;
-    // Without a yield stress m has nothing to regularise (a power law); 1 s keeps the law valid.
-    law->m_s = a.m_s.value_or(law->tau_y_Pa > 0 ? kPlateauRatio * law->mu / law->tau_y_Pa : 1.0);
+    law->m_s = a.m_s.value_or(default_m_s());
     *note += fmt::format("; Herschel-Bulkley simulated as HBP (Papanastasiou) with m = {:.4g} s",
                          law->m_s);
+  } else if (law->kind == ModelKind::hbp && !(law->m_s > 0)) {
+    law->m_s = default_m_s();
+    *note += fmt::format("; m not given: m = {:.4g} s (plateau 1e4 × K)", law->m_s);
+  } else if (law->kind == ModelKind::bi_viscosity && !(law->mu_max_Pas > 0)) {
+    law->mu_max_Pas = kPlateauRatio * law->mu;
+    *note += fmt::format("; mu_max not given: {:.4g} Pa·s (1e4 × mu_p)", law->mu_max_Pas);
   } else if (law->kind == ModelKind::modified_bingham) {
     throw InputError(
         "modified Bingham has no regularised form in the solver; simulate the Herschel-Bulkley or "
@@ -389,21 +401,22 @@ int run_study_slump(const StudyArgs& args) {
   for (double smoothing : args.smoothing_factors) run_one(dps.back(), 0, smoothing);
   const auto& finest = rows[dps.size() - 1].r.final;
   fmt::print("\n{}; backend {}\n", note, rows.front().r.backend);
-  fmt::print("{:>8} {:>10} {:>6} {:>10} {:>8} {:>9} {:>10} {:>10} {:>11} {:>11} {:>8}\n", "dp [m]",
-             "plateau", "F", "particles", "steps", "wall [s]", "slump [mm]", "spread[mm]",
-             "d slump", "d spread", "at rest");
+  fmt::print("{:>8} {:>10} {:>6} {:>10} {:>8} {:>9} {:>10} {:>10} {:>10} {:>11} {:>11} {:>8}\n",
+             "dp [m]", "plateau", "F", "particles", "steps", "wall [s]", "slump [mm]", "spread[mm]",
+             "area [mm]", "d slump", "d area", "at rest");
   for (const auto& row : rows) {
     const auto& m = row.r.final;
     fmt::print(
-        "{:>8.4g} {:>10.3g} {:>6.3g} {:>10} {:>8} {:>9.1f} {:>10.1f} {:>10.1f} {:>+11.1f} "
-        "{:>+11.1f} {:>8}\n",
+        "{:>8.4g} {:>10.3g} {:>6.3g} {:>10} {:>8} {:>9.1f} {:>10.1f} {:>10.1f} {:>10.1f} "
+        "{:>+11.1f} {:>+11.1f} {:>8}\n",
         row.dp_m, row.ratio, row.smoothing_factor, row.r.particles, row.r.steps, row.r.wall_s,
-        m.slump_mm, m.spread_mm, m.slump_mm - finest.slump_mm, m.spread_mm - finest.spread_mm,
-        row.r.stopped ? "yes" : "no");
+        m.slump_mm, m.spread_mm, m.spread_area_mm, m.slump_mm - finest.slump_mm,
+        m.spread_area_mm - finest.spread_area_mm, row.r.stopped ? "yes" : "no");
   }
   fmt::print(
-      "(d: difference from the finest resolution at the default plateau and smoothing; F: h = "
-      "F·√3·dp)\n");
+      "(spread: mean of two orthogonal diameters; area: the area-equivalent diameter, which a "
+      "lopsided or fingered spread does not inflate; d: difference from the finest resolution at "
+      "the default plateau and smoothing; F: h = F·√3·dp)\n");
   if (!args.slump.json_out.empty()) {
     json out = json::array();
     for (const auto& row : rows) {
@@ -416,6 +429,7 @@ int run_study_slump(const StudyArgs& args) {
                      {"wall_s", row.r.wall_s},
                      {"slump_mm", row.r.final.slump_mm},
                      {"spread_mm", row.r.final.spread_mm},
+                     {"spread_area_mm", row.r.final.spread_area_mm},
                      {"stopped", row.r.stopped},
                      {"final_time_s", row.r.final_time_s},
                      {"backend", row.r.backend}});

@@ -214,9 +214,12 @@ void Simulation::choose_viscosity_integration() {
   const double dt_viscous = 0.125 * h * h * physics_.rho0 / eta_plateau;
   const double dt_acoustic = scene_.cfl * h / physics_.c0;
   const double ratio = dt_acoustic / dt_viscous;
-  // An implicit step costs tens of neighbour passes (Picard × CG); it pays when explicit
-  // viscosity would need more than ~50 times as many steps.
-  constexpr double kImplicitWhenRatioAbove = 50.0;
+  // Explicit viscosity needs up to `ratio` times the steps. With the CG's warm start and floor an
+  // implicit step of a slow paste costs about one explicit step (1 Picard, ~0.5 CG), so implicit
+  // pays from a ratio of about 2: on the slump scene at dp 40 mm (CPU, 2 cores, session 16) it
+  // was 2.3× faster at a ratio of 3, 4.1× at 6 and 10× at 12.6 (Herschel–Bulkley n = 2.5), with
+  // the slump and spread of the explicit run to 0.2 mm (docs/benchmarks.md, session 16).
+  constexpr double kImplicitWhenRatioAbove = 2.0;
   switch (scene_.viscosity_integration) {
     case ViscosityIntegration::explicit_euler:
       physics_.implicit_viscosity = false;
