@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -350,6 +351,22 @@ TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {
   const auto hbp_default = short_slump("--model hbp --tau-y-Pa 300 --K-Pasn 30", "hbp0.json");
   ASSERT_FALSE(hbp_default.is_null());
   EXPECT_NEAR(hbp_default["params"]["m_s"].get<double>(), 1e4 * 30.0 / 300.0, 1e-9);
+  // Likewise a bi-viscosity law named on a scene whose own law has no plateau (a Newtonian copy
+  // of the slump scene): μ_max = 1e4 μp.
+  std::ifstream scene_in(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml");
+  std::string scene((std::istreambuf_iterator<char>(scene_in)), std::istreambuf_iterator<char>());
+  for (const std::string line :
+       {"model = \"bi-viscosity\"", "tau_y_Pa = 400.0", "mu_p_Pas = 40.0", "mu_max_Pas = 4.0e5"}) {
+    const auto at = scene.find(line);
+    ASSERT_NE(at, std::string::npos) << line;
+    scene.replace(at, line.size(), line == "mu_p_Pas = 40.0" ? "mu_Pas = 40.0" : "");
+  }
+  scene.replace(scene.find("mu_Pas = 40.0"), 0, "model = \"newtonian\"\n");
+  const auto bv = short_slump("--scene " + write("newtonian.toml", scene) +
+                                  " --model bi-viscosity --tau-y-Pa 200 --mu-p-Pas 20",
+                              "bv.json");
+  ASSERT_FALSE(bv.is_null());
+  EXPECT_NEAR(bv["params"]["mu_max_Pas"].get<double>(), 1e4 * 20.0, 1e-6);
   // An option the model has no parameter for names the option and the model's parameters.
   const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
