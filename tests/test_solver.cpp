@@ -909,10 +909,16 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
     const auto r = run_verification("stopped-block", options);
     ASSERT_TRUE(std::isfinite(r.error)) << ratio << ": " << r.notes;
     creep[ratio] = r.params.at("max_speed_after_0.5s_ms");
-    // Picard converges in a step or two: 1.06 / 1.48 / 1.47 iterations per step measured (CPU).
-    // With the plate's ghost velocities undamped it was 1.05 / 20.3 / 23.8, a period-2
-    // oscillation of the lagged ghost (stages/no_slip.hpp); 3 separates the two.
-    EXPECT_LT(r.params.at("picard_iterations") / static_cast<double>(r.steps), 3.0) << ratio;
+    // Picard converges in one iteration per step: 1.01 / 1.01 / 1.01 measured (CPU, session 17).
+    // With the plate's ghost velocities undamped within a solve it was 1.05 / 20.3 / 23.8, a
+    // period-2 oscillation of the lagged ghost (stages/no_slip.hpp); relaxed within a solve but
+    // fresh at each step's start, 1.06 / 1.48 / 1.47; 1.25 separates the last two.
+    const double steps = static_cast<double>(r.steps);
+    EXPECT_LT(r.params.at("picard_iterations") / steps, 1.25) << ratio;
+    // CG per step, 1.2 / 2.6 / 9.2 measured against 5.1 / 16.8 / 19.1 with the ghosts fresh at
+    // each step and the undamped warm start (engine_impl.hpp); the bounds sit between.
+    const double cg_bound = ratio < 1e3 ? 3.0 : ratio < 1e5 ? 8.0 : 14.0;
+    EXPECT_LT(r.params.at("cg_iterations") / steps, cg_bound) << ratio;
     if (ratio >= 1e4) {
       EXPECT_TRUE(r.passed) << ratio << ": creep " << r.error << " " << r.notes;
     }
