@@ -130,6 +130,18 @@ for part in $PARTS; do
           ${SLUMP_PROFILE---profile} ${SLUMP_ARGS:-} --json "$OUT/slump_$dp.json" 2>&1 |
           tee -a "$OUT/slump.log"
       done ;;
+    slump-runs)  # simulate-slump runs with their own arguments, entries separated by ';'
+      # (e.g. SLUMP_RUNS="--dp-m 0.005 --rest-hold-s 100; --dp-m 0.005 --scene /tmp/s.toml"),
+      # each under SLUMP_TIMEOUT, its JSON as slump_run<k>.json
+      k=0
+      IFS=';' read -ra runs <<< "${SLUMP_RUNS:-}"
+      for a in "${runs[@]}"; do
+        k=$((k + 1))
+        echo "== slump run $k: $a" | tee -a "$OUT/slump_runs.log"
+        # shellcheck disable=SC2086
+        timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q $a \
+          --json "$OUT/slump_run$k.json" 2>&1 | tee -a "$OUT/slump_runs.log"
+      done ;;
     validate)
       # concal validate-slump: the whole suite in one process, one CUDA stream per case.
       $G/concal validate-slump --backend cuda --max-wall-s ${VALIDATE_WALL:-400} \
