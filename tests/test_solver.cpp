@@ -915,9 +915,9 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
     // fresh at each step's start, 1.06 / 1.48 / 1.47; 1.25 separates the last two.
     const double steps = static_cast<double>(r.steps);
     EXPECT_LT(r.params.at("picard_iterations") / steps, 1.25) << ratio;
-    // CG per step, 1.2 / 2.6 / 9.2 measured against 5.1 / 16.8 / 19.1 with the ghosts fresh at
-    // each step and the undamped warm start (engine_impl.hpp); the bounds sit between.
-    const double cg_bound = ratio < 1e3 ? 3.0 : ratio < 1e5 ? 8.0 : 14.0;
+    // CG per step, 2.3 / 7.7 / 12.5 measured (cpu-float 2.3 / 8.9 / 12.2) against 5.1 / 16.9 /
+    // 19.1 with the ghosts fresh at each step's start (engine_impl.hpp); the bounds sit between.
+    const double cg_bound = ratio < 1e3 ? 3.5 : ratio < 1e5 ? 12.0 : 16.0;
     EXPECT_LT(r.params.at("cg_iterations") / steps, cg_bound) << ratio;
     if (ratio >= 1e4) {
       EXPECT_TRUE(r.passed) << ratio << ": creep " << r.error << " " << r.notes;

@@ -125,10 +125,9 @@ struct EngineImpl : Engine {
   Buf<std::int32_t> neighbour_entries, neighbour_counts;
   // Implicit viscosity work vectors (allocated on first use).
   Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
-  // What the last implicit step leaves for the next one's start, travelling with the particles
-  // through the sort: its viscous acceleration (v − v*)/dt, the explicit acceleration its v* was
-  // built from, and its Jacobi weight 1/D (D = 1 + dt Σ_b |c_ab|, the row's diagonal).
-  Buf<Real> visc_a[3], force_a[3], jacobi_w;
+  // The last implicit step's viscous acceleration (v − v*)/dt per particle, travelling with the
+  // particles through the sort: the next solve starts from v* + dt·a_visc instead of v*.
+  Buf<Real> visc_a[3];
   bool visc_a_valid = false;
   // The wall ghost velocities of the last implicit solve, kept (through the sort) for the next
   // one's first pass to relax from (ghost_velocities).
@@ -317,9 +316,9 @@ struct EngineImpl : Engine {
           &ay, &az,  &signal, &vvx, &vvy,  &vvz,      &scratch, &diag,       &eta_prev}) {
       add(*b);
     }
-    add(x_lo), add(y_lo), add(z_lo), add(jacobi_w);
+    add(x_lo), add(y_lo), add(z_lo);
     for (int a = 0; a < 3; ++a) {
-      add(visc_a[a]), add(force_a[a]);
+      add(visc_a[a]);
       for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
@@ -381,8 +380,6 @@ struct EngineImpl : Engine {
     }
     if (visc_a_valid) {
       for (auto& b : visc_a) gather(b, scratch);
-      for (auto& b : force_a) gather(b, scratch);
-      gather(jacobi_w, scratch);
     }
     if (ghosts_valid) {
       for (auto* b : {&vvx, &vvy, &vvz}) gather(*b, scratch);
@@ -496,7 +493,7 @@ struct EngineImpl : Engine {
     // Fresh at every step, the slump's paste at rest (dp 10 mm) started each solve 2.5 mm/s RMS
     // out of balance, 97 % of it in the layer on the plate: 23 CG and 1.5 Picard iterations per
     // step; relaxed from the last step's ghosts, 1.3–2.2 CG and 1.0 Picard (docs/gpu-notes.md,
-    // row 18).
+    // row 18). The fixed point, and so the no-slip, is the same.
     const Real keep = all && !ghosts_valid ? Real(0) : Real(0.5);
     ghosts_valid = true;
     exec.for_each_lanes(
@@ -695,38 +692,29 @@ struct EngineImpl : Engine {
                          qv = v3(q), vo = v3(old);
     Real* dg = diag.data();
     Real* ep = eta_prev.data();
-    // v* stays fixed; the iterate lives in v. Its start (warm start) extrapolates the last step:
-    // the velocity changes by what it did then, dt (a_force,n + a_visc,n), plus the response to
-    // the change of the explicit force since, dt Δa_force, which the viscous term damps to
-    // (I + dt L)⁻¹ dt Δa_force, taken as its Jacobi estimate dt Δa_force / D. Where the
-    // viscosity is weak (D ≈ 1) this is v* + dt a_visc,n; in a plug or a paste at rest (D of
-    // 10²–10³ at the bi-viscosity plateau) the step-to-step pressure noise in Δa_force no longer
-    // enters the start at full size: 1.3–2.2 → 0.4–0.9 CG iterations per step for the slump's
-    // paste at rest (docs/gpu-notes.md, row 18).
+    // v* stays fixed; the iterate lives in v. It starts at v* plus the previous step's viscous
+    // correction (warm start), which the viscous term changes little from one acoustic step to
+    // the next. Damping the step's change of explicit force in that start by the Jacobi factor
+    // 1/D (the response of stiff modes) halved the CG count of a paste at rest, but the iterate
+    // accepted at the CG floor then carried its bias on the soft modes from step to step: the
+    // slump's creep speed swung between 0.1 and 1.3 mm/s instead of a steady 0.6 (row 18).
     if (!visc_a_valid) {
-      for (auto* buffers : {&visc_a, &force_a}) {
-        for (auto& buffer : *buffers) {
-          buffer.resize(static_cast<std::size_t>(n));
-          exec.fill(buffer, Real(0));
-        }
+      for (auto& buffer : visc_a) {
+        buffer.resize(static_cast<std::size_t>(n));
+        exec.fill(buffer, Real(0));
       }
-      jacobi_w.resize(static_cast<std::size_t>(n));
-      exec.fill(jacobi_w, Real(1));
     }
-    const Vec3View<Real> av = v3(visc_a), fa = v3(force_a);
-    Real* jw = jacobi_w.data();
-    const bool history = visc_a_valid;
+    const Vec3View<Real> av = v3(visc_a);
     exec.for_each(
         n, CONCAL_LAMBDA(int i) {
           vs.x[i] = v.x[i];
           vs.y[i] = v.y[i];
           vs.z[i] = v.z[i];
-          if (!p.is_fluid(i)) return;
-          // dt a_visc,n + (1/D − 1) dt Δa_force on v* = v^n + dt a_force,n+1.
-          const Real damp = history ? jw[i] - Real(1) : Real(0);
-          v.x[i] += dt * (av.x[i] + damp * (p.ax[i] - fa.x[i]));
-          v.y[i] += dt * (av.y[i] + damp * (p.ay[i] - fa.y[i]));
-          v.z[i] += dt * (av.z[i] + damp * (p.az[i] - fa.z[i]));
+          if (p.is_fluid(i)) {
+            v.x[i] += dt * av.x[i];
+            v.y[i] += dt * av.y[i];
+            v.z[i] += dt * av.z[i];
+          }
         });
     // On every way out: the correction this step made, for the next one.
     auto keep_correction = [&] {
@@ -736,10 +724,6 @@ struct EngineImpl : Engine {
             av.x[i] = (v.x[i] - vs.x[i]) * inv_dt;
             av.y[i] = (v.y[i] - vs.y[i]) * inv_dt;
             av.z[i] = (v.z[i] - vs.z[i]) * inv_dt;
-            fa.x[i] = p.ax[i];
-            fa.y[i] = p.ay[i];
-            fa.z[i] = p.az[i];
-            jw[i] = p.is_fluid(i) ? p.mass[i] / dg[i] : Real(1);  // dg = m D
           });
       visc_a_valid = true;
     };
