@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -373,6 +374,29 @@ TEST_F(Cli, ValidateSlumpNamesEachCasesPlate) {
   EXPECT_EQ(j["cases"][1]["name"], "tau400_slip_plate");
   EXPECT_EQ(j["cases"][1]["plate"], "slip");
   EXPECT_FALSE(j["all_pass"].get<bool>());
+}
+
+TEST_F(Cli, ValidateSlumpListKeepsItsColumnsAligned) {
+  // The name column is as wide as the longest case name: every line's "tau_y" starts in the same
+  // column, past the end of every name (a fixed width shifted the rows of longer names).
+  const RunResult r = run("validate-slump --list");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  std::size_t column = std::string::npos;
+  std::size_t longest_name = 0;
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    const std::size_t at = line.find(" tau_y ");
+    ASSERT_NE(at, std::string::npos) << line;
+    longest_name = std::max(longest_name, line.find(' '));
+    if (column == std::string::npos) column = at;
+    EXPECT_EQ(at, column) << line;
+    ++rows;
+  }
+  EXPECT_GE(rows, 21);
+  EXPECT_GE(column, longest_name);
 }
 
 TEST_F(Cli, SimulateSlumpFromAFitResult) {

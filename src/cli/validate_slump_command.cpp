@@ -51,6 +51,11 @@ void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::functi
 int run_validate_slump(const ValidateSlumpArgs& a) {
   std::vector<vr::SlumpCase> cases;
   const auto all = vr::slump_validation_cases();
+  // The name column fits the longest case name, so the table stays aligned whatever cases exist.
+  const int name_width =
+      static_cast<int>(std::max_element(all.begin(), all.end(), [](const auto& x, const auto& y) {
+                         return x.name.size() < y.name.size();
+                       })->name.size());
   for (const auto& c : all) {
     if (a.cases.empty() || std::find(a.cases.begin(), a.cases.end(), c.name) != a.cases.end()) {
       cases.push_back(c);
@@ -64,9 +69,9 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
   if (a.list) {
     for (const auto& c : all) {
       fmt::print(
-          "{:<18} tau_y {:>6.0f} Pa, mu_p {:>6.0f} Pa·s, plateau {:.3g} Pa·s, rho {:.0f}, "
+          "{:<{}} tau_y {:>6.0f} Pa, mu_p {:>6.0f} Pa·s, plateau {:.3g} Pa·s, rho {:.0f}, "
           "cone lifted at {:.2g} m/s, {} plate, {:.0f} s{}\n",
-          c.name, c.tau_y_Pa, c.mu_p_Pas, c.mu_max_Pas, c.density_kgm3, c.lift_speed_ms,
+          c.name, name_width, c.tau_y_Pa, c.mu_p_Pas, c.mu_max_Pas, c.density_kgm3, c.lift_speed_ms,
           c.plate_slip ? "slip" : "no-slip", c.end_time_s,
           c.regime == vr::SlumpRegime::spread      ? ", spread regime"
           : c.regime == vr::SlumpRegime::newtonian ? ", Newtonian"
@@ -84,17 +89,18 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
       "m)\n",
       cases.size(), jobs, solver::to_string(backend), a.dp_m, a.spread_dp_m);
   const auto runs = vr::run_slump_cases(
-      cases, a.dp_m, a.spread_dp_m, backend, settings, jobs, [](const vr::SlumpCaseRun& run) {
-        fmt::print("  {:<18} slump {:6.1f} mm, spread {:6.1f} mm, {} ({:.0f} s)\n", run.c.name,
-                   run.r.final.slump_mm, run.r.final.spread_mm,
+      cases, a.dp_m, a.spread_dp_m, backend, settings, jobs,
+      [name_width](const vr::SlumpCaseRun& run) {
+        fmt::print("  {:<{}} slump {:6.1f} mm, spread {:6.1f} mm, {} ({:.0f} s)\n", run.c.name,
+                   name_width, run.r.final.slump_mm, run.r.final.spread_mm,
                    run.r.stopped ? "at rest" : run.r.stop_reason, run.r.wall_s);
         std::fflush(stdout);
       });
   fmt::print(
-      "\n{:<18} {:>6} {:>6} {:>5} {:>4} {:>5} {:>7} {:>7} {:>7} {:>9} {:>6} {:>6} {:>5} {:>7} "
+      "\n{:<{}} {:>6} {:>6} {:>5} {:>4} {:>5} {:>7} {:>7} {:>7} {:>9} {:>6} {:>6} {:>5} {:>7} "
       "{:>7} {:>6}\n",
-      "case", "tau_y", "mu_p", "rho", "lift", "dp", "slump", "spread", "area_d", "band", "R-C",
-      "seed", "rest", "t [s]", "steps", "wall");
+      "case", name_width, "tau_y", "mu_p", "rho", "lift", "dp", "slump", "spread", "area_d", "band",
+      "R-C", "seed", "rest", "t [s]", "steps", "wall");
   json cases_json = json::array();
   for (const auto& run : runs) {
     const auto& c = run.c;
@@ -102,9 +108,9 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
     const auto band = analytic::slump_correlation_band(c.tau_y_Pa, c.density_kgm3);
     const double rc_mm = analytic::abrams_pancake_spread_mm(c.tau_y_Pa, c.density_kgm3);
     fmt::print(
-        "{:<18} {:>6.0f} {:>6.4g} {:>5.0f} {:>4.2g} {:>5.1f} {:>7.1f} {:>7.1f} {:>7.1f} "
+        "{:<{}} {:>6.0f} {:>6.4g} {:>5.0f} {:>4.2g} {:>5.1f} {:>7.1f} {:>7.1f} {:>7.1f} "
         "{:>4.0f}–{:<4.0f} {:>6.0f} {:>6} {:>5} {:>7.2f} {:>7} {:>6.0f}\n",
-        c.name, c.tau_y_Pa, c.mu_p_Pas, c.density_kgm3, c.lift_speed_ms, 1e3 * r.dp_m,
+        c.name, name_width, c.tau_y_Pa, c.mu_p_Pas, c.density_kgm3, c.lift_speed_ms, 1e3 * r.dp_m,
         r.final.slump_mm, r.final.spread_mm, r.final.spread_area_mm, band.low_mm, band.high_mm,
         rc_mm, c.seed_slump_mm > 0 ? fmt::format("{:.0f}", c.seed_slump_mm) : "-",
         r.stopped ? "yes" : "no", r.final_time_s, r.steps, r.wall_s);
