@@ -131,6 +131,24 @@ TEST(Rheology, BiViscosityIsContinuousAtCriticalRate) {
   EXPECT_NEAR(apparent_viscosity(bv, 2 * critical), 40.0 + 300.0 / (2 * critical), 1e-9);
 }
 
+TEST(Rheology, CreepRateAtTheYieldStressOfEachLaw) {
+  // At rest a regularised law carries τ ≈ τy by its zero-rate viscosity η0, so it creeps at τy/η0:
+  // bi-viscosity η0 = μmax (near its exact critical rate τy/(μmax − μp)); HBP n = 1
+  // η0 = m τy + μ (seed Eq. 26); no yield stress, no creep; the unregularised Bingham gives its
+  // shear-rate floor (η = τy/γ̇_floor + μp).
+  const auto bv = law(ModelKind::bi_viscosity, 400.0, 40.0, 1, 0, 4e5);
+  EXPECT_DOUBLE_EQ(creep_shear_rate_at_yield_s(bv), 400.0 / 4e5);
+  // Below the exact critical rate by the relative μp/(μmax − μp) = 1.0001e-4.
+  const double critical = 400.0 / (4e5 - 40.0);
+  EXPECT_NEAR(creep_shear_rate_at_yield_s(bv), critical, 1.0002e-4 * critical);
+  const auto hbp = law(ModelKind::hbp, 400.0, 40.0, 1, 1000.0);
+  EXPECT_NEAR(creep_shear_rate_at_yield_s(hbp), 400.0 / (1000.0 * 400.0 + 40.0), 1e-15);
+  EXPECT_EQ(creep_shear_rate_at_yield_s(law(ModelKind::newtonian, 0, 40.0)), 0.0);
+  EXPECT_EQ(creep_shear_rate_at_yield_s(law(ModelKind::hbp, 0.0, 40.0, 1, 10.0)), 0.0);
+  const double floor = creep_shear_rate_at_yield_s(law(ModelKind::bingham, 400.0, 40.0));
+  EXPECT_NEAR(floor, kShearRateFloor_s, 1e-6 * kShearRateFloor_s);
+}
+
 TEST(Rheology, InverseFlowCurvesInvertStress) {
   const std::vector<RheologyLaw<double>> laws = {
       law(ModelKind::newtonian, 0, 2.0),

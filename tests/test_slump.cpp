@@ -2,6 +2,7 @@
 // run. Full runs to rest are GPU-sized (docs/benchmarks.md); at CI size the CPU runs a short lift.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -253,6 +254,11 @@ TEST(Slump, AStiffPasteStaysInTheConeShapeAsTheConeLifts) {
   EXPECT_EQ(r.paste_lost, 0);
 }
 
+bool has_event(const virtual_rheometer::SlumpResult& r, const std::string& start) {
+  return std::any_of(r.events.begin(), r.events.end(),
+                     [&](const std::string& e) { return e.rfind(start, 0) == 0; });
+}
+
 TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
   // The same short lift with the scene's c0 (24 m/s) and with c0 = 1 m/s: the paste's first fall
   // (~0.2 m/s in 0.1 s) is Mach 0.01 against the first and 0.2 against the second, where weakly
@@ -261,10 +267,7 @@ TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
   s.particle_spacing_m = 0.03;
   s.end_time_s = 0.1;
   auto warned = [](const virtual_rheometer::SlumpResult& r) {
-    for (const auto& e : r.events) {
-      if (e.find("WARNING: the paste reached") != std::string::npos) return true;
-    }
-    return false;
+    return has_event(r, "WARNING: the paste reached");
   };
   const auto fine = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
   EXPECT_LT(fine.max_mach, 0.1);
@@ -274,6 +277,24 @@ TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
   ASSERT_FALSE(slow.failed) << slow.failure;
   EXPECT_GT(slow.max_mach, 0.1);
   EXPECT_TRUE(warned(slow));
+}
+
+TEST(Slump, WarnsWhenTheRegularisationCannotHoldTheYieldStress) {
+  // The bound on the creep over the run, γ̇·H·t with γ̇ = τy/η0: the scene's plateau 1e4 μp gives
+  // 1e-3 1/s · 0.3 m · 0.05 s = 0.015 mm (no warning); a plateau of 2 μp gives 5 1/s and 75 mm
+  // in the same 0.05 s, past the 10 mm at which the slump would measure the regularisation.
+  auto s = virtual_rheometer::slump_scene();
+  s.particle_spacing_m = 0.04;
+  s.end_time_s = 0.05;
+  const std::string warning = "WARNING: the bi-viscosity law holds tau_y";
+  ASSERT_EQ(s.material.law.kind, analytic::ModelKind::bi_viscosity);
+  const auto stiff = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(stiff.failed) << stiff.failure;
+  EXPECT_FALSE(has_event(stiff, warning));
+  s.material.law.mu_max_Pas = 2 * s.material.law.mu;
+  const auto weak = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
+  ASSERT_FALSE(weak.failed) << weak.failure;
+  EXPECT_TRUE(has_event(weak, warning));
 }
 
 }  // namespace

@@ -153,4 +153,9 @@ double yield_stress_Pa(const RheologyLaw<double>& law) {
   return law.kind == ModelKind::newtonian ? 0.0 : law.tau_y_Pa;
 }
 
+double creep_shear_rate_at_yield_s(const RheologyLaw<double>& law) {
+  const double tau_y = yield_stress_Pa(law);
+  return tau_y > 0 ? tau_y / apparent_viscosity(law, 0.0) : 0.0;
+}
+
 }  // namespace concal::analytic

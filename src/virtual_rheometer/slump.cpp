@@ -331,6 +331,27 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
         "1 %): raise the scene's reference_speed_ms or sound_speed_ms",
         r.max_speed_ms, r.max_mach));
   }
+  // A weak regularisation does not hold the yield stress: near τy the paste creeps at up to γ̇·H
+  // with γ̇ = τy/η0 (analytic::creep_shear_rate_at_yield_s), an upper bound since not all of it
+  // stands at τy. On the built-in scene at dp 30 mm (`concal study slump --dp-list-m 0.03
+  // --plateau-ratios 10,100,1000,100000`, docs/benchmarks.md "Session 22 (CPU)") plateaus of
+  // 1e5 / 1e4 / 1e3 / 1e2 / 10 μp slump −0.1 / 0 / +4.4 / +20.8 / +46.2 mm beyond the default
+  // 1e4, against bounds over 5 s of 0.15 / 1.5 / 15 / 150 / 1500 mm. Warning from a 10 mm bound
+  // flags 1e3 μp and weaker, whose excess is already 4× the ~1 mm the slump moves with dp from
+  // 15 mm on, and leaves the default alone.
+  constexpr double kWarnCreepOverRun_m = 0.010;
+  const double creep_rate_s = analytic::creep_shear_rate_at_yield_s(scene.material.law);
+  const double creep_speed_ms = creep_rate_s * initial_height;
+  if (creep_speed_ms * scene.end_time_s > kWarnCreepOverRun_m) {
+    r.events.push_back(fmt::format(
+        "WARNING: the {} law holds tau_y = {:.4g} Pa only as a viscosity of {:.3g} Pa·s at rest: "
+        "near the yield stress the paste shears at up to ~{:.3g} 1/s and creeps at up to ~{:.3g} "
+        "mm/s, ~{:.0f} mm over {:.3g} s, so the slump measures the regularisation as well as "
+        "tau_y (raise mu_max_Pas or m_s; the default plateau is 1e4 mu_p)",
+        analytic::to_string(scene.material.law.kind), scene.material.law.tau_y_Pa,
+        analytic::apparent_viscosity(scene.material.law, 0.0), creep_rate_s, 1e3 * creep_speed_ms,
+        1e3 * creep_speed_ms * scene.end_time_s, scene.end_time_s));
+  }
   r.phase_seconds = sim.phase_seconds();
   // The sample one second before the end (or the first one).
   const SlumpMeasure* earlier = &r.series.front();

@@ -285,4 +285,11 @@ void validate(const RheologyLaw<double>& law);
 // The lowest stress at which the law flows visibly: τy for yield-stress laws, 0 for Newtonian.
 double yield_stress_Pa(const RheologyLaw<double>& law);
 
+// The shear rate at which a law holds the yield stress while the paste should be at rest: a
+// regularised law (HBP, bi-viscosity) carries stresses below τy as a viscous fluid of its
+// zero-rate viscosity η0 instead of stopping, so at τ ≈ τy it creeps at γ̇ ≈ τy/η0 (bi-viscosity:
+// τy/μmax, below its exact critical rate τy/(μmax − μp) by μp/(μmax − μp)). 0 for a law without a
+// yield stress; the unregularised Bingham and Herschel–Bulkley give about their shear-rate floor.
+double creep_shear_rate_at_yield_s(const RheologyLaw<double>& law);
+
 }  // namespace concal::analytic
