@@ -266,17 +266,15 @@ TEST(Slump, WarnsWhenThePasteOutrunsATenthOfTheSoundSpeed) {
   auto s = virtual_rheometer::slump_scene();
   s.particle_spacing_m = 0.03;
   s.end_time_s = 0.1;
-  auto warned = [](const virtual_rheometer::SlumpResult& r) {
-    return has_event(r, "WARNING: the paste reached");
-  };
+  const std::string warning = "WARNING: the paste reached";
   const auto fine = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
   EXPECT_LT(fine.max_mach, 0.1);
-  EXPECT_FALSE(warned(fine));
+  EXPECT_FALSE(has_event(fine, warning));
   s.material.sound_speed_ms = 1.0;
   const auto slow = virtual_rheometer::run_slump(s, solver::Backend::cpu, {});
   ASSERT_FALSE(slow.failed) << slow.failure;
   EXPECT_GT(slow.max_mach, 0.1);
-  EXPECT_TRUE(warned(slow));
+  EXPECT_TRUE(has_event(slow, warning));
 }
 
 TEST(Slump, WarnsWhenTheRegularisationCannotHoldTheYieldStress) {
