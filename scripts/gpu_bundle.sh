@@ -3,9 +3,10 @@
 # non-system shared libraries into .gpu/ (git-ignored), for the device machine (DEVELOPERS.md's GPU
 # recipe). Usage: bash scripts/gpu_bundle.sh
 # BUNDLE_VARIANTS="NAME:CMAKE_OPTION ..." also builds sph_bench with each option in build-gpu-NAME
-# and copies it as .gpu/sph_bench_NAME (e.g. "fastdiv:-DCONCAL_CUDA_FAST_DIVISION=ON"; several
-# options separated by commas: "fastdiv64:-DCONCAL_CUDA_FAST_DIVISION=ON,-DCMAKE_CUDA_FLAGS=-maxrregcount=64"),
-# for the bench-variants part of scripts/gpu_session.sh ("bin=sph_bench_NAME,...").
+# and copies it as .gpu/sph_bench_NAME (e.g. "fastdiv:-DCONCAL_CUDA_FAST_DIVISION=ON"), for the
+# bench-variants part of scripts/gpu_session.sh ("bin=sph_bench_NAME,..."). Several options of one
+# variant are separated by commas:
+#   "fastdiv64:-DCONCAL_CUDA_FAST_DIVISION=ON,-DCMAKE_CUDA_FLAGS=-maxrregcount=64"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 -DCONCAL_CUDA=ON \
