@@ -7,18 +7,25 @@
 # bench-variants part of scripts/gpu_session.sh ("bin=sph_bench_NAME,..."). Several options of one
 # variant are separated by commas:
 #   "fastdiv64:-DCONCAL_CUDA_FAST_DIVISION=ON,-DCMAKE_CUDA_FLAGS=-maxrregcount=64"
+# BUNDLE_KEEP_PREVIOUS=NAME keeps the sph_bench of the bundle being replaced as .gpu/sph_bench_NAME,
+# so one card call times the code before and after a change ("bin=sph_bench_NAME").
+# The new bundle is put together in .gpu.tmp and moved over .gpu at the end: a call made while
+# this runs still finds the previous bundle whole.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build-gpu -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 -DCONCAL_CUDA=ON \
   > /dev/null
 cmake --build build-gpu -j"$(nproc)" 2>&1 | grep -E "error|warning:" || true
-rm -rf .gpu && mkdir -p .gpu/lib
+rm -rf .gpu.tmp && mkdir -p .gpu.tmp/lib
+if [[ -n "${BUNDLE_KEEP_PREVIOUS:-}" ]]; then
+  cp .gpu/sph_bench .gpu.tmp/sph_bench_"$BUNDLE_KEEP_PREVIOUS"
+fi
 bins=(concal test_device test_solver test_slump sph_bench viscosity_study)
-for b in "${bins[@]}"; do cp build-gpu/"$b" .gpu/; done
+for b in "${bins[@]}"; do cp build-gpu/"$b" .gpu.tmp/; done
 for b in "${bins[@]}"; do
   ldd build-gpu/"$b" | awk '/=> \// {print $3}' |
     grep -v -E '/(libc|libm|libpthread|libdl|librt|ld-linux[^/]*)\.so' || true
-done | sort -u | while read -r lib; do cp -L "$lib" .gpu/lib/; done
+done | sort -u | while read -r lib; do cp -L "$lib" .gpu.tmp/lib/; done
 for v in ${BUNDLE_VARIANTS:-}; do
   name=${v%%:*}
   IFS=, read -r -a options <<< "${v#*:}"
@@ -26,6 +33,7 @@ for v in ${BUNDLE_VARIANTS:-}; do
     -DCONCAL_CUDA=ON "${options[@]}" > /dev/null
   cmake --build build-gpu-"$name" -j"$(nproc)" --target sph_bench 2>&1 | grep -E "error|warning:" ||
     true
-  cp build-gpu-"$name"/sph_bench .gpu/sph_bench_"$name"
+  cp build-gpu-"$name"/sph_bench .gpu.tmp/sph_bench_"$name"
 done
+rm -rf .gpu && mv .gpu.tmp .gpu
 du -sh .gpu

@@ -491,7 +491,7 @@ TEST(Continuity, ARecedingWallUnloadsThePasteButDoesNotStretchIt) {
     const double dz = -dp, r = dp;
     const double f = phys.kernel.gradient_factor(r);  // ∇_a W_ab = f x_ab
     ContinuitySum<double> sum;
-    sum.add(0, neighbour_of(phys, v, 1), true, f, 0, 0, dz, r * r, v, phys);
+    sum.add(centre_of(v, 0), neighbour_of(phys, v, 1), true, f, 0, 0, dz, r * r, phys);
     return sum.density_rate(0, v, phys);
   };
   EXPECT_LT(rate(1010, 0.1, 1u), 0);  // compressed paste unloads as the wall leaves

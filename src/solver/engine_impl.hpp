@@ -142,7 +142,7 @@ struct EngineImpl : Engine {
   // The forces pass's packed neighbour records (neighbour_data.hpp), refreshed before each pass.
   bool packed_setting = false;
   Buf<Packed4<Real>> packed_position, packed_motion, packed_viscous;
-  Buf<Packed2<Real>> packed_stress;
+  Buf<Packed4<Real>> packed_stress;
 
   explicit EngineImpl(const EngineSetup& s) : phys(physics_in<Real>(s.physics)) {
     for (int a = 0; a < 3; ++a) {

@@ -4,11 +4,15 @@
 // Why: the fused continuity + momentum pass reads up to 15 scalars of each neighbour (position,
 // velocity, density, mass, pressure, kind, wall id; η and the no-slip ghost velocity for the
 // explicit viscous term), each from its own array: 15 scattered 4-byte loads per pair, each its
-// own instruction and its own cache-line request. Packed into four records refreshed before the
-// pass, they are four loads (three of 16 B, one of 8 B), the same values, so the pass gives the
-// same numbers to the bit (tested on the CPU in float).
+// own instruction and its own cache-line request. Packed into four records of 16 B refreshed
+// before the pass, they are four loads, the same values, so the pass gives the same numbers to
+// the bit (tested on the CPU in float).
 //   position: (x, y, z, m)      motion: (vx, vy, vz, ρ)
-//   viscous:  (ṽx, ṽy, ṽz, η)   stress: (p, flags)   flags: 0 fluid, 1 wall, 2 moving wall
+//   viscous:  (ṽx, ṽy, ṽz, η)   stress: (p, flags, m, 0)   flags: 0 fluid, 1 wall, 2 moving wall
+// m is in two records: the distance test reads the position record alone, and nvcc did not reuse
+// that load for m in the pair terms, which sit behind the test; reading m there from the position
+// record was a fifth scattered load per pair (the sm_90 code, docs/gpu-notes.md row 23), and the
+// stress record had the room (8 B more per particle than (p, flags)).
 #pragma once
 
 #include "concal/analytic/hd.hpp"
@@ -16,6 +20,21 @@
 #include "concal/solver/physics.hpp"
 
 namespace concal::solver {
+
+// Particle a, at the centre of the kernel, as its own pair terms see it: loaded once before its
+// pair loop. Why: read through the arrays inside the pair terms (p.vx[i], …), which sit in
+// conditional blocks (fluid or wall a and b) the compiler does not hoist loads out of, these
+// fields were loaded again on every pair: 13 of the fused pass's 19 loads per fluid pair in the
+// sm_90 code (docs/gpu-notes.md, row 23). As values they stay in registers.
+template <class Real>
+struct Centre {
+  Real vx, vy, vz, rho, pressure, eta;
+};
+
+template <class Real>
+CONCAL_HD Centre<Real> centre_of(const ParticleView<Real>& p, int i) {
+  return {p.vx[i], p.vy[i], p.vz[i], p.rho[i], p.pressure[i], p.eta[i]};
+}
 
 // Neighbour j as the continuity and momentum sums see it.
 template <class Real>
@@ -35,8 +54,8 @@ CONCAL_HD Neighbour<Real> neighbour_of(const PhysicsParams<Real>& phys, const Pa
   const auto& packed = p.packed;
   if (packed.motion) {
     const Packed4<Real> m = packed.motion[j];
-    const Packed2<Real> s = packed.stress[j];
-    return {m.a, m.b, m.c, m.d, packed.position[j].d, s.a, s.b == Real(0), s.b == Real(2)};
+    const Packed4<Real> s = packed.stress[j];
+    return {m.a, m.b, m.c, m.d, s.c, s.a, s.b == Real(0), s.b == Real(2)};
   }
   return {p.vx[j],   p.vy[j],       p.vz[j],       p.rho[j],
           p.mass[j], p.pressure[j], p.is_fluid(j), is_moving_wall(phys, p, j)};
@@ -60,7 +79,7 @@ CONCAL_HD void pack_neighbour(int i, const PhysicsParams<Real>& phys, const Part
   out.motion[i] = {p.vx[i], p.vy[i], p.vz[i], p.rho[i]};
   if (out.viscous) out.viscous[i] = {p.vvx[i], p.vvy[i], p.vvz[i], p.eta[i]};
   const Real flags = p.is_fluid(i) ? Real(0) : (is_moving_wall(phys, p, i) ? Real(2) : Real(1));
-  out.stress[i] = {p.pressure[i], flags};
+  out.stress[i] = {p.pressure[i], flags, p.mass[i], Real(0)};
 }
 
 }  // namespace concal::solver

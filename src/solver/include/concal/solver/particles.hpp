@@ -26,14 +26,10 @@ CONCAL_HD Real dot(const Vec3<Real>& a, const Vec3<Real>& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 
-// 16- and 8-byte records: a neighbour's fields packed for one load each (neighbour_data.hpp).
+// A 16-byte record: a neighbour's fields packed for one load (neighbour_data.hpp).
 template <class Real>
 struct alignas(4 * sizeof(Real)) Packed4 {
   Real a, b, c, d;
-};
-template <class Real>
-struct alignas(2 * sizeof(Real)) Packed2 {
-  Real a, b;
 };
 
 // The packed records of every particle (neighbour_data.hpp); null: not packed, the pair terms
@@ -43,7 +39,7 @@ struct PackedNeighbours {
   Packed4<Real>* position = nullptr;  // (x, y, z, m)
   Packed4<Real>* motion = nullptr;    // (vx, vy, vz, ρ)
   Packed4<Real>* viscous = nullptr;   // (ṽx, ṽy, ṽz, η)
-  Packed2<Real>* stress = nullptr;    // (p, flags)
+  Packed4<Real>* stress = nullptr;    // (p, flags, m, 0)
 };
 
 // Non-owning view: pointers and a count, passed by value into kernels.

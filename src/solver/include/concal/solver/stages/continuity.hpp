@@ -53,18 +53,16 @@ template <class Real>
 struct ContinuitySum {
   Real rate = 0, wall_rate = 0, diffusion = 0;  // wall_rate: a fluid particle's fluid–wall pairs
 
-  // Pair (a = i, b) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
-  CONCAL_HD void add(int i, const Neighbour<Real>& b, bool fluid_i, Real f, Real dx, Real dy,
-                     Real dz, Real r2, const ParticleView<Real>& p,
-                     const PhysicsParams<Real>& phys) {
+  // Pair (a, b) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
+  CONCAL_HD void add(const Centre<Real>& a, const Neighbour<Real>& b, bool fluid_i, Real f, Real dx,
+                     Real dy, Real dz, Real r2, const PhysicsParams<Real>& phys) {
     if (!fluid_i && !b.fluid) return;  // wall–wall pairs do not interact
     const Real volume = b.mass / b.rho;
-    const Real v_dot_grad =
-        f * ((p.vx[i] - b.vx) * dx + (p.vy[i] - b.vy) * dy + (p.vz[i] - b.vz) * dz);
+    const Real v_dot_grad = f * ((a.vx - b.vx) * dx + (a.vy - b.vy) * dy + (a.vz - b.vz) * dz);
     (fluid_i && b.moving_wall ? wall_rate : rate) += volume * v_dot_grad;
     if (phys.density_diffusion > Real(0) && fluid_i && b.fluid) {
-      diffusion += volume * (p.rho[i] - b.rho - hydrostatic_density_difference(phys, dx, dy, dz)) *
-                   f * r2 / (r2 + phys.eta2);
+      diffusion += volume * (a.rho - b.rho - hydrostatic_density_difference(phys, dx, dy, dz)) * f *
+                   r2 / (r2 + phys.eta2);
     }
   }
 
@@ -98,10 +96,11 @@ CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridV
   if (wall_without_fluid(i, p, grid)) return;
   const bool fluid_i = p.is_fluid(i);
   ContinuitySum<Real> sum;
+  const Centre<Real> a = centre_of(p, i);
   for_each_gradient(
       grid, p, i, phys.kernel,
       [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
-        sum.add(i, neighbour_of(phys, p, j), fluid_i, f, dx, dy, dz, r2, p, phys);
+        sum.add(a, neighbour_of(phys, p, j), fluid_i, f, dx, dy, dz, r2, phys);
       },
       lanes);
   sum.reduce(lanes);

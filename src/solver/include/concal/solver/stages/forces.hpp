@@ -25,12 +25,13 @@ CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
   // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;
   MomentumSum<Real> momentum(phys, lanes);
+  const Centre<Real> a = centre_of(p, i);  // once, not per pair (neighbour_data.hpp)
   for_each_gradient(
       grid, p, i, phys.kernel,
       [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
         const Neighbour<Real> b = neighbour_of(phys, p, j);
-        continuity.add(i, b, fluid_i, f, dx, dy, dz, r2, p, phys);
-        if (fluid_i) momentum.add(i, j, b, f, dx, dy, dz, r2, p, phys);
+        continuity.add(a, b, fluid_i, f, dx, dy, dz, r2, phys);
+        if (fluid_i) momentum.add(a, j, b, f, dx, dy, dz, r2, p, phys);
       },
       lanes);
   continuity.reduce(lanes);

@@ -27,14 +27,15 @@ struct Vec3View {
   Real* z;
 };
 
-// |c_ab| for a pair, and whether b is fluid (unknown) or wall (known ghost velocity).
+// |c_ab| for a pair (a with η_a and ρ_a, read once before its pair loop: neighbour_data.hpp's
+// Centre says why), and whether b is fluid (unknown) or wall (known ghost velocity).
 template <class Real>
-CONCAL_HD Real viscous_coupling(const ParticleView<Real>& p, const PhysicsParams<Real>& phys, int i,
-                                int j, Real r2) {
+CONCAL_HD Real viscous_coupling(const ParticleView<Real>& p, const PhysicsParams<Real>& phys,
+                                Real eta_a, Real rho_a, int j, Real r2) {
   using std::sqrt;
   const Real f = phys.kernel.gradient_factor(sqrt(r2));
-  const Real eta_j = p.is_fluid(j) ? p.eta[j] : p.eta[i];
-  return -p.mass[j] * (p.eta[i] + eta_j) / (p.rho[i] * p.rho[j]) * f * r2 / (r2 + phys.eta2);
+  const Real eta_j = p.is_fluid(j) ? p.eta[j] : eta_a;
+  return -p.mass[j] * (eta_a + eta_j) / (rho_a * p.rho[j]) * f * r2 / (r2 + phys.eta2);
 }
 
 // One fluid row of the system, summed over a's neighbours in one loop: the diagonal
@@ -66,8 +67,9 @@ CONCAL_HD ViscousRow<Real> viscous_row(int i, const ParticleView<Real>& p,
                                        const Lanes& lanes, Real* stored = nullptr) {
   ViscousRow<Real> row;
   Real coupling = 0;  // dt Σ_b |c_ab|
+  const Real eta_a = p.eta[i], rho_a = p.rho[i];
   auto pair = [&](int j, Real r2) {
-    const Real c = dt * viscous_coupling(p, phys, i, j, r2);
+    const Real c = dt * viscous_coupling(p, phys, eta_a, rho_a, j, r2);
     coupling += c;
     if (p.is_fluid(j)) {
       if (in) {

@@ -42,19 +42,20 @@ struct MomentumSum {
       : a{lanes.leader() ? phys.gravity[0] : Real(0), lanes.leader() ? phys.gravity[1] : Real(0),
           lanes.leader() ? phys.gravity[2] : Real(0)} {}
 
-  // Pair (a = i, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
-  CONCAL_HD void add(int i, int j, const Neighbour<Real>& b, Real f, Real dx, Real dy, Real dz,
-                     Real r2, const ParticleView<Real>& p, const PhysicsParams<Real>& phys) {
+  // Pair (a, b = j) at separation x_ab = (dx, dy, dz), r², ∇_a W_ab = f·x_ab.
+  CONCAL_HD void add(const Centre<Real>& centre, int j, const Neighbour<Real>& b, Real f, Real dx,
+                     Real dy, Real dz, Real r2, const ParticleView<Real>& p,
+                     const PhysicsParams<Real>& phys) {
     using std::abs;
-    const Real rho_ab = p.rho[i] * b.rho;
-    const Real vx = p.vx[i] - b.vx, vy = p.vy[i] - b.vy, vz = p.vz[i] - b.vz;
+    const Real rho_ab = centre.rho * b.rho;
+    const Real vx = centre.vx - b.vx, vy = centre.vy - b.vy, vz = centre.vz - b.vz;
     const Real v_dot_x = vx * dx + vy * dy + vz * dz;
     const Real mu_ab = phys.kernel.h * v_dot_x / (r2 + phys.eta2);
     signal = abs(mu_ab) > signal ? abs(mu_ab) : signal;
     // Pressure, and artificial viscosity on approaching pairs.
-    Real scalar = -(p.pressure[i] + b.pressure) / rho_ab;
+    Real scalar = -(centre.pressure + b.pressure) / rho_ab;
     if (phys.artificial_viscosity > Real(0) && v_dot_x < Real(0)) {
-      const Real mean_rho = Real(0.5) * (p.rho[i] + b.rho);
+      const Real mean_rho = Real(0.5) * (centre.rho + b.rho);
       scalar += phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
     }
     const Real pm = b.mass * scalar * f;
@@ -73,11 +74,11 @@ struct MomentumSum {
     }
     if (phys.laminar_viscosity && !phys.implicit_viscosity) {
       const NeighbourViscous<Real> bv = viscous_neighbour_of(p, j);
-      const Real eta_j = b.fluid ? bv.eta : p.eta[i];
-      const Real visc = b.mass * (p.eta[i] + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
-      a[0] += visc * (p.vx[i] - bv.vx);
-      a[1] += visc * (p.vy[i] - bv.vy);
-      a[2] += visc * (p.vz[i] - bv.vz);
+      const Real eta_j = b.fluid ? bv.eta : centre.eta;
+      const Real visc = b.mass * (centre.eta + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
+      a[0] += visc * (centre.vx - bv.vx);
+      a[1] += visc * (centre.vy - bv.vy);
+      a[2] += visc * (centre.vz - bv.vz);
     }
   }
 
@@ -109,10 +110,11 @@ CONCAL_HD void momentum_kernel(int i, const ParticleView<Real>& p, const GridVie
     return;
   }
   MomentumSum<Real> sum(phys, lanes);
+  const Centre<Real> a = centre_of(p, i);
   for_each_gradient(
       grid, p, i, phys.kernel,
       [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
-        sum.add(i, j, neighbour_of(phys, p, j), f, dx, dy, dz, r2, p, phys);
+        sum.add(a, j, neighbour_of(phys, p, j), f, dx, dy, dz, r2, p, phys);
       },
       lanes);
   sum.reduce(lanes);

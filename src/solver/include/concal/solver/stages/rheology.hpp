@@ -16,11 +16,12 @@ CONCAL_HD void rheology_kernel(int i, const ParticleView<Real>& p, const GridVie
                                const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   if (!p.is_fluid(i)) return;
   Real g[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};  // g[k][l] = ∂v_l/∂x_k
+  const Real v_a[3] = {p.vx[i], p.vy[i], p.vz[i]};   // once, not per pair (neighbour_data.hpp)
   for_each_gradient(
       grid, p, i, phys.kernel,
       [&](int j, Real gradient, Real dx, Real dy, Real dz, Real) {
         const Real f = gradient * p.mass[j] / p.rho[j];
-        const Real dv[3] = {p.vvx[j] - p.vx[i], p.vvy[j] - p.vy[i], p.vvz[j] - p.vz[i]};
+        const Real dv[3] = {p.vvx[j] - v_a[0], p.vvy[j] - v_a[1], p.vvz[j] - v_a[2]};
         const Real grad[3] = {f * dx, f * dy, f * dz};
         for (int k = 0; k < 3; ++k) {
           for (int l = 0; l < 3; ++l) g[k][l] += dv[l] * grad[k];

@@ -37,7 +37,7 @@ CONCAL_HD void wall_force_kernel(int i, const ParticleView<Real>& p, const GridV
           // Fluid j's acceleration from this wall particle: x_ji = −(dx, dy, dz).
           MomentumSum<Real> pair(explicit_phys);
           pair.a[0] = pair.a[1] = pair.a[2] = Real(0);
-          pair.add(j, i, wall, f, -dx, -dy, -dz, r2, p, explicit_phys);
+          pair.add(centre_of(p, j), i, wall, f, -dx, -dy, -dz, r2, p, explicit_phys);
           force[0] -= p.mass[j] * pair.a[0];
           force[1] -= p.mass[j] * pair.a[1];
           force[2] -= p.mass[j] * pair.a[2];
