@@ -7,10 +7,15 @@
 
 namespace concal::solver {
 
+// The constants 1/h and −5α/h² are computed once at make(), so a pair's kernel costs
+// multiplications only: r/h and the division by h² were two IEEE divisions per pair on the GPU,
+// each a Newton sequence with a slow-path branch (docs/gpu-notes.md, row 24).
 template <class Real>
 struct WendlandC2 {
-  Real h;      // smoothing length [m]
-  Real alpha;  // α_D [1/m^dim]
+  Real h;                     // smoothing length [m]
+  Real alpha;                 // α_D [1/m^dim]
+  Real inv_h;                 // 1/h [1/m]
+  Real gradient_coefficient;  // −5 α / h² [1/m^(dim+2)]
 
   CONCAL_HD static WendlandC2 make(int dimension, Real smoothing_length) {
     const Real pi = Real(3.14159265358979323846);
@@ -18,13 +23,14 @@ struct WendlandC2 {
         dimension == 2
             ? Real(7) / (Real(4) * pi * smoothing_length * smoothing_length)
             : Real(21) / (Real(16) * pi * smoothing_length * smoothing_length * smoothing_length);
-    return {smoothing_length, a};
+    return {smoothing_length, a, Real(1) / smoothing_length,
+            Real(-5) * a / (smoothing_length * smoothing_length)};
   }
 
   CONCAL_HD Real support() const { return Real(2) * h; }
 
   CONCAL_HD Real value(Real r) const {
-    const Real q = r / h;
+    const Real q = r * inv_h;
     if (q >= Real(2)) return Real(0);
     const Real s = Real(1) - Real(0.5) * q;
     const Real s2 = s * s;
@@ -33,10 +39,10 @@ struct WendlandC2 {
 
   // F(r) with ∇_a W_ab = F(r)·(x_a − x_b): dW/dr / r = −5 α q (1 − q/2)³ / h² (finite at r = 0).
   CONCAL_HD Real gradient_factor(Real r) const {
-    const Real q = r / h;
+    const Real q = r * inv_h;
     if (q >= Real(2)) return Real(0);
     const Real s = Real(1) - Real(0.5) * q;
-    return Real(-5) * alpha * s * s * s / (h * h);
+    return gradient_coefficient * s * s * s;
   }
 };
 

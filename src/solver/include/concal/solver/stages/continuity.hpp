@@ -38,7 +38,7 @@ CONCAL_HD Real hydrostatic_density_difference(const PhysicsParams<Real>& phys, R
   // |x| ≤ 2h·|g|·γ/c0² is of order 1e-3, where the two-term series errs by ≈ 0.04·x³·ρ0
   // (1e-10 ρ0, below float rounding) and spares a pow per pair; pow beyond |x| = 0.01, and
   // the linearisation Δp/c0² where 1 + x leaves the law's range.
-  const Real x = dp_h / phys.tait_b;
+  const Real x = dp_h * (Real(1) / phys.tait_b);  // 1/b: loop-invariant, out of the pair loop
   const Real inv_gamma = Real(1) / phys.tait_gamma;
   if (x > Real(-0.01) && x < Real(0.01)) {
     return phys.rho0 * x * inv_gamma * (Real(1) + Real(0.5) * (inv_gamma - Real(1)) * x);
@@ -57,12 +57,12 @@ struct ContinuitySum {
   CONCAL_HD void add(const Centre<Real>& a, const Neighbour<Real>& b, bool fluid_i, Real f, Real dx,
                      Real dy, Real dz, Real r2, const PhysicsParams<Real>& phys) {
     if (!fluid_i && !b.fluid) return;  // wall–wall pairs do not interact
-    const Real volume = b.mass / b.rho;
+    const Real volume = b.volume;
     const Real v_dot_grad = f * ((a.vx - b.vx) * dx + (a.vy - b.vy) * dy + (a.vz - b.vz) * dz);
     (fluid_i && b.moving_wall ? wall_rate : rate) += volume * v_dot_grad;
     if (phys.density_diffusion > Real(0) && fluid_i && b.fluid) {
       diffusion += volume * (a.rho - b.rho - hydrostatic_density_difference(phys, dx, dy, dz)) * f *
-                   r2 / (r2 + phys.eta2);
+                   r2 * (Real(1) / (r2 + phys.eta2));
     }
   }
 

@@ -47,18 +47,21 @@ struct MomentumSum {
                      Real dy, Real dz, Real r2, const ParticleView<Real>& p,
                      const PhysicsParams<Real>& phys) {
     using std::abs;
-    const Real rho_ab = centre.rho * b.rho;
+    // m_b/(ρ_a ρ_b) and 1/(r² + η²) as products, one division per pair (docs/gpu-notes.md, row
+    // 24; the division is shared with the continuity sum's in the fused pass).
+    const Real m_over_rho_ab = b.volume * centre.inv_rho;
+    const Real inv_r2_eta2 = Real(1) / (r2 + phys.eta2);
     const Real vx = centre.vx - b.vx, vy = centre.vy - b.vy, vz = centre.vz - b.vz;
     const Real v_dot_x = vx * dx + vy * dy + vz * dz;
-    const Real mu_ab = phys.kernel.h * v_dot_x / (r2 + phys.eta2);
+    const Real mu_ab = phys.kernel.h * v_dot_x * inv_r2_eta2;
     signal = abs(mu_ab) > signal ? abs(mu_ab) : signal;
     // Pressure, and artificial viscosity on approaching pairs.
-    Real scalar = -(centre.pressure + b.pressure) / rho_ab;
+    Real pm = -(centre.pressure + b.pressure) * m_over_rho_ab;
     if (phys.artificial_viscosity > Real(0) && v_dot_x < Real(0)) {
       const Real mean_rho = Real(0.5) * (centre.rho + b.rho);
-      scalar += phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
+      pm += b.mass * phys.artificial_viscosity * phys.c0 * mu_ab / mean_rho;
     }
-    const Real pm = b.mass * scalar * f;
+    pm *= f;
     a[0] += pm * dx;
     a[1] += pm * dy;
     a[2] += pm * dz;
@@ -75,7 +78,7 @@ struct MomentumSum {
     if (phys.laminar_viscosity && !phys.implicit_viscosity) {
       const NeighbourViscous<Real> bv = viscous_neighbour_of(p, j);
       const Real eta_j = b.fluid ? bv.eta : centre.eta;
-      const Real visc = b.mass * (centre.eta + eta_j) / rho_ab * f * r2 / (r2 + phys.eta2);
+      const Real visc = (centre.eta + eta_j) * m_over_rho_ab * f * r2 * inv_r2_eta2;
       a[0] += visc * (centre.vx - bv.vx);
       a[1] += visc * (centre.vy - bv.vy);
       a[2] += visc * (centre.vz - bv.vz);
