@@ -39,7 +39,7 @@ struct PackedNeighbours {
   Packed4<Real>* position = nullptr;  // (x, y, z, m)
   Packed4<Real>* motion = nullptr;    // (vx, vy, vz, ρ)
   Packed4<Real>* viscous = nullptr;   // (ṽx, ṽy, ṽz, η)
-  Packed4<Real>* stress = nullptr;    // (p, flags, m, 0)
+  Packed4<Real>* stress = nullptr;    // (p, flags, m, m/ρ)
 };
 
 // Non-owning view: pointers and a count, passed by value into kernels.

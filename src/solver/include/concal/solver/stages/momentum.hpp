@@ -47,8 +47,8 @@ struct MomentumSum {
                      Real dy, Real dz, Real r2, const ParticleView<Real>& p,
                      const PhysicsParams<Real>& phys) {
     using std::abs;
-    // m_b/(ρ_a ρ_b) and 1/(r² + η²) as products, one division per pair (docs/gpu-notes.md, row
-    // 24; the division is shared with the continuity sum's in the fused pass).
+    // m_b/(ρ_a ρ_b) and 1/(r² + η²) as products: one division here instead of four
+    // (docs/gpu-notes.md, row 24; the continuity sum takes the same reciprocal).
     const Real m_over_rho_ab = b.volume * centre.inv_rho;
     const Real inv_r2_eta2 = Real(1) / (r2 + phys.eta2);
     const Real vx = centre.vx - b.vx, vy = centre.vy - b.vy, vz = centre.vz - b.vz;
