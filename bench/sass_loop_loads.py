@@ -5,7 +5,8 @@ Reads a `cuobjdump -sass` listing of src/solver/cuda/engine.cu's object and prin
 loop (a backward branch) of the kernels whose demangled name contains --kernel, its static size,
 its global loads (LDG, and of them the 16-byte LDG.E.128) and the loads whose address registers
 the loop never writes: loop-invariant loads, issued again on every iteration although their value
-cannot change (docs/gpu-notes.md, row 23). Static counts, not a profile: a loop body holds every
+cannot change (docs/gpu-notes.md, row 23), and its IEEE-rounded float divisions (each has one
+`FCHK`, the check that sends a quotient to the slow path; row 24). Static counts, not a profile: a loop body holds every
 branch of the pair term (fluid and wall neighbours, packed and unpacked records), of which one
 pair runs a part.
 
@@ -63,7 +64,7 @@ def main():
     args = parser.parse_args()
 
     functions = re.split(r"\n\s*Function : ", open(args.listing).read())[1:]
-    print("kernel | loop | instructions | LDG | LDG.E.128 | loop-invariant LDG")
+    print("kernel | loop | instructions | LDG | LDG.E.128 | loop-invariant LDG | FCHK")
     for function in functions:
         name = demangle(function.split("\n", 1)[0].strip())
         if args.kernel not in name:
@@ -84,8 +85,9 @@ def main():
                 if m and not {int(m.group(1)), int(m.group(1)) + 1} & written:
                     invariant += 1
             wide = sum(1 for t in loads if "LDG.E.128" in t)
+            divisions = sum(1 for _, t in body if "FCHK" in t)
             print(f"{label} | 0x{first:x}-0x{last:x} | {len(body)} | {len(loads)} | {wide} | "
-                  f"{invariant}")
+                  f"{invariant} | {divisions}")
 
 
 if __name__ == "__main__":
