@@ -12,6 +12,15 @@
 #define CONCAL_HD
 #endif
 
+// For the small helpers a neighbour loop calls once per pair (the separation, a neighbour's
+// record). GCC's -O3 left two of them as calls in every pass (perf on a CPU slump: 14 % of the
+// time inside them, their d[3] going through memory); the CUDA compiler inlines them anyway.
+#if defined(__CUDACC__)
+#define CONCAL_HD_INLINE __host__ __device__ __forceinline__
+#else
+#define CONCAL_HD_INLINE [[gnu::always_inline]] inline
+#endif
+
 namespace concal {
 
 // Value part of a number: the number itself for arithmetic types, the `.a` member for automatic

@@ -53,8 +53,8 @@ struct NeighbourViscous {
 };
 
 template <class Real>
-CONCAL_HD Neighbour<Real> neighbour_of(const PhysicsParams<Real>& phys, const ParticleView<Real>& p,
-                                       int j) {
+CONCAL_HD_INLINE Neighbour<Real> neighbour_of(const PhysicsParams<Real>& phys,
+                                              const ParticleView<Real>& p, int j) {
   const auto& packed = p.packed;
   if (packed.motion) {
     const Packed4<Real> m = packed.motion[j];
@@ -73,7 +73,7 @@ CONCAL_HD Neighbour<Real> neighbour_of(const PhysicsParams<Real>& phys, const Pa
 }
 
 template <class Real>
-CONCAL_HD NeighbourViscous<Real> viscous_neighbour_of(const ParticleView<Real>& p, int j) {
+CONCAL_HD_INLINE NeighbourViscous<Real> viscous_neighbour_of(const ParticleView<Real>& p, int j) {
   if (p.packed.viscous) {
     const Packed4<Real> v = p.packed.viscous[j];
     return {v.a, v.b, v.c, v.d};

@@ -49,7 +49,7 @@ struct GridView {
   CONCAL_HD int cell_index(int cx, int cy, int cz) const {
     return (cz * cells[1] + cy) * cells[0] + cx;
   }
-  CONCAL_HD Real minimum_image(Real d, int axis) const {
+  CONCAL_HD_INLINE Real minimum_image(Real d, int axis) const {
     if (!periodic[axis]) return d;
     const Real half = Real(0.5) * length[axis];
     if (d > half) return d - length[axis];
@@ -161,8 +161,8 @@ struct GridView {
   }
 
   // x_i − x_j (minimum image) and its square.
-  CONCAL_HD Real separation(const ParticleView<Real>& p, Real xi, Real yi, Real zi, int j,
-                            Real d[3]) const {
+  CONCAL_HD_INLINE Real separation(const ParticleView<Real>& p, Real xi, Real yi, Real zi, int j,
+                                   Real d[3]) const {
     if (p.packed.position) {  // one 16-byte load instead of three (neighbour_data.hpp)
       const Packed4<Real> r = p.packed.position[j];
       d[0] = minimum_image(xi - r.a, 0);
