@@ -182,6 +182,15 @@ struct GridView {
   template <class Fn>
   CONCAL_HD void for_each_neighbour(const ParticleView<Real>& p, int i, Real support, Fn&& fn,
                                     Lanes lanes = {}) const {
+    for_each_neighbour_if(
+        p, i, support, [](int) { return true; }, fn, lanes);
+  }
+
+  // for_each_neighbour over the j that accept(j) takes, asked before j's position is read: a
+  // pass that wants one kind of neighbour (the no-slip walls' fluid) skips the others' loads.
+  template <class Accept, class Fn>
+  CONCAL_HD void for_each_neighbour_if(const ParticleView<Real>& p, int i, Real support,
+                                       Accept&& accept, Fn&& fn, Lanes lanes = {}) const {
     const Real support2 = support * support;
     const Real xi = p.x[i], yi = p.y[i], zi = p.z[i];
     if (list) {
@@ -190,6 +199,7 @@ struct GridView {
       const int count = list_count[i];
       for (int k = lanes.index; k < count; k += lanes.count) {
         const int j = list[i * list_particle_stride + k * list_entry_stride];
+        if (!accept(j)) continue;
         Real d[3];
         const Real r2 = separation(p, xi, yi, zi, j, d);
         if (r2 < support2) fn(j, d[0], d[1], d[2], r2);
@@ -198,7 +208,7 @@ struct GridView {
     }
     for_each_candidate_range(p, i, support, [&](int first, int last) {
       for (int j = first + lanes.index; j < last; j += lanes.count) {
-        if (j == i) continue;
+        if (j == i || !accept(j)) continue;
         Real d[3];
         const Real r2 = separation(p, xi, yi, zi, j, d);
         if (r2 < support2) fn(j, d[0], d[1], d[2], r2);

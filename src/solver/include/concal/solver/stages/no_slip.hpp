@@ -38,10 +38,9 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
   // Read before the lanes' sums below (a synchronisation point), so no lane sees another's write.
   const Real old_x = p.vvx[i], old_y = p.vvy[i], old_z = p.vvz[i];
   Real s[4] = {0, 0, 0, 0};  // Σ W, Σ W v
-  grid.for_each_neighbour(
-      p, i, phys.kernel.support(),
+  grid.for_each_neighbour_if(
+      p, i, phys.kernel.support(), [&](int j) { return p.is_fluid(j); },
       [&](int j, Real, Real, Real, Real r2) {
-        if (!p.is_fluid(j)) return;
         using std::sqrt;
         const Real w = phys.kernel.value(sqrt(r2));
         s[0] += w;
