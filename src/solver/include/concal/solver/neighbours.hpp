@@ -259,16 +259,24 @@ CONCAL_HD int build_neighbour_list(int i, const ParticleView<Real>& p, const Gri
 
 // fn(j, f, dx, dy, dz, r²) for every neighbour j of i within the kernel's support, where
 // ∇_i W_ij = f·(dx, dy, dz): the loop of every stage that sums over the kernel gradient.
-template <class Real, class Kernel, class Fn>
-CONCAL_HD void for_each_gradient(const GridView<Real>& grid, const ParticleView<Real>& p, int i,
-                                 const Kernel& kernel, Fn&& fn, Lanes lanes = {}) {
-  grid.for_each_neighbour(
-      p, i, kernel.support(),
+// for_each_gradient_if: only over the j that accept(j) takes (GridView::for_each_neighbour_if).
+template <class Real, class Kernel, class Accept, class Fn>
+CONCAL_HD void for_each_gradient_if(const GridView<Real>& grid, const ParticleView<Real>& p, int i,
+                                    const Kernel& kernel, Accept&& accept, Fn&& fn,
+                                    Lanes lanes = {}) {
+  grid.for_each_neighbour_if(
+      p, i, kernel.support(), accept,
       [&](int j, Real dx, Real dy, Real dz, Real r2) {
         using std::sqrt;
         fn(j, kernel.gradient_factor(sqrt(r2)), dx, dy, dz, r2);
       },
       lanes);
+}
+template <class Real, class Kernel, class Fn>
+CONCAL_HD void for_each_gradient(const GridView<Real>& grid, const ParticleView<Real>& p, int i,
+                                 const Kernel& kernel, Fn&& fn, Lanes lanes = {}) {
+  for_each_gradient_if(
+      grid, p, i, kernel, [](int) { return true; }, fn, lanes);
 }
 
 // The grid's shape (no cell tables yet): cells of at least support/cells_per_support (1, 2, 3)

@@ -82,6 +82,14 @@ struct ContinuitySum {
   }
 };
 
+// The neighbours a continuity sum takes: all of a fluid particle's, a wall's fluid ones (wall–wall
+// pairs add nothing), asked before the neighbour's position is read. The walls beside the paste
+// then skip about half of their list.
+template <class Real>
+CONCAL_HD auto fluid_or_fluid_neighbour(const ParticleView<Real>& p, bool fluid_i) {
+  return [&p, fluid_i](int j) { return fluid_i || p.is_fluid(j); };
+}
+
 // A wall particle with no fluid in reach: its density rate is 0 and it needs no neighbour loop.
 template <class Real>
 CONCAL_HD bool wall_without_fluid(int i, const ParticleView<Real>& p, const GridView<Real>& grid) {
@@ -97,8 +105,8 @@ CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridV
   const bool fluid_i = p.is_fluid(i);
   ContinuitySum<Real> sum;
   const Centre<Real> a = centre_of(p, i);
-  for_each_gradient(
-      grid, p, i, phys.kernel,
+  for_each_gradient_if(
+      grid, p, i, phys.kernel, fluid_or_fluid_neighbour(p, fluid_i),
       [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
         sum.add(a, neighbour_of(phys, p, j), fluid_i, f, dx, dy, dz, r2, phys);
       },

@@ -26,8 +26,8 @@ CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
   ContinuitySum<Real> continuity;
   MomentumSum<Real> momentum(phys, lanes);
   const Centre<Real> a = centre_of(p, i);  // once, not per pair (neighbour_data.hpp)
-  for_each_gradient(
-      grid, p, i, phys.kernel,
+  for_each_gradient_if(
+      grid, p, i, phys.kernel, fluid_or_fluid_neighbour(p, fluid_i),
       [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
         const Neighbour<Real> b = neighbour_of(phys, p, j);
         continuity.add(a, b, fluid_i, f, dx, dy, dz, r2, phys);
