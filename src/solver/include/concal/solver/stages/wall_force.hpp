@@ -30,10 +30,9 @@ CONCAL_HD void wall_force_kernel(int i, const ParticleView<Real>& p, const GridV
     PhysicsParams<Real> explicit_phys = phys;
     explicit_phys.implicit_viscosity = false;
     const Neighbour<Real> wall = neighbour_of(phys, p, i);
-    for_each_gradient(
-        grid, p, i, phys.kernel,
+    for_each_gradient_if(
+        grid, p, i, phys.kernel, [&](int j) { return p.is_fluid(j); },
         [&](int j, Real f, Real dx, Real dy, Real dz, Real r2) {
-          if (!p.is_fluid(j)) return;
           // Fluid j's acceleration from this wall particle: x_ji = −(dx, dy, dz).
           MomentumSum<Real> pair(explicit_phys);
           pair.a[0] = pair.a[1] = pair.a[2] = Real(0);
