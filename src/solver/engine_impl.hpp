@@ -124,7 +124,7 @@ struct EngineImpl : Engine {
   Buf<std::int32_t> scratch_i32;
   Buf<std::uint32_t> keys, sorted_keys;
   Buf<std::int32_t> order, cell_start, cell_end;
-  Buf<std::uint8_t> cell_has_fluid;
+  Buf<std::uint8_t> cell_has_fluid, stencil_has_fluid;
   Buf<std::int32_t> neighbour_entries, neighbour_counts;
   // Implicit viscosity work vectors (allocated on first use).
   Buf<Real> star[3], rhs[3], res[3], pre[3], dir[3], q[3], old[3], diag, eta_prev;
@@ -183,6 +183,7 @@ struct EngineImpl : Engine {
     cell_start.resize(static_cast<std::size_t>(cells));
     cell_end.resize(static_cast<std::size_t>(cells));
     cell_has_fluid.resize(static_cast<std::size_t>(cells));
+    stencil_has_fluid.resize(static_cast<std::size_t>(cells));
   }
 
   Backend backend() const override {
@@ -224,6 +225,7 @@ struct EngineImpl : Engine {
     g.cell_start = cell_start.data();
     g.cell_end = cell_end.data();
     g.cell_has_fluid = cell_has_fluid.data();
+    g.stencil_has_fluid = stencil_has_fluid.data();
     if (list_valid) {
       g.list = neighbour_entries.data();
       g.list_count = neighbour_counts.data();
@@ -338,6 +340,7 @@ struct EngineImpl : Engine {
     }
     add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
     add(order), add(cell_start), add(cell_end), add(near_fluid), add(cell_has_fluid);
+    add(stencil_has_fluid);
     add(neighbour_entries), add(neighbour_counts), add(x_built), add(y_built), add(z_built);
     add(packed_position), add(packed_motion), add(packed_viscous), add(packed_stress);
     add(viscous_coefficients), add(viscous_diagonal);
@@ -419,6 +422,11 @@ struct EngineImpl : Engine {
     std::uint8_t* cf = cell_has_fluid.data();
     exec.for_each(
         int(removed_key), CONCAL_LAMBDA(int c) { cell_fluid_kernel(c, cs, ce, kd, cf); });
+    GridView<Real> cell_flags = shape;  // cell_has_fluid only: the stencil's flags are scanned
+    cell_flags.cell_has_fluid = cf;
+    std::uint8_t* sf = stencil_has_fluid.data();
+    exec.for_each(
+        int(removed_key), CONCAL_LAMBDA(int c) { stencil_fluid_kernel(c, cell_flags, sf); });
     list_valid = list_built = false;
     if (list_setting && n > 0) build_neighbour_list_pass();
   }

@@ -28,6 +28,10 @@ struct GridView {
   // 1 where a cell holds fluid; null: not known (every cell may). Lets wall particles with no
   // fluid in their stencil skip the neighbour loop (most of a base plate, far from the paste).
   const std::uint8_t* cell_has_fluid = nullptr;
+  // 1 where a cell's stencil holds fluid (cell_has_fluid spread over the stencil once per sort,
+  // stencil_fluid_kernel); null: fluid_in_stencil scans the stencil's flags itself. A wall far
+  // from the paste asked that in every pass, 125 flags each with cells of h.
+  const std::uint8_t* stencil_has_fluid = nullptr;
   // A neighbour list holding every pair within the support at the current positions, and with
   // a skin a few more (build_neighbour_list below); null: scan the cells. Entry k of particle i
   // sits at list[i·particle_stride + k·entry_stride]: neighbour-major on the GPU (entry_stride =
@@ -79,6 +83,11 @@ struct GridView {
     if (!cell_has_fluid) return true;
     const int c[3] = {cell_coordinate(p.x[i], 0), cell_coordinate(p.y[i], 1),
                       cell_coordinate(p.z[i], 2)};
+    if (stencil_has_fluid) return stencil_has_fluid[cell_index(c[0], c[1], c[2])] != 0;
+    return fluid_in_cell_stencil(c);
+  }
+  // Whether any cell of cell c's stencil holds fluid.
+  CONCAL_HD bool fluid_in_cell_stencil(const int c[3]) const {
     int lo[3], hi[3];
     stencil_offsets(lo, hi);
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {

@@ -220,4 +220,13 @@ CONCAL_HD inline void cell_fluid_kernel(int c, const std::int32_t* cell_start,
   cell_has_fluid[c] = any;
 }
 
+// Whether cell c's stencil holds fluid (grid.cell_has_fluid set): GridView::stencil_has_fluid.
+template <class Real>
+CONCAL_HD void stencil_fluid_kernel(int c, const GridView<Real>& grid,
+                                    std::uint8_t* stencil_has_fluid) {
+  const int coordinate[3] = {c % grid.cells[0], (c / grid.cells[0]) % grid.cells[1],
+                             c / (grid.cells[0] * grid.cells[1])};
+  stencil_has_fluid[c] = grid.fluid_in_cell_stencil(coordinate) ? 1 : 0;
+}
+
 }  // namespace concal::solver
