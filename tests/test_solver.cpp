@@ -21,6 +21,7 @@
 #include "concal/solver/scene.hpp"
 #include "concal/solver/simulation.hpp"
 #include "concal/solver/stages/continuity.hpp"
+#include "concal/solver/stages/integration.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
 namespace {
@@ -146,6 +147,66 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
         }
       }
     }
+  }
+}
+
+TEST(Neighbours, FluidQuestionsMatchTheBruteForceAnswer) {
+  // Fluid in one corner of a box of walls, periodic along x. Two shortcuts the passes take for
+  // walls (docs/gpu-notes.md, rows 26–27) against the O(n²) answer: the per-cell stencil flags
+  // give fluid_in_stencil's scan of the cell flags for every particle, and that is true wherever
+  // fluid lies within the support (the shortcut may only skip walls that have none); and
+  // for_each_neighbour_if with a fluid filter finds exactly the fluid within the support.
+  for (int cells_per_support : {1, 2, 3}) {
+    SCOPED_TRACE(cells_per_support);
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    ParticleArrays<double> p;
+    for (int i = 0; i < 800; ++i) {
+      const std::array<double, 3> x{u(rng), 0.4 * u(rng), u(rng)};
+      const bool fluid = x[0] > 0.7 && x[2] < 0.3;  // wraps in x: fluid meets walls at x = 0 too
+      p.add(fluid ? ParticleKind::fluid : ParticleKind::wall, {x[0], x[1], x[2]}, 1, 1);
+    }
+    const double lo[3] = {0, 0, 0}, hi[3] = {1, 0.4, 1};
+    const bool periodic[3] = {true, false, true};
+    const double support = 0.12;
+    CellGrid<double> grid(lo, hi, periodic, support, cells_per_support);
+    grid.build(p);
+    const auto view = p.view();
+    const auto scanned = grid.view();
+    ASSERT_NE(scanned.cell_has_fluid, nullptr);
+    ASSERT_EQ(scanned.stencil_has_fluid, nullptr);
+    const int cells = scanned.cells[0] * scanned.cells[1] * scanned.cells[2];
+    std::vector<std::uint8_t> stencil(static_cast<std::size_t>(cells), 2);
+    for (int c = 0; c < cells; ++c) stencil_fluid_kernel(c, scanned, stencil.data());
+    auto flagged = scanned;
+    flagged.stencil_has_fluid = stencil.data();
+    int walls_near_fluid = 0, walls_skipped = 0;
+    for (int i = 0; i < p.size(); ++i) {
+      std::set<int> fluid_within;
+      for (int j = 0; j < p.size(); ++j) {
+        if (j == i || !view.is_fluid(j)) continue;
+        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        dx -= std::round(dx);  // minimum image, period 1
+        dz -= std::round(dz);
+        if (dx * dx + dy * dy + dz * dz < support * support) fluid_within.insert(j);
+      }
+      const bool by_flag = flagged.fluid_in_stencil(view, i);
+      ASSERT_EQ(by_flag, scanned.fluid_in_stencil(view, i)) << "particle " << i;
+      if (!fluid_within.empty()) {
+        ASSERT_TRUE(by_flag) << "particle " << i;
+      }
+      if (!view.is_fluid(i)) (by_flag ? walls_near_fluid : walls_skipped) += 1;
+      std::set<int> found;
+      flagged.for_each_neighbour_if(
+          view, i, support, [&](int j) { return view.is_fluid(j); },
+          [&](int j, double, double, double, double) {
+            EXPECT_TRUE(found.insert(j).second) << "pair counted twice";
+          });
+      ASSERT_EQ(found, fluid_within) << "particle " << i;
+    }
+    // Both kinds of wall occur, so neither branch of the shortcut is untested.
+    EXPECT_GT(walls_near_fluid, 20);
+    EXPECT_GT(walls_skipped, 200);
   }
 }
 
