@@ -53,19 +53,38 @@ TEST(Kernel, NormalisedAndSmooth) {
   }
 }
 
+// The neighbour tests' box: [0, 1] × [0, 0.4] × [0, 1], periodic along x and z (period 1), with
+// `count` random particles; kind(x) says which are fluid.
+constexpr double kBoxLo[3] = {0, 0, 0}, kBoxHi[3] = {1, 0.4, 1};
+constexpr bool kBoxPeriodic[3] = {true, false, true};
+constexpr double kBoxSupport = 0.12;
+template <class KindOf>
+ParticleArrays<double> random_box(unsigned seed, int count, KindOf kind) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  ParticleArrays<double> p;
+  for (int i = 0; i < count; ++i) {
+    const Vec3<double> x{u(rng), 0.4 * u(rng), u(rng)};
+    p.add(kind(x), x, 1, 1);
+  }
+  return p;
+}
+// |x_i − x_j|² with the minimum image along the box's periodic axes.
+double box_distance2(const ParticleArrays<double>& p, int i, int j) {
+  double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+  dx -= std::round(dx);
+  dz -= std::round(dz);
+  return dx * dx + dy * dy + dz * dz;
+}
+
 TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
   // Random particles in a box periodic along x and z: every pair within the support, found once,
   // with cells of 2h, h and 2h/3 (stencils of 3, 5 and 7 cells per axis, trimmed per row).
   for (int cells_per_support : {1, 2, 3}) {
     SCOPED_TRACE(cells_per_support);
-    std::mt19937 rng(1);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    ParticleArrays<double> p;
-    for (int i = 0; i < 600; ++i) p.add(ParticleKind::fluid, {u(rng), 0.4 * u(rng), u(rng)}, 1, 1);
-    const double lo[3] = {0, 0, 0}, hi[3] = {1, 0.4, 1};
-    const bool periodic[3] = {true, false, true};
-    const double support = 0.12;
-    CellGrid<double> grid(lo, hi, periodic, support, cells_per_support);
+    auto p = random_box(1, 600, [](const Vec3<double>&) { return ParticleKind::fluid; });
+    const double support = kBoxSupport;
+    CellGrid<double> grid(kBoxLo, kBoxHi, kBoxPeriodic, support, cells_per_support);
     grid.build(p);
     const auto view = p.view();
     const auto g = grid.view();
@@ -77,11 +96,7 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
         ++found;
       });
       for (int j = 0; j < p.size(); ++j) {
-        if (j == i) continue;
-        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-        dx -= std::round(dx);  // minimum image, period 1
-        dz -= std::round(dz);
-        expected += dx * dx + dy * dy + dz * dz < support * support;
+        if (j != i) expected += box_distance2(p, i, j) < support * support;
       }
     }
     EXPECT_EQ(found, expected);
@@ -151,25 +166,19 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
 }
 
 TEST(Neighbours, FluidQuestionsMatchTheBruteForceAnswer) {
-  // Fluid in one corner of a box of walls, periodic along x. Two shortcuts the passes take for
-  // walls (docs/gpu-notes.md, rows 26–27) against the O(n²) answer: the per-cell stencil flags
+  // Fluid in one corner of a box of walls, periodic along x and z. Two shortcuts the passes take
+  // for walls (docs/gpu-notes.md, rows 26–27) against the O(n²) answer: the per-cell stencil flags
   // give fluid_in_stencil's scan of the cell flags for every particle, and that is true wherever
   // fluid lies within the support (the shortcut may only skip walls that have none); and
   // for_each_neighbour_if with a fluid filter finds exactly the fluid within the support.
   for (int cells_per_support : {1, 2, 3}) {
     SCOPED_TRACE(cells_per_support);
-    std::mt19937 rng(2);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    ParticleArrays<double> p;
-    for (int i = 0; i < 800; ++i) {
-      const std::array<double, 3> x{u(rng), 0.4 * u(rng), u(rng)};
-      const bool fluid = x[0] > 0.7 && x[2] < 0.3;  // wraps in x: fluid meets walls at x = 0 too
-      p.add(fluid ? ParticleKind::fluid : ParticleKind::wall, {x[0], x[1], x[2]}, 1, 1);
-    }
-    const double lo[3] = {0, 0, 0}, hi[3] = {1, 0.4, 1};
-    const bool periodic[3] = {true, false, true};
-    const double support = 0.12;
-    CellGrid<double> grid(lo, hi, periodic, support, cells_per_support);
+    // Periodic: the fluid meets walls across x = 1 → 0 and z = 0 → 1 too.
+    auto p = random_box(2, 800, [](const Vec3<double>& x) {
+      return x.x > 0.7 && x.z < 0.3 ? ParticleKind::fluid : ParticleKind::wall;
+    });
+    const double support = kBoxSupport;
+    CellGrid<double> grid(kBoxLo, kBoxHi, kBoxPeriodic, support, cells_per_support);
     grid.build(p);
     const auto view = p.view();
     const auto scanned = grid.view();
@@ -184,11 +193,9 @@ TEST(Neighbours, FluidQuestionsMatchTheBruteForceAnswer) {
     for (int i = 0; i < p.size(); ++i) {
       std::set<int> fluid_within;
       for (int j = 0; j < p.size(); ++j) {
-        if (j == i || !view.is_fluid(j)) continue;
-        double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-        dx -= std::round(dx);  // minimum image, period 1
-        dz -= std::round(dz);
-        if (dx * dx + dy * dy + dz * dz < support * support) fluid_within.insert(j);
+        if (j != i && view.is_fluid(j) && box_distance2(p, i, j) < support * support) {
+          fluid_within.insert(j);
+        }
       }
       const bool by_flag = flagged.fluid_in_stencil(view, i);
       ASSERT_EQ(by_flag, scanned.fluid_in_stencil(view, i)) << "particle " << i;
