@@ -69,6 +69,44 @@ TEST(SlumpValidation, BandAcceptsTheCorrelationsAndRejectsBelow) {
   EXPECT_TRUE(check_named(top, "tau400: slump inside").pass);
 }
 
+TEST(SlumpValidation, BandJudgesARunStillMovingAtItsArrestEstimate) {
+  // The correlations give the arrested slump. τy = 400 Pa (band from 224.4 mm, as above): a run
+  // that ended at 40 s still moving at 222.4 mm, with a valid extrapolation to 224.8 mm (the CPU's
+  // dp 15 mm run, docs/benchmarks.md, session 33), is inside; the same final slump without a
+  // valid extrapolation is judged by itself and is below.
+  vr::SlumpCaseRun moving = at_rest("tau400", 222.4);
+  moving.r.stopped = false;
+  moving.r.final_time_s = 40;
+  moving.c.end_time_s = 40;
+  moving.r.arrest_slump_mm.valid = true;
+  moving.r.arrest_slump_mm.arrested = 224.8;
+  const auto& judged = check_named(vr::check_slump_validation({moving}), "tau400: slump inside");
+  EXPECT_TRUE(judged.pass) << judged.detail;
+  EXPECT_NE(judged.detail.find("at arrest"), std::string::npos) << judged.detail;
+  moving.r.arrest_slump_mm.valid = false;
+  EXPECT_FALSE(check_named(vr::check_slump_validation({moving}), "tau400: slump inside").pass);
+  // An estimate above the band's upper edge (Hu–de Larrard at τy − 195 Pa: 300 − 347·(−7)/2300,
+  // clamped to 300 mm) fails like a final slump there.
+  moving.r.arrest_slump_mm.valid = true;
+  moving.r.arrest_slump_mm.arrested = 300.5;
+  EXPECT_FALSE(check_named(vr::check_slump_validation({moving}), "tau400: slump inside").pass);
+}
+
+TEST(SlumpValidation, RunningOnScalesThePlateauWithTheEndTime) {
+  // A case run on from 5 to 40 s keeps its regularisation's creep bound γ̇·H·T = τy·H·T/η0
+  // (slump.hpp) only with an 8× plateau; a shorter end time leaves the case as it is.
+  const auto c = find_case("tau400");
+  const auto longer = vr::run_on_to(c, 40);
+  EXPECT_DOUBLE_EQ(longer.end_time_s, 40);
+  EXPECT_DOUBLE_EQ(longer.mu_max_Pas, 8 * c.mu_max_Pas);
+  EXPECT_DOUBLE_EQ(longer.tau_y_Pa * 40 / longer.mu_max_Pas, c.tau_y_Pa * 5 / c.mu_max_Pas);
+  const auto same = vr::run_on_to(find_case("spread52_mu40"), 5);
+  EXPECT_DOUBLE_EQ(same.end_time_s, 8);
+  EXPECT_DOUBLE_EQ(same.mu_max_Pas, find_case("spread52_mu40").mu_max_Pas);
+  // The Newtonian case has no plateau to scale.
+  EXPECT_DOUBLE_EQ(vr::run_on_to(find_case("newtonian"), 40).mu_max_Pas, 0);
+}
+
 TEST(SlumpValidation, QuickReleaseCasesHaveTheirOwnBandAndMonotony) {
   // The quick-release cases are judged against the same band. τy = 1000 Pa: Roussel 2006
   // 255 − 176·1000/2300 = 178.5 mm and Hu–de Larrard 300 − 347·788/2300 = 181.1 mm cross here;

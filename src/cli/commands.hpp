@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "concal/virtual_rheometer/slump.hpp"
 #include "options.hpp"
 
 namespace concal::cli {
@@ -62,7 +63,9 @@ struct SlumpArgs {
   std::string scene, rheology_json, fit_model, model, backend = "auto", out_dir, json_out, plate;
   std::optional<double> tau_y_Pa, mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, density_kgm3, dp_m, t_end_s,
       lift_speed_ms, smoothing_factor, cfl;
-  double vtk_every_s = 0, rest_speed_ms = 1e-3, rest_hold_s = 0.25, max_wall_s = 0;
+  double vtk_every_s = 0, max_wall_s = 0;
+  double rest_speed_ms = virtual_rheometer::SlumpSettings{}.rest_speed_ms;
+  double rest_hold_s = virtual_rheometer::SlumpSettings{}.rest_hold_s;
   bool quiet = false, profile = false;
 };
 
@@ -91,7 +94,10 @@ int run_study_slump(const StudyArgs& args);
 int run_slump(const SlumpArgs& args);
 
 struct ValidateSlumpArgs {
-  double dp_m = 0.015, spread_dp_m = 0.01, max_wall_s = 0;
+  double dp_m = 0.015, spread_dp_m = 0.0075, max_wall_s = 0;
+  std::optional<double> t_end_s;
+  double rest_speed_ms = virtual_rheometer::SlumpSettings{}.rest_speed_ms;
+  double rest_hold_s = virtual_rheometer::SlumpSettings{}.rest_hold_s;
   std::vector<std::string> cases;
   int jobs = 0;
   std::string backend = "auto", json_out;

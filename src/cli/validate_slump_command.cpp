@@ -31,6 +31,16 @@ void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::functi
                   "Particle spacing of the spread-regime cases (thin layers) [m]")
       ->check(positive_number())
       ->capture_default_str();
+  cmd->add_option("--t-end-s", a.t_end_s,
+                  "Run every case on to this end time (never shorter than its own; its plateau "
+                  "scaled with it) to judge it nearer arrest [s]")
+      ->check(positive_number());
+  cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
+      ->check(non_negative_number())
+      ->capture_default_str();
+  cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")
+      ->check(non_negative_number())
+      ->capture_default_str();
   cmd->add_option("--cases", a.cases, "Only these cases, comma separated (default: all)")
       ->delimiter(',');
   cmd->add_option("--jobs", a.jobs,
@@ -58,7 +68,7 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
                        })->name.size());
   for (const auto& c : all) {
     if (a.cases.empty() || std::find(a.cases.begin(), a.cases.end(), c.name) != a.cases.end()) {
-      cases.push_back(c);
+      cases.push_back(a.t_end_s ? vr::run_on_to(c, *a.t_end_s) : c);
     }
   }
   for (const auto& name : a.cases) {
@@ -84,10 +94,15 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
       a.jobs > 0 ? a.jobs : (backend == solver::Backend::cuda ? static_cast<int>(cases.size()) : 1);
   vr::SlumpSettings settings;
   settings.max_wall_s = a.max_wall_s;
+  settings.rest_speed_ms = a.rest_speed_ms;
+  settings.rest_hold_s = a.rest_hold_s;
   fmt::print(
       "concal validate-slump: {} cases, {} at a time on {}; dp {:.4g} m (spread cases {:.4g} "
-      "m)\n",
-      cases.size(), jobs, solver::to_string(backend), a.dp_m, a.spread_dp_m);
+      "m); {}; at rest below {:.3g} m/s for {:.3g} s\n",
+      cases.size(), jobs, solver::to_string(backend), a.dp_m, a.spread_dp_m,
+      a.t_end_s ? fmt::format("run on to {:.3g} s, plateaus scaled with it", *a.t_end_s)
+                : std::string("each case to its own end time"),
+      a.rest_speed_ms, a.rest_hold_s);
   const auto runs = vr::run_slump_cases(
       cases, a.dp_m, a.spread_dp_m, backend, settings, jobs,
       [name_width](const vr::SlumpCaseRun& run) {

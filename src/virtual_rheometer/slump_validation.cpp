@@ -62,6 +62,15 @@ std::vector<SlumpCase> slump_validation_cases() {
   };
 }
 
+SlumpCase run_on_to(const SlumpCase& c, double end_time_s) {
+  SlumpCase longer = c;
+  if (end_time_s > c.end_time_s) {
+    longer.mu_max_Pas *= end_time_s / c.end_time_s;
+    longer.end_time_s = end_time_s;
+  }
+  return longer;
+}
+
 solver::Scene slump_case_scene(const SlumpCase& c, double dp_m) {
   solver::Scene scene = slump_scene();
   auto& law = scene.material.law;
@@ -178,13 +187,24 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
       continue;
     }
     const auto band = analytic::slump_correlation_band(run.c.tau_y_Pa, run.c.density_kgm3);
-    const double s = run.r.final.slump_mm;
+    // The correlations give the slump once the flow has stopped (a stoppage test: Roussel et al.
+    // 2005, Cem. Concr. Res. 35:817). A run at rest is judged by its final slump; one still moving
+    // at its end by its extrapolation to arrest, a lower estimate of the arrested slump
+    // (slump.hpp).
+    const bool extrapolated = run.r.arrest_slump_mm.valid;
+    const double s = extrapolated ? run.r.arrest_slump_mm.arrested : run.r.final.slump_mm;
+    const std::string judged =
+        extrapolated
+            ? fmt::format("slump {:.1f} mm at {:.3g} s, still moving: ≥ {:.1f} mm at arrest",
+                          run.r.final.slump_mm, run.r.final_time_s, s)
+            : fmt::format("slump {:.1f} mm{}", s, run.r.stopped ? " at rest" : "");
     checks.push_back(
         {run.c.name + ": slump inside the correlation band",
-         fmt::format("slump {:.1f} mm (cone lifted at {:.2g} m/s, {} plate); band {:.0f}–{:.0f} mm "
-                     "(the correlations themselves {:.0f}–{:.0f} mm)",
-                     s, run.c.lift_speed_ms, run.c.plate_slip ? "slip" : "no-slip", band.low_mm,
-                     band.high_mm, band.correlations_low_mm, band.correlations_high_mm),
+         fmt::format("{} (cone lifted at {:.2g} m/s, {} plate); band {:.0f}–{:.0f} mm (the "
+                     "correlations themselves {:.0f}–{:.0f} mm)",
+                     judged, run.c.lift_speed_ms, run.c.plate_slip ? "slip" : "no-slip",
+                     band.low_mm, band.high_mm, band.correlations_low_mm,
+                     band.correlations_high_mm),
          s >= band.low_mm && s <= band.high_mm});
   }
   // Monotony (seed Figs. 24 and 27): the slump falls as τy rises at one density, μp, lift speed

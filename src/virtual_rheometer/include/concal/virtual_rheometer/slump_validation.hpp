@@ -35,6 +35,11 @@ struct SlumpCase {
 // and τy = 200, 400 and 1000 Pa at the standard's lift on a slipping plate (band, monotony).
 std::vector<SlumpCase> slump_validation_cases();
 
+// Case `c` run on to `end_time_s` (never shortened) for judging it at arrest: its plateau scaled
+// by the same factor, so the regularisation's creep bound γ̇·H·T (slump.hpp, kHeldCreep_m) stays
+// the case's own, as the built-in scene raises its plateau for a longer run.
+SlumpCase run_on_to(const SlumpCase& c, double end_time_s);
+
 // The built-in slump scene with the case's law, density and end time at spacing `dp_m`.
 solver::Scene slump_case_scene(const SlumpCase& c, double dp_m);
 
