@@ -95,7 +95,7 @@ TEST(SlumpValidation, BandJudgesARunStillMovingAtItsArrestEstimate) {
 TEST(SlumpValidation, RunningOnScalesThePlateauWithTheEndTime) {
   // A case run on from 5 to 40 s keeps its regularisation's creep bound γ̇·H·T = τy·H·T/η0
   // (slump.hpp) only with an 8× plateau; a shorter end time leaves the case as it is.
-  const auto c = find_case("tau400");
+  const vr::SlumpCase c{"seed_paste", 400, 40, 4e5, 2300, 5};
   const auto longer = vr::run_on_to(c, 40);
   EXPECT_DOUBLE_EQ(longer.end_time_s, 40);
   EXPECT_DOUBLE_EQ(longer.mu_max_Pas, 8 * c.mu_max_Pas);
@@ -105,6 +105,30 @@ TEST(SlumpValidation, RunningOnScalesThePlateauWithTheEndTime) {
   EXPECT_DOUBLE_EQ(same.mu_max_Pas, find_case("spread52_mu40").mu_max_Pas);
   // The Newtonian case has no plateau to scale.
   EXPECT_DOUBLE_EQ(vr::run_on_to(find_case("newtonian"), 40).mu_max_Pas, 0);
+}
+
+TEST(SlumpValidation, TheBandsCasesRunOnToArrestWithoutTheRestRule) {
+  // Every case the band judges (τy 200–2000 Pa, μp 40 Pa·s, slump regime) runs to 40 s with the
+  // rest rule off, at the suite's plateau of 4e5 Pa·s per 5 s of run (the same creep bound as the
+  // 5 s cases); the hard and spread cases keep their own end times and the rest rule.
+  int judged = 0;
+  for (const auto& c : vr::slump_validation_cases()) {
+    const bool banded = c.regime == vr::SlumpRegime::slump && c.tau_y_Pa >= 200 &&
+                        c.tau_y_Pa <= 2000 && c.mu_p_Pas == 40;
+    if (banded) {
+      ++judged;
+      EXPECT_DOUBLE_EQ(c.end_time_s, vr::kArrestEndTime_s) << c.name;
+      EXPECT_FALSE(c.stop_at_rest) << c.name;
+      EXPECT_DOUBLE_EQ(c.mu_max_Pas / c.end_time_s, 4e5 / 5) << c.name;
+    }
+  }
+  // τy 200–2000 Pa at the standard lift (4), the two densities, 4 quick releases, 3 slip plates.
+  EXPECT_EQ(judged, 13);
+  // τy = 100 Pa is below the band but in the monotony chain, which is judged at arrest too.
+  EXPECT_FALSE(find_case("tau100").stop_at_rest);
+  EXPECT_DOUBLE_EQ(find_case("tau100").end_time_s, vr::kArrestEndTime_s);
+  EXPECT_TRUE(find_case("tau5000").stop_at_rest);
+  EXPECT_DOUBLE_EQ(find_case("spread52_mu40").end_time_s, 8);
 }
 
 TEST(SlumpValidation, QuickReleaseCasesHaveTheirOwnBandAndMonotony) {

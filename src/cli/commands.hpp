@@ -94,7 +94,7 @@ int run_study_slump(const StudyArgs& args);
 int run_slump(const SlumpArgs& args);
 
 struct ValidateSlumpArgs {
-  double dp_m = 0.015, spread_dp_m = 0.0075, max_wall_s = 0;
+  double dp_m = 0.0075, spread_dp_m = 0.0075, max_wall_s = 0;
   std::optional<double> t_end_s;
   double rest_speed_ms = virtual_rheometer::SlumpSettings{}.rest_speed_ms;
   double rest_hold_s = virtual_rheometer::SlumpSettings{}.rest_hold_s;

@@ -80,9 +80,10 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
     for (const auto& c : all) {
       fmt::print(
           "{:<{}} tau_y {:>6.0f} Pa, mu_p {:>6.0f} Pa·s, plateau {:.3g} Pa·s, rho {:.0f}, "
-          "cone lifted at {:.2g} m/s, {} plate, {:.0f} s{}\n",
+          "cone lifted at {:.2g} m/s, {} plate, {:.0f} s{}{}\n",
           c.name, name_width, c.tau_y_Pa, c.mu_p_Pas, c.mu_max_Pas, c.density_kgm3, c.lift_speed_ms,
           c.plate_slip ? "slip" : "no-slip", c.end_time_s,
+          c.stop_at_rest ? "" : " (no rest rule: judged at arrest)",
           c.regime == vr::SlumpRegime::spread      ? ", spread regime"
           : c.regime == vr::SlumpRegime::newtonian ? ", Newtonian"
                                                    : "");
@@ -98,7 +99,7 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
   settings.rest_hold_s = a.rest_hold_s;
   fmt::print(
       "concal validate-slump: {} cases, {} at a time on {}; dp {:.4g} m (spread cases {:.4g} "
-      "m); {}; at rest below {:.3g} m/s for {:.3g} s\n",
+      "m); {}; at rest below {:.3g} m/s for {:.3g} s (cases judged at arrest: no rest rule)\n",
       cases.size(), jobs, solver::to_string(backend), a.dp_m, a.spread_dp_m,
       a.t_end_s ? fmt::format("run on to {:.3g} s, plateaus scaled with it", *a.t_end_s)
                 : std::string("each case to its own end time"),

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -17,18 +18,29 @@ namespace concal::virtual_rheometer {
 std::vector<SlumpCase> slump_validation_cases() {
   using R = SlumpRegime;
   constexpr double kQuickRelease_ms = 2.0;
-  // The plateau stays 4e5 Pa·s (1e4 × the default μp) across the suite, so the regularisation's
-  // creep is the same everywhere and only the named parameter changes (validation-references.md
-  // §15); 5000 Pa needs 4e6 to hold its shape against a stress of order τy.
+  // The correlations give the slump once the flow has stopped (a stoppage test: Roussel et al.
+  // 2005, Cem. Concr. Res. 35:817), and at the seed's 5 s the standard lift's paste is still
+  // 7–15 mm short of it. So the cases the band and the monotony chains judge run on to
+  // kArrestEndTime_s, with their plateaus scaled to the same creep bound, without the rest rule,
+  // and are judged by their extrapolation to arrest (check_slump_validation).
+  auto at_arrest = [](SlumpCase c) {
+    c = run_on_to(c, kArrestEndTime_s);
+    c.stop_at_rest = false;
+    return c;
+  };
+  // The plateau is 4e5 Pa·s (1e4 × the default μp) for each 5 s of run across the suite (3.2e6
+  // for the 40 s of the cases run to arrest), so the regularisation's creep bound is the same
+  // everywhere and only the named parameter changes (validation-references.md §15); 5000 Pa needs
+  // 4e6 to hold its shape against a stress of order τy.
   return {
-      {"tau100", 100, 40, 4e5, 2300, 5, R::slump, 237},
-      {"tau200", 200, 40, 4e5, 2300, 5, R::slump, 231},
-      {"tau400", 400, 40, 4e5, 2300, 5, R::slump, 230},
-      {"tau1000", 1000, 40, 4e5, 2300, 5, R::slump, 0},
-      {"tau2000", 2000, 40, 4e5, 2300, 5, R::slump, 0},
+      at_arrest({"tau100", 100, 40, 4e5, 2300, 5, R::slump, 237}),
+      at_arrest({"tau200", 200, 40, 4e5, 2300, 5, R::slump, 231}),
+      at_arrest({"tau400", 400, 40, 4e5, 2300, 5, R::slump, 230}),
+      at_arrest({"tau1000", 1000, 40, 4e5, 2300, 5, R::slump, 0}),
+      at_arrest({"tau2000", 2000, 40, 4e5, 2300, 5, R::slump, 0}),
       {"tau5000", 5000, 40, 4e6, 2300, 5, R::slump, 0},
-      {"rho2000", 400, 40, 4e5, 2000, 5, R::slump, 0},
-      {"rho2600", 400, 40, 4e5, 2600, 5, R::slump, 0},
+      at_arrest({"rho2000", 400, 40, 4e5, 2000, 5, R::slump, 0}),
+      at_arrest({"rho2600", 400, 40, 4e5, 2600, 5, R::slump, 0}),
       {"newtonian", 0, 40, 0, 2300, 5, R::newtonian, 0},
       {"mu_p2", 400, 2, 4e5, 2300, 5, R::slump, 0},
       {"mu_p1000", 400, 1000, 1e7, 2300, 5, R::slump, 0},
@@ -47,18 +59,21 @@ std::vector<SlumpCase> slump_validation_cases() {
       // Polytech. CTU Proc. 30:58). 4 m/s gives the same slump to 0.1 mm (τy = 400 Pa, dp 15
       // mm). The lift speed moves the slump (Yarahmadi et al. 2015, Appl. Rheol. 25:23416): here
       // 214 → 231 mm from 0.06 to 2 m/s at τy = 400 Pa (docs/benchmarks.md, session 13).
-      {"tau200_release", 200, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms},
-      {"tau400_release", 400, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms},
-      {"tau1000_release", 1000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms},
-      {"tau2000_release", 2000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms},
+      at_arrest({"tau200_release", 200, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
+      at_arrest({"tau400_release", 400, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
+      at_arrest({"tau1000_release", 1000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
+      at_arrest({"tau2000_release", 2000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
       // The band's cases at the standard's lift on a plate the paste slides on. Neither
       // correlation's source states its base condition (validation-references.md §13), and the
       // plate moves the slump more than the lift does: τy = 400 Pa at dp 10 mm 216.8 mm no-slip,
       // 245.0 mm slipping (docs/benchmarks.md, session 21). The pancake (§11) needs the yield
       // stress at the base, so the spread cases keep the no-slip plate.
-      {"tau200_slip_plate", 200, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true},
-      {"tau400_slip_plate", 400, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true},
-      {"tau1000_slip_plate", 1000, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true},
+      at_arrest(
+          {"tau200_slip_plate", 200, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true}),
+      at_arrest(
+          {"tau400_slip_plate", 400, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true}),
+      at_arrest(
+          {"tau1000_slip_plate", 1000, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true}),
   };
 }
 
@@ -116,7 +131,9 @@ std::vector<SlumpCaseRun> run_slump_cases(const std::vector<SlumpCase>& cases, d
       const double dp = c.regime == SlumpRegime::spread ? spread_dp_m : dp_m;
       SlumpCaseRun& run = runs[order[i]];
       run.c = c;
-      run.r = run_slump(slump_case_scene(c, dp), backend, settings);
+      SlumpSettings own = settings;
+      if (!c.stop_at_rest) own.rest_hold_s = std::numeric_limits<double>::infinity();
+      run.r = run_slump(slump_case_scene(c, dp), backend, own);
       if (on_done) {
         std::lock_guard<std::mutex> lock(report);
         on_done(run);

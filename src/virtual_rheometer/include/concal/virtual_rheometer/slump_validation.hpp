@@ -26,13 +26,24 @@ struct SlumpCase {
   double seed_slump_mm = 0;  // the seed's simulated slump for this τy (with aggregates); 0: none
   double lift_speed_ms = kStandardLiftSpeed_ms;  // the cone's
   bool plate_slip = false;                       // the base plate's condition (scene: no-slip)
+  // Whether the run may end at the rest rule (SlumpSettings' speed and hold). The cases judged at
+  // arrest run to their end time instead: the rule fires while the paste still creeps towards
+  // its arrested shape (τy = 400 Pa: at 4 s on the card, ~10 mm before it).
+  bool stop_at_rest = true;
 };
 
-// The suite: the seed's τy = 400/200/100 Pa, τy = 1000/2000 Pa (band, monotony), densities 2000 and
-// 2600 kg/m³, τy = 0 (Newtonian collapse) and 5000 Pa (no slump), μp = 2 and 1000 Pa·s, three
-// spread-regime cases (Roussel–Coussot; two viscosities at one τy), all with the standard's lift
-// on the no-slip plate; τy = 200–2000 Pa again with a quick release of the cone (band, monotony);
-// and τy = 200, 400 and 1000 Pa at the standard's lift on a slipping plate (band, monotony).
+// The end time of the cases judged at arrest (the band's and the monotony chains'): by 40 s
+// their extrapolation to arrest has settled (τy = 400 Pa at dp 15 mm: ≥ 225.1 mm from a 40 s
+// run, ≥ 226.0 mm from a 100 s one; docs/benchmarks.md, session 34).
+inline constexpr double kArrestEndTime_s = 40;
+
+// The suite (the yield-stress cases below 5000 Pa with μp = 40 Pa·s judged at arrest, to
+// kArrestEndTime_s): the seed's τy = 400/200/100 Pa, τy = 1000/2000 Pa (band, monotony), densities
+// 2000 and 2600 kg/m³, τy = 0 (Newtonian collapse) and 5000 Pa (no slump), μp = 2 and 1000 Pa·s,
+// three spread-regime cases (Roussel–Coussot; two viscosities at one τy), all with the standard's
+// lift on the no-slip plate; τy = 200–2000 Pa again with a quick release of the cone (band,
+// monotony); and τy = 200, 400 and 1000 Pa at the standard's lift on a slipping plate (band,
+// monotony).
 std::vector<SlumpCase> slump_validation_cases();
 
 // Case `c` run on to `end_time_s` (never shortened) for judging it at arrest: its plateau scaled
@@ -49,7 +60,8 @@ struct SlumpCaseRun {
 };
 
 // Runs the cases, `jobs` at a time (each its own engine; on CUDA its own stream), the spread cases
-// at `spread_dp_m` and the others at `dp_m`. Results come back in the order of `cases`;
+// at `spread_dp_m` and the others at `dp_m`, a case that must not stop at rest with the rest rule
+// off. Results come back in the order of `cases`;
 // `on_done` (if set) is called as each finishes, from its thread, one call at a time.
 std::vector<SlumpCaseRun> run_slump_cases(
     const std::vector<SlumpCase>& cases, double dp_m, double spread_dp_m, solver::Backend backend,
