@@ -360,6 +360,27 @@ TEST_F(Cli, SimulateSlumpPlateSlipLetsThePastesFootSlide) {
   EXPECT_NE(bad.output.find("--plate"), std::string::npos) << bad.output;
 }
 
+TEST_F(Cli, SimulateSlumpToArrestRunsOnPastTheRestRule) {
+  // A stiff paste released at once (τy = 5000 Pa, cone pulled at 2 m/s: clear in 0.15 s) meets
+  // the 1 mm/s rest rule within half a second at dp 40 mm (0.46 s measured); judged at arrest it
+  // runs on to the end time without the rule, and the JSON says which rule applied.
+  const std::string args =
+      "simulate-slump --tau-y-Pa 5000 --lift-speed-ms 2 --dp-m 0.04 "
+      "--t-end-s 3 --backend cpu -q";
+  const auto at_rest = json_of(args, "rest.json");
+  const auto on = json_of(args + " --to-arrest", "arrest.json");
+  ASSERT_FALSE(at_rest.is_null());
+  ASSERT_FALSE(on.is_null());
+  EXPECT_TRUE(at_rest["stopped"].get<bool>());
+  EXPECT_LT(at_rest["final_time_s"].get<double>(), 2.0);
+  EXPECT_FALSE(at_rest["to_arrest"].get<bool>());
+  EXPECT_DOUBLE_EQ(at_rest["rest_hold_s"].get<double>(), 0.25);
+  EXPECT_FALSE(on["stopped"].get<bool>());
+  EXPECT_NEAR(on["final_time_s"].get<double>(), 3.0, 1e-6);
+  EXPECT_TRUE(on["to_arrest"].get<bool>());
+  EXPECT_TRUE(on["rest_hold_s"].is_null());
+}
+
 TEST_F(Cli, ValidateSlumpNamesEachCasesPlate) {
   // Two cases cut at 1 s of wall time: each case's JSON names its plate, and a run cut short
   // fails its checks (exit 3) instead of being judged midway.

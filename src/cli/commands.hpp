@@ -66,7 +66,7 @@ struct SlumpArgs {
   double vtk_every_s = 0, max_wall_s = 0;
   double rest_speed_ms = virtual_rheometer::SlumpSettings{}.rest_speed_ms;
   double rest_hold_s = virtual_rheometer::SlumpSettings{}.rest_hold_s;
-  bool quiet = false, profile = false;
+  bool quiet = false, profile = false, to_arrest = false;
 };
 
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);

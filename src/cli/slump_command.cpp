@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -171,6 +172,12 @@ void hold_yield_stress(analytic::RheologyLaw<double>* law, const SlumpArgs& a, d
     law->m_s = held_Pas / law->tau_y_Pa;
   }
 }
+
+// The rest rule's hold: none for a run judged at arrest (the rule fires while a yield-stress
+// paste still creeps towards its arrested shape: τy = 400 Pa ~10 mm before it).
+double rest_hold_s(const SlumpArgs& a) {
+  return a.to_arrest ? std::numeric_limits<double>::infinity() : a.rest_hold_s;
+}
 }  // namespace
 
 namespace {
@@ -213,6 +220,9 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")
       ->check(non_negative_number())
       ->capture_default_str();
+  cmd->add_flag("--to-arrest", a.to_arrest,
+                "Judge the run at arrest, as the slump correlations do: on to 40 s (or --t-end-s) "
+                "without the rest rule, reporting the extrapolation to arrest");
   cmd->add_option("--max-wall-s", a.max_wall_s,
                   "End each run after this much wall time [s] and report it (0: no limit)")
       ->check(non_negative_number());
@@ -279,7 +289,8 @@ solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
     note = fmt::format("--model {}", a.model);
   }
   set_given_parameters(&law, a);
-  const double end_time_s = a.t_end_s.value_or(scene.end_time_s);
+  const double end_time_s =
+      a.t_end_s.value_or(a.to_arrest ? virtual_rheometer::kArrestEndTime_s : scene.end_time_s);
   // A plateau that is a default rather than the user's data is raised to hold τy over the run:
   // regularise()'s, the built-in scene's 4e5 Pa·s (the default rule's for its own paste, holding
   // its 400 Pa) and a fit's μ_max or m (chosen for a 1 % torque error at the rheometer's slowest
@@ -295,7 +306,7 @@ solver::Scene prepare_slump(const SlumpArgs& a, std::string* note_out) {
   if (a.dp_m) scene.particle_spacing_m = *a.dp_m;
   if (a.smoothing_factor) scene.smoothing_factor = *a.smoothing_factor;
   if (a.cfl) scene.cfl = *a.cfl;
-  if (a.t_end_s) scene.end_time_s = *a.t_end_s;
+  scene.end_time_s = end_time_s;
   if (a.lift_speed_ms) virtual_rheometer::set_lift_speed(scene, *a.lift_speed_ms);
   if (!a.plate.empty()) virtual_rheometer::set_plate_slip(scene, a.plate == "slip");
   solver::validate(scene);
@@ -312,7 +323,7 @@ int run_slump(const SlumpArgs& a) {
   settings.progress = !a.quiet;
   settings.profile = a.profile;
   settings.rest_speed_ms = a.rest_speed_ms;
-  settings.rest_hold_s = a.rest_hold_s;
+  settings.rest_hold_s = rest_hold_s(a);
   settings.max_wall_s = a.max_wall_s;
   const solver::Backend backend = solver::choose_backend(a.backend);
   int count = 0;
@@ -421,6 +432,9 @@ int run_slump(const SlumpArgs& a) {
                 {"params", params_json},
                 {"viscosity_integration", r.viscosity_integration},
                 {"plate", virtual_rheometer::plate_condition(scene)},
+                {"to_arrest", a.to_arrest},
+                {"rest_speed_ms", a.rest_speed_ms},
+                {"rest_hold_s", a.to_arrest ? json() : json(a.rest_hold_s)},
                 {"theory",
                  {{"abrams_cone", abrams},
                   {"paste_volume_m3", volume_m3},
@@ -458,7 +472,7 @@ int run_study_slump(const StudyArgs& args) {
   std::vector<Row> rows;
   virtual_rheometer::SlumpSettings settings;
   settings.rest_speed_ms = args.slump.rest_speed_ms;
-  settings.rest_hold_s = args.slump.rest_hold_s;
+  settings.rest_hold_s = rest_hold_s(args.slump);
   settings.max_wall_s = args.slump.max_wall_s;
   // ratio, smoothing: 0 keeps the scene's (or the command line's) value.
   auto run_one = [&](double dp, double ratio, double smoothing) {

@@ -23,6 +23,12 @@ const char* slump_scene_toml();
 // The built-in cone's lift speed: clear of a stiff paste in 2.5 s (the standard's 2–5 s).
 inline constexpr double kStandardLiftSpeed_ms = 0.12;
 
+// The end time of a run judged at arrest (`simulate-slump --to-arrest`, the validation suite's
+// band and monotony cases): by 40 s the extrapolation to arrest has settled to ~1 mm (τy = 400
+// Pa at dp 15 mm: ≥ 225.1 mm from a 40 s run, ≥ 226.0 mm from a 100 s one; docs/benchmarks.md,
+// session 34), where at 5 s the paste is still 7–15 mm short of it.
+inline constexpr double kArrestEndTime_s = 40;
+
 // A regularised law holds τy only as a zero-rate viscosity η0, so near τy the paste creeps at up
 // to γ̇ = τy/η0 (analytic::creep_shear_rate_at_yield_s) and its top sinks by up to γ̇ × H × T over
 // the cone's height H in a run of T seconds. The least η0 [Pa·s] that keeps that bound within

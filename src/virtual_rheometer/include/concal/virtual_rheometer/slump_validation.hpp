@@ -32,11 +32,6 @@ struct SlumpCase {
   bool stop_at_rest = true;
 };
 
-// The end time of the cases judged at arrest (the band's and the monotony chains'): by 40 s
-// their extrapolation to arrest has settled (τy = 400 Pa at dp 15 mm: ≥ 225.1 mm from a 40 s
-// run, ≥ 226.0 mm from a 100 s one; docs/benchmarks.md, session 34).
-inline constexpr double kArrestEndTime_s = 40;
-
 // The suite (the yield-stress cases below 5000 Pa with μp = 40 Pa·s judged at arrest, to
 // kArrestEndTime_s): the seed's τy = 400/200/100 Pa, τy = 1000/2000 Pa (band, monotony), densities
 // 2000 and 2600 kg/m³, τy = 0 (Newtonian collapse) and 5000 Pa (no slump), μp = 2 and 1000 Pa·s,
