@@ -35,6 +35,15 @@ CLI::Validator number_above(double bound) {
   return number_check([bound](double v) { return v > bound; }, fmt::format("> {}", bound));
 }
 
+void add_rest_rule_options(CLI::App* cmd, double& rest_speed_ms, double& rest_hold_s) {
+  cmd->add_option("--rest-speed-ms", rest_speed_ms, "At rest below this speed [m/s]")
+      ->check(non_negative_number())
+      ->capture_default_str();
+  cmd->add_option("--rest-hold-s", rest_hold_s, "... for this long [s]")
+      ->check(non_negative_number())
+      ->capture_default_str();
+}
+
 void add_geometry_options(CLI::App& app, GeometryArgs& args) {
   app.add_option("--geometry", args.file, "Vane geometry file (TOML, keys as the options below)")
       ->check(CLI::ExistingFile);

@@ -16,6 +16,10 @@ CLI::Validator positive_number();
 CLI::Validator non_negative_number();
 CLI::Validator number_above(double bound);
 
+// The slump runs' rest rule: at rest once the fastest particle stays below `rest_speed_ms` for
+// `rest_hold_s` (--rest-speed-ms, --rest-hold-s).
+void add_rest_rule_options(CLI::App* cmd, double& rest_speed_ms, double& rest_hold_s);
+
 struct GeometryArgs {
   std::string file;  // --geometry FILE (TOML)
   std::optional<double> vane_diameter_m, vane_height_m, depth_below_m, depth_above_m,

@@ -214,12 +214,7 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
                   "Base plate: no-slip (the scene's default, a damp plate holding the paste's "
                   "foot) or slip (the paste slides on it)")
       ->check(CLI::IsMember({"no-slip", "slip"}));
-  cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
-      ->check(non_negative_number())
-      ->capture_default_str();
-  cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")
-      ->check(non_negative_number())
-      ->capture_default_str();
+  add_rest_rule_options(cmd, a.rest_speed_ms, a.rest_hold_s);
   cmd->add_flag("--to-arrest", a.to_arrest,
                 "Judge the run at arrest, as the slump correlations do: on to 40 s (or --t-end-s) "
                 "without the rest rule, reporting the extrapolation to arrest");

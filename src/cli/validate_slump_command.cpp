@@ -35,12 +35,7 @@ void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::functi
                   "Run every case on to this end time (never shorter than its own; its plateau "
                   "scaled with it) to judge it nearer arrest [s]")
       ->check(positive_number());
-  cmd->add_option("--rest-speed-ms", a.rest_speed_ms, "At rest below this speed [m/s]")
-      ->check(non_negative_number())
-      ->capture_default_str();
-  cmd->add_option("--rest-hold-s", a.rest_hold_s, "... for this long [s]")
-      ->check(non_negative_number())
-      ->capture_default_str();
+  add_rest_rule_options(cmd, a.rest_speed_ms, a.rest_hold_s);
   cmd->add_option("--cases", a.cases, "Only these cases, comma separated (default: all)")
       ->delimiter(',');
   cmd->add_option("--jobs", a.jobs,
