@@ -80,7 +80,8 @@ TEST(SlumpValidation, BandJudgesARunStillMovingAtItsArrestEstimate) {
   moving.c.end_time_s = 40;
   moving.r.arrest_slump_mm.valid = true;
   moving.r.arrest_slump_mm.arrested = 224.8;
-  const auto& judged = check_named(vr::check_slump_validation({moving}), "tau400: slump inside");
+  const auto checks = vr::check_slump_validation({moving});
+  const auto& judged = check_named(checks, "tau400: slump inside");
   EXPECT_TRUE(judged.pass) << judged.detail;
   EXPECT_NE(judged.detail.find("at arrest"), std::string::npos) << judged.detail;
   moving.r.arrest_slump_mm.valid = false;
