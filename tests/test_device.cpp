@@ -81,7 +81,7 @@ ParticleArrays<double> random_particles(unsigned seed, double dp, EngineSetup* s
     const auto f = [](double v) { return static_cast<double>(static_cast<float>(v)); };
     const bool wall = i < n / 8;
     const double z = wall ? -3 * dp * u(rng) : L * u(rng);
-    p.add(wall ? ParticleKind::wall : ParticleKind::fluid, {f(L * u(rng)), f(L * u(rng)), f(z)},
+    p.add(wall ? ParticleKind::boundary : ParticleKind::fluid, {f(L * u(rng)), f(L * u(rng)), f(z)},
           f(1000.0 * (1 + 0.01 * (u(rng) - 0.5))), f(1000.0 * dp * dp * dp), wall ? 0 : -1);
     if (!wall) {
       p.vx.back() = f(0.2 * (u(rng) - 0.5));

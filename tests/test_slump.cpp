@@ -31,7 +31,7 @@ solver::ParticleArrays<double> lattice_cylinder(
         }
       }
   // A wall particle far above must not count as material.
-  p.add(solver::ParticleKind::wall, {0, 0, 0.5}, 1000, 1, 0);
+  p.add(solver::ParticleKind::boundary, {0, 0, 0.5}, 1000, 1, 0);
   return p;
 }
 
@@ -389,7 +389,7 @@ TEST_P(WallForcesOn, TheWallsReturnTheMomentumStagesWallTerms) {
     p.vz[i] = -0.3 - std::cos(15 * p.y[i]);
     if (p.z[i] < s.particle_spacing_m) p.z[i] -= 0.3 * s.particle_spacing_m;
   }
-  const auto walls = sim.measure_wall_forces_N();
+  const auto walls = sim.measure_body_loads();
   const auto& q = sim.snapshot();
   double fluid[3] = {0, 0, 0}, mass = 0, magnitude = 0;
   for (int i = 0; i < q.size(); ++i) {
@@ -401,8 +401,8 @@ TEST_P(WallForcesOn, TheWallsReturnTheMomentumStagesWallTerms) {
     magnitude += q.mass[i] * std::abs(q.az[i]);
   }
   ASSERT_EQ(walls.size(), 2u);
-  const double wall[3] = {walls[0].x + walls[1].x, walls[0].y + walls[1].y,
-                          walls[0].z + walls[1].z};
+  double wall[3];
+  for (int k = 0; k < 3; ++k) wall[k] = walls[0].force_N[k] + walls[1].force_N[k];
   const double weight[3] = {0, 0, mass * s.gravity_ms2[2]};
   // The sums run over ~10⁵ pair terms: measured, the balance holds to 3e-15 of Σ m|a_z| in double
   // and 3e-8 in float (the CPU's float engine); 1e-9 and 1e-6 leave 300× and 40× for another
@@ -497,7 +497,7 @@ TEST(WallForces, MeasuringLeavesTheRunBitForBit) {
   auto s = coarse_slump_scene(0.03);
   solver::Simulation measured(s, solver::Backend::cpu), plain(s, solver::Backend::cpu);
   for (int k = 0; k < 40; ++k) {
-    measured.measure_wall_forces_N();
+    measured.measure_body_loads();
     measured.step();
     plain.step();
   }

@@ -175,7 +175,7 @@ TEST(Neighbours, FluidQuestionsMatchTheBruteForceAnswer) {
     SCOPED_TRACE(cells_per_support);
     // Periodic: the fluid meets walls across x = 1 → 0 and z = 0 → 1 too.
     auto p = random_box(2, 800, [](const Vec3<double>& x) {
-      return x.x > 0.7 && x.z < 0.3 ? ParticleKind::fluid : ParticleKind::wall;
+      return x.x > 0.7 && x.z < 0.3 ? ParticleKind::fluid : ParticleKind::boundary;
     });
     const double support = kBoxSupport;
     CellGrid<double> grid(kBoxLo, kBoxHi, kBoxPeriodic, support, cells_per_support);
@@ -460,7 +460,7 @@ TEST(WallMotion, TranslationTableAndRotationFollowTheirPrescription) {
   double slider_x0 = 0;
   int slider_n = 0;
   for (int i = 0; i < P.size(); ++i) {
-    if (P.wall_id[i] == 0) {
+    if (P.body[i] == 0) {
       slider_x0 += P.x[i];
       ++slider_n;
     }
@@ -468,13 +468,13 @@ TEST(WallMotion, TranslationTableAndRotationFollowTheirPrescription) {
   slider_x0 /= slider_n;
   std::vector<std::array<double, 3>> drum0;
   for (int i = 0; i < P.size(); ++i) {
-    if (P.wall_id[i] == 1) drum0.push_back({P.x[i], P.y[i], P.z[i]});
+    if (P.body[i] == 1) drum0.push_back({P.x[i], P.y[i], P.z[i]});
   }
   const auto summary = sim.run({});
   ASSERT_FALSE(summary.failed) << summary.failure;
   const double t = sim.time_s();
   double slider_x = 0;
-  for (int i = 0; i < P.size(); ++i) slider_x += P.wall_id[i] == 0 ? P.x[i] : 0.0;
+  for (int i = 0; i < P.size(); ++i) slider_x += P.body[i] == 0 ? P.x[i] : 0.0;
   slider_x /= slider_n;
   EXPECT_NEAR(slider_x - slider_x0, 0.5 * 0.2 * 0.01 + 0.2 * (t - 0.01), 1e-9);
   // Rotation: the set of drum positions equals the initial set turned by ω t (compare sorted
@@ -483,7 +483,7 @@ TEST(WallMotion, TranslationTableAndRotationFollowTheirPrescription) {
   int n = 0;
   std::vector<std::array<double, 3>> drum1;
   for (int i = 0; i < P.size(); ++i) {
-    if (P.wall_id[i] == 1) drum1.push_back({P.x[i], P.y[i], P.z[i]});
+    if (P.body[i] == 1) drum1.push_back({P.x[i], P.y[i], P.z[i]});
   }
   ASSERT_EQ(drum0.size(), drum1.size());
   // Particles are re-sorted; match each final particle to the initial one at the same z and radius
@@ -549,11 +549,13 @@ TEST(Continuity, ARecedingWallUnloadsThePasteButDoesNotStretchIt) {
   phys.rho0 = 1000;
   phys.c0 = 20;
   const double dp = 0.01;
+  std::uint8_t body_flags[1] = {0};
+  phys.body_flags = body_flags;
   auto rate = [&](double rho_a, double wall_vz, unsigned moving) {
-    phys.moving_walls = moving;
+    body_flags[0] = moving ? kBodyMoving : 0;
     ParticleArrays<double> p;
     p.add(ParticleKind::fluid, {0, 0, 0}, rho_a, phys.rho0 * dp * dp * dp);
-    p.add(ParticleKind::wall, {0, 0, dp}, phys.rho0, phys.rho0 * dp * dp * dp, 0);
+    p.add(ParticleKind::boundary, {0, 0, dp}, phys.rho0, phys.rho0 * dp * dp * dp, 0);
     p.vz[1] = wall_vz;
     const auto v = p.view();
     const double dz = -dp, r = dp;

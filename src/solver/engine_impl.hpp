@@ -55,8 +55,7 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   p.law.mu_max_Pas = Real(l.mu_max_Pas);
   p.law.c_Pas2 = Real(l.c_Pas2);
   p.law.shear_rate_floor_s = Real(l.shear_rate_floor_s);
-  p.slip_walls = d.slip_walls;
-  p.moving_walls = d.moving_walls;
+  p.body_flags = d.body_flags;
   p.wall_contact_radius = Real(d.wall_contact_radius);
   p.wall_contact_accel = Real(d.wall_contact_accel);
   return p;
@@ -111,13 +110,21 @@ struct EngineImpl : Engine {
   bool list_built = false;
   long list_builds = 0;
   Buf<Real> x_built, y_built, z_built;
-  // Sorted with the particles.
-  Buf<Real> x, y, z, vx, vy, vz, rho, mass;
-  Buf<std::uint8_t> kind;
-  Buf<std::int32_t> wall_id;
-  Buf<Real> x0, y0, z0, vx0, vy0, vz0, rho0;  // start of the step
-  // Recomputed after every sort before they are read, so never permuted.
-  Buf<Real> pressure, eta, shear_rate, drho, ax, ay, az, signal, vvx, vvy, vvz;
+  // The particle fields (particles.hpp), one buffer each; their roles say which travel through
+  // the sort.
+#define CONCAL_ENGINE_FIELD(name, type, role, vtk) Buf<type> name;
+  CONCAL_PARTICLE_FIELDS(CONCAL_ENGINE_FIELD)
+#undef CONCAL_ENGINE_FIELD
+  Buf<Real> x0, y0, z0, vx0, vy0, vz0, rho0;  // start of the step; travel with the particles
+  // The body table (bodies.hpp), indexed by ParticleView::body.
+  int body_count = 0;
+  bool any_moving_body = false;
+  Buf<std::uint8_t> body_flags;
+  Buf<BodyMotion> body_motion;
+  Buf<MotionSample> motion_table;
+  Buf<BodyStep> body_steps;
+  Buf<BodyPose> body_pose;
+  Buf<LoadFrame> load_frames;
   // Sorting.
   Buf<Real> scratch;
   Buf<std::uint8_t> scratch_u8;
@@ -180,6 +187,23 @@ struct EngineImpl : Engine {
     const long cells = long(shape.cells[0]) * shape.cells[1] * shape.cells[2];
     key_bits = 1;
     while ((1L << key_bits) <= cells) ++key_bits;  // the removed key `cells` must fit too
+    body_count = static_cast<int>(s.bodies.size());
+    std::vector<std::uint8_t> flags;
+    std::vector<BodyMotion> motions;
+    std::vector<BodyPose> poses;
+    for (const BodySetup& b : s.bodies) {
+      flags.push_back(b.flags);
+      motions.push_back(b.motion);
+      poses.push_back(b.pose);
+      any_moving_body = any_moving_body || b.motion.kind != MotionKind::fixed;
+    }
+    exec.upload(body_flags, flags);
+    exec.upload(body_motion, motions);
+    exec.upload(motion_table, s.motion_table);
+    exec.upload(body_pose, poses);
+    body_steps.resize(static_cast<std::size_t>(body_count));
+    load_frames.resize(static_cast<std::size_t>(body_count));
+    phys.body_flags = body_count > 0 ? body_flags.data() : nullptr;
     cell_start.resize(static_cast<std::size_t>(cells));
     cell_end.resize(static_cast<std::size_t>(cells));
     cell_has_fluid.resize(static_cast<std::size_t>(cells));
@@ -199,7 +223,9 @@ struct EngineImpl : Engine {
     if (packed_setting) d += ", packed neighbours";
     return d;
   }
-  int size() const override { return n; }
+  int size() const override {
+    return n;
+  }
 
   // Float engines keep the low part of each position (ParticleView::x_lo).
   static constexpr bool kCompensated = sizeof(Real) < sizeof(double);
@@ -244,12 +270,9 @@ struct EngineImpl : Engine {
     visc_a_valid = false;  // a new state: no previous viscous correction to start from
     ghosts_valid = false;
     pending_removed = 0;
-    exec.upload(x, h.x), exec.upload(y, h.y), exec.upload(z, h.z);
-    exec.upload(vx, h.vx), exec.upload(vy, h.vy), exec.upload(vz, h.vz);
-    exec.upload(rho, h.rho), exec.upload(mass, h.mass), exec.upload(eta, h.eta);
-    exec.upload(pressure, h.pressure), exec.upload(shear_rate, h.shear_rate);
-    exec.upload(drho, h.drho), exec.upload(ax, h.ax), exec.upload(ay, h.ay), exec.upload(az, h.az);
-    exec.upload(kind, h.kind), exec.upload(wall_id, h.wall_id);
+#define CONCAL_UPLOAD_FIELD(name, type, role, vtk) exec.upload(name, h.name);
+    CONCAL_PARTICLE_FIELDS(CONCAL_UPLOAD_FIELD)
+#undef CONCAL_UPLOAD_FIELD
     if (kCompensated) {
       // The double position split into its float value and the remainder.
       std::vector<double> lo(static_cast<std::size_t>(n));
@@ -262,7 +285,7 @@ struct EngineImpl : Engine {
         exec.upload(*ls[a], lo);
       }
     }
-    for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &signal, &vvx, &vvy, &vvz, &scratch}) {
+    for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &scratch}) {
       b->resize(static_cast<std::size_t>(n));
     }
     scratch_u8.resize(static_cast<std::size_t>(n));
@@ -282,7 +305,9 @@ struct EngineImpl : Engine {
   }
 
   void download(ParticleArrays<double>* h) const override {
-    exec.download(x, n, &h->x), exec.download(y, n, &h->y), exec.download(z, n, &h->z);
+#define CONCAL_DOWNLOAD_FIELD(name, type, role, vtk) exec.download(name, n, &h->name);
+    CONCAL_PARTICLE_FIELDS(CONCAL_DOWNLOAD_FIELD)
+#undef CONCAL_DOWNLOAD_FIELD
     if (kCompensated) {
       std::vector<double> lo;
       std::vector<double>* hs[3] = {&h->x, &h->y, &h->z};
@@ -292,21 +317,22 @@ struct EngineImpl : Engine {
         for (std::size_t i = 0; i < lo.size(); ++i) (*hs[a])[i] += lo[i];
       }
     }
-    exec.download(vx, n, &h->vx), exec.download(vy, n, &h->vy), exec.download(vz, n, &h->vz);
-    exec.download(rho, n, &h->rho), exec.download(mass, n, &h->mass);
-    exec.download(pressure, n, &h->pressure), exec.download(eta, n, &h->eta);
-    exec.download(shear_rate, n, &h->shear_rate), exec.download(drho, n, &h->drho);
-    exec.download(ax, n, &h->ax), exec.download(ay, n, &h->ay), exec.download(az, n, &h->az);
-    exec.download(signal, n, &h->signal);
-    exec.download(has_walls ? vvx : vx, n, &h->vvx);
-    exec.download(has_walls ? vvy : vy, n, &h->vvy);
-    exec.download(has_walls ? vvz : vz, n, &h->vvz);
-    exec.download(kind, n, &h->kind), exec.download(wall_id, n, &h->wall_id);
+    if (!has_walls) {  // without walls the viscous terms read v itself
+      h->vvx = h->vx;
+      h->vvy = h->vy;
+      h->vvz = h->vz;
+    }
   }
 
-  int neighbour_lanes() const override { return lanes; }
-  bool neighbour_list() const override { return list_setting; }
-  long neighbour_list_builds() const override { return list_builds; }
+  int neighbour_lanes() const override {
+    return lanes;
+  }
+  bool neighbour_list() const override {
+    return list_setting;
+  }
+  long neighbour_list_builds() const override {
+    return list_builds;
+  }
   // Auto: the fewest lanes (1, 2, 4, 8) for which fluid count × lanes threads fill at least half
   // the device's resident threads. The walls' loops are short (most of a plate has no fluid in
   // reach), so the fluid count is the work that has to fill the card.
@@ -327,10 +353,8 @@ struct EngineImpl : Engine {
     auto add = [&](const auto& b) {
       bytes += double(b.size()) * double(sizeof(typename std::decay_t<decltype(b)>::value_type));
     };
-    for (const auto* b :
-         {&x,  &y,   &z,      &vx,  &vy,   &vz,       &rho,     &mass,       &x0,      &y0,
-          &z0, &vx0, &vy0,    &vz0, &rho0, &pressure, &eta,     &shear_rate, &drho,    &ax,
-          &ay, &az,  &signal, &vvx, &vvy,  &vvz,      &scratch, &diag,       &eta_prev}) {
+    for_each_field(*this, [&](const char*, const auto& b, FieldRole, const char*) { add(b); });
+    for (const auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0, &scratch, &diag, &eta_prev}) {
       add(*b);
     }
     add(x_lo), add(y_lo), add(z_lo);
@@ -338,16 +362,28 @@ struct EngineImpl : Engine {
       add(visc_a[a]);
       for (const auto* b : {&star[a], &rhs[a], &res[a], &pre[a], &dir[a], &q[a], &old[a]}) add(*b);
     }
-    add(kind), add(scratch_u8), add(wall_id), add(scratch_i32), add(keys), add(sorted_keys);
+    add(scratch_u8), add(scratch_i32), add(keys), add(sorted_keys);
     add(order), add(cell_start), add(cell_end), add(near_fluid), add(cell_has_fluid);
     add(stencil_has_fluid);
     add(neighbour_entries), add(neighbour_counts), add(x_built), add(y_built), add(z_built);
     add(packed_position), add(packed_motion), add(packed_viscous), add(packed_stress);
     add(viscous_coefficients), add(viscous_diagonal);
+    add(body_flags), add(body_motion), add(motion_table), add(body_steps), add(body_pose);
+    add(load_frames);
     return (bytes + double(exec.temp_bytes())) / double(n);
   }
 
   // ---- neighbour search: sort by cell, gather, cell ranges -------------------------------------
+  // The scratch buffer a gather of each field type swaps with.
+  Buf<Real>& spare(Buf<Real>&) {
+    return scratch;
+  }
+  Buf<std::uint8_t>& spare(Buf<std::uint8_t>&) {
+    return scratch_u8;
+  }
+  Buf<std::int32_t>& spare(Buf<std::int32_t>&) {
+    return scratch_i32;
+  }
   template <class T>
   void gather(Buf<T>& values, Buf<T>& spare) {
     T* out = spare.data();
@@ -391,21 +427,20 @@ struct EngineImpl : Engine {
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { k[i] = cell_key(i, p, g); });
     exec.sort_pairs(n, keys.data(), sorted_keys.data(), order.data(), key_bits);
-    for (auto* b :
-         {&x, &y, &z, &vx, &vy, &vz, &rho, &mass, &x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0}) {
-      gather(*b, scratch);
-    }
+    // The fields that travel with the particles (particles.hpp: state, and kept ones while the
+    // engine keeps them), and the engine's own state of the step.
+#define CONCAL_GATHER_FIELD(name, type, role, vtk)                                                 \
+  if (FieldRole::role == FieldRole::state || (FieldRole::role == FieldRole::kept && ghosts_valid)) \
+    gather(name, spare(name));
+    CONCAL_PARTICLE_FIELDS(CONCAL_GATHER_FIELD)
+#undef CONCAL_GATHER_FIELD
+    for (auto* b : {&x0, &y0, &z0, &vx0, &vy0, &vz0, &rho0}) gather(*b, scratch);
     if (kCompensated) {
       for (auto* b : {&x_lo, &y_lo, &z_lo}) gather(*b, scratch);
     }
     if (visc_a_valid) {
       for (auto& b : visc_a) gather(b, scratch);
     }
-    if (ghosts_valid) {
-      for (auto* b : {&vvx, &vvy, &vvz}) gather(*b, scratch);
-    }
-    gather(kind, scratch_u8);
-    gather(wall_id, scratch_i32);
     n -= pending_removed;  // removed particles sorted last
     pending_removed = 0;
     exec.fill(cell_start, std::int32_t(0));
@@ -507,7 +542,9 @@ struct EngineImpl : Engine {
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { p.pressure[i] = eos_pressure(ph, p, i); });
   }
-  void no_slip() override { neighbour_pass("no-slip", NoSlipPass{}); }
+  void no_slip() override {
+    neighbour_pass("no-slip", NoSlipPass{});
+  }
   // The no-slip pass; `all`: every particle, marking the walls that have fluid in reach;
   // otherwise only the marked walls.
   Buf<std::uint8_t> near_fluid;
@@ -534,13 +571,21 @@ struct EngineImpl : Engine {
           if (all) mark[i] = reached ? 1 : 0;
         });
   }
-  void rheology() override { neighbour_pass("rheology", RheologyPass{}); }
-  void continuity() override { neighbour_pass("continuity", ContinuityPass{}); }
-  void momentum() override { neighbour_pass("momentum", MomentumPass{}); }
+  void rheology() override {
+    neighbour_pass("rheology", RheologyPass{});
+  }
+  void continuity() override {
+    neighbour_pass("continuity", ContinuityPass{});
+  }
+  void momentum() override {
+    neighbour_pass("momentum", MomentumPass{});
+  }
   void continuity_and_momentum() override {
     neighbour_pass("continuity+momentum", ContinuityMomentumPass{}, packed_setting);
   }
-  void wall_forces() override { pass_over_current_neighbours("wall-force", WallForcePass{}); }
+  void wall_forces() override {
+    pass_over_current_neighbours("wall-force", WallForcePass{});
+  }
   // The records of the current state: after the equation of state, the rheology and the no-slip
   // ghosts, which the forces pass reads (neighbour_data.hpp). The pass writes none of them.
   PackedNeighbours<Real> pack_neighbours(const ParticleView<Real>& p) {
@@ -624,13 +669,45 @@ struct EngineImpl : Engine {
     exec.for_each(
         n, CONCAL_LAMBDA(int i) { drift_kernel(i, p, h, flat); });
   }
-  void move_walls(const WallMoves& moves) override {
-    exec.label("move-walls");
+  void move_bodies(double from_s, double dt_s) override {
+    if (!any_moving_body) return;
+    exec.label("move-bodies");
     list_valid = false;  // positions change
-    const auto p = view();
-    const WallMoves m = moves;
+    const BodyMotion* motion = body_motion.data();
+    const MotionSample* table = motion_table.data();
+    BodyStep* steps = body_steps.data();
+    BodyPose* pose = body_pose.data();
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { move_wall_kernel(i, p, m); });
+        body_count, CONCAL_LAMBDA(int b) {
+          advance_body(motion[b], table, from_s, dt_s, steps + b, pose + b);
+        });
+    const auto p = view();
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) { move_body_particle_kernel(i, p, steps); });
+  }
+  std::vector<BodyPose> body_poses() const override {
+    std::vector<BodyPose> poses;
+    exec.download(body_pose, body_count, &poses);
+    return poses;
+  }
+  std::vector<BodyLoad> body_loads(const std::vector<LoadFrame>& frames) override {
+    exec.label("body-loads");
+    std::vector<BodyLoad> loads(static_cast<std::size_t>(body_count));
+    if (body_count == 0) return loads;
+    exec.upload(load_frames, frames);
+    const auto p = view();
+    const LoadFrame* f = load_frames.data();
+    const auto sums = exec.template sums_by_key<kBodyLoadTerms>(
+        n, body_count, CONCAL_LAMBDA(int i, double* out) { return body_load_terms(i, p, f, out); });
+    for (std::size_t b = 0; b < loads.size(); ++b) {
+      const double* s = sums.data() + b * kBodyLoadTerms;
+      for (int a = 0; a < 3; ++a) {
+        loads[b].force_N[a] = s[a];
+        loads[b].torque_Nm[a] = s[3 + a];
+      }
+      loads[b].radial_N = s[6];
+    }
+    return loads;
   }
   int wrap_and_remove() override {
     exec.label("wrap-and-remove");
@@ -676,13 +753,13 @@ struct EngineImpl : Engine {
   // Heights through the non-negative maxima reduction: a shift by `lift` above any coordinate.
   // 100 m: above any coordinate of a lab-scale scene, and float keeps 8 µm at that size.
   static constexpr double kLift = 100;
-  double wall_bottom_m(int wall) override {
-    exec.label("wall-bottom");
+  double body_bottom_m(int body_id) override {
+    exec.label("body-bottom");
     const auto p = view();
     const Real lift = Real(kLift);
     const auto m = exec.template maxima<1, Real>(
         n, CONCAL_LAMBDA(int i, Real* v) {
-          if (p.wall_id[i] == wall) v[0] = lift - p.z[i];
+          if (p.body[i] == body_id) v[0] = lift - p.z[i];
         });
     return m[0] > 0 ? kLift - m[0] : kLift;
   }
@@ -696,12 +773,12 @@ struct EngineImpl : Engine {
         });
     return m[0] - kLift;
   }
-  int remove_wall(int wall) override {
-    exec.label("remove-wall");
+  int remove_body(int body_id) override {
+    exec.label("remove-body");
     const auto p = view();
     const int removed = int(exec.sum(
         n, CONCAL_LAMBDA(int i) {
-          if (p.wall_id[i] != wall || p.is_fluid(i)) return 0.0;
+          if (p.body[i] != body_id || p.is_fluid(i)) return 0.0;
           p.kind[i] = std::uint8_t(ParticleKind::removed);
           return 1.0;
         }));
@@ -712,10 +789,14 @@ struct EngineImpl : Engine {
     return removed;
   }
 
-  void synchronize() override { exec.synchronize(); }
+  void synchronize() override {
+    exec.synchronize();
+  }
 
   // ---- implicit viscosity: Picard iterations around a Jacobi-preconditioned CG ------------------
-  static Vec3View<Real> v3(Buf<Real>* b) { return {b[0].data(), b[1].data(), b[2].data()}; }
+  static Vec3View<Real> v3(Buf<Real>* b) {
+    return {b[0].data(), b[1].data(), b[2].data()};
+  }
   static CONCAL_HD double squared_speed(const Vec3View<Real>& v, int i) {
     return double(v.x[i]) * double(v.x[i]) + double(v.y[i]) * double(v.y[i]) +
            double(v.z[i]) * double(v.z[i]);

@@ -138,44 +138,32 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   return m;
 }
 
-void measure_slump_forces(const solver::ParticleArrays<double>& P, const solver::Scene& scene,
-                          const std::vector<solver::Vec3<double>>& wall_forces_N, SlumpMeasure* m) {
+void measure_slump_forces(solver::Simulation& sim, SlumpMeasure* m) {
+  const solver::Scene& scene = sim.scene();
   const int plate = base_plate_index(scene);
   int cone = -1;
   for (std::size_t w = 0; w < scene.walls.size() && cone < 0; ++w) {
     if (scene.walls[w].shape.kind == solver::ShapeKind::cone) cone = static_cast<int>(w);
   }
   m->plate_load_N = m->cone_force_z_N = m->cone_face_normal_N = m->cone_face_drag_N = 0;
-  const auto is_wall = [&](int i, int w) {
-    return w >= 0 && P.kind[i] == std::uint8_t(solver::ParticleKind::wall) && P.wall_id[i] == w;
-  };
-  const auto total_z = [&](int w) {
-    return w >= 0 && static_cast<std::size_t>(w) < wall_forces_N.size()
-               ? wall_forces_N[static_cast<std::size_t>(w)].z
-               : 0.0;
-  };
-  m->plate_load_N = -total_z(plate);
-  m->cone_force_z_N = total_z(cone);
-  double cone_bottom_m = 1e300;
-  for (int i = 0; i < P.size(); ++i) {
-    if (is_wall(i, cone)) cone_bottom_m = std::min(cone_bottom_m, P.z[i]);
-  }
-  if (cone < 0 || cone_bottom_m > 1e299) return;
-  // The frustum's half-angle α: outward normal (cos α r̂, sin α), upward tangent (−sin α r̂, cos α).
-  const auto& shape = scene.walls[static_cast<std::size_t>(cone)].shape;
+  auto frames = sim.body_frames();
+  const auto loads = sim.measure_body_loads(frames);
+  if (plate >= 0) m->plate_load_N = -loads[static_cast<std::size_t>(plate)].force_N[2];
+  if (cone < 0) return;
+  const auto c = static_cast<std::size_t>(cone);
+  m->cone_force_z_N = loads[c].force_N[2];
+  // The face: the cone's particles more than 1.5 dp above its lowest ones (none once it has been
+  // taken out), with the radial force about its axis. The frustum's half-angle α: outward normal
+  // (cos α r̂, sin α), upward tangent (−sin α r̂, cos α).
+  frames[c].axial_from_m =
+      sim.engine().body_bottom_m(cone) + 1.5 * scene.particle_spacing_m - frames[c].point_m[2];
+  const solver::BodyLoad face = sim.measure_body_loads(frames)[c];
+  const auto& shape = scene.walls[c].shape;
   const double alpha =
       std::atan2(shape.radius_bottom_m - shape.radius_top_m, shape.z_max_m - shape.z_min_m);
-  const double face_from_m = cone_bottom_m + 1.5 * scene.particle_spacing_m;
-  for (int i = 0; i < P.size(); ++i) {
-    if (!is_wall(i, cone) || P.z[i] < face_from_m) continue;
-    const double dx = P.x[i] - shape.center_m[0], dy = P.y[i] - shape.center_m[1];
-    const double r = std::hypot(dx, dy);
-    if (r <= 0) continue;
-    const double f_r = P.mass[i] * (P.ax[i] * dx + P.ay[i] * dy) / r, f_z = P.mass[i] * P.az[i];
-    m->cone_face_normal_N += f_r * std::cos(alpha) + f_z * std::sin(alpha);
-    // The paste's force on the face along it, with the sign turned: the face's on the paste.
-    m->cone_face_drag_N -= -f_r * std::sin(alpha) + f_z * std::cos(alpha);
-  }
+  m->cone_face_normal_N = face.radial_N * std::cos(alpha) + face.force_N[2] * std::sin(alpha);
+  // The paste's force on the face along it, with the sign turned: the face's on the paste.
+  m->cone_face_drag_N = -(-face.radial_N * std::sin(alpha) + face.force_N[2] * std::cos(alpha));
 }
 
 namespace {
@@ -234,11 +222,15 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   double initial_height = kConeHeight_m;
   const PasteBase base = paste_base(scene);
   auto sample = [&] {
-    const auto wall_forces_N = sim.measure_wall_forces_N();
+    SlumpMeasure forces;
+    measure_slump_forces(sim, &forces);
     r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms(),
                                      initial_height, base));
     auto& m = r.series.back();
-    measure_slump_forces(sim.snapshot(), scene, wall_forces_N, &m);
+    m.plate_load_N = forces.plate_load_N;
+    m.cone_force_z_N = forces.cone_force_z_N;
+    m.cone_face_normal_N = forces.cone_face_normal_N;
+    m.cone_face_drag_N = forces.cone_face_drag_N;
     m.steps = sim.steps();
     m.picard_iterations = r.picard_iterations;
     m.cg_iterations = r.cg_iterations;

@@ -15,13 +15,33 @@ namespace concal::solver {
 
 namespace {
 
-template <class Values>
-void data_array(std::string& out, const char* name, int components, const Values& values) {
+const char* vtk_type(double) {
+  return "Float64";
+}
+const char* vtk_type(std::uint8_t) {
+  return "UInt8";
+}
+const char* vtk_type(std::int32_t) {
+  return "Int32";
+}
+
+// One DataArray of `components` interleaved fields (a vector's x, y, z, or one scalar).
+template <class T>
+void data_array(std::string& out, const char* name, const std::vector<const std::vector<T>*>& parts,
+                int n) {
   out += fmt::format(
-      "        <DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\" "
+      "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" "
       "format=\"ascii\">\n",
-      name, components);
-  for (const auto& v : values) out += fmt::format("{:.9g} ", v);
+      vtk_type(T{}), name, parts.size());
+  for (int i = 0; i < n; ++i) {
+    for (const auto* part : parts) {
+      if constexpr (std::is_floating_point_v<T>) {
+        out += fmt::format("{:.9g} ", (*part)[static_cast<std::size_t>(i)]);
+      } else {
+        out += fmt::format("{} ", static_cast<long>((*part)[static_cast<std::size_t>(i)]));
+      }
+    }
+  }
   out += "\n        </DataArray>\n";
 }
 
@@ -36,31 +56,33 @@ void write_vtp(const std::string& path, const ParticleArrays<Real>& P) {
       "byte_order=\"LittleEndian\">\n";
   out +=
       fmt::format("  <PolyData>\n    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\">\n", n, n);
-  out += "      <Points>\n";
-  std::vector<double> xyz;
-  xyz.reserve(static_cast<std::size_t>(3 * n));
-  for (int i = 0; i < n; ++i) {
-    xyz.push_back(P.x[i]);
-    xyz.push_back(P.y[i]);
-    xyz.push_back(P.z[i]);
+  // The fields with a VTK name, in the list's order; consecutive fields of one name are the
+  // components of one array. The positions are the points, everything else point data.
+  struct Array {
+    const char* name;
+    std::vector<const std::vector<double>*> reals;
+    std::vector<const std::vector<std::uint8_t>*> bytes;
+    std::vector<const std::vector<std::int32_t>*> ints;
+  };
+  std::vector<Array> arrays;
+  std::string points, point_data;
+  for_each_field(P, [&](const char*, const auto& values, FieldRole, const char* vtk) {
+    if (!vtk) return;
+    if (arrays.empty() || std::string_view(arrays.back().name) != vtk)
+      arrays.push_back({vtk, {}, {}, {}});
+    using T = typename std::decay_t<decltype(values)>::value_type;
+    if constexpr (std::is_same_v<T, double>) arrays.back().reals.push_back(&values);
+    if constexpr (std::is_same_v<T, std::uint8_t>) arrays.back().bytes.push_back(&values);
+    if constexpr (std::is_same_v<T, std::int32_t>) arrays.back().ints.push_back(&values);
+  });
+  for (const Array& a : arrays) {
+    std::string& target = std::string_view(a.name) == "position_m" ? points : point_data;
+    if (!a.reals.empty()) data_array(target, a.name, a.reals, n);
+    if (!a.bytes.empty()) data_array(target, a.name, a.bytes, n);
+    if (!a.ints.empty()) data_array(target, a.name, a.ints, n);
   }
-  data_array(out, "position_m", 3, xyz);
-  out += "      </Points>\n      <PointData>\n";
-  std::vector<double> velocity;
-  velocity.reserve(static_cast<std::size_t>(3 * n));
-  for (int i = 0; i < n; ++i) {
-    velocity.push_back(P.vx[i]);
-    velocity.push_back(P.vy[i]);
-    velocity.push_back(P.vz[i]);
-  }
-  data_array(out, "velocity_ms", 3, velocity);
-  data_array(out, "density_kgm3", 1, P.rho);
-  data_array(out, "pressure_Pa", 1, P.pressure);
-  data_array(out, "apparent_viscosity_Pas", 1, P.eta);
-  data_array(out, "shear_rate_s", 1, P.shear_rate);
-  out += "        <DataArray type=\"UInt8\" Name=\"kind\" format=\"ascii\">\n";
-  for (int i = 0; i < n; ++i) out += fmt::format("{} ", static_cast<int>(P.kind[i]));
-  out += "\n        </DataArray>\n      </PointData>\n      <Verts>\n";
+  out += "      <Points>\n" + points + "      </Points>\n      <PointData>\n" + point_data;
+  out += "      </PointData>\n      <Verts>\n";
   out += "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (int i = 0; i < n; ++i) out += fmt::format("{} ", i);
   out +=

@@ -20,44 +20,6 @@ double Shape::radius_at(double z) const {
   return radius_bottom_m + t * (radius_top_m - radius_bottom_m);
 }
 
-Vec Motion::velocity_at(double t) const {
-  if (kind != MotionKind::translate || t < start_s || t >= stop_s) return {0, 0, 0};
-  if (table.empty()) return velocity_ms;
-  if (t <= table.front().time_s)
-    return t < table.front().time_s ? Vec{0, 0, 0} : table.front().velocity_ms;
-  for (std::size_t k = 0; k + 1 < table.size(); ++k) {
-    const auto& a = table[k];
-    const auto& b = table[k + 1];
-    if (t < b.time_s) {
-      const double w = (t - a.time_s) / (b.time_s - a.time_s);
-      return {a.velocity_ms[0] + w * (b.velocity_ms[0] - a.velocity_ms[0]),
-              a.velocity_ms[1] + w * (b.velocity_ms[1] - a.velocity_ms[1]),
-              a.velocity_ms[2] + w * (b.velocity_ms[2] - a.velocity_ms[2])};
-    }
-  }
-  return table.back().velocity_ms;
-}
-
-Vec Motion::displacement(double from, double dt) const {
-  // Trapezoids on a sub-grid that includes every table knot inside the interval.
-  std::vector<double> knots = {from, from + dt};
-  for (const auto& row : table) {
-    if (row.time_s > from && row.time_s < from + dt) knots.push_back(row.time_s);
-  }
-  for (double edge : {start_s, stop_s}) {
-    if (edge > from && edge < from + dt) knots.push_back(edge);
-  }
-  std::sort(knots.begin(), knots.end());
-  Vec d{0, 0, 0};
-  for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
-    const double a = knots[k], b = knots[k + 1];
-    // Midpoint-side limits so a jump at a knot belongs to the right sub-interval.
-    const Vec va = velocity_at(a + 1e-12 * (b - a)), vb = velocity_at(b - 1e-12 * (b - a));
-    for (int i = 0; i < 3; ++i) d[i] += 0.5 * (va[i] + vb[i]) * (b - a);
-  }
-  return d;
-}
-
 namespace {
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {

@@ -98,10 +98,45 @@ int default_cells_per_support(Backend backend) {
   return backend == Backend::cuda ? 2 : 1;
 }
 
-// Active time of a motion within [from, from + dt].
-double active_time(const Motion& m, double from, double dt) {
-  const double a = std::max(from, m.start_s), b = std::min(from + dt, m.stop_s);
-  return std::max(0.0, b - a);
+// The point a wall's pose starts at: a rotation's axis point, else the shape's own point (a box's
+// centre, a cylinder's or cone's axis at its base, a plane's point). Its loads' torque is taken
+// about it.
+Vec reference_point(const Wall& w) {
+  if (w.motion.kind == MotionKind::rotate) return w.motion.axis_point_m;
+  const Shape& s = w.shape;
+  switch (s.kind) {
+    case ShapeKind::box:
+      return {0.5 * (s.min_m[0] + s.max_m[0]), 0.5 * (s.min_m[1] + s.max_m[1]),
+              0.5 * (s.min_m[2] + s.max_m[2])};
+    case ShapeKind::plane:
+      return s.point_m;
+    default:
+      return {s.center_m[0], s.center_m[1], s.z_min_m};
+  }
+}
+
+// A wall as a row of the body table; its motion table's rows appended to `table`.
+BodySetup body_of(const Wall& w, std::vector<MotionSample>* table) {
+  BodySetup b;
+  b.flags =
+      static_cast<std::uint8_t>((w.slip ? kBodySlip : 0) | (w.motion.moves() ? kBodyMoving : 0));
+  const Motion& m = w.motion;
+  b.motion.kind = m.kind;
+  b.motion.omega_rads = m.omega_rads;
+  b.motion.start_s = m.start_s;
+  b.motion.stop_s = m.stop_s;
+  for (int a = 0; a < 3; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    b.motion.velocity_ms[a] = m.velocity_ms[k];
+    b.motion.axis_point_m[a] = m.axis_point_m[k];
+    b.motion.axis[a] = m.axis[k];
+  }
+  b.motion.table_begin = static_cast<int>(table->size());
+  b.motion.table_count = static_cast<int>(m.table.size());
+  table->insert(table->end(), m.table.begin(), m.table.end());
+  const Vec point = reference_point(w);
+  for (int a = 0; a < 3; ++a) b.pose.position_m[a] = point[static_cast<std::size_t>(a)];
+  return b;
 }
 
 }  // namespace
@@ -131,20 +166,16 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     physics_.wall_contact_radius = kWallContactRangeDp * dp;
     physics_.wall_contact_accel = kWallContactStrength * physics_.c0 * physics_.c0 / dp;
   }
+  // Each wall is one body, its id its index in scene().walls.
+  EngineSetup setup;
   for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
     const Wall& wall = scene_.walls[w];
     any_moving_wall_ = any_moving_wall_ || wall.motion.moves();
-    if (wall.slip && w < 32) physics_.slip_walls |= 1u << w;
-    if (wall.motion.moves() && w < 32) physics_.moving_walls |= 1u << w;
     if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
+    setup.bodies.push_back(body_of(wall, &setup.motion_table));
   }
   build_particles();
   choose_viscosity_integration();
-  if (scene_.walls.size() > static_cast<std::size_t>(WallMoves::kMaxWalls)) {
-    throw InputError(fmt::format("{}: {} walls; at most {} are supported", scene_.source,
-                                 scene_.walls.size(), WallMoves::kMaxWalls));
-  }
-  EngineSetup setup;
   setup.physics = physics_;
   for (int a = 0; a < 3; ++a) {
     const auto k = static_cast<std::size_t>(a);
@@ -188,29 +219,37 @@ const ParticleArrays<Real>& Simulation::snapshot() {
   return particles_;
 }
 
-std::vector<Vec3<double>> Simulation::measure_wall_forces_N() {
+std::vector<LoadFrame> Simulation::body_frames() const {
+  std::vector<LoadFrame> frames(scene_.walls.size());
+  for (std::size_t w = 0; w < frames.size(); ++w) {
+    const Vec point = reference_point(scene_.walls[w]);
+    const Motion& m = scene_.walls[w].motion;
+    for (int a = 0; a < 3; ++a) {
+      const auto k = static_cast<std::size_t>(a);
+      frames[w].point_m[a] = point[k];
+      frames[w].axis[a] = m.kind == MotionKind::rotate ? m.axis[k] : (a == 2 ? 1.0 : 0.0);
+    }
+  }
+  return frames;
+}
+
+std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame>& frames) {
   sync_to_engine();
-  if (!forces_current_) {
-    // No neighbour data for the present state yet (before the first step, after an upload or a
-    // removal): the force evaluation the next step would start with, done now instead.
-    interact();
-    forces_current_ = true;
+  if (!loads_current_) {
+    if (!forces_current_) {
+      // No neighbour data for the present state yet (before the first step, after an upload or a
+      // removal): the force evaluation the next step would start with, done now instead.
+      interact();
+      forces_current_ = true;
+    }
+    // The pressures of the present densities: the step's were those of its mid-step state. The
+    // next step computes its own again before its forces pass.
+    engine_->equation_of_state();
+    engine_->wall_forces();
+    host_stale_ = true;
+    loads_current_ = true;  // until the state changes: other frames need only the reduction
   }
-  // The pressures of the present densities: the step's were those of its mid-step state. The
-  // next step computes its own again before its forces pass.
-  engine_->equation_of_state();
-  engine_->wall_forces();
-  host_stale_ = true;
-  const auto& P = snapshot();
-  std::vector<Vec3<double>> force(scene_.walls.size(), Vec3<double>{0, 0, 0});
-  for (int i = 0; i < P.size(); ++i) {
-    if (P.kind[i] != std::uint8_t(ParticleKind::wall)) continue;
-    auto& f = force.at(static_cast<std::size_t>(P.wall_id[i]));
-    f.x += P.mass[i] * P.ax[i];
-    f.y += P.mass[i] * P.ay[i];
-    f.z += P.mass[i] * P.az[i];
-  }
-  return force;
+  return engine_->body_loads(frames.empty() ? body_frames() : frames);
 }
 
 void Simulation::sync_to_engine() {
@@ -219,6 +258,7 @@ void Simulation::sync_to_engine() {
   host_dirty_ = false;
   state_valid_ = false;
   forces_current_ = false;
+  loads_current_ = false;
 }
 
 const StateCheck& Simulation::current_state() {
@@ -323,7 +363,7 @@ void Simulation::build_particles() {
   };
   for (std::size_t k = 0; k < wall_points.size(); ++k) {
     const Vec& p = wall_points[k];
-    particles_.add(ParticleKind::wall, {p[0], p[1], p[2]}, density_at(p[2]), rho0 * volume,
+    particles_.add(ParticleKind::boundary, {p[0], p[1], p[2]}, density_at(p[2]), rho0 * volume,
                    wall_of[k]);
   }
   // Optional jitter: a fixed-seed SplitMix64 stream, so a run is reproducible.
@@ -422,41 +462,11 @@ void Simulation::interact() {
   ++force_evaluations_;
 }
 
-void Simulation::move_walls(double from_s, double dt_s) {
-  if (!any_moving_wall_) return;
-  WallMoves moves;
-  moves.count = static_cast<int>(scene_.walls.size());
-  for (int w = 0; w < moves.count; ++w) {
-    const Motion& m = scene_.walls[static_cast<std::size_t>(w)].motion;
-    WallMove& out = moves.wall[w];
-    if (!m.moves()) continue;
-    if (m.kind == MotionKind::translate) {
-      out.kind = 1;
-      const Vec d = m.displacement(from_s, dt_s);
-      const Vec v = m.velocity_at(from_s + dt_s);
-      for (int a = 0; a < 3; ++a) {
-        out.displacement_m[a] = d[static_cast<std::size_t>(a)];
-        out.velocity_ms[a] = v[static_cast<std::size_t>(a)];
-      }
-    } else {
-      out.kind = 2;
-      const bool moving_now = from_s + dt_s >= m.start_s && from_s + dt_s < m.stop_s;
-      out.angle_rad = m.omega_rads * active_time(m, from_s, dt_s);
-      out.omega_rads = moving_now ? m.omega_rads : 0.0;
-      for (int a = 0; a < 3; ++a) {
-        out.axis_point_m[a] = m.axis_point_m[static_cast<std::size_t>(a)];
-        out.axis[a] = m.axis[static_cast<std::size_t>(a)];
-      }
-    }
-  }
-  engine_->move_walls(moves);
-}
-
 void Simulation::remove_clear_walls() {
   const double top = engine_->fluid_top_m();
   for (auto it = removable_walls_.begin(); it != removable_walls_.end();) {
-    if (engine_->wall_bottom_m(*it) > top + physics_.kernel.support()) {
-      const int count = engine_->remove_wall(*it);
+    if (engine_->body_bottom_m(*it) > top + physics_.kernel.support()) {
+      const int count = engine_->remove_body(*it);
       forces_current_ = false;  // the removal re-sorted the particles
       wall_events_.push_back(
           fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "
@@ -514,6 +524,7 @@ StepInfo Simulation::step() {
   sync_to_engine();
   host_stale_ = true;
   state_valid_ = false;
+  loads_current_ = false;
   Engine& E = *engine_;
   // Predictor forces at the start of the step; they also set dt. With one evaluation per step
   // the predictor takes the last step's mid-step forces instead (F^{n−½} for F^n: the half-step
@@ -550,7 +561,7 @@ StepInfo Simulation::step() {
   timed("integration", [&] {
     E.save_step_start();
     E.predictor(half);
-    move_walls(time_s_, half);
+    engine_->move_bodies(time_s_, half);
     wrap_and_remove();
   });
   interact();  // re-sorts; the start-of-step state travels with its particles
@@ -570,7 +581,7 @@ StepInfo Simulation::step() {
   }
   timed("integration", [&] {
     E.drift(half);
-    move_walls(time_s_ + half, half);
+    engine_->move_bodies(time_s_ + half, half);
     wrap_and_remove();
   });
   time_s_ += dt;

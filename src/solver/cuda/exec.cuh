@@ -170,6 +170,38 @@ __global__ void maxima_kernel(int n, F f, unsigned int* out) {
   }
 }
 
+// Sums by key within each warp: a warp's particles (sorted by cell) hold a body's particles in runs
+// of equal keys, so a segmented scan over each run leaves its sum on its last lane, which adds it
+// to the key's slot with one atomic per term. Every lane of a warp takes part (no early return).
+template <int K, class F>
+__global__ void sums_by_key_kernel(int n, int keys, F f, double* out) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  double v[K];
+  for (int k = 0; k < K; ++k) v[k] = 0;
+  int key = -1;
+  if (i < n) key = f(i, v);
+  if (key >= keys) key = -1;
+  const unsigned full = 0xffffffffu;
+  const int lane = threadIdx.x & 31;
+  const int before = __shfl_up_sync(full, key, 1);
+  const unsigned heads = __ballot_sync(full, lane == 0 || before != key);
+  const unsigned upto = lane == 31 ? full : ((1u << (lane + 1)) - 1u);
+  const int start = 31 - __clz(heads & upto);  // the first lane of this lane's run
+  for (int k = 0; k < K; ++k) {
+    double s = v[k];
+    for (int o = 1; o < 32; o <<= 1) {
+      const double t = __shfl_up_sync(full, s, o);
+      if (lane - o >= start) s += t;
+    }
+    v[k] = s;
+  }
+  const int after = __shfl_down_sync(full, key, 1);
+  const bool last = lane == 31 || after != key;
+  if (last && key >= 0) {
+    for (int k = 0; k < K; ++k) atomicAdd(out + static_cast<long>(key) * K + k, v[k]);
+  }
+}
+
 }  // namespace detail
 
 struct CudaExec {
@@ -186,6 +218,7 @@ struct CudaExec {
   DeviceBuffer<unsigned char> sort_temp;
   DeviceBuffer<std::int32_t> iota;
   DeviceBuffer<double> sum_out;
+  DeviceBuffer<double> key_sums;
   DeviceBuffer<unsigned int> max_out;
   double* host_sum = nullptr;  // pinned
   unsigned int* host_max = nullptr;
@@ -276,6 +309,26 @@ struct CudaExec {
   template <class Fn>
   double sum(int n, Fn fn) {
     return sums<1>(n, [=] __device__(int i, double* v) { v[0] = static_cast<double>(fn(i)); })[0];
+  }
+
+  // keys × K sums (exec.hpp); the order of the atomics varies from run to run, as the block sums'
+  // of sums() do, so the last bits do.
+  template <int K, class Fn>
+  std::vector<double> sums_by_key(int n, int keys, Fn fn) {
+    std::vector<double> result(static_cast<std::size_t>(keys) * K, 0.0);
+    if (n <= 0 || keys <= 0) return result;
+    key_sums.resize(result.size());
+    cuda_check(cudaMemsetAsync(key_sums.data(), 0, result.size() * sizeof(double), stream),
+               "cudaMemsetAsync (sums by key)");
+    detail::sums_by_key_kernel<K>
+        <<<blocks(n, detail::kReduceThreads), detail::kReduceThreads, 0, stream>>>(n, keys, fn,
+                                                                                   key_sums.data());
+    after_launch();
+    cuda_check(cudaMemcpyAsync(result.data(), key_sums.data(), result.size() * sizeof(double),
+                               cudaMemcpyDeviceToHost, stream),
+               "cudaMemcpyAsync (sums by key)");
+    cuda_check(cudaStreamSynchronize(stream), label_);
+    return result;
   }
 
   template <int K, class Real, class Fn>

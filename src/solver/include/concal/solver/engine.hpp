@@ -6,9 +6,12 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "concal/solver/bodies.hpp"
 #include "concal/solver/particles.hpp"
 #include "concal/solver/physics.hpp"
+#include "concal/solver/stages/body_loads.hpp"
 #include "concal/solver/stages/integration.hpp"
 
 namespace concal::solver {
@@ -17,10 +20,30 @@ namespace concal::solver {
 // see the GPU's rounding without a GPU (precision checks in CI; slower than cpu).
 enum class Backend { cpu, cuda, cpu_float };
 
+// One row of the body table as the engine starts it (bodies.hpp).
+struct BodySetup {
+  std::uint8_t flags = 0;  // kBodySlip, kBodyMoving
+  BodyMotion motion;       // its table rows in EngineSetup::motion_table
+  BodyPose pose;
+};
+
+// The loads on one body (Engine::body_loads): the force the fluid exerts on it, the torque of
+// that force about the frame's point and the radial force about the frame's axis,
+// Σ F·(r⊥/|r⊥|) with r⊥ the particle's distance from the axis (> 0 outward).
+struct BodyLoad {
+  double force_N[3] = {0, 0, 0};
+  double torque_Nm[3] = {0, 0, 0};
+  double radial_N = 0;
+};
+
 // What the engine needs to know about the scene besides the physics.
 struct EngineSetup {
   PhysicsParams<double> physics;
   DomainBox<double> domain{};
+  // The body table, indexed by the body ids the particles carry (at least 10 000 rows work: the
+  // table lives in engine memory and its reductions are by key).
+  std::vector<BodySetup> bodies;
+  std::vector<MotionSample> motion_table;
   bool has_walls = false;     // without walls the viscous terms read v itself (no ghost velocities)
   bool planar = false;        // 2-D: y = 0
   int cells_per_support = 1;  // neighbour cells of 2h (1), h (2) or 2h/3 (3)
@@ -118,14 +141,22 @@ class Engine {
   virtual void predictor(double half_dt) = 0;
   virtual void corrector(double dt) = 0;
   virtual void drift(double half_dt) = 0;
-  virtual void move_walls(const WallMoves& moves) = 0;
+  // Every body with a prescribed motion over [from, from + dt], on the device (bodies.hpp), and
+  // its particles with it.
+  virtual void move_bodies(double from_s, double dt_s) = 0;
+  virtual std::vector<BodyPose> body_poses() const = 0;  // the table's poses, for the host
   virtual int wrap_and_remove() = 0;      // returns the number of fluid particles removed
   virtual StateCheck check_state() = 0;   // every step: one reduction
   virtual double kinetic_energy_J() = 0;  // of the fluid, on demand (a reduction of its own)
-  // Lowest z of a wall's particles and highest z of the fluid (for removing a lifted wall).
-  virtual double wall_bottom_m(int wall_id) = 0;
+  // Lowest z of a body's particles and highest z of the fluid (for removing a lifted wall).
+  virtual double body_bottom_m(int body) = 0;
   virtual double fluid_top_m() = 0;
-  virtual int remove_wall(int wall_id) = 0;  // returns the particles taken out
+  virtual int remove_body(int body) = 0;  // returns the particles taken out
+  // The loads on every body from its particles' accelerations as wall_forces() leaves them (force
+  // = m a), one reduction by body id on the device; `frames[b]` says about which point and axis,
+  // and from which axial coordinate on (particles below it along the axis left out) body b's are
+  // taken. Nothing but the per-body sums leaves the device.
+  virtual std::vector<BodyLoad> body_loads(const std::vector<LoadFrame>& frames) = 0;
   // Backward-Euler viscosity on the current (v*) fluid velocities (stages/implicit_viscosity.hpp).
   virtual ImplicitResult implicit_viscosity(const ImplicitSettings& settings) = 0;
   virtual void synchronize() = 0;  // waits for queued device work (timing)

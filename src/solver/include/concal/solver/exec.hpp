@@ -8,6 +8,8 @@
 //   sum(n, fn)             Σ fn(i) in double
 //   sums<K>(n, fn)         K sums at once of what fn(i, double out[K]) writes (one launch)
 //   maxima<K>(n, fn)       per-component max of fn(i, Real out[K]) over i (inputs ≥ 0)
+//   sums_by_key<K>(n, keys, fn)  keys × K sums: fn(i, double out[K]) returns particle i's key in
+//                          [0, keys) (−1: none) and writes its K terms (per-body loads)
 //   sort_pairs(...)        sort (key, index) pairs by key (stable on the CPU, radix on the GPU)
 // CpuExec runs them with OpenMP; CudaExec (cuda/exec.cuh) launches the same lambdas in kernels.
 // Lambdas handed to these are written CONCAL_LAMBDA(int i) { ... }: host-and-device lambdas under
@@ -97,6 +99,41 @@ struct CpuExec {
   template <class Fn>
   double sum(int n, Fn&& fn) const {
     return sums<1>(n, [&](int i, double* v) { v[0] = static_cast<double>(fn(i)); })[0];
+  }
+
+  // Fixed chunks, each summed as runs of equal keys (particles sorted by cell hold a body's
+  // particles in runs), and the runs added in chunk order: reproducible whatever the thread count,
+  // and no keys × chunks table for a scene of many bodies.
+  template <int K, class Fn>
+  std::vector<double> sums_by_key(int n, int keys, Fn&& fn) const {
+    struct Run {
+      int key;
+      std::array<double, K> sum;
+    };
+    constexpr int kChunk = 4096;
+    const int chunks = (n + kChunk - 1) / kChunk;
+    std::vector<std::vector<Run>> runs(static_cast<std::size_t>(chunks));
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int c = 0; c < chunks; ++c) {
+      auto& own = runs[static_cast<std::size_t>(c)];
+      const int end = std::min(n, (c + 1) * kChunk);
+      for (int i = c * kChunk; i < end; ++i) {
+        double v[K] = {};
+        const int key = fn(i, v);
+        if (key < 0 || key >= keys) continue;
+        if (own.empty() || own.back().key != key) own.push_back({key, {}});
+        for (int k = 0; k < K; ++k) own.back().sum[static_cast<std::size_t>(k)] += v[k];
+      }
+    }
+    std::vector<double> result(static_cast<std::size_t>(keys) * K, 0.0);
+    for (const auto& own : runs) {
+      for (const Run& r : own) {
+        for (int k = 0; k < K; ++k) {
+          result[static_cast<std::size_t>(r.key) * K + k] += r.sum[static_cast<std::size_t>(k)];
+        }
+      }
+    }
+    return result;
   }
 
   template <int K, class Real, class Fn>

@@ -69,7 +69,7 @@ CONCAL_HD_INLINE Neighbour<Real> neighbour_of(const PhysicsParams<Real>& phys,
           p.pressure[j],
           p.mass[j] / p.rho[j],
           p.is_fluid(j),
-          is_moving_wall(phys, p, j)};
+          is_moving_body(phys, p, j)};
 }
 
 template <class Real>
@@ -89,7 +89,7 @@ CONCAL_HD void pack_neighbour(int i, const PhysicsParams<Real>& phys, const Part
   out.position[i] = {p.x[i], p.y[i], p.z[i], p.mass[i]};
   out.motion[i] = {p.vx[i], p.vy[i], p.vz[i], p.rho[i]};
   if (out.viscous) out.viscous[i] = {p.vvx[i], p.vvy[i], p.vvz[i], p.eta[i]};
-  const Real flags = p.is_fluid(i) ? Real(0) : (is_moving_wall(phys, p, i) ? Real(2) : Real(1));
+  const Real flags = p.is_fluid(i) ? Real(0) : (is_moving_body(phys, p, i) ? Real(2) : Real(1));
   out.stress[i] = {p.pressure[i], flags, p.mass[i], p.mass[i] / p.rho[i]};
 }
 

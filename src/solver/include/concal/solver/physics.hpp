@@ -2,6 +2,7 @@
 #pragma once
 
 #include "concal/analytic/rheology.hpp"
+#include "concal/solver/bodies.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/particles.hpp"
 
@@ -25,31 +26,32 @@ struct PhysicsParams {
   bool laminar_viscosity = true;    // seed Eq. 8 laminar term with per-particle η
   bool implicit_viscosity = false;  // the laminar term is integrated implicitly, not in momentum
   analytic::RheologyLaw<Real> law{};
-  unsigned int slip_walls = 0;    // bit w set: wall w is free-slip (stages/no_slip.hpp)
-  unsigned int moving_walls = 0;  // bit w set: wall w moves (stages/continuity.hpp)
+  // The body table's flags, one byte per body (bodies.hpp: kBodySlip, kBodyMoving), in the
+  // engine's memory; null: no bodies.
+  const std::uint8_t* body_flags = nullptr;
   // Fluid–wall contact force (stages/momentum.hpp): range r0 [m] and strength A [m/s²]; 0: off.
   Real wall_contact_radius = 0;
   Real wall_contact_accel = 0;
 };
 
-// Whether particle j belongs to a wall whose bit is set in `walls` (one bit per wall).
-template <class View>
-CONCAL_HD bool in_walls(unsigned int walls, const View& p, int j) {
-  if (p.is_fluid(j)) return false;
-  const int w = p.wall_id[j];
-  return w >= 0 && w < 32 && ((walls >> w) & 1u);
+// Whether particle j belongs to a body with `flag` set (bodies.hpp).
+template <class Real, class View>
+CONCAL_HD bool body_has(const PhysicsParams<Real>& phys, const View& p, int j, std::uint8_t flag) {
+  if (p.is_fluid(j) || !phys.body_flags) return false;
+  const int b = p.body[j];
+  return b >= 0 && (phys.body_flags[b] & flag) != 0;
 }
 
-// Whether particle j belongs to a free-slip wall (stages/no_slip.hpp).
+// Whether particle j belongs to a free-slip body (stages/no_slip.hpp).
 template <class Real, class View>
-CONCAL_HD bool is_slip_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
-  return in_walls(phys.slip_walls, p, j);
+CONCAL_HD bool is_slip_body(const PhysicsParams<Real>& phys, const View& p, int j) {
+  return body_has(phys, p, j, kBodySlip);
 }
 
-// Whether particle j belongs to a moving wall (stages/continuity.hpp).
+// Whether particle j belongs to a moving body (stages/continuity.hpp).
 template <class Real, class View>
-CONCAL_HD bool is_moving_wall(const PhysicsParams<Real>& phys, const View& p, int j) {
-  return in_walls(phys.moving_walls, p, j);
+CONCAL_HD bool is_moving_body(const PhysicsParams<Real>& phys, const View& p, int j) {
+  return body_has(phys, p, j, kBodyMoving);
 }
 
 // Tait equation of state (seed Eq. 9): p = b((ρ/ρ0)^γ − 1).

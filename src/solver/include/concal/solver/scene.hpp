@@ -48,6 +48,7 @@
 #include <vector>
 
 #include "concal/analytic/rheology.hpp"
+#include "concal/solver/bodies.hpp"
 
 namespace concal::solver {
 
@@ -68,19 +69,14 @@ struct Shape {
   double radius_at(double z) const;
 };
 
-enum class MotionKind { fixed, translate, rotate };
-
-// One row of a translation time table: from time_s on, the velocity is interpolated linearly to
-// the next row's (held after the last row).
-struct VelocitySample {
-  double time_s;
-  Vec velocity_ms;
-};
-
+// A wall's prescribed motion as the scene gives it (bodies.hpp evaluates it): a translation at
+// velocity_ms, or a rotation at omega_rads about the axis through axis_point_m, between start_s
+// and stop_s; a time table, when given, replaces the constant velocity (rows [t_s, vx, vy, vz]) or
+// angular speed (rows [t_s, omega_rads]).
 struct Motion {
   MotionKind kind = MotionKind::fixed;
   Vec velocity_ms{0, 0, 0};
-  std::vector<VelocitySample> table;  // translate: a velocity time table instead of velocity_ms
+  std::vector<MotionSample> table;
   Vec axis_point_m{0, 0, 0};
   Vec axis{0, 0, 1};
   double omega_rads = 0;
@@ -88,11 +84,6 @@ struct Motion {
   double stop_s = std::numeric_limits<double>::infinity();
 
   bool moves() const { return kind != MotionKind::fixed; }
-  // Translation velocity at time t (the table's interpolation, or velocity_ms inside start/stop).
-  Vec velocity_at(double t) const;
-  // Displacement of a translating wall over [from, from + dt] (exact for the piecewise-linear
-  // table: trapezoids).
-  Vec displacement(double from, double dt) const;
 };
 
 struct Wall {

@@ -71,10 +71,16 @@ class Simulation {
   ParticleArrays<Real>& particles();
   // The same, read-only: nothing is sent back (measurements during a run).
   const ParticleArrays<Real>& snapshot();
-  // The force the fluid exerts on each wall of the scene now [N], indexed as scene().walls
-  // (stages/wall_force.hpp). Afterwards snapshot()'s wall particles hold it as their
-  // acceleration times their mass. The run itself is not changed by measuring.
-  std::vector<Vec3<double>> measure_wall_forces_N();
+  // The loads the fluid exerts on every body now (stages/body_loads.hpp), indexed as
+  // scene().walls, about the frames given (one per body) or by default body_frames(): one
+  // reduction on the device. Afterwards snapshot()'s boundary particles hold each its force as
+  // its acceleration times its mass (stages/wall_force.hpp). The run itself is not changed by
+  // measuring.
+  std::vector<BodyLoad> measure_body_loads(const std::vector<LoadFrame>& frames = {});
+  // Each body's own frame: its reference point (a rotation's axis point, else the shape's point:
+  // a box's centre, a cylinder's or cone's axis at its base, a plane's point) and its rotation's
+  // axis (z for a body that does not rotate).
+  std::vector<LoadFrame> body_frames() const;
   Engine& engine() { return *engine_; }
   std::string backend_description() const { return engine_->description(); }
   const PhysicsParams<Real>& physics() const { return physics_; }
@@ -111,7 +117,6 @@ class Simulation {
   // Backward-Euler viscosity on the fluid velocities (which hold v* on entry); false on failure.
   bool solve_implicit_viscosity(double dt, StepInfo* info);
   bool law_is_newtonian() const { return physics_.law.kind == analytic::ModelKind::newtonian; }
-  void move_walls(double from_s, double dt_s);
   void wrap_and_remove();
   void remove_clear_walls();
   bool check_state();
@@ -132,6 +137,9 @@ class Simulation {
   // the state or the order behind the step's back (an upload, a restore, a re-sort after fluid
   // or a wall was removed).
   bool forces_current_ = false;
+  // The boundary particles hold the wall-force pass's forces of the present state
+  // (measure_body_loads).
+  bool loads_current_ = false;
   long force_evaluations_ = 0;
   bool profiling_ = false;
   std::map<std::string, double> phase_s_;

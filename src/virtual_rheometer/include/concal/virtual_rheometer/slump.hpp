@@ -112,14 +112,11 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& particles, doub
                            double time_s, double max_speed_ms,
                            double initial_height_m = kConeHeight_m, PasteBase base = {});
 
-// The wall-force fields of `m` from Simulation::measure_wall_forces_N's per-wall totals and the
-// snapshot taken right after it (whose wall particles hold their forces): the plate is the
-// scene's plane wall, the cone its cone wall (all zero once it has been taken out). The face is
-// the cone's particles higher than 1.5 dp above its lowest ones; its normal and tangent are the
-// frustum's.
-void measure_slump_forces(const solver::ParticleArrays<double>& particles,
-                          const solver::Scene& scene,
-                          const std::vector<solver::Vec3<double>>& wall_forces_N, SlumpMeasure* m);
+// The wall-force fields of `m`, from per-body reductions on the device (Simulation::
+// measure_body_loads): the plate is the scene's plane wall, the cone its cone wall (all zero once
+// it has been taken out). The face is the cone's particles higher than 1.5 dp above its lowest
+// ones; its normal and tangent are the frustum's.
+void measure_slump_forces(solver::Simulation& sim, SlumpMeasure* m);
 
 struct SlumpSettings {
   double rest_speed_ms = 1e-3;  // at rest: the fastest particle below this ...

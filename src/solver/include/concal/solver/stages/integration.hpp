@@ -1,11 +1,12 @@
 // Per-particle pieces of the time step, written once for both backends: the symplectic predictor
-// and corrector of DualSPHysics, the final drift, prescribed wall motion, periodic wrap and the
-// marking of fluid that left the domain (compacted away by the next sort).
+// and corrector of DualSPHysics, the final drift, the bodies' prescribed motion, periodic wrap and
+// the marking of fluid that left the domain (compacted away by the next sort).
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 
+#include "concal/solver/bodies.hpp"
 #include "concal/solver/neighbours.hpp"
 #include "concal/solver/particles.hpp"
 
@@ -98,53 +99,30 @@ CONCAL_HD void drift_kernel(int i, const ParticleView<Real>& p, Real half_dt, bo
   }
 }
 
-// The motion of one wall over a sub-step, evaluated on the host from the scene's prescription:
-// a translation (displacement and end velocity) or a rotation (angle, and the angular speed at
-// the end of the sub-step, 0 once the motion has stopped).
-struct WallMove {
-  int kind = 0;  // 0 fixed, 1 translate, 2 rotate
-  double displacement_m[3] = {0, 0, 0};
-  double velocity_ms[3] = {0, 0, 0};
-  double axis_point_m[3] = {0, 0, 0};
-  double axis[3] = {0, 0, 1};
-  double angle_rad = 0;
-  double omega_rads = 0;
-};
-
-// Every wall's move, passed by value into kernels (no device allocation for a few walls).
-struct WallMoves {
-  static constexpr int kMaxWalls = 32;
-  int count = 0;
-  WallMove wall[kMaxWalls];
-};
-
+// A boundary particle follows its body's step (bodies.hpp): a translation moves it by the
+// displacement and gives it the body's velocity; a rotation turns it about the axis (Rodrigues, in
+// double: a wall turning for thousands of steps must not drift off its radius in float) and gives
+// it ω × r.
 template <class Real>
-CONCAL_HD void move_wall_kernel(int i, const ParticleView<Real>& p, const WallMoves& moves) {
+CONCAL_HD void move_body_particle_kernel(int i, const ParticleView<Real>& p,
+                                         const BodyStep* steps) {
   if (p.is_fluid(i)) return;
-  const int w = p.wall_id[i];
-  if (w < 0 || w >= moves.count) return;
-  const WallMove& m = moves.wall[w];
-  if (m.kind == 1) {
+  const int b = p.body[i];
+  if (b < 0) return;
+  const BodyStep& m = steps[b];
+  if (m.kind == MotionKind::translate) {
     p.x[i] += Real(m.displacement_m[0]);
     p.y[i] += Real(m.displacement_m[1]);
     p.z[i] += Real(m.displacement_m[2]);
     p.vx[i] = Real(m.velocity_ms[0]);
     p.vy[i] = Real(m.velocity_ms[1]);
     p.vz[i] = Real(m.velocity_ms[2]);
-  } else if (m.kind == 2) {
-    // Rodrigues' rotation about the axis through axis_point (computed in double: a wall turning
-    // for thousands of steps must not drift off its radius in float).
-    using std::cos;
-    using std::sin;
+  } else if (m.kind == MotionKind::rotate) {
     const double v[3] = {double(p.x[i]) - m.axis_point_m[0], double(p.y[i]) - m.axis_point_m[1],
                          double(p.z[i]) - m.axis_point_m[2]};
     const double* k = m.axis;
-    const double c = cos(m.angle_rad), s = sin(m.angle_rad);
-    const double k_dot_v = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
-    const double k_cross_v[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2],
-                                 k[0] * v[1] - k[1] * v[0]};
     double r[3];
-    for (int a = 0; a < 3; ++a) r[a] = v[a] * c + k_cross_v[a] * s + k[a] * k_dot_v * (1 - c);
+    rotate_about(k, m.angle_rad, v, r);
     p.x[i] = Real(m.axis_point_m[0] + r[0]);
     p.y[i] = Real(m.axis_point_m[1] + r[1]);
     p.z[i] = Real(m.axis_point_m[2] + r[2]);

@@ -51,7 +51,7 @@ CONCAL_HD bool no_slip_kernel(int i, const ParticleView<Real>& p, const GridView
       lanes);
   lanes.sum(s);
   const Real weight = s[0], sx = s[1], sy = s[2], sz = s[3];
-  if (weight > Real(0) && is_slip_wall(phys, p, i)) {
+  if (weight > Real(0) && is_slip_body(phys, p, i)) {
     // Free slip (approximate): the wall presents the neighbouring fluid's Shepard-averaged
     // velocity, so it adds almost no shear. Dropping the viscous coupling to slip walls instead
     // (exact free slip) doubled the Picard iterations of the slump scene (measured, 0.1 s at

@@ -23,7 +23,7 @@ namespace concal::solver {
 template <class Real>
 CONCAL_HD void wall_force_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys, Lanes lanes = {}) {
-  if (p.kind[i] != std::uint8_t(ParticleKind::wall)) return;
+  if (p.kind[i] != std::uint8_t(ParticleKind::boundary)) return;
   Real force[3] = {0, 0, 0};
   if (grid.fluid_in_stencil(p, i)) {
     // The momentum stage's pair term with the viscous part always explicit (see above).
