@@ -45,24 +45,24 @@ namespace {
 struct StepOptions {
   int cells_per_support = 0;
   double smoothing_factor = 1.2;
-  int force_evaluations = Scene{}.force_evaluations_per_step;
+  int force_evaluations = SolverSettings{}.force_evaluations_per_step;
   int lanes = 0;
-  bool neighbour_list = Scene{}.neighbour_list;
-  double neighbour_skin = Scene{}.neighbour_skin;
-  int packed_neighbours = Scene{}.packed_neighbours;
+  bool neighbour_list = SolverSettings{}.neighbour_list;
+  double neighbour_skin = SolverSettings{}.neighbour_skin;
+  int packed_neighbours = SolverSettings{}.packed_neighbours;
 };
 
 Scene box_at_rest(long fluid_particles, const StepOptions& o) {
   const double side = 1.0, dp = side / std::cbrt(static_cast<double>(fluid_particles));
   Scene s;
   s.source = "bench";
-  s.cells_per_support = o.cells_per_support;
+  s.solver.cells_per_support = o.cells_per_support;
   s.smoothing_factor = o.smoothing_factor;
-  s.force_evaluations_per_step = o.force_evaluations;
-  s.neighbour_lanes = o.lanes;
-  s.neighbour_list = o.neighbour_list;
-  s.neighbour_skin = o.neighbour_skin;
-  s.packed_neighbours = o.packed_neighbours;
+  s.solver.force_evaluations_per_step = o.force_evaluations;
+  s.solver.neighbour_lanes = o.lanes;
+  s.solver.neighbour_list = o.neighbour_list;
+  s.solver.neighbour_skin = o.neighbour_skin;
+  s.solver.packed_neighbours = o.packed_neighbours;
   s.dimension = 3;
   s.particle_spacing_m = dp;
   s.end_time_s = 1e9;

@@ -40,14 +40,14 @@ for part in $PARTS; do
           ${BENCH_VARIANT_SIZES:-${BENCH_SIZES:-100000 1000000 4000000 16000000}} 2>&1 |
           tee -a "$OUT/bench_variants.log"
       done ;;
-    slump-variants)  # the slump scene with [simulation] keys set: entries "key=value,..." or
+    slump-variants)  # the slump scene with [solver] keys set: entries "key=value,..." or
       # "default" (e.g. SLUMP_VARIANTS="neighbour_lanes=1 neighbour_lanes=4 neighbour_list=false")
       for e in ${SLUMP_VARIANTS:-default}; do
         f=/tmp/slump_variant.toml
         cp data/scenes/slump.toml $f
         if [ "$e" != default ]; then
           for kv in ${e//,/ }; do
-            sed -i "s/^\[simulation\]/[simulation]\n${kv%%=*} = ${kv#*=}/" $f
+            sed -i "s/^\[solver\]/[solver]\n${kv%%=*} = ${kv#*=}/" $f
           done
         fi
         echo "== slump $e" | tee -a "$OUT/slump_variants.log"

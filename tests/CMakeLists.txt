@@ -32,4 +32,5 @@ concal_add_test(test_bodies unit test_bodies.cpp LIBS concal_solver)
 
 concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)
 
-concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp LIBS concal_virtual_rheometer concal_solver)
+concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp test_slump_spec.cpp
+  LIBS concal_virtual_rheometer concal_solver concal_fit)

@@ -448,109 +448,29 @@ TEST_F(Cli, SimulateSlumpFromAFitResult) {
     ASSERT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j[key].is_null()) << key;
   }
-  // Every simulable fit of the result is accepted as it is written (the bi-viscosity fit also
-  // lists its derived critical shear rate, which is no parameter of the law), with the fit's
-  // values. The fit's regularisation is chosen for the rheometer's slowest plateau, so a weaker
-  // one than holds τy at rest is raised: τy·m and μ_max to τy × 0.3 m × 5 s / 1.5 mm (E1's fits
-  // give m = 150 s and μ_max = 7.3e4 Pa·s, creep bounds of 10 and 8 mm over 5 s).
-  std::ifstream fit_in(path("fit.json"));
-  const auto fit = nlohmann::json::parse(fit_in);
-  for (const char* model : {"herschel-bulkley", "hbp", "bi-viscosity"}) {
-    const auto m = short_slump(
-        std::string("--rheology ") + path("fit.json") + " --fit-model " + model, "m.json");
-    ASSERT_FALSE(m.is_null()) << model;
-    for (const auto& f : fit["fits"]) {
-      if (f["model"] != model) continue;
-      const double tau_y_Pa = f["params"]["tau_y_Pa"].get<double>();
-      EXPECT_DOUBLE_EQ(m["params"]["tau_y_Pa"].get<double>(), tau_y_Pa) << model;
-      const double held_Pas = tau_y_Pa * 0.3 * 5.0 / 1.5e-3;
-      if (f["model"] == "hbp") {
-        ASSERT_LT(tau_y_Pa * f["params"]["m_s"].get<double>(), held_Pas);  // the case above
-        EXPECT_NEAR(m["params"]["m_s"].get<double>(), held_Pas / tau_y_Pa, 1e-9);
-      }
-      if (f["model"] == "bi-viscosity") {
-        ASSERT_LT(f["params"]["mu_max_Pas"].get<double>(), held_Pas);
-        EXPECT_NEAR(m["params"]["mu_max_Pas"].get<double>(), held_Pas, 1e-6 * held_Pas);
-      }
-    }
-  }
+  // A named fit of the result is taken as it is written, its regularisation raised to hold τy
+  // at rest (the rules themselves: test_slump_spec.cpp).
+  const auto m = short_slump("--rheology " + path("fit.json") + " --fit-model hbp", "m.json");
+  ASSERT_FALSE(m.is_null());
+  EXPECT_EQ(m["model"], "hbp");
+  EXPECT_NE(m["model_source"].get<std::string>().find("--fit-model"), std::string::npos);
 }
 
-TEST_F(Cli, SimulateSlumpSetsTheNamedModelsParametersBeforeItsRegularisation) {
-  // --model herschel-bulkley with its three parameters runs as HBP whose consistency is --K-Pasn
-  // and whose default m = 1e4 K / τy follows the given τy and K (not the scene's 400 Pa and
-  // 40 Pa·s); a 20 ms run at dp 40 mm only checks what was simulated.
+TEST_F(Cli, SimulateSlumpNamesTheOptionsOfTheModelsParameters) {
+  // The rules live in the library (test_slump_spec.cpp); the command line's messages name its
+  // options: an option the model has no parameter for names the option and the model's
+  // parameters, each with the option that sets it.
+  const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--K-Pasn: the bingham model has no such parameter"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("mu_p_Pas (--mu-p-Pas)"), std::string::npos) << r.output;
+  // The given parameters are what is simulated (a 20 ms run at dp 40 mm).
   const auto hb =
       short_slump("--model herschel-bulkley --tau-y-Pa 200 --K-Pasn 50 --n 0.5", "hb.json");
   ASSERT_FALSE(hb.is_null());
   EXPECT_EQ(hb["model"], "hbp");
-  EXPECT_DOUBLE_EQ(hb["params"]["tau_y_Pa"].get<double>(), 200.0);
   EXPECT_DOUBLE_EQ(hb["params"]["mu_Pasn"].get<double>(), 50.0);
-  EXPECT_DOUBLE_EQ(hb["params"]["n"].get<double>(), 0.5);
-  EXPECT_NEAR(hb["params"]["m_s"].get<double>(), 1e4 * 50.0 / 200.0, 1e-9);
-  // An HBP law takes --K-Pasn as its consistency and --m-s as its own parameter.
-  const auto hbp =
-      short_slump("--model hbp --tau-y-Pa 300 --K-Pasn 30 --n 0.8 --m-s 100", "hbp.json");
-  ASSERT_FALSE(hbp.is_null());
-  EXPECT_DOUBLE_EQ(hbp["params"]["mu_Pasn"].get<double>(), 30.0);
-  EXPECT_DOUBLE_EQ(hbp["params"]["m_s"].get<double>(), 100.0);
-  // Named HBP on the built-in bi-viscosity scene (which has no m) without --m-s: the same default
-  // m = 1e4 K / τy as Herschel–Bulkley's, not "m_s = 0 is invalid" (session 16's bug).
-  const auto hbp_default = short_slump("--model hbp --tau-y-Pa 300 --K-Pasn 30", "hbp0.json");
-  ASSERT_FALSE(hbp_default.is_null());
-  EXPECT_NEAR(hbp_default["params"]["m_s"].get<double>(), 1e4 * 30.0 / 300.0, 1e-9);
-  // Likewise a bi-viscosity law named on a scene whose own law has no plateau (a Newtonian copy
-  // of the slump scene): μ_max = 1e4 μp.
-  std::ifstream scene_in(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml");
-  std::string scene((std::istreambuf_iterator<char>(scene_in)), std::istreambuf_iterator<char>());
-  for (const std::string line :
-       {"model = \"bi-viscosity\"", "tau_y_Pa = 400.0", "mu_p_Pas = 40.0", "mu_max_Pas = 4.0e5"}) {
-    const auto at = scene.find(line);
-    ASSERT_NE(at, std::string::npos) << line;
-    scene.replace(at, line.size(), line == "mu_p_Pas = 40.0" ? "mu_Pas = 40.0" : "");
-  }
-  scene.replace(scene.find("mu_Pas = 40.0"), 0, "model = \"newtonian\"\n");
-  const auto bv = short_slump("--scene " + write("newtonian.toml", scene) +
-                                  " --model bi-viscosity --tau-y-Pa 200 --mu-p-Pas 20",
-                              "bv.json");
-  ASSERT_FALSE(bv.is_null());
-  EXPECT_NEAR(bv["params"]["mu_max_Pas"].get<double>(), 1e4 * 20.0, 1e-6);
-  // A stiff paste, τy/μp = 1250 1/s: 1e4 μp (4e5 Pa·s) would let it creep at up to τy/μ_max ×
-  // 0.3 m = 37.5 mm/s, so the default plateau is raised to the one whose creep over the seed's
-  // 5 s is 1.5 mm: μ_max = τy · 0.3 m · 5 s / 1.5 mm = 5e7 Pa·s, and the output says why. HB's m
-  // likewise: τy·m = max(1e4 K, 3000 Pa · 1000 s), m = 1000 s instead of 1e4 K/τy = 133 s.
-  // A plateau the user gives is kept as given.
-  const auto stiff = short_slump("--model bingham --tau-y-Pa 50000 --mu-p-Pas 40", "stiff.json");
-  ASSERT_FALSE(stiff.is_null());
-  EXPECT_NEAR(stiff["params"]["mu_max_Pas"].get<double>(), 5e7, 1e-3);
-  EXPECT_NE(stiff["model_source"].get<std::string>().find("raised"), std::string::npos)
-      << stiff["model_source"];
-  const auto stiff_hb =
-      short_slump("--model herschel-bulkley --tau-y-Pa 3000 --K-Pasn 40 --n 0.5", "stiff_hb.json");
-  ASSERT_FALSE(stiff_hb.is_null());
-  EXPECT_NEAR(stiff_hb["params"]["m_s"].get<double>(), 1000.0, 1e-9);
-  const auto given =
-      short_slump("--model bingham --tau-y-Pa 50000 --mu-p-Pas 40 --mu-max-Pas 1e6", "given.json");
-  ASSERT_FALSE(given.is_null());
-  EXPECT_DOUBLE_EQ(given["params"]["mu_max_Pas"].get<double>(), 1e6);
-  // The built-in scene's own plateau (4e5 Pa·s) follows a higher τy the same way (2000 Pa: 2e6),
-  // and stays where it already holds τy (200 Pa: 2e5 would do); a scene file's is kept.
-  for (const auto& [tau_y_Pa, mu_max_Pas] :
-       {std::pair{50000.0, 5e7}, {2000.0, 2e6}, {200.0, 4e5}}) {
-    const auto b = short_slump("--tau-y-Pa " + std::to_string(tau_y_Pa), "builtin.json");
-    ASSERT_FALSE(b.is_null());
-    EXPECT_NEAR(b["params"]["mu_max_Pas"].get<double>(), mu_max_Pas, 1e-6 * mu_max_Pas) << tau_y_Pa;
-  }
-  const auto file = short_slump(
-      "--scene " + std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml --tau-y-Pa 50000",
-      "file.json");
-  ASSERT_FALSE(file.is_null());
-  EXPECT_DOUBLE_EQ(file["params"]["mu_max_Pas"].get<double>(), 4e5);
-  // An option the model has no parameter for names the option and the model's parameters.
-  const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("--K-Pasn"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("mu_p_Pas"), std::string::npos) << r.output;
 }
 
 TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {

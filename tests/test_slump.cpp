@@ -134,8 +134,9 @@ TEST(Slump, BuiltInSceneIsTheDataFile) {
   EXPECT_DOUBLE_EQ(virtual_rheometer::kConeHeight_m / virtual_rheometer::kStandardLiftSpeed_ms,
                    2.5);
   // The slump scene's CG floor (1e-5 c0) is the file's, not the solver's default (1e-7 c0).
-  EXPECT_DOUBLE_EQ(s.implicit.cg_floor_c0, 1e-5);
-  EXPECT_DOUBLE_EQ(s.implicit.picard_floor_c0, solver::ImplicitSolverOptions{}.picard_floor_c0);
+  EXPECT_DOUBLE_EQ(s.solver.implicit.cg_floor_c0, 1e-5);
+  EXPECT_DOUBLE_EQ(s.solver.implicit.picard_floor_c0,
+                   solver::ImplicitSolverOptions{}.picard_floor_c0);
 }
 
 TEST(Slump, PasteFillsTheConeVolume) {
@@ -378,7 +379,7 @@ TEST_P(WallForcesOn, TheWallsReturnTheMomentumStagesWallTerms) {
   // a velocity field with explicit viscosity and α, so that every wall term of the momentum stage
   // is non-zero (each one left out of the wall pass fails this).
   auto s = coarse_slump_scene(0.03);
-  s.viscosity_integration = solver::ViscosityIntegration::explicit_euler;
+  s.solver.viscosity_integration = solver::ViscosityIntegration::explicit_euler;
   s.material.artificial_viscosity = 0.05;
   solver::Simulation sim(s, backend);
   auto& p = sim.particles();

@@ -276,10 +276,17 @@ TEST(Scene, ErrorsNameFileLineAndKey) {
        "min.toml:6: simulation.position_jitter: must be in [0, 0.25)"},
       {"bad_wall_contact", "end_time_s = 0.01", "end_time_s = 0.01\nwall_contact = 1",
        "min.toml:6: simulation.wall_contact: must be"},
-      {"bad_lanes", "end_time_s = 0.01", "end_time_s = 0.01\nneighbour_lanes = 3",
-       "min.toml:6: simulation.neighbour_lanes: must be 0"},
-      {"bad_cg_floor", "end_time_s = 0.01", "end_time_s = 0.01\ncg_floor_c0 = 0",
-       "min.toml:6: simulation.cg_floor_c0: must be > 0"},
+      {"bad_lanes", "[domain]", "[solver]\nneighbour_lanes = 3\n[domain]",
+       "min.toml:8: solver.neighbour_lanes: must be 0, 1, 2, 4 or 8 (got 3)"},
+      {"bad_cg_floor", "[domain]", "[solver]\ncg_floor_c0 = 0\n[domain]",
+       "min.toml:8: solver.cg_floor_c0: must be > 0"},
+      {"moved_key", "end_time_s = 0.01", "end_time_s = 0.01\ncg_floor_c0 = 1e-5",
+       "min.toml:6: simulation.cg_floor_c0: unknown key here; it belongs in [solver]"},
+      {"not_for_this_shape", "min_m = [0.05", "radius_m = 0.1\nmin_m = [0.05",
+       "fluid[0].radius_m: is not used here (shape = cylinder only; here shape = box)"},
+      {"unknown_table", "[domain]", "[domian]",
+       "min.toml:7: domian: unknown table (did you "
+       "mean 'domain'?)"},
   };
   for (const auto& c : cases) {
     std::string text = kMinimalScene;
@@ -301,9 +308,9 @@ TEST(Scene, NeighbourLanesAreAGpuSettingTheCpuRunsAsOne) {
   // the scene says, and reports it; the GPU's lanes are tested on the card (test_device parity).
   std::string text = kMinimalScene;
   const std::string key = "end_time_s = 0.01";
-  text.replace(text.find(key), key.size(), key + "\nneighbour_lanes = 8");
+  text.replace(text.find(key), key.size(), key + "\n[solver]\nneighbour_lanes = 8");
   const Scene s = parse_scene(text, "min.toml");
-  EXPECT_EQ(s.neighbour_lanes, 8);
+  EXPECT_EQ(s.solver.neighbour_lanes, 8);
   Simulation sim(s);
   EXPECT_EQ(sim.engine().neighbour_lanes(), 1);
 }
@@ -408,9 +415,7 @@ TEST(Stages, NewtonianFramesStillCarryTheStrainRate) {
   s.material.law.mu = 20.0;
   s.end_time_s = 1.0;
   Simulation sim(s);
-  RunOptions quiet;
-  quiet.quiet = true;
-  const auto summary = sim.run(quiet);
+  const auto summary = sim.run();
   ASSERT_FALSE(summary.failed) << summary.failure;
   const auto& P = sim.snapshot();
   const double reach = 2 * s.smoothing_length_m() * 2;
@@ -748,8 +753,8 @@ std::array<double, 3> dam_break_front_energy_steps(Backend backend, int force_ev
                                                    long* list_builds = nullptr) {
   Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/dam_break_2d.toml");
   s.end_time_s = 0.25;
-  s.force_evaluations_per_step = force_evaluations;
-  if (neighbour_skin >= 0) s.neighbour_skin = neighbour_skin;
+  s.solver.force_evaluations_per_step = force_evaluations;
+  if (neighbour_skin >= 0) s.solver.neighbour_skin = neighbour_skin;
   Simulation sim(s, backend);
   const auto summary = sim.run({});
   if (list_builds) *list_builds = sim.engine().neighbour_list_builds();
@@ -801,7 +806,7 @@ TEST(Integration, OneForceEvaluationPerStepSurvivesFluidLeavingTheDomain) {
   s.domain_max_m[0] = 0.5;
   s.walls[0].shape.max_m[0] = 0.5;  // the base ends with the domain
   auto run = [&](int evaluations) {
-    s.force_evaluations_per_step = evaluations;
+    s.solver.force_evaluations_per_step = evaluations;
     Simulation sim(s, Backend::cpu);
     const auto summary = sim.run({});
     EXPECT_FALSE(summary.failed) << summary.failure;
@@ -837,8 +842,8 @@ TEST(Integration, NeighbourListGivesTheCellScanResultsBitForBit) {
   s.particle_spacing_m = 0.03;
   s.end_time_s = 0.15;
   auto run = [&](bool list) {
-    s.neighbour_list = list;
-    s.neighbour_skin = 0;  // a new list after every sort: the scan's order, bit for bit
+    s.solver.neighbour_list = list;
+    s.solver.neighbour_skin = 0;  // a new list after every sort: the scan's order, bit for bit
     Simulation sim(s, Backend::cpu);
     EXPECT_EQ(sim.engine().neighbour_list(), list);
     const auto summary = sim.run({});
@@ -883,7 +888,7 @@ TEST(Integration, PackedNeighboursGiveTheArraysResultsBitForBit) {
     s.end_time_s = slump ? 0.1 : 0.05;
     for (const Backend backend : {Backend::cpu, Backend::cpu_float}) {
       auto run = [&](bool packed) {
-        s.packed_neighbours = packed ? 1 : 0;
+        s.solver.packed_neighbours = packed ? 1 : 0;
         Simulation sim(s, backend);
         EXPECT_EQ(sim.engine().description().find("packed") != std::string::npos, packed);
         const auto summary = sim.run({});
@@ -912,7 +917,7 @@ TEST(ImplicitViscosity, StoredCoefficientsGiveTheRecomputedResultsBitForBit) {
   s.end_time_s = 0.1;
   for (const Backend backend : {Backend::cpu, Backend::cpu_float}) {
     auto run = [&](bool stored) {
-      s.store_viscous_coefficients = stored;
+      s.solver.store_viscous_coefficients = stored;
       Simulation sim(s, backend);
       const auto summary = sim.run({});
       EXPECT_FALSE(summary.failed) << summary.failure;
@@ -1177,7 +1182,7 @@ TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {
   EXPECT_FALSE(Simulation(s).implicit_viscosity()) << Simulation(s).viscosity_choice();
   s.material.law.mu_max_Pas = 3 * plateau_per_ratio_Pas;
   EXPECT_TRUE(Simulation(s).implicit_viscosity()) << Simulation(s).viscosity_choice();
-  s.viscosity_integration = ViscosityIntegration::explicit_euler;
+  s.solver.viscosity_integration = ViscosityIntegration::explicit_euler;
   EXPECT_FALSE(Simulation(s).implicit_viscosity());
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "concal/virtual_rheometer/slump.hpp"
+#include "concal/virtual_rheometer/slump_spec.hpp"
 #include "options.hpp"
 
 namespace concal::cli {
@@ -59,14 +60,12 @@ struct VerifyArgs {
   std::string backend = "auto", json_out;
 };
 
+// simulate-slump and study slump: the options map onto a slump spec (virtual_rheometer/
+// slump_spec.hpp); what is read at run time (the fit, the plate's word) beside it.
 struct SlumpArgs {
-  std::string scene, rheology_json, fit_model, model, backend = "auto", out_dir, json_out, plate;
-  std::optional<double> tau_y_Pa, mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, density_kgm3, dp_m, t_end_s,
-      lift_speed_ms, smoothing_factor, cfl;
-  double vtk_every_s = 0, max_wall_s = 0;
-  double rest_speed_ms = virtual_rheometer::SlumpSettings{}.rest_speed_ms;
-  double rest_hold_s = virtual_rheometer::SlumpSettings{}.rest_hold_s;
-  bool quiet = false, profile = false, to_arrest = false;
+  virtual_rheometer::SlumpSpec spec;
+  std::string rheology_json, fit_model, plate, backend = "auto", json_out;
+  bool quiet = false;
 };
 
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);

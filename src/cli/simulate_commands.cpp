@@ -1,5 +1,6 @@
 // `concal simulate` and `concal verify`: the SPH solver from the command line.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -60,11 +61,17 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
 int run_simulate(const SimulateArgs& args) {
   const solver::Scene scene = solver::load_scene(args.scene);
   solver::Simulation sim(scene, solver::choose_backend(args.backend));
+  if (!args.quiet) {
+    fmt::print(
+        "concal simulate {}: {} particles, h = {:.4g} m, c0 = {:.4g} m/s\n  backend: {}\n  "
+        "stages: {}\n  viscosity: {}\n",
+        scene.source, sim.engine().size(), sim.physics().kernel.h, sim.physics().c0,
+        sim.backend_description(), fmt::join(sim.stage_names(), " → "), sim.viscosity_choice());
+  }
   solver::RunOptions options;
   options.out_dir = args.out_dir;
   options.vtk_every_s = args.vtk_every_s;
   options.progress = !args.quiet;
-  options.quiet = args.quiet;
   const solver::RunSummary s = sim.run(options);
   fmt::print(
       "{} {} steps to t = {:.6g} s in {:.2f} s wall: {:.3g} particle-steps/s, {:.3g} s per "

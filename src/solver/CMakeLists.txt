@@ -6,8 +6,9 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(concal_solver STATIC
   cpu/neighbours.cpp
   cpu/scene.cpp
+  cpu/scene_schema.cpp
   cpu/simulation.cpp
-  cpu/run.cpp
+  cpu/run_loop.cpp
   cpu/engine.cpp
   cpu/files.cpp)
 target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

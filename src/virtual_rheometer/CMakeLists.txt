@@ -8,7 +8,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/data/scenes/slump.toml
              ${PROJECT_SOURCE_DIR}/data/scenes/column_collapse_2d.toml)
 
-add_library(concal_virtual_rheometer STATIC verification.cpp slump.cpp slump_validation.cpp)
+add_library(concal_virtual_rheometer STATIC verification.cpp slump.cpp slump_spec.cpp
+            slump_validation.cpp)
 target_include_directories(concal_virtual_rheometer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)

@@ -12,7 +12,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/slump.hpp"
 #include "concal/solver/files.hpp"
-#include "concal/solver/progress.hpp"
+#include "concal/solver/run_loop.hpp"
 #include "embedded_scenes.hpp"
 
 namespace concal::virtual_rheometer {
@@ -210,93 +210,74 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.particles = sim.engine().size();
   const bool files = !settings.out_dir.empty();
   if (files) fs::create_directories(settings.out_dir);
-  std::string pvd;
-  int frame = 0;
-  auto write_frame = [&] {
-    if (!files || settings.vtk_every_s <= 0) return;
-    const std::string name = fmt::format("frame_{:04d}.vtp", frame++);
-    solver::write_vtp((fs::path(settings.out_dir) / name).string(), sim.snapshot());
-    pvd += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
-                       sim.time_s(), name);
-  };
   double initial_height = kConeHeight_m;
   const PasteBase base = paste_base(scene);
-  auto sample = [&] {
+  solver::StepTotals totals;
+  // The slump is counted from the height measured at t = 0 (the lattice rounds the cone's 300 mm
+  // by up to dp/2).
+  solver::Sampler sampler(scene.output_interval_s, [&](solver::Simulation& s) {
     SlumpMeasure forces;
-    measure_slump_forces(sim, &forces);
-    r.series.push_back(measure_slump(sim.snapshot(), r.dp_m, sim.time_s(), sim.max_fluid_speed_ms(),
-                                     initial_height, base));
-    auto& m = r.series.back();
+    measure_slump_forces(s, &forces);
+    SlumpMeasure m = measure_slump(s.snapshot(), r.dp_m, s.time_s(), s.max_fluid_speed_ms(),
+                                   initial_height, base);
+    if (r.series.empty()) {
+      initial_height -= 1e-3 * m.slump_mm;
+      m.slump_mm = 0;
+    }
     m.plate_load_N = forces.plate_load_N;
     m.cone_force_z_N = forces.cone_force_z_N;
     m.cone_face_normal_N = forces.cone_face_normal_N;
     m.cone_face_drag_N = forces.cone_face_drag_N;
-    m.steps = sim.steps();
-    m.picard_iterations = r.picard_iterations;
-    m.cg_iterations = r.cg_iterations;
-  };
-  sample();
-  initial_height -= 1e-3 * r.series.front().slump_mm;
-  r.series.front().slump_mm = 0;
-  write_frame();
-  double next_sample = scene.output_interval_s, next_frame = settings.vtk_every_s;
-  double rest_since = -1;
-  solver::ProgressBar progress(settings.progress);
-  while (sim.time_s() < scene.end_time_s - 1e-12 && sim.steps() < scene.max_steps) {
-    const auto info = sim.step();
-    r.picard_iterations += std::abs(info.picard_iterations);
-    r.cg_iterations += info.cg_iterations;
-    if (!sim.failure().empty()) {
-      r.failed = true;
-      r.failure = sim.failure();
-      break;
+    m.steps = s.steps();
+    m.picard_iterations = totals.picard_iterations;
+    m.cg_iterations = totals.cg_iterations;
+    r.series.push_back(m);
+  });
+  auto cone_clear = solver::OnEachStep::watching([&](solver::Simulation& s, const auto&) {
+    if (r.cone_clear_s < 0 && !s.walls_pending_removal() && !s.wall_events().empty()) {
+      r.cone_clear_s = s.time_s();
     }
-    if (r.cone_clear_s < 0 && !sim.walls_pending_removal() && !sim.wall_events().empty()) {
-      r.cone_clear_s = sim.time_s();
-    }
-    const double t = sim.time_s();
-    if (t >= next_sample - 1e-12) {
-      sample();
-      next_sample += scene.output_interval_s;
-    }
-    if (settings.vtk_every_s > 0 && t >= next_frame - 1e-12) {
-      write_frame();
-      next_frame += settings.vtk_every_s;
-    }
-    // At rest: only once the cone has left (inside it the material is held, not at rest).
-    if (!sim.walls_pending_removal()) {
-      if (sim.max_fluid_speed_ms() < settings.rest_speed_ms) {
-        if (rest_since < 0) rest_since = t;
-        if (t - rest_since >= settings.rest_hold_s) {
-          r.stopped = true;
-          r.rest_since_s = rest_since;
-          r.stop_reason = fmt::format(
-              "at rest: fastest particle below {:.3g} m/s for {:.3g} s (since t = {:.4g} s)",
-              settings.rest_speed_ms, settings.rest_hold_s, rest_since);
-          break;
-        }
-      } else {
-        rest_since = -1;
-      }
-    }
-    if (settings.max_wall_s > 0 && progress.elapsed_s() > settings.max_wall_s) {
-      r.stop_reason = fmt::format("wall-time limit {:.4g} s reached at t = {:.4g} s (not at rest)",
-                                  settings.max_wall_s, t);
-      break;
-    }
+  });
+  // At rest only once the cone has left: inside it the material is held, not at rest.
+  solver::RestRule rest(settings.rest_speed_ms, settings.rest_hold_s,
+                        [](solver::Simulation& s) { return !s.walls_pending_removal(); });
+  solver::WallTimeLimit wall_limit(settings.max_wall_s);
+  solver::ProgressReporter progress(settings.progress, [&](solver::Simulation& s,
+                                                           const solver::StepInfo& info) {
     const auto& last = r.series.back();
-    progress.update(
-        t / scene.end_time_s,
-        fmt::format("t = {:.3f} s  step {}  dt {:.2g} s ({})  slump {:.0f} mm  "
-                    "spread {:.0f} mm",
-                    t, sim.steps(), info.dt_s, info.limit, last.slump_mm, last.spread_mm));
+    return fmt::format("t = {:.3f} s  step {}  dt {:.2g} s ({})  slump {:.0f} mm  spread {:.0f} mm",
+                       s.time_s(), s.steps(), info.dt_s, info.limit, last.slump_mm, last.spread_mm);
+  });
+  std::vector<solver::Observer*> observers{&totals, &cone_clear, &sampler};
+  std::optional<solver::FrameWriter> frames;
+  if (files && settings.vtk_every_s > 0) {
+    frames.emplace(settings.out_dir, settings.vtk_every_s, "slump.pvd");
+    observers.push_back(&*frames);
   }
-  progress.finish();
-  if (r.series.back().time_s < sim.time_s()) sample();
-  if (!r.stopped && !r.failed && r.stop_reason.empty()) {
-    r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
+  for (solver::Observer* o :
+       std::initializer_list<solver::Observer*>{&rest, &wall_limit, &progress}) {
+    observers.push_back(o);
   }
-  if (r.failed) r.stop_reason = "failed: " + r.failure;
+  const solver::RunLoopResult loop = solver::run_loop(sim, observers);
+  r.picard_iterations = totals.picard_iterations;
+  r.cg_iterations = totals.cg_iterations;
+  switch (loop.stop.kind) {
+    case solver::StopKind::at_rest:
+      r.stopped = true;
+      r.rest_since_s = rest.rest_since_s();
+      r.stop_reason = loop.stop.message;
+      break;
+    case solver::StopKind::failed:
+      r.failed = true;
+      r.failure = loop.stop.message;
+      r.stop_reason = "failed: " + r.failure;
+      break;
+    case solver::StopKind::wall_time:
+      r.stop_reason = loop.stop.message + " (not at rest)";
+      break;
+    default:
+      r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
+  }
   r.final = r.series.back();
   r.paste_lost = r.series.front().paste_particles - r.final.paste_particles;
   for (const auto& m : r.series) {
@@ -306,7 +287,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.max_mach = r.max_speed_ms / scene.material.sound_speed_ms;
   r.final_time_s = sim.time_s();
   r.steps = sim.steps();
-  r.wall_s = progress.elapsed_s();
+  r.wall_s = loop.wall_s;
   r.events = sim.wall_events();
   // Measured on seven slump cases at dp 20 mm (docs/benchmarks.md, session 15): 0.4 as 0.2 to
   // 0.8 mm, 0.5 lopsided fast flows, 0.6 a blow-up.
@@ -385,7 +366,6 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     r.arrest_spread_mm = analytic::extrapolate_to_arrest(t, spread, n, from_s);
   }
   if (files) {
-    write_frame();
     std::string csv =
         "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms,steps,"
         "picard_iterations,cg_iterations,plate_load_N,cone_force_z_N,cone_face_normal_N,"
@@ -399,12 +379,6 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     }
     solver::write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(),
                                   csv);
-    if (!pvd.empty()) {
-      std::string index =
-          "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n";
-      index.append("  <Collection>\n").append(pvd).append("  </Collection>\n</VTKFile>\n");
-      solver::write_file_atomically((fs::path(settings.out_dir) / "slump.pvd").string(), index);
-    }
   }
   return r;
 }

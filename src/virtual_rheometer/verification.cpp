@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <vector>
@@ -12,7 +11,7 @@
 #include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
-#include "concal/solver/simulation.hpp"
+#include "concal/solver/run_loop.hpp"
 #include "embedded_scenes.hpp"
 
 namespace concal::virtual_rheometer {
@@ -89,18 +88,12 @@ struct CaseSettings {
 
 // The scene with the run's implicit-solver settings (the cases build their scenes with defaults).
 Scene configured(Scene scene, const CaseSettings& c) {
-  scene.implicit = c.implicit;
+  scene.solver.implicit = c.implicit;
   scene.position_jitter = c.position_jitter;
   if (c.force_evaluations_per_step > 0) {
-    scene.force_evaluations_per_step = c.force_evaluations_per_step;
+    scene.solver.force_evaluations_per_step = c.force_evaluations_per_step;
   }
   return scene;
-}
-
-solver::RunOptions quiet_run() {
-  solver::RunOptions options;
-  options.quiet = true;
-  return options;
 }
 
 // A 2-D channel between two 3-layer wall slabs at z = ±L, periodic along x over 10 dp.
@@ -108,7 +101,7 @@ Scene channel(const CaseSettings& c, double half_width_m, const analytic::Rheolo
               double density, double sound_speed, double body_force, double end_time) {
   Scene s;
   s.source = "channel";
-  s.viscosity_integration = c.integration;
+  s.solver.viscosity_integration = c.integration;
   s.dimension = 2;
   const double dp = 2 * half_width_m / c.resolution;
   s.particle_spacing_m = dp;
@@ -202,7 +195,7 @@ VerificationResult poiseuille_newtonian(const CaseSettings& c) {
   // c0 = 10 u_max keeps the Mach number at 0.1 (density variations ~1 %); 10 diffusion times
   // (2L)²/(π²ν) = 0.1 s bring the start-up transient below e^{-10}.
   Simulation sim(configured(channel(c, L, law, rho, 10 * u_max, F, 1.0), c), c.backend);
-  const auto summary = sim.run(quiet_run());
+  const auto summary = sim.run();
   measure_profile(
       sim, [&](double z) { return F / (2 * nu) * (L * L - z * z); }, &r, u_max);
   // DBC walls put the no-slip plane within about half a spacing of ±L: a first-order error
@@ -229,7 +222,7 @@ VerificationResult couette(const CaseSettings& c) {
   scene.walls[1].motion.kind = solver::MotionKind::translate;
   scene.walls[1].motion.velocity_ms = {U, 0, 0};
   Simulation sim(configured(scene, c), c.backend);
-  const auto summary = sim.run(quiet_run());
+  const auto summary = sim.run();
   measure_profile(
       sim, [&](double z) { return U * (z + L) / (2 * L); }, &r, U);
   r.tolerance = 0.08;  // as Poiseuille: DBC wall position, first order in dp
@@ -285,7 +278,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
       regularised_bingham(kind, tau_y, mu_p, c.plateau_ratio > 0 ? c.plateau_ratio : 41.0, &r);
   // 5 viscous times ρ(2L)²/(π²μp) = 100 s each.
   Simulation sim(configured(channel(c, L, law, rho, 10 * u_plug, g, 500.0), c), c.backend);
-  const auto summary = sim.run(quiet_run());
+  const auto summary = sim.run();
   auto exact = [&](double z) {
     const double y = std::abs(z);
     if (y <= y0) return u_plug;
@@ -346,7 +339,7 @@ VerificationResult couette_bingham(const CaseSettings& c) {
   scene.walls[1].motion.kind = solver::MotionKind::translate;
   scene.walls[1].motion.velocity_ms = {U, 0, 0};
   Simulation sim(configured(scene, c), c.backend);
-  const auto summary = sim.run(quiet_run());
+  const auto summary = sim.run();
   measure_profile(
       sim,
       [&](double z) {
@@ -376,7 +369,7 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   const double dp = H / resolution;
   Scene s;
   s.source = "hydrostatic";
-  s.viscosity_integration = c.integration;
+  s.solver.viscosity_integration = c.integration;
   s.dimension = 2;
   s.particle_spacing_m = dp;
   s.end_time_s = 0.5;
@@ -404,7 +397,7 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   right.shape.max_m = {W + 3 * dp, 0, 1.2 * H};
   s.walls = {base, left, right};
   Simulation sim(configured(s, c), c.backend);
-  const auto summary = sim.run(quiet_run());
+  const auto summary = sim.run();
   const auto& P = sim.particles();
   double sum2 = 0, top = 0;
   int count = 0;
@@ -436,19 +429,6 @@ VerificationResult hydrostatic(const CaseSettings& c) {
     r.notes += fmt::format(" max speed {:.3g} m/s exceeds 1 % of c0", max_speed);
   }
   return r;
-}
-
-// The run summary of a case that drives Simulation::step() itself (to sample mid-run).
-void complete_summary(Simulation& sim, long steps, std::chrono::steady_clock::time_point start,
-                      solver::RunSummary* summary) {
-  summary->steps = steps;
-  summary->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  summary->particles = sim.engine().size();
-  summary->stages = sim.stage_names();
-  summary->viscosity_integration = sim.viscosity_choice();
-  summary->backend = sim.backend_description();
-  summary->failed = !sim.failure().empty();
-  summary->failure = sim.failure();
 }
 
 // Start-up of Newtonian plane Poiseuille flow from rest (validation-references.md §7; Morris, Fox &
@@ -488,26 +468,19 @@ VerificationResult poiseuille_startup(const CaseSettings& c) {
               {"u_max_ms", u_max}, {"decay_time_s", tau}, {"max_dt_s", tau / 50}};
   Simulation sim(configured(scene, c), c.backend);
   double worst = 0;
-  long steps = 0;
-  solver::RunSummary summary;
-  const auto start = std::chrono::steady_clock::now();
-  for (const double t_sample : times) {
-    while (sim.time_s() < t_sample - 1e-12 && sim.failure().empty()) {
-      const auto info = sim.step();
-      summary.picard_iterations += std::abs(info.picard_iterations);
-      summary.cg_iterations += info.cg_iterations;
-      ++steps;
-    }
-    if (!sim.failure().empty()) break;
-    const double t = sim.time_s();
+  std::size_t next = 0;  // the next sample time
+  auto sample = solver::OnEachStep::watching([&](Simulation& s, const solver::StepInfo&) {
+    if (next >= std::size(times) || s.time_s() < times[next] - 1e-12) return;
+    const double t = s.time_s();
     VerificationResult at;
     measure_profile(
-        sim, [&](double z) { return poiseuille_startup_exact(z, t, F, nu, L); }, &at, u_max);
+        s, [&](double z) { return poiseuille_startup_exact(z, t, F, nu, L); }, &at, u_max);
     worst = std::max(worst, at.error);
-    for (auto& sample : at.profile) r.profile.push_back(sample);
-    r.params[fmt::format("error_at_{:.4g}_s", t_sample)] = at.error;
-  }
-  complete_summary(sim, steps, start, &summary);
+    for (auto& point : at.profile) r.profile.push_back(point);
+    r.params[fmt::format("error_at_{:.4g}_s", times[next])] = at.error;
+    ++next;
+  });
+  const auto summary = sim.run({}, {&sample});
   r.error = worst;
   r.error_measure = "max over the sample times and rows |u − u_series(t)| / u_max";
   // The steady case's 8 % (DBC wall position, first order in dp) plus the time-step lag.
@@ -533,7 +506,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
   Scene s;
   s.source = "stopped-block";
   s.dimension = 2;
-  s.viscosity_integration = c.integration;
+  s.solver.viscosity_integration = c.integration;
   s.particle_spacing_m = dp;
   s.end_time_s = 1.0;
   s.output_interval_s = 1.0;
@@ -573,25 +546,17 @@ VerificationResult stopped_block(const CaseSettings& c) {
   };
   const double top0 = top();
   double top_at_settle = top0, max_late_speed = 0;
-  long steps = 0;
-  const auto start = std::chrono::steady_clock::now();
   bool settled_sampled = false;
-  solver::RunSummary summary;
-  while (sim.time_s() < s.end_time_s - 1e-12 && sim.failure().empty()) {
-    const auto info = sim.step();
-    summary.picard_iterations += std::abs(info.picard_iterations);
-    summary.cg_iterations += info.cg_iterations;
-    ++steps;
-    if (sim.time_s() >= 0.5) {
-      if (!settled_sampled) {
-        top_at_settle = top();
-        settled_sampled = true;
-      }
-      max_late_speed = std::max(max_late_speed, sim.max_fluid_speed_ms());
+  auto settle = solver::OnEachStep::watching([&](Simulation& run, const solver::StepInfo&) {
+    if (run.time_s() < 0.5) return;
+    if (!settled_sampled) {
+      top_at_settle = top();
+      settled_sampled = true;
     }
-  }
+    max_late_speed = std::max(max_late_speed, run.max_fluid_speed_ms());
+  });
+  const auto summary = sim.run({}, {&settle});
   const double top1 = top();
-  complete_summary(sim, steps, start, &summary);
   r.params["max_speed_after_0.5s_ms"] = max_late_speed;
   r.params["top_drop_total_m"] = top0 - top1;
   r.params["top_drop_after_0.5s_m"] = top_at_settle - top1;
@@ -646,12 +611,12 @@ VerificationResult column_collapse(const CaseSettings& c) {
   // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: "explicit" (the
   // other cases' default) keeps the file's "auto", which picks implicit here.
   if (c.integration != solver::ViscosityIntegration::explicit_euler) {
-    s.viscosity_integration = c.integration;
+    s.solver.viscosity_integration = c.integration;
   }
-  const double file_jitter = s.position_jitter, file_cg_floor = s.implicit.cg_floor_c0;
+  const double file_jitter = s.position_jitter, file_cg_floor = s.solver.implicit.cg_floor_c0;
   s = configured(s, c);
   if (c.position_jitter == 0) s.position_jitter = file_jitter;
-  s.implicit.cg_floor_c0 = file_cg_floor;
+  s.solver.implicit.cg_floor_c0 = file_cg_floor;
   r.model = "bi-viscosity";
   r.params = {{"rho_kgm3", rho},
               {"column_width_m", W},
@@ -680,55 +645,48 @@ VerificationResult column_collapse(const CaseSettings& c) {
     return out;
   };
   const int fluid_at_start = shape().fluid;
-  long steps = 0;
-  const auto start = std::chrono::steady_clock::now();
-  solver::RunSummary summary;
   double front_last_second = 0;
   bool sampled = false;
   // The front over the run's second half, every 0.25 s, for its extrapolation to arrest.
   constexpr double kFrontSample_s = 0.25;
   const double arrest_from_s = 0.5 * s.end_time_s;
   std::vector<double> sample_t_s, sample_front_m;
-  while (sim.time_s() < s.end_time_s - 1e-12 && sim.failure().empty()) {
-    const auto info = sim.step();
-    summary.picard_iterations += std::abs(info.picard_iterations);
-    summary.cg_iterations += info.cg_iterations;
-    ++steps;
-    if (!sampled && sim.time_s() >= s.end_time_s - 1.0) {
+  auto track = solver::OnEachStep::watching([&](Simulation& run, const solver::StepInfo&) {
+    if (!sampled && run.time_s() >= s.end_time_s - 1.0) {
       front_last_second = shape().front_m;
       sampled = true;
     }
     const double next_sample_s = arrest_from_s + kFrontSample_s * double(sample_t_s.size());
-    if (sim.time_s() >= next_sample_s - 1e-12) {
-      sample_t_s.push_back(sim.time_s());
+    if (run.time_s() >= next_sample_s - 1e-12) {
+      sample_t_s.push_back(run.time_s());
       sample_front_m.push_back(shape().front_m);
     }
-  }
+  });
+  const auto summary = sim.run({}, {&track});
   const Shape2d end = shape();
-  const double front = end.front_m, wall_height = end.wall_height_m;
+  const double front_m = end.front_m, wall_height = end.wall_height_m;
   sample_t_s.push_back(sim.time_s());
-  sample_front_m.push_back(front);
+  sample_front_m.push_back(front_m);
   // n = 1: the case's law is a bi-viscosity (Bingham) paste.
   const auto arrest =
       analytic::extrapolate_to_arrest(sample_t_s, sample_front_m, 1.0, arrest_from_s);
-  complete_summary(sim, steps, start, &summary);
   r.params["fluid_particles_lost"] = fluid_at_start - end.fluid;
-  r.params["front_m"] = front;
+  r.params["front_m"] = front_m;
   r.params["height_at_wall_m"] = wall_height;
-  r.params["front_change_last_second_m"] = front - front_last_second;
+  r.params["front_change_last_second_m"] = front_m - front_last_second;
   r.params["max_speed_at_end_ms"] = sim.max_fluid_speed_ms();
   // The front's extrapolation to arrest (a lower estimate; NaN when the front does not approach
   // its limit as 1/t).
   r.params["front_arrest_estimate_m"] = arrest.valid ? arrest.arrested : std::nan("");
-  r.error = std::abs(front - length_m) / length_m;
+  r.error = std::abs(front_m - length_m) / length_m;
   r.error_measure = "|front − L| / L (planar thin-layer length L)";
   r.tolerance = 0.1;
   r.resolution = rows;
   finish(&r, sim, summary);
   r.notes += fmt::format(" front {:.1f} mm (theory {:.1f}), wall height {:.1f} mm (theory {:.1f});",
-                         1e3 * front, 1e3 * length_m, 1e3 * wall_height, 1e3 * height_m);
+                         1e3 * front_m, 1e3 * length_m, 1e3 * wall_height, 1e3 * height_m);
   r.notes +=
-      fmt::format(" front moved {:.1f} mm in the last second", 1e3 * (front - front_last_second));
+      fmt::format(" front moved {:.1f} mm in the last second", 1e3 * (front_m - front_last_second));
   if (arrest.valid) {
     r.notes += fmt::format("; extrapolated to arrest (1/t from {:.3g} s) ≥ {:.1f} mm ({:+.1f} %)",
                            arrest_from_s, 1e3 * arrest.arrested,

@@ -187,13 +187,14 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   if (scene_.dimension == 2) setup.domain.lo[1] = setup.domain.hi[1] = 0;
   setup.has_walls = !scene_.walls.empty();
   setup.planar = scene_.dimension == 2;
-  setup.cells_per_support =
-      scene_.cells_per_support > 0 ? scene_.cells_per_support : default_cells_per_support(backend);
-  setup.neighbour_lanes = scene_.neighbour_lanes;
-  setup.neighbour_list = scene_.neighbour_list;
-  setup.neighbour_skin = scene_.neighbour_skin;
-  setup.packed_neighbours = scene_.packed_neighbours;
-  setup.store_viscous_coefficients = scene_.store_viscous_coefficients;
+  setup.cells_per_support = scene_.solver.cells_per_support > 0
+                                ? scene_.solver.cells_per_support
+                                : default_cells_per_support(backend);
+  setup.neighbour_lanes = scene_.solver.neighbour_lanes;
+  setup.neighbour_list = scene_.solver.neighbour_list;
+  setup.neighbour_skin = scene_.solver.neighbour_skin;
+  setup.packed_neighbours = scene_.solver.packed_neighbours;
+  setup.store_viscous_coefficients = scene_.solver.store_viscous_coefficients;
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
@@ -287,7 +288,7 @@ void Simulation::choose_viscosity_integration() {
   // was 2.3× faster at a ratio of 3, 4.1× at 6 and 10× at 12.6 (Herschel–Bulkley n = 2.5), with
   // the slump and spread of the explicit run to 0.2 mm (docs/benchmarks.md, session 16).
   constexpr double kImplicitWhenRatioAbove = 2.0;
-  switch (scene_.viscosity_integration) {
+  switch (scene_.solver.viscosity_integration) {
     case ViscosityIntegration::explicit_euler:
       physics_.implicit_viscosity = false;
       viscosity_choice_ =
@@ -394,8 +395,9 @@ void Simulation::build_stages() {
   // Each stage is built only when the scene calls for it (DEVELOPERS.md: no pass for an effect
   // the scene does not have).
   Engine* e = engine_.get();
-  stages_.push_back({scene_.neighbour_list ? "neighbour-search (cell list, sorted; neighbour list)"
-                                           : "neighbour-search (cell list, sorted)",
+  stages_.push_back({scene_.solver.neighbour_list
+                         ? "neighbour-search (cell list, sorted; neighbour list)"
+                         : "neighbour-search (cell list, sorted)",
                      [e] { e->neighbour_search(); }});
   stages_.push_back({"equation-of-state (Tait)", [e] { e->equation_of_state(); }});
   // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
@@ -437,7 +439,7 @@ void Simulation::build_stages() {
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
     stage_names_.push_back("periodic-wrap");
   }
-  stage_names_.push_back(scene_.force_evaluations_per_step == 1
+  stage_names_.push_back(scene_.solver.force_evaluations_per_step == 1
                              ? "symplectic-integration (variable dt, one force evaluation per "
                                "step: the predictor reuses the last mid-step forces)"
                              : "symplectic-integration (variable dt)");
@@ -530,7 +532,7 @@ StepInfo Simulation::step() {
   // the predictor takes the last step's mid-step forces instead (F^{n−½} for F^n: the half-step
   // velocity is off by O(dt²), which the corrector's F^{n+½} sees only through v^{n+½}, so the
   // step stays second order; DualSPHysics' symplectic scheme evaluates twice).
-  if (scene_.force_evaluations_per_step != 1 || !forces_current_) interact();
+  if (scene_.solver.force_evaluations_per_step != 1 || !forces_current_) interact();
   forces_current_ = false;
   const double h = physics_.kernel.h;
   StepMaxima maxima;
@@ -606,19 +608,19 @@ bool Simulation::solve_implicit_viscosity(double dt, StepInfo* info) {
   // Float (the CUDA backend) cannot reach a relative residual much below its 6e-8 rounding over
   // thousands of terms; 1e-6 is the floor there (docs/solver.md).
   settings.cg_tolerance = engine_->backend() != Backend::cpu
-                              ? std::max(scene_.implicit.cg_tolerance, 1e-6)
-                              : scene_.implicit.cg_tolerance;
-  settings.cg_max_iterations = scene_.implicit.cg_max_iterations;
-  settings.picard_tolerance = scene_.implicit.picard_tolerance;
-  settings.picard_max_iterations = scene_.implicit.picard_max_iterations;
+                              ? std::max(scene_.solver.implicit.cg_tolerance, 1e-6)
+                              : scene_.solver.implicit.cg_tolerance;
+  settings.cg_max_iterations = scene_.solver.implicit.cg_max_iterations;
+  settings.picard_tolerance = scene_.solver.implicit.picard_tolerance;
+  settings.picard_max_iterations = scene_.solver.implicit.picard_max_iterations;
   settings.newtonian = law_is_newtonian();
   // Default 1e-5 c0 (0.1 mm/s at c0 = 10 m/s, a tenth of the stopped-block case's at-rest
   // threshold): 1e-4 c0 let the Picard lag alone reach 1.7 mm/s of creep there (docs/solver.md).
-  settings.picard_floor_ms = scene_.implicit.picard_floor_c0 * physics_.c0;
+  settings.picard_floor_ms = scene_.solver.implicit.picard_floor_c0 * physics_.c0;
   // Default 1e-7 c0: bounds the solver's drift by 1e-7 c0 × the run time, and stops CG from
   // resolving a paste at rest to 1e-6 of its creep speed. The slump scene sets 1e-5 c0 (0.24 mm/s,
   // 1/4 of its at-rest speed): the same slump to 0.3 mm at equal time, 1.2–2.7× faster per step.
-  settings.cg_floor_ms = scene_.implicit.cg_floor_c0 * physics_.c0;
+  settings.cg_floor_ms = scene_.solver.implicit.cg_floor_c0 * physics_.c0;
   const ImplicitResult r = engine_->implicit_viscosity(settings);
   info->picard_iterations = r.picard_iterations;
   info->cg_iterations = r.cg_iterations;

@@ -1,42 +1,7 @@
 // A scene is data: what to simulate, read from TOML and validated once at load. Every error names
-// the file, the line and the key. Units are in the key names.
-//
-//   [simulation]  dimension = 2|3, particle_spacing_m, smoothing_factor (h = factor·√dim·dp as
-//                 DualSPHysics' coefh, 1.2: h = 1.70 dp in 2-D, 2.08 dp in 3-D),
-//                 end_time_s, output_interval_s, cfl (0.2), max_dt_s, max_steps,
-//                 cells_per_support (0: the backend's choice, 1: cells of 2h, 2: cells of h,
-//                 3: cells of 2h/3),
-//                 gravity_ms2 = [gx, gy, gz] (body force per unit mass),
-//                 viscosity_integration = "auto" | "explicit" | "implicit",
-//                 cg_tolerance (1e-6), picard_tolerance (1e-4), picard_max_iterations (30),
-//                 cg_floor_c0 (1e-7), picard_floor_c0 (1e-5) (absolute floors, fractions of c0),
-//                 position_jitter (0: fluid on the lattice; else a fraction of dp, < 0.25),
-//                 wall_contact = true (the fluid–wall contact force, stages/momentum.hpp),
-//                 force_evaluations_per_step = 1 | 2 (1: the predictor reuses the last step's
-//                 mid-step forces; 2: the symplectic scheme's fresh start-of-step forces),
-//                 neighbour_lanes = 0 | 1 | 2 | 4 | 8 (GPU threads per particle in the neighbour
-//                 passes; 0: chosen from the fluid count; the CPU runs one),
-//                 neighbour_list = true (false: every pass scans the cells; the list costs 4 B
-//                 per particle per neighbour and makes the passes read only the pairs),
-//                 neighbour_skin (0.05: the list reaches this fraction of 2h beyond the support
-//                 and is kept, with no sort, until a particle has moved half of that; 0: a new
-//                 list after every sort),
-//                 packed_neighbours (absent: on for the GPU, off for the CPU; the forces pass
-//                 reads each neighbour from four packed records, the same numbers),
-//                 store_viscous_coefficients = true (false: each CG iteration of the implicit
-//                 solve recomputes its pair coefficients; the same numbers)
-//   [domain]      min_m = [x, y, z], max_m = [...], periodic = ["x", ...]
-//   [material]    density_kgm3, sound_speed_ms (or sound_speed_factor × reference_speed_ms),
-//                 model = "newtonian" | "bingham" | ... with the law's keys (mu_Pas, tau_y_Pa,
-//                 mu_p_Pas, K_Pasn, n, m_s, mu_max_Pas, c_Pas2), artificial_viscosity (α),
-//                 density_diffusion (δ, 0.1), inviscid = false
-//   [[fluid]]     shape = "box" (min_m, max_m) | "cylinder" (center_m, radius_m, z_min_m, z_max_m)
-//                 | "cone" (center_m, radius_bottom_m, radius_top_m, z_min_m, z_max_m)
-//   [[wall]]      name, shape = "box" (solid block) | "cylinder" | "cone" (shells of `layers`
-//                 particle layers outside the radius) | "plane" (point_m, normal into the fluid:
-//                 `layers` behind it, across the domain), motion = { type = "fixed" |
-//                 "translate" (velocity_ms, or table = [[t_s, vx, vy, vz], ...]) | "rotate"
-//                 (axis_point_m, axis, omega_rads), start_s, stop_s }
+// the file, the line and the key. Units are in the key names. Every key, its type, unit, default,
+// range and meaning is declared once, in the scene schema (scene_schema.hpp, cpu/scene_schema.cpp):
+// the parser reads by it and `concal scene-keys` (docs/scene-reference.md) prints it.
 // 2-D scenes live in the x–z plane (y = 0); cylinders and cones become strips |x − cx| < r(z).
 #pragma once
 
@@ -100,7 +65,11 @@ struct Wall {
 
 struct Material {
   double density_kgm3 = 1000;
+  // c0 [m/s]: given, or sound_speed_factor × reference_speed_ms (the fastest speed expected), which
+  // keeps density errors near (1/factor)² (a file gives one or the other).
   double sound_speed_ms = 0;
+  double sound_speed_factor = 10;
+  double reference_speed_ms = 0;
   double artificial_viscosity = 0;
   double density_diffusion = 0.1;
   bool inviscid = false;
@@ -126,9 +95,35 @@ struct ImplicitSolverOptions {
   double cg_floor_c0 = 1e-7;
 };
 
+// How the solver computes, not what ([solver] in a scene file): the viscosity's integration, its
+// implicit solve's tolerances, the force evaluations per step and the neighbour search's tuning.
+// None of these changes the physics; most change only the speed (docs/performance.md).
+struct SolverSettings {
+  ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
+  ImplicitSolverOptions implicit;
+  // Force evaluations per step: 2, the symplectic scheme (forces at the start and at mid-step);
+  // 1, its predictor reuses the last step's mid-step forces (docs/solver.md): half the neighbour
+  // passes, still second order, the same results to 1e-5 in the cases measured.
+  int force_evaluations_per_step = 1;
+  // Neighbour-search cells per kernel support: 1 (cells of 2h, 27-cell stencil), 2 (cells of h,
+  // 125 cells, 0.58 of the candidates) or 3 (cells of 2h/3); 0: the backend's choice.
+  int cells_per_support = 0;
+  // GPU threads per particle in the neighbour passes (lanes.hpp): 0 chooses from the fluid count.
+  int neighbour_lanes = 0;
+  // A neighbour list per sort, read by every pass of the step (neighbours.hpp), kept without a
+  // sort while no particle has moved half the skin (a fraction of the support 2h).
+  bool neighbour_list = true;
+  double neighbour_skin = 0.05;
+  // The forces pass's packed neighbour records (neighbour_data.hpp): 1 on, 0 off, −1 the
+  // backend's choice (on for the GPU).
+  int packed_neighbours = -1;
+  // The implicit solve's CG reads its pair coefficients stored per list entry (engine.hpp).
+  bool store_viscous_coefficients = true;
+};
+
 struct Scene {
   std::string source;  // file name, for messages
-  int dimension = 2;
+  int dimension = 3;
   double particle_spacing_m = 0.01;
   double smoothing_factor = 1.2;  // DualSPHysics' coefh: h = coefh·√dim·dp
   double end_time_s = 1.0;
@@ -138,30 +133,12 @@ struct Scene {
   // matters (implicit viscosity lets dt grow far beyond the viscous time scale).
   double max_dt_s = std::numeric_limits<double>::infinity();
   long max_steps = 100000000;
-  // Neighbour-search cells per kernel support: 1 (cells of 2h, 27-cell stencil) or 2 (cells of h,
-  // 125 cells, 0.58 of the candidates); 0: the backend's choice (docs/gpu-notes.md).
-  int cells_per_support = 0;
   // Fluid particles start this fraction of dp (per axis, uniform, fixed seed) off the lattice:
   // 0 keeps the lattice. A run's sensitivity to its particle arrangement (docs/solver.md).
   double position_jitter = 0;
   // The fluid–wall contact force that keeps fluid out of DBC walls (stages/momentum.hpp).
   bool wall_contact = true;
-  // GPU threads per particle in the neighbour passes (lanes.hpp): 0 chooses from the fluid count.
-  int neighbour_lanes = 0;
-  // A neighbour list per sort, read by every pass of the step (neighbours.hpp).
-  bool neighbour_list = true;
-  double neighbour_skin = 0.05;
-  // The forces pass's packed neighbour records (neighbour_data.hpp): 1 on, 0 off, −1 the
-  // backend's choice.
-  int packed_neighbours = -1;
-  // The implicit solve's CG reads its pair coefficients stored per list entry (engine.hpp).
-  bool store_viscous_coefficients = true;
-  // Force evaluations per step: 2, the symplectic scheme (forces at the start and at mid-step);
-  // 1, its predictor reuses the last step's mid-step forces (docs/solver.md): half the neighbour
-  // passes, still second order, the same results to 1e-5 in the cases measured (session 7).
-  int force_evaluations_per_step = 1;
-  ViscosityIntegration viscosity_integration = ViscosityIntegration::automatic;
-  ImplicitSolverOptions implicit;
+  SolverSettings solver;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};
   Vec gravity_ms2{0, 0, 0};

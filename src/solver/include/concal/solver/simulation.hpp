@@ -15,6 +15,8 @@
 
 namespace concal::solver {
 
+class Observer;  // run_loop.hpp
+
 using Real = double;  // the CPU reference backend runs in double
 
 struct StepInfo {
@@ -25,11 +27,11 @@ struct StepInfo {
   double cg_residual = 0;     // the last solve's ‖r‖/‖b‖
 };
 
+// Simulation::run's output: the options of `concal simulate`.
 struct RunOptions {
-  std::string out_dir;     // VTK frames, .pvd and the time series; empty: no files
+  std::string out_dir;     // VTK frames, run.pvd and timeseries.csv; empty: no files
   double vtk_every_s = 0;  // 0: the scene's output interval
   bool progress = false;   // a progress bar with ETA on stderr
-  bool quiet = false;
 };
 
 struct RunSummary {
@@ -61,7 +63,10 @@ class Simulation {
 
   // One symplectic step; throws nothing, reports a NaN/runaway through failure().
   StepInfo step();
-  RunSummary run(const RunOptions& options);
+  // The run loop (run_loop.hpp) to the scene's end time with the totals, the progress bar and,
+  // with an output folder, the frames and the time series; `observers` (measurements, stop rules)
+  // see each step after the totals.
+  RunSummary run(const RunOptions& options = {}, const std::vector<Observer*>& observers = {});
 
   double time_s() const { return time_s_; }
   long steps() const { return steps_; }
@@ -155,9 +160,5 @@ class Simulation {
   bool any_moving_wall_ = false;
   std::string failure_;
 };
-
-// Writes one frame as VTK XML PolyData (ParaView): positions, velocity, density, pressure,
-// apparent viscosity, shear rate and particle kind.
-void write_vtp(const std::string& path, const ParticleArrays<Real>& particles);
 
 }  // namespace concal::solver

@@ -1,0 +1,172 @@
+// One run loop for every scene: `concal simulate`, the slump, the verification cases and the
+// validation suite (later the vane, the piston and calibration) step a Simulation through
+// run_loop() until a stop rule fires, with observers that sample, write and report as it goes.
+//
+//   a new measurement      an Observer whose on_step samples (Sampler calls a function at an
+//                          interval; OnEachStep after every step)
+//   a new stop rule        an Observer whose on_step returns a StopReason (RestRule, WallTimeLimit)
+//   output                 FrameWriter (VTK frames and their .pvd), TimeSeriesWriter (CSV)
+//
+// The loop itself stops at the scene's end time, at its max_steps, and when a step fails (NaN or
+// a runaway: the state is then the last good one, and the failure is in sim.failure()).
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "concal/solver/progress.hpp"
+#include "concal/solver/simulation.hpp"
+
+namespace concal::solver {
+
+enum class StopKind { end_time, max_steps, failed, at_rest, wall_time };
+
+struct StopReason {
+  StopKind kind = StopKind::end_time;
+  std::string message;
+};
+
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  // Before the first step: the state at the start.
+  virtual void on_start(Simulation&) {}
+  // After every step that succeeded. A stop rule returns why the run ends here; the observers
+  // after it in the list do not see this step.
+  virtual std::optional<StopReason> on_step(Simulation&, const StepInfo&) { return std::nullopt; }
+  // Once, after the last step, with the reason.
+  virtual void on_stop(Simulation&, const StopReason&) {}
+};
+
+struct RunLoopResult {
+  StopReason stop;
+  long steps = 0;           // the steps this loop took
+  long particle_steps = 0;  // particles × steps, for the speed figure
+  double wall_s = 0;
+};
+
+// Steps `sim` until its scene's end time or max_steps, a failed step, or an observer's stop;
+// observers are called in the order given.
+RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers);
+
+// ---- observers --------------------------------------------------------------------------------
+
+// Calls fn(sim) every interval_s of simulated time: at the start, then at the first step at or
+// past each multiple of the interval, and at the stop when the state is newer than the last call.
+class Sampler : public Observer {
+ public:
+  Sampler(double interval_s, std::function<void(Simulation&)> fn)
+      : interval_s_(interval_s), fn_(std::move(fn)) {}
+  void on_start(Simulation& sim) override;
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  void on_stop(Simulation& sim, const StopReason&) override;
+
+ private:
+  void call(Simulation& sim);
+  double interval_s_;
+  std::function<void(Simulation&)> fn_;
+  double next_s_ = 0, last_s_ = -1;
+};
+
+// Calls fn(sim, info) after every step; a fn that returns a StopReason ends the run.
+class OnEachStep : public Observer {
+ public:
+  using Fn = std::function<std::optional<StopReason>(Simulation&, const StepInfo&)>;
+  explicit OnEachStep(Fn fn) : fn_(std::move(fn)) {}
+  // A function without a stop rule.
+  static OnEachStep watching(std::function<void(Simulation&, const StepInfo&)> fn);
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override {
+    return fn_(sim, info);
+  }
+
+ private:
+  Fn fn_;
+};
+
+// At rest once the fastest fluid particle has stayed below speed_ms for hold_s, counted only while
+// `armed` says so (the slump: once the cone has left; inside it the paste is held, not at rest).
+class RestRule : public Observer {
+ public:
+  RestRule(double speed_ms, double hold_s, std::function<bool(Simulation&)> armed)
+      : speed_ms_(speed_ms), hold_s_(hold_s), armed_(std::move(armed)) {}
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  double rest_since_s() const { return since_s_; }  // −1: not at rest
+
+ private:
+  double speed_ms_, hold_s_;
+  std::function<bool(Simulation&)> armed_;
+  double since_s_ = -1;
+};
+
+// Ends the run once it has taken max_wall_s of wall time (0: never).
+class WallTimeLimit : public Observer {
+ public:
+  explicit WallTimeLimit(double max_wall_s) : max_wall_s_(max_wall_s) {}
+  void on_start(Simulation&) override;
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+
+ private:
+  double max_wall_s_;
+  ProgressBar clock_{false};
+};
+
+// The progress bar with ETA on stderr (a terminal only); `detail` says what follows the time.
+class ProgressReporter : public Observer {
+ public:
+  using Detail = std::function<std::string(Simulation&, const StepInfo&)>;
+  ProgressReporter(bool shown, Detail detail) : bar_(shown), detail_(std::move(detail)) {}
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
+  void on_stop(Simulation&, const StopReason&) override { bar_.finish(); }
+
+ private:
+  ProgressBar bar_;
+  Detail detail_;
+};
+
+// VTK frames (frame_NNNN.vtp, every field with a VTK name in particles.hpp) at the start, every
+// interval_s and at the stop, and their ParaView index `pvd_name`, rewritten (atomically) with
+// each frame so that a run cut short still leaves an index of what it wrote.
+class FrameWriter : public Observer {
+ public:
+  FrameWriter(std::string out_dir, double interval_s, std::string pvd_name);
+  void on_start(Simulation& sim) override { write(sim); }
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  void on_stop(Simulation& sim, const StopReason&) override;
+  int frames() const { return frame_; }
+
+ private:
+  void write(Simulation& sim);
+  std::string dir_, pvd_name_, index_;
+  double interval_s_, next_s_, last_s_ = -1;
+  int frame_ = 0;
+};
+
+// What every step cost and what limited it: the RunSummary's totals.
+class StepTotals : public Observer {
+ public:
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
+  long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
+  long picard_iterations = 0, cg_iterations = 0;
+  double max_cg_residual = 0;
+};
+
+// One CSV row per step (time_s, dt_s, limit, kinetic_energy_J, max_speed_ms and, with implicit
+// viscosity, picard_iterations, cg_iterations, cg_residual), written at the stop.
+class TimeSeriesWriter : public Observer {
+ public:
+  explicit TimeSeriesWriter(std::string path) : path_(std::move(path)) {}
+  void on_start(Simulation& sim) override;
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
+  void on_stop(Simulation& sim, const StopReason&) override;
+
+ private:
+  std::string path_, csv_;
+  bool implicit_ = false;
+};
+
+// Writes one frame as VTK XML PolyData (ParaView): every field with a VTK name in particles.hpp.
+void write_vtp(const std::string& path, const ParticleArrays<double>& particles);
+
+}  // namespace concal::solver

@@ -1,0 +1,237 @@
+#include "concal/virtual_rheometer/slump_spec.hpp"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <functional>
+#include <limits>
+#include <string_view>
+
+#include "concal/analytic/errors.hpp"
+
+namespace concal::virtual_rheometer {
+
+namespace {
+
+using analytic::ModelKind;
+
+// The given parameters, set on the law of the spec's model before it is regularised, so that a
+// default plateau follows the final τy and μ. μp is a Newtonian's μ and K an HBP's μ too; m and
+// μ_max of a Herschel–Bulkley or Bingham law are their regularisation's and are taken by
+// regularise(). An input the model has no parameter for is an error that lists the ones it has,
+// each with the input that sets it.
+void set_given_parameters(analytic::RheologyLaw<double>* law, const LawInputs& in) {
+  const ModelKind kind = law->kind;
+  const char* mu_key = kind == ModelKind::newtonian ? "mu_Pas" : "mu_p_Pas";
+  const char* k_key = kind == ModelKind::hbp ? "mu_Pasn" : "K_Pasn";
+  const std::string regularisation =
+      kind == ModelKind::bingham            ? "; " + in.name("mu_max_Pas") + " its plateau"
+      : kind == ModelKind::herschel_bulkley ? "; " + in.name("m_s") + " its regularisation"
+                                            : std::string();
+  const struct {
+    const char* input;
+    const char* key;
+    const std::optional<double>& value;
+  } given[] = {{"tau_y_Pa", "tau_y_Pa", in.tau_y_Pa},
+               {"mu_p_Pas", mu_key, in.mu_p_Pas},
+               {"K_Pasn", k_key, in.K_Pasn},
+               {"n", "n", in.n},
+               {"m_s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", in.m_s},
+               {"mu_max_Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", in.mu_max_Pas}};
+  for (const auto& g : given) {
+    if (!g.value || !g.key) continue;
+    try {
+      analytic::set_parameter(*law, g.key, *g.value);
+    } catch (const InvalidParameter&) {
+      std::string keys;
+      for (const auto& p : analytic::parameter_list(kind)) {
+        std::string input;
+        for (const auto& o : given) {
+          if (o.key && std::string_view(o.key) == p.key) input = in.name(o.input);
+        }
+        keys += fmt::format(" {} ({})", p.key, input);
+      }
+      throw InputError(fmt::format("{}: the {} model has no such parameter (its parameters:{}{})",
+                                   in.name(g.input), analytic::to_string(kind), keys,
+                                   regularisation));
+    }
+  }
+}
+
+// Ideal yield-stress laws have an unbounded viscosity at rest; the solver needs a plateau. Bingham
+// goes through the seed's bi-viscosity, Herschel–Bulkley through Papanastasiou (HBP), both with a
+// plateau of 1e4 × the plastic viscosity unless μ_max / m are given. A law named as bi-viscosity
+// or HBP whose plateau neither an input nor its source gives (e.g. model hbp on the built-in
+// bi-viscosity scene, which has no m) gets the same default. True when it set a default plateau
+// (hold_yield_stress may then raise it).
+bool regularise(analytic::RheologyLaw<double>* law, const LawInputs& in, std::string* note) {
+  constexpr double kPlateauRatio = 1e4;
+  // Papanastasiou's plateau is μ + τy·m; without a yield stress m has nothing to regularise (a
+  // power law) and 1 s keeps the law valid.
+  const auto default_m_s = [&] {
+    return law->tau_y_Pa > 0 ? kPlateauRatio * law->mu / law->tau_y_Pa : 1.0;
+  };
+  if (law->kind == ModelKind::bingham) {
+    law->kind = ModelKind::bi_viscosity;
+    law->mu_max_Pas = in.mu_max_Pas.value_or(kPlateauRatio * law->mu);
+    *note += fmt::format("; Bingham simulated as bi-viscosity with mu_max = {:.4g} Pa·s",
+                         law->mu_max_Pas);
+    return !in.mu_max_Pas;
+  }
+  if (law->kind == ModelKind::herschel_bulkley) {
+    law->kind = ModelKind::hbp;
+    law->m_s = in.m_s.value_or(default_m_s());
+    *note += fmt::format("; Herschel-Bulkley simulated as HBP (Papanastasiou) with m = {:.4g} s",
+                         law->m_s);
+    return !in.m_s;
+  }
+  if (law->kind == ModelKind::hbp && !(law->m_s > 0)) {
+    law->m_s = default_m_s();
+    *note += fmt::format("; m not given: m = {:.4g} s (plateau 1e4 × K)", law->m_s);
+    return true;
+  }
+  if (law->kind == ModelKind::bi_viscosity && !(law->mu_max_Pas > 0)) {
+    law->mu_max_Pas = kPlateauRatio * law->mu;
+    *note += fmt::format("; mu_max not given: {:.4g} Pa·s (1e4 × mu_p)", law->mu_max_Pas);
+    return true;
+  }
+  if (law->kind == ModelKind::modified_bingham) {
+    throw InputError(
+        "modified Bingham has no regularised form in the solver; simulate the Herschel-Bulkley or "
+        "Bingham fit (--fit-model)");
+  }
+  return false;
+}
+
+// A default plateau (1e4 μ) is too weak wherever τy/μ > 10 1/s (a stiff or thin paste): at τy
+// 50 kPa, μp 40 Pa·s, dp 30 mm it slumped 7.3 mm and crept through 5 s, where the held plateau
+// slumped 0.2 mm and was at rest from 3.4 s (docs/slump.md, "Regularisation"). Raises a
+// bi-viscosity's μ_max or an HBP's m that no input gave to the plateau that holds τy over a run of
+// `end_time_s` (kHeldCreep_m), and says so.
+void hold_yield_stress(analytic::RheologyLaw<double>* law, const LawInputs& in, double end_time_s,
+                       std::string* note) {
+  const double held_Pas = plateau_viscosity_holding_yield_Pas(law->tau_y_Pa, end_time_s);
+  const std::string why = fmt::format("to hold tau_y (creep under {:.3g} mm)", 1e3 * kHeldCreep_m);
+  if (law->kind == ModelKind::bi_viscosity && !in.mu_max_Pas && held_Pas > law->mu_max_Pas) {
+    *note += fmt::format("; mu_max raised from {:.4g} to {:.4g} Pa·s {}", law->mu_max_Pas, held_Pas,
+                         why);
+    law->mu_max_Pas = held_Pas;
+  } else if (law->kind == ModelKind::hbp && !in.m_s && law->m_s > 0 && law->tau_y_Pa > 0 &&
+             held_Pas > law->tau_y_Pa * law->m_s) {
+    *note += fmt::format("; m raised from {:.4g} to {:.4g} s {}", law->m_s,
+                         held_Pas / law->tau_y_Pa, why);
+    law->m_s = held_Pas / law->tau_y_Pa;
+  }
+}
+
+}  // namespace
+
+PreparedSlump prepare_slump(const SlumpSpec& spec) {
+  PreparedSlump out;
+  solver::Scene& scene = out.scene;
+  scene = spec.scene_file.empty() ? slump_scene() : solver::load_scene(spec.scene_file);
+  auto& law = scene.material.law;
+  std::string& note = out.law_note;
+  note = spec.scene_file.empty() ? "the built-in scene's law" : "the scene's law";
+  if (spec.law) {
+    law = *spec.law;
+    note = spec.law_source;
+  }
+  if (!spec.model.empty()) {
+    const auto kind = analytic::model_kind_from_string(spec.model);
+    if (!kind)
+      throw InputError(
+          fmt::format("{}: unknown model '{}'", spec.inputs.name("model"), spec.model));
+    law.kind = *kind;
+    note = fmt::format("{} {}", spec.inputs.name("model"), spec.model);
+  }
+  set_given_parameters(&law, spec.inputs);
+  const double end_time_s =
+      spec.end_time_s.value_or(spec.to_arrest ? kArrestEndTime_s : scene.end_time_s);
+  // A plateau that is a default rather than the user's data is raised to hold τy over the run:
+  // regularise()'s, the built-in scene's 4e5 Pa·s (the default rule's for its own paste, holding
+  // its 400 Pa) and a fit's μ_max or m (chosen for a 1 % torque error at the rheometer's slowest
+  // plateau, not for a paste at rest: E1's bi-viscosity and HBP fits would let it creep 8 and 10
+  // mm over 5 s). A scene file's plateau is data and stays as written (the run warns when it is
+  // too weak).
+  const bool default_plateau = regularise(&law, spec.inputs, &note);
+  if (default_plateau || spec.scene_file.empty() || spec.law) {
+    hold_yield_stress(&law, spec.inputs, end_time_s, &note);
+  }
+  analytic::validate(law);
+  if (spec.density_kgm3) scene.material.density_kgm3 = *spec.density_kgm3;
+  if (spec.dp_m) scene.particle_spacing_m = *spec.dp_m;
+  if (spec.smoothing_factor) scene.smoothing_factor = *spec.smoothing_factor;
+  if (spec.cfl) scene.cfl = *spec.cfl;
+  scene.end_time_s = end_time_s;
+  if (spec.lift_speed_ms) set_lift_speed(scene, *spec.lift_speed_ms);
+  if (spec.plate_slip) set_plate_slip(scene, *spec.plate_slip);
+  solver::validate(scene);
+  out.run = spec.run;
+  // The rest rule fires while a yield-stress paste still creeps towards its arrested shape
+  // (τy = 400 Pa: ~10 mm before it), so a run judged at arrest has none.
+  if (spec.to_arrest) out.run.rest_hold_s = std::numeric_limits<double>::infinity();
+  return out;
+}
+
+SlumpTheory slump_theory(const solver::Scene& scene) {
+  SlumpTheory t;
+  t.tau_y_Pa = analytic::yield_stress_Pa(scene.material.law);
+  t.density_kgm3 = scene.material.density_kgm3;
+  t.abrams_cone = paste_is_abrams_cone(scene);
+  t.paste_volume_m3 = paste_volume_m3(scene);
+  t.band = analytic::slump_correlation_band(t.tau_y_Pa, t.density_kgm3);
+  t.hu_de_larrard_slump_mm = analytic::hu_de_larrard_slump_mm(t.tau_y_Pa, t.density_kgm3);
+  t.roussel_2006_slump_mm = analytic::roussel_2006_slump_mm(t.tau_y_Pa, t.density_kgm3);
+  t.roussel_coussot_spread_mm =
+      analytic::pancake_spread_mm(t.tau_y_Pa, t.density_kgm3, t.paste_volume_m3);
+  return t;
+}
+
+SpecifiedSlumpResult run_slump(const SlumpSpec& spec, solver::Backend backend) {
+  SpecifiedSlumpResult out;
+  out.prepared = prepare_slump(spec);
+  out.theory = slump_theory(out.prepared.scene);
+  out.result = run_slump(out.prepared.scene, backend, out.prepared.run);
+  return out;
+}
+
+void set_plateau_ratio(analytic::RheologyLaw<double>& law, double ratio) {
+  if (law.kind == ModelKind::bi_viscosity) law.mu_max_Pas = ratio * law.mu;
+  if (law.kind == ModelKind::hbp && law.tau_y_Pa > 0) law.m_s = ratio * law.mu / law.tau_y_Pa;
+  analytic::validate(law);  // a plateau below μp is no regularisation
+}
+
+std::vector<SlumpStudyRun> study_slump(const SlumpSpec& spec, const SlumpStudyPlan& plan,
+                                       solver::Backend backend,
+                                       const std::function<void(const SlumpStudyRun&)>& on_done) {
+  std::vector<double> dps = plan.dp_m;
+  if (dps.empty()) throw InputError("study slump: give at least one particle spacing");
+  for (double dp : dps) {
+    if (!(dp > 0)) throw InputError(fmt::format("study slump: spacing {} m must be > 0", dp));
+  }
+  std::sort(dps.begin(), dps.end(), std::greater<>());
+  std::vector<SlumpStudyRun> runs;
+  // ratio, smoothing: 0 keeps the spec's value.
+  auto run_one = [&](double dp, double ratio, double smoothing) {
+    SlumpSpec s = spec;
+    s.dp_m = dp;
+    if (smoothing > 0) s.smoothing_factor = smoothing;
+    PreparedSlump prepared = prepare_slump(s);
+    auto& law = prepared.scene.material.law;
+    if (ratio > 0) set_plateau_ratio(law, ratio);
+    SlumpStudyRun run;
+    run.dp_m = dp;
+    run.plateau_over_mu_p = analytic::apparent_viscosity(law, 0.0) / law.mu;
+    run.smoothing_factor = prepared.scene.smoothing_factor;
+    run.smoothing_length_m = prepared.scene.smoothing_length_m();
+    run.result = run_slump(prepared.scene, backend, prepared.run);
+    runs.push_back(std::move(run));
+    if (on_done) on_done(runs.back());
+  };
+  for (double dp : dps) run_one(dp, 0, 0);
+  for (double ratio : plan.plateau_ratios) run_one(dps.back(), ratio, 0);
+  for (double smoothing : plan.smoothing_factors) run_one(dps.back(), 0, smoothing);
+  return runs;
+}
+
+}  // namespace concal::virtual_rheometer
