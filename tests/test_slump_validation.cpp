@@ -261,3 +261,28 @@ TEST(SlumpValidation, AStifferPasteSlumpsLessAtCiSize) {
   EXPECT_TRUE(monotony.pass) << monotony.detail;
   EXPECT_GT(runs[0].r.final.slump_mm, runs[1].r.final.slump_mm + 30) << monotony.detail;
 }
+
+TEST(SlumpValidation, ACaseThatCannotRunIsReportedFailedAndTheOthersFinish) {
+  // One case with an invalid law (τy < 0: the scene is refused before it runs) beside a good one,
+  // run together: the good one finishes, the bad one comes back failed with the law's message,
+  // and every check that names it fails.
+  std::vector<vr::SlumpCase> cases = {find_case("tau400"), find_case("tau2000")};
+  for (auto& c : cases) {
+    c.end_time_s = 0.02;
+    c.stop_at_rest = true;
+  }
+  cases[1].tau_y_Pa = -5;
+  const auto runs =
+      vr::run_slump_cases(cases, 0.04, 0.04, concal::solver::Backend::cpu, {}, /*jobs=*/2);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_FALSE(runs[0].r.failed) << runs[0].r.failure;
+  EXPECT_GT(runs[0].r.steps, 0);
+  EXPECT_TRUE(runs[1].r.failed);
+  EXPECT_NE(runs[1].r.failure.find("tau_y_Pa = -5"), std::string::npos) << runs[1].r.failure;
+  const auto checks = vr::check_slump_validation(runs);
+  EXPECT_TRUE(check_named(checks, "tau400: finite").pass);
+  const auto& own = check_named(checks, "tau2000: finite");
+  EXPECT_FALSE(own.pass);
+  EXPECT_EQ(own.detail, runs[1].r.failure);
+  EXPECT_FALSE(check_named(checks, "slump falls as the yield stress rises").pass);
+}

@@ -7,6 +7,7 @@
 #include "concal/fit/raw_log.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/files.hpp"
+#include "concal/solver/scene_schema.hpp"
 #include "report.hpp"
 
 namespace concal::cli {
@@ -271,6 +272,18 @@ void add_info_command(CLI::App& app, std::function<int()>& run) {
         fmt::print("GPU: {} (compute {}.{}, {:.1f} GiB, {} SMs)\n", d.name, d.compute_major,
                    d.compute_minor, d.memory_GiB, d.multiprocessors);
       }
+      return 0;
+    };
+  });
+}
+
+void add_scene_keys_command(CLI::App& app, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "scene-keys",
+      "Every table and key a scene file may hold (Markdown: docs/scene-reference.md)");
+  cmd->callback([&run] {
+    run = [] {
+      fmt::print("{}", solver::scene_reference_markdown());
       return 0;
     };
   });

@@ -72,6 +72,7 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);
 void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<int()>& run);
 void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>& run);
 void add_info_command(CLI::App& app, std::function<int()>& run);
+void add_scene_keys_command(CLI::App& app, std::function<int()>& run);
 void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()>& run);
 void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& run);
 

@@ -133,7 +133,17 @@ std::vector<SlumpCaseRun> run_slump_cases(const std::vector<SlumpCase>& cases, d
       run.c = c;
       SlumpSettings own = settings;
       if (!c.stop_at_rest) own.rest_hold_s = std::numeric_limits<double>::infinity();
-      run.r = run_slump(slump_case_scene(c, dp), backend, own);
+      // A case that cannot run (a bad parameter, a spacing that does not resolve the mould, a
+      // device error) is reported failed with its message; the others go on.
+      try {
+        run.r = run_slump(slump_case_scene(c, dp), backend, own);
+      } catch (const std::exception& e) {
+        run.r = SlumpResult{};
+        run.r.dp_m = dp;
+        run.r.failed = true;
+        run.r.failure = e.what();
+        run.r.stop_reason = "failed: " + run.r.failure;
+      }
       if (on_done) {
         std::lock_guard<std::mutex> lock(report);
         on_done(run);
@@ -319,14 +329,19 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
            !run.r.stopped && run.r.final.slump_mm > 200 && run.r.final.slump_mm < height_mm});
     }
   }
-  // Any check built on an incomplete run fails, naming it.
+  // Any check built on an incomplete or failed run fails, naming it (a failed run's own check
+  // above already says why).
   for (auto& check : checks) {
     for (const auto& run : runs) {
-      if (incomplete(run) &&
-          (mentions(check.name, run.c.name) || mentions(check.detail, run.c.name))) {
+      const bool named = mentions(check.name, run.c.name) || mentions(check.detail, run.c.name);
+      if (!named) continue;
+      if (incomplete(run)) {
         check.pass = false;
         check.detail +=
             fmt::format(" [incomplete: {} ended at t = {:.3g} s]", run.c.name, run.r.final_time_s);
+      } else if (run.r.failed && check.detail != run.r.failure) {
+        check.pass = false;
+        check.detail += fmt::format(" [failed: {}]", run.c.name);
       }
     }
   }

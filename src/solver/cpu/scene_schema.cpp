@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <set>
 
@@ -15,7 +16,12 @@ namespace concal::solver {
 std::string KeyCondition::describe() const {
   if (kind == Kind::always) return "always";
   if (kind == Kind::never) return "never";
-  return fmt::format("{} = {}", key, fmt::join(values, "|"));
+  std::string text;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    text += k == 0 ? "" : k + 1 == values.size() ? " or " : ", ";
+    text += values[k];
+  }
+  return fmt::format("{} = {}", key, text);
 }
 
 namespace {
@@ -152,7 +158,7 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
           .applies(box)
           .required(box)
           .help("the box's lower corner")
-          .example("[0.0, 0.0, 0.0]"),
+          .example("[0.0, 0.0, 0.01]"),
       vec3<T>(
           "max_m", [shape](auto& o) -> auto& { return shape(o).max_m; })
           .unit("m")
@@ -166,7 +172,7 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
           .applies(round)
           .required(round)
           .help("a point of the vertical axis (its x and y)")
-          .example("[0.0, 0.0, 0.0]"),
+          .example("[0.1, 0.0, 0.0]"),
       key<T>(
           "radius_m", KeyType::number,
           [shape](T& o, const KeyValue& v) {
@@ -201,7 +207,7 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
           .applies(round)
           .required(round)
           .help("the bottom of the cylinder or cone")
-          .example("0.0"),
+          .example("0.01"),
       number<T>(
           "z_max_m", [shape](auto& o) -> auto& { return shape(o).z_max_m; })
           .unit("m")
@@ -218,19 +224,19 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
                        .applies(plane)
                        .required(plane)
                        .help("a point of the plane's surface")
-                       .example("[0.0, 0.0, 0.0]"));
+                       .example("[0.0, 0.0, 0.01]"));
     keys.push_back(vec3<T>(
                        "normal", [shape](auto& o) -> auto& { return shape(o).normal; })
                        .applies(plane)
                        .required(plane)
                        .help("the plane's normal, pointing into the fluid (normalised on load)")
-                       .example("[0.0, 0.0, 1.0]"));
+                       .example("[1.0, 0.0, 0.0]"));
     keys.push_back(integer<T>(
                        "layers", [shape](auto& o) -> auto& { return shape(o).layers; })
                        .range(between(1, 10))
                        .help("particle layers of a shell or plane wall (a kernel support: 3 at "
                              "h ≤ 1.5 dp)")
-                       .example("3"));
+                       .example("4"));
   }
   return keys;
 }
@@ -275,7 +281,7 @@ std::vector<SectionSpec> build_schema() {
           .range(above(0))
           .required()
           .help("dp, the lattice spacing the particles start on")
-          .example("0.01"),
+          .example("0.02"),
       number<Scene>(
           "smoothing_factor", [](auto& s) -> auto& { return s.smoothing_factor; })
           .range(above(0))
@@ -325,7 +331,7 @@ std::vector<SectionSpec> build_schema() {
       boolean<Scene>(
           "wall_contact", [](auto& s) -> auto& { return s.wall_contact; })
           .help("the short-range fluid–wall contact force that keeps fluid out of the walls")
-          .example("true"),
+          .example("false"),
   };
   schema.push_back(std::move(simulation));
 
@@ -349,22 +355,22 @@ std::vector<SectionSpec> build_schema() {
       number<Scene>("cg_tolerance", solv([](auto& o) -> auto& { return o.implicit.cg_tolerance; }))
           .range(above(0))
           .help("the implicit solve's CG stops at this ‖r‖/‖b‖ (float reaches 1e-6)")
-          .example("1e-6"),
+          .example("1e-7"),
       integer<Scene>("cg_max_iterations",
                      solv([](auto& o) -> auto& { return o.implicit.cg_max_iterations; }))
           .range(at_least(1))
           .help("CG iterations per solve at most (a solve that needs more fails the step)")
-          .example("2000"),
+          .example("500"),
       number<Scene>("picard_tolerance",
                     solv([](auto& o) -> auto& { return o.implicit.picard_tolerance; }))
           .range(above(0))
           .help("Picard stops at this RMS change of v over the RMS of v")
-          .example("1e-4"),
+          .example("1e-5"),
       integer<Scene>("picard_max_iterations",
                      solv([](auto& o) -> auto& { return o.implicit.picard_max_iterations; }))
           .range(at_least(1))
           .help("Picard iterations per step at most")
-          .example("30"),
+          .example("10"),
       number<Scene>("cg_floor_c0", solv([](auto& o) -> auto& { return o.implicit.cg_floor_c0; }))
           .range(above(0))
           .help("CG also stops at an RMS residual speed of this fraction of c0")
@@ -373,7 +379,7 @@ std::vector<SectionSpec> build_schema() {
                     solv([](auto& o) -> auto& { return o.implicit.picard_floor_c0; }))
           .range(above(0))
           .help("Picard also stops at an RMS change of this fraction of c0")
-          .example("1e-5"),
+          .example("1e-6"),
       integer<Scene>("force_evaluations_per_step",
                      solv([](auto& o) -> auto& { return o.force_evaluations_per_step; }))
           .choices({"1", "2"})
@@ -425,7 +431,7 @@ std::vector<SectionSpec> build_schema() {
           .unit("m")
           .required()
           .help("the lower corner")
-          .example("[0.0, 0.0, 0.0]"),
+          .example("[-0.01, 0.0, -0.01]"),
       vec3<Scene>(
           "max_m", [](auto& s) -> auto& { return s.domain_max_m; })
           .unit("m")
@@ -469,7 +475,7 @@ std::vector<SectionSpec> build_schema() {
                     mat([](auto& m) -> auto& { return m.sound_speed_factor; }))
           .range(above(0))
           .help("c0 = this × reference_speed_ms, when sound_speed_ms is not given")
-          .example("10.0"),
+          .example("12.0"),
       number<Scene>("reference_speed_ms",
                     mat([](auto& m) -> auto& { return m.reference_speed_ms; }))
           .unit("m/s")
@@ -485,10 +491,10 @@ std::vector<SectionSpec> build_schema() {
       number<Scene>("density_diffusion", mat([](auto& m) -> auto& { return m.density_diffusion; }))
           .range(between(0, 1))
           .help("δ of δ-SPH (Fourtakas 2019; 0: off)")
-          .example("0.1"),
+          .example("0.05"),
       boolean<Scene>("inviscid", mat([](auto& m) -> auto& { return m.inviscid; }))
           .help("no laminar viscosity (the law's keys are then optional)")
-          .example("false"),
+          .example("true"),
       choice<Scene>(
           "model", models, mat([](auto& m) -> auto& { return m.law.kind; }),
           [](const std::string& s) { return *analytic::model_kind_from_string(s); },
@@ -544,7 +550,7 @@ std::vector<SectionSpec> build_schema() {
           .unit("1/s")
           .range(above(0))
           .help("the apparent viscosity takes max(γ̇, this) (1e-6: at rest for any test)")
-          .example("1e-6"));
+          .example("1e-5"));
   schema.push_back(std::move(material));
 
   SectionSpec fluid{"fluid", true, false, "a region the fluid fills ([[fluid]], one or more)", {}};
@@ -619,7 +625,7 @@ std::vector<SectionSpec> build_schema() {
             }
           },
           [](const Motion&) { return std::string("none"); })
-          .applies(moving({"translate", "rotate"}))
+          .applies(moving({"rotate", "translate"}))
           .help("a time table instead of the constant: rows [t_s, vx_ms, vy_ms, vz_ms] "
                 "(translate) or [t_s, omega_rads] (rotate), linear between rows, held after the "
                 "last")
@@ -630,12 +636,12 @@ std::vector<SectionSpec> build_schema() {
           .applies(moving({"rotate"}))
           .required(moving({"rotate"}))
           .help("a point of the rotation's axis")
-          .example("[0.0, 0.0, 0.0]"),
+          .example("[0.1, 0.0, 0.1]"),
       vec3<Motion>(
           "axis", [](auto& m) -> auto& { return m.axis; })
           .applies(moving({"rotate"}))
           .help("the axis' direction (normalised on load; right-handed)")
-          .example("[0.0, 0.0, 1.0]"),
+          .example("[0.0, 1.0, 0.0]"),
       number<Motion>(
           "omega_rads", [](auto& m) -> auto& { return m.omega_rads; })
           .unit("rad/s")
@@ -647,7 +653,7 @@ std::vector<SectionSpec> build_schema() {
           "start_s", [](auto& m) -> auto& { return m.start_s; })
           .unit("s")
           .help("the motion starts here")
-          .example("0.0"),
+          .example("0.5"),
       number<Motion>(
           "stop_s", [](auto& m) -> auto& { return m.stop_s; })
           .unit("s")
