@@ -1,4 +1,4 @@
-# Benchmarks: built with the project, never registered as tests. Results go to docs/benchmarks.md.
+# Benchmarks: built with the project, never registered as tests. Results go to docs/performance.md.
 add_executable(fit_bench fit_bench.cpp)
 target_link_libraries(fit_bench PRIVATE concal_fit concal_warnings)
 target_compile_definitions(fit_bench PRIVATE CONCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,8 +5,8 @@ Reads a `cuobjdump -sass` listing of src/solver/cuda/engine.cu's object and prin
 loop (a backward branch) of the kernels whose demangled name contains --kernel, its static size,
 its global loads (LDG, and of them the 16-byte LDG.E.128) and the loads whose address registers
 the loop never writes: loop-invariant loads, issued again on every iteration although their value
-cannot change (docs/gpu-notes.md, row 23), and its IEEE-rounded float divisions (each has one
-`FCHK`, the check that sends a quotient to the slow path; row 24). Static counts, not a profile: a loop body holds every
+cannot change, and its IEEE-rounded float divisions (each has one
+`FCHK`, the check that sends a quotient to the slow path). Static counts, not a profile: a loop body holds every
 branch of the pair term (fluid and wall neighbours, packed and unpacked records), of which one
 pair runs a part.
 

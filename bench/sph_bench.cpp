@@ -1,6 +1,6 @@
 // Benchmark (not a test): throughput of the SPH step on a 3-D box of water at rest under gravity in
 // a DBC tank, for a range of particle counts, on either backend; and several small scenes sharing
-// one GPU. Results go to docs/benchmarks.md with the command, the card and the date.
+// one GPU. Results go to docs/performance.md with the command, the card, the commit and the date.
 //
 // Usage: sph_bench [--backend cpu|cuda] [--steps N] [--concurrent K] [--cells-per-support 1|2|3]
 //                  [--smoothing-factor F] [--force-evaluations 1|2] [--lanes 0|1|2|4|8]
@@ -79,9 +79,9 @@ Scene box_at_rest(long fluid_particles, const StepOptions& o) {
   fluid.max_m = {side, side, side};
   s.fluid.push_back(fluid);
   // A DBC tank three layers thick: the base and four side walls up to the fluid's top, so the
-  // water stays at rest and every timed block does the same work. (Until session 8 there was
+  // water stays at rest and every timed block does the same work. (Without it there was
   // only the base: the cube collapsed sideways, fluid left the domain after ~0.1 s and the later
-  // steps cost up to 1.7× the first ones; docs/benchmarks.md.)
+  // steps cost up to 1.7× the first ones.)
   const double t = 3 * dp;
   auto add_wall = [&](Vec lo, Vec hi) {
     Wall w;
@@ -228,10 +228,9 @@ int main(int argc, char** argv) {
     std::sort(per_step.begin(), per_step.end());
     const double t = per_step[1];
     const double ns = 1e9 * t / particles;
-    // Pair interactions per step: continuity and momentum over the fluid (one fused pass since
-    // session 5, still counted as two interactions per pair, so the figure stays comparable),
-    // once per force evaluation; no-slip runs over walls only. Until session 6 the Newtonian
-    // box also ran a rheology pass (a third interaction per pair, counted as 6 then).
+    // Pair interactions per step: continuity and momentum over the fluid (one fused pass, counted
+    // as two interactions per pair, as separate passes would be), once per force evaluation;
+    // no-slip runs over walls only, and a Newtonian box has no rheology pass.
     const double pairs = 2.0 * options.force_evaluations * neighbours * static_cast<double>(n) / t;
     std::printf("%10ld %10d %6d %12.3f %14.3f %14.4g %12.1f %12.1f %s\n", n, particles, block, ns,
                 1e9 * t / static_cast<double>(n), pairs, sim.engine().bytes_per_particle(),

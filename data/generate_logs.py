@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Generate the sample raw vane-rheometer logs in data/logs/ from stated material parameters.
 
-The seed paper's measured tables are not available (seed-errata.md, "Not available"), so the
+The seed paper's measured tables are not available (docs/references.md, "The seed paper"), so the
 sample logs are synthetic: a stated true rheology, the seed's geometry and ICAR-like protocols,
 turned into torque through the six-region closed form (seed Eq. 39, corrected). This file is an
 independent implementation of that closed form (pure Python, no concal code), so fitting these
@@ -21,7 +21,7 @@ import math
 import os
 import random
 
-# Seed geometry (seed-errata.md): D = h = 0.127 m, z1 = z2 = 0.114 m, Dt = 0.38 m.
+# Seed geometry: D = h = 0.127 m, z1 = z2 = 0.114 m, Dt = 0.38 m.
 D, H, Z, DT = 0.127, 0.127, 0.114, 0.38
 E = (DT - D) / 2.0
 

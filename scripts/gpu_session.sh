@@ -157,7 +157,7 @@ for part in $PARTS; do
       # concal validate-slump: the whole suite in one process, one CUDA stream per case. At the
       # default 7.5 mm its 14 cases judged at arrest (40 s) outlast one call: pass --cases (3–4 of
       # them took 160–200 s on an H100) and keep to one suite per call (two at once ran slower
-      # than one after the other, session 34).
+      # than one after the other).
       $G/concal validate-slump --backend cuda --max-wall-s ${VALIDATE_WALL:-400} \
         --json "$OUT/validate_slump.json" ${VALIDATE_ARGS:-} 2>&1 | tee "$OUT/validate_slump.log" ;;
     study)

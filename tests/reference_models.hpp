@@ -1,5 +1,6 @@
-// Reference formulas written out in the tests from seed-errata.md, independently of src/analytic,
-// so a slip in the library's forward model cannot cancel in a test.
+// Reference formulas written out in the tests from the corrected seed equations
+// (docs/references.md), independently of src/analytic, so a slip in the library's forward model
+// cannot cancel in a test.
 #pragma once
 
 #include <cmath>

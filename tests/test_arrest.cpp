@@ -42,7 +42,7 @@ TEST(ArrestExtrapolation, RecoversTheLimitOfAnExactAlgebraicApproach) {
 
 TEST(ArrestExtrapolation, AnApproachSlowerThanItsLawGivesALowerEstimateThatRises) {
   // Before the 1/t regime a front approaches more slowly, here x = x∞ − B/t^0.5 (the cone slump's
-  // deficit over 5–40 s also shrinks more slowly than 1/t, docs/benchmarks.md session 33). The
+  // deficit over 5–40 s also shrinks more slowly than 1/t, docs/slump.md). The
   // 1/t fit of a late window then
   // falls short of x∞ and, as the window moves on, rises towards it: the header's reading of the
   // extrapolation as a lower estimate. Exact values: the fit of t^−1/2 by t^−1 over [T/2, T].

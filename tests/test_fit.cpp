@@ -228,7 +228,7 @@ TEST(Fit, ApparentParametersFollowSeedEq42) {
   EXPECT_NEAR(report.apparent->tau0_Pa, 200, 1e-4);
   EXPECT_NEAR(report.apparent->n, 0.7, 1e-6);
   EXPECT_NEAR(report.apparent->K_app_Pa_per_rpsn, C * std::pow(2 * M_PI, 0.7) * 30 / A, 1e-4);
-  // The paper's constants scale every apparent stress by 2.0038 (seed-errata.md).
+  // The paper's constants scale every apparent stress by 2.0038 (docs/references.md).
   setup.paper_constants = true;
   const auto paper =
       fit_models(points_from(setup, truth, kPaperSpeeds), {ModelKind::bingham}, setup);

@@ -1,4 +1,4 @@
-// Reiner–Riwlin against validation-references.md §2.
+// Reiner–Riwlin (1927) against its closed form for Bingham.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -31,7 +31,7 @@ TEST(ReinerRiwlin, BranchesAreContinuousAtFullShear) {
   const double below = rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star * (1 - 1e-10));
   const double above = rr_bingham_speed_rad_s(kIcar, tau_y, mu, t_star * (1 + 1e-10));
   EXPECT_NEAR(below, above, 1e-8 * above);
-  // Fully sheared formula written out independently (validation-references.md §2).
+  // Fully sheared formula written out independently (Reiner & Riwlin 1927).
   const double T = 1.5 * t_star;
   const double fully =
       T / (4 * kPi * kIcar.height_m * mu) *
@@ -81,7 +81,7 @@ TEST(ReinerRiwlin, TorqueInvertsSpeed) {
 }
 
 TEST(ReinerRiwlin, FullyShearedInversionOfPlugFlowIsBiased) {
-  // validation-references.md §2: τy = 500 Pa, μp = 50 Pa·s, 0.05–0.5 rev/s is plug flow all along;
+  // An ICAR-like gap: τy = 500 Pa, μp = 50 Pa·s, 0.05–0.5 rev/s is plug flow all along;
   // inverting with the fully sheared formula gives τy about −35 % and μp about +65 %.
   const double tau_y = 500, mu = 50;
   const double alpha =

@@ -105,7 +105,7 @@ TEST(Rheology, OneMinusExpOverXMatchesSeriesAndLimit) {
 
 TEST(Rheology, PapanastasiouLimits) {
   // η(0) = m τy + μ for n = 1 (seed Eq. 26), and HBP → Herschel–Bulkley as m → ∞
-  // (validation-references.md §3: relative error τy e^{−mγ̇}/τ_HB).
+  // (Papanastasiou 1987: relative error τy e^{−mγ̇}/τ_HB).
   const auto hbp = law(ModelKind::hbp, 200.0, 30.0, 1.0, 1e4);
   EXPECT_NEAR(apparent_viscosity(hbp, 0.0), 1e4 * 200.0 + 30.0, 1e-9 * 2e6);
   const auto hb = law(ModelKind::herschel_bulkley, 200.0, 30.0, 0.7);
@@ -120,7 +120,7 @@ TEST(Rheology, PapanastasiouLimits) {
 }
 
 TEST(Rheology, BiViscosityIsContinuousAtCriticalRate) {
-  // validation-references.md §4: γ̇_c = τy/(μ_max − μp), both branches meet there.
+  // O'Donovan & Tanner 1984: γ̇_c = τy/(μ_max − μp), both branches meet there.
   const auto bv = law(ModelKind::bi_viscosity, 300.0, 40.0, 1, 0, 4e4);
   const double critical = 300.0 / (4e4 - 40.0);
   const double below = stress(bv, critical * (1 - 1e-12));

@@ -1,5 +1,5 @@
 // The virtual slump: measurements on shapes with known answers, the built-in scene, and a short
-// run. Full runs to rest are GPU-sized (docs/benchmarks.md); at CI size the CPU runs a short lift.
+// run. Full runs to rest are GPU-sized (docs/slump.md); at CI size the CPU runs a short lift.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -102,7 +102,7 @@ TEST(Slump, KnowsTheAbramsConeFromOtherMoulds) {
   // The correlations are the Abrams cone's only; the pancake takes any mould's volume.
   auto s = virtual_rheometer::slump_scene();
   EXPECT_TRUE(virtual_rheometer::paste_is_abrams_cone(s));
-  EXPECT_NEAR(virtual_rheometer::paste_volume_m3(s), 5.498e-3, 1e-6);  // validation-references
+  EXPECT_NEAR(virtual_rheometer::paste_volume_m3(s), 5.498e-3, 1e-6);  // π h (R² + R r + r²)/3
   const auto base = virtual_rheometer::paste_base(s);
   EXPECT_EQ(base.x_m, 0);
   EXPECT_EQ(base.z_m, 0);
@@ -141,7 +141,7 @@ TEST(Slump, BuiltInSceneIsTheDataFile) {
 
 TEST(Slump, PasteFillsTheConeVolume) {
   // At dp = 10 mm the paste particles times dp³ must give the cone's Ω = 5.498 L
-  // (validation-references.md) within the lattice's staircase error, ~ surface × dp/2 / Ω ≈ 6 %.
+  // within the lattice's staircase error, ~ surface × dp/2 / Ω ≈ 6 %.
   const auto s = virtual_rheometer::slump_scene();
   solver::Simulation sim(s, solver::Backend::cpu);
   const auto& p = sim.snapshot();
@@ -201,7 +201,7 @@ TEST(Slump, NewtonianPasteFallsAsTheConeLiftsAndStaysOnThePlate) {
   // by 0.6 s (docs/solver.md). With it no paste centre may go below the surface by more than a
   // quarter spacing (measured: −3.1 mm); the first layer's narrowest gap is half a spacing down.
   // At the scene's smoothing factor 1.0 DBC alone already holds the paste (lowest centre +2.8 mm
-  // without the contact force, +5.3 mm with it, session 8), so the test runs at 1.2 (h = 2.08 dp),
+  // without the contact force, +5.3 mm with it), so the test runs at 1.2 (h = 2.08 dp),
   // where it does not and the contact force must.
   auto s = virtual_rheometer::slump_scene();
   s.particle_spacing_m = 0.025;
@@ -234,7 +234,7 @@ namespace {
 
 TEST(Slump, AStiffPasteStaysInTheConeShapeAsTheConeLifts) {
   // Hard case τy = 5000 Pa at ρ = 2300: τy/(ρgH) = 0.74 > 0.5, so no part of the cone yields and
-  // the paste keeps its shape (validation-references.md §13; the suite's tau5000 case, plateau
+  // the paste keeps its shape (Pashias et al. 1996; the suite's tau5000 case, plateau
   // 4e6 Pa·s). The built-in scene at dp = 30 mm for 0.5 s of the standard lift. The plateau's
   // creep in that time is of order τ t H / μ_max = 5000·0.5·0.3/4e6 ≈ 0.2 mm and the measured
   // top is a particle's centre, so a quarter spacing (7.5 mm) bounds the slump. Before a receding

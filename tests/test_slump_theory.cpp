@@ -1,5 +1,5 @@
 // Slump-test theory (src/analytic/slump.hpp) against the worked values of
-// validation-references.md §11–13.
+// the published slump correlations and the pancake (docs/references.md).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,6 +1,6 @@
 // The validation suite's checks (virtual_rheometer/slump_validation.hpp) on made-up results: each
 // check must pass on a result that meets its reference and fail on one that misses it. The
-// references are validation-references.md's worked values, not the code under test.
+// references are the published correlations' worked values, not the code under test.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -60,7 +60,7 @@ int passing_yield_stress_chains(const std::vector<vr::ValidationCheck>& checks) 
 TEST(SlumpValidation, BandAcceptsTheCorrelationsAndRejectsBelow) {
   // τy = 400 Pa, ρ = 2300: Roussel 2006 255 − 176·400/2300 = 224.4 mm is the lower edge (Hu–de
   // Larrard 300 − 347·188/2300 = 271.6 mm, 242.2 mm at τy + its 195 Pa); the upper edge is Hu–de
-  // Larrard at τy − 195 Pa, clamped to the cone's 300 mm (validation-references.md §13).
+  // Larrard at τy − 195 Pa, clamped to the cone's 300 mm (Hu et al. 1996).
   auto inside = vr::check_slump_validation({at_rest("tau400", 250)});
   EXPECT_TRUE(check_named(inside, "tau400: slump inside").pass);
   auto below = vr::check_slump_validation({at_rest("tau400", 220)});
@@ -72,7 +72,7 @@ TEST(SlumpValidation, BandAcceptsTheCorrelationsAndRejectsBelow) {
 TEST(SlumpValidation, BandJudgesARunStillMovingAtItsArrestEstimate) {
   // The correlations give the arrested slump. τy = 400 Pa (band from 224.4 mm, as above): a run
   // that ended at 40 s still moving at 222.4 mm, with a valid extrapolation to 224.8 mm (the CPU's
-  // dp 15 mm run, docs/benchmarks.md, session 33), is inside; the same final slump without a
+  // dp 15 mm run, docs/slump.md), is inside; the same final slump without a
   // valid extrapolation is judged by itself and is below.
   vr::SlumpCaseRun moving = at_rest("tau400", 222.4);
   moving.r.stopped = false;

@@ -1,5 +1,5 @@
 // SPH core: kernel, neighbour search, scene validation, stages, and the verification cases with
-// their analytic answers (validation-references.md §6–9).
+// their analytic answers (docs/validation.md).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -167,7 +167,7 @@ TEST(Neighbours, CellListFindsExactlyTheBruteForcePairs) {
 
 TEST(Neighbours, FluidQuestionsMatchTheBruteForceAnswer) {
   // Fluid in one corner of a box of walls, periodic along x and z. Two shortcuts the passes take
-  // for walls (docs/gpu-notes.md, rows 26–27) against the O(n²) answer: the per-cell stencil flags
+  // for walls against the O(n²) answer: the per-cell stencil flags
   // give fluid_in_stencil's scan of the cell flags for every particle, and that is true wherever
   // fluid lies within the support (the shortcut may only skip walls that have none); and
   // for_each_neighbour_if with a fluid filter finds exactly the fluid within the support.
@@ -999,7 +999,7 @@ TEST_P(ImplicitViscosityOn, NewtonianChannelsMatchTheAnalyticProfile) {
 }
 
 TEST_P(ImplicitViscosityOn, BinghamCouetteReachesTheExplicitProfile) {
-  // Issue 5's Bingham Couette: a plug riding on the moving plate (validation-references.md §9;
+  // Bingham Couette: a plug riding on the moving plate (
   // the case's header has the analytic profile). Both integrations must match the analytic
   // profile within the explicit run's tolerance (5 % of the plate speed; measured at 20 rows:
   // double 1.1 % both, float 2.1 % explicit and 1.1 % implicit). In double both reach the same
@@ -1059,7 +1059,7 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
     const auto r = run_verification("stopped-block", options);
     ASSERT_TRUE(std::isfinite(r.error)) << ratio << ": " << r.notes;
     creep[ratio] = r.params.at("max_speed_after_0.5s_ms");
-    // Picard converges in one iteration per step: 1.01 / 1.01 / 1.01 measured (CPU, session 17).
+    // Picard converges in one iteration per step: 1.01 / 1.01 / 1.01 measured (CPU).
     // With the plate's ghost velocities undamped within a solve it was 1.05 / 20.3 / 23.8, a
     // period-2 oscillation of the lagged ghost (stages/no_slip.hpp); relaxed within a solve but
     // fresh at each step's start, 1.06 / 1.48 / 1.47; 1.25 separates the last two.
@@ -1080,7 +1080,7 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
 TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsToTheThinLayerLength) {
   // The spread regime in 2-D (verification case column-collapse): the front against the planar
   // thin-layer length L = 596.2 mm. 10 rows (CI size): the column is 10 particles wide and the
-  // final layer 5 thick at the wall; measured −6.3 % (20 rows: −4 %, docs/benchmarks.md), inside
+  // final layer 5 thick at the wall; measured −6.3 % (20 rows: −4 %, docs/validation.md), inside
   // the case's 10 %. The front must still be approaching slowly (< 5 mm in the last second: the
   // approach at μp = 80 Pa·s takes ~10 s, and a front running on at the end would be a paste
   // that has not stopped) and the height at the wall within 10 % of the profile's √(2τyL/(ρg)).
@@ -1097,7 +1097,7 @@ TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsToTheThinLayerLength) {
   // The front's 1/t extrapolation to arrest (analytic/arrest.hpp, Matson & Hogg 2007) must land
   // above the front (measured −4.4 % against the front's −6.2 % on the CPU) and, as a lower
   // estimate, not above L: the same 10 rows run to 48 s fit 593.6–594.8 mm from their samples
-  // after 36–40 s (−0.4 to −0.2 %, docs/benchmarks.md session 33), so L + 1 % leaves room only
+  // after 36–40 s (−0.4 to −0.2 %, docs/validation.md), so L + 1 % leaves room only
   // for that residue and the float backends' rounding, not for an extrapolation that overshoots.
   const double L = r.params.at("theory_length_m"), front = r.params.at("front_m");
   const double arrest = r.params.at("front_arrest_estimate_m");
@@ -1173,7 +1173,7 @@ TEST(ImplicitViscosity, AutoChoosesByTheTimeStepRatio) {
   EXPECT_EQ(stages.find("laminar viscosity"), std::string::npos);  // not in the explicit momentum
   // The switch sits at an acoustic/viscous step ratio of 2, where an implicit step of a slow
   // paste (1 Picard, ~0.5 CG) already costs less than the explicit steps it replaces (measured
-  // 2.3× faster at 3, docs/benchmarks.md, session 16). The ratio is (cfl h / c0) / (h² ρ / 8η):
+  // 2.3× faster at 3, docs/solver.md). The ratio is (cfl h / c0) / (h² ρ / 8η):
   // the plateau that gives ratio r is η = r c0 h ρ / (8 cfl).
   const double plateau_per_ratio_Pas =
       s.material.sound_speed_ms * s.smoothing_length_m() * s.material.density_kgm3 / (8 * s.cfl);

@@ -1,5 +1,5 @@
-// The six-region vane model against the independent figures of seed-errata.md and
-// validation-references.md §1 and §5.
+// The six-region vane model against independent figures: the corrected closed form recomputed
+// (docs/references.md), quadrature of each region, and Nguyen & Boger 1985's yield torque.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,7 +21,7 @@ double errata_closed_form(double tau_y, double k, double n, double N) {
 TEST(Vane, SeedGeometryConstants) {
   const VaneGeometry g = seed_vane_geometry();
   const VaneConversion c = six_region_conversion(g);
-  // seed-errata.md: 1/A = 99.34 Pa per N·m; Bingham factor 2.193 1/s per rev/s (4 digits given).
+  // From the geometry: 1/A = 99.34 Pa per N·m; Bingham factor 2.193 1/s per rev/s (4 digits given).
   EXPECT_NEAR(c.stress_per_torque_Pa_per_Nm, 99.34, 0.005);
   EXPECT_NEAR(c.bingham_rate_per_speed_s, 2.193, 0.0005);
   // The paper's constants are 2.0038 × ours, and 4.3938 = 199.0551·C(1)·2π.
@@ -36,7 +36,7 @@ TEST(Vane, SeedGeometryConstants) {
 }
 
 TEST(Vane, ClosedFormEqualsQuadraturePerRegion) {
-  // validation-references.md §1: each region's closed form against quadrature of its integral,
+  // Each region's closed form against quadrature of its integral,
   // n ∈ {0.3, 0.7, 1, 1.5, 2}; 1e-8 relative (the tanh–sinh rule reaches ~1e-14 here).
   VaneGeometry asymmetric = seed_vane_geometry();
   asymmetric.depth_below_m = 0.05;
@@ -82,7 +82,7 @@ TEST(Vane, Eq39IsT2PlusTwoT4PlusTwoT5) {
 }
 
 TEST(Vane, NguyenBogerYieldTorque) {
-  // validation-references.md §5: T = (πD³/2)(H/D + 1/3)τy = 0.4290 N·m for D = H = 127 mm,
+  // Nguyen & Boger 1985: T = (πD³/2)(H/D + 1/3)τy = 0.4290 N·m for D = H = 127 mm,
   // τy = 100 Pa — the vane's own surfaces: lateral annulus T2 plus the two end discs T3 + T4.
   VaneGeometry g = seed_vane_geometry();
   const auto t = six_region_torques_herschel_bulkley(g, 100.0, 0.0, 1.0, 0.3);

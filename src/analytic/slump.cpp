@@ -15,7 +15,7 @@ double AbramsCone::volume_m3() const {
   return frustum_volume_m3(radius_bottom_m, radius_top_m, height_m);
 }
 
-// Roussel & Coussot 2005, Eq. for the spread regime (validation-references.md §11).
+// Roussel & Coussot 2005, Eq. for the spread regime (docs/references.md).
 double roussel_coussot_yield_stress_Pa(double spread_radius_m, double density_kgm3,
                                        double volume_m3, double g_ms2) {
   const double pi2 = std::numbers::pi * std::numbers::pi;
@@ -56,7 +56,7 @@ double huppert_spread_radius_m(double density_kgm3, double mu_Pas, double volume
          std::pow(density_kgm3 * g_ms2 * std::pow(volume_m3, 3) * t_s / (3 * mu_Pas), 0.125);
 }
 
-// Pashias et al. 1996 (validation-references.md §12).
+// Pashias et al. 1996.
 double pashias_dimensionless_slump(double tau_prime) {
   if (tau_prime >= 0.5) return 0.0;
   if (tau_prime <= 0.0) return 1.0;

@@ -19,7 +19,7 @@ struct ConvertedPoint {
 };
 ConvertedPoint convert_point(const fit::FitSetup& setup, double speed_rps, double torque_Nm);
 
-// What the conversion constants are, with the paper's beside ours (seed-errata.md).
+// What the conversion constants are, with the paper's beside ours (docs/references.md).
 nlohmann::json conversion_json(const fit::FitSetup& setup);
 
 nlohmann::json points_json(const std::vector<fit::PlateauPoint>& points,

@@ -122,7 +122,7 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
       ->check(number_above(1));
   cmd->add_option("--smoothing-factors", a.smoothing_factors,
                   "Smoothing sweep at the finest dp: F in h = F·√3·dp, comma separated (the "
-                  "slump follows h: docs/benchmarks.md)")
+                  "slump follows h: docs/slump.md)")
       ->delimiter(',')
       ->check(positive_number());
   study->require_subcommand(1);
@@ -175,9 +175,9 @@ int run_slump(const SlumpArgs& a) {
         r.arrest_spread_mm.valid ? fmt::format(", spread ≥ {:.1f} mm", r.arrest_spread_mm.arrested)
                                  : std::string());
   }
-  // The theory beside the simulation (validation-references.md §11–13): the correlation band for
-  // this τy and ρ, and the Roussel–Coussot pancake spread (meaningful for slumps above ~200 mm).
-  // The correlations were fitted to the Abrams cone only; the pancake holds for any mould's
+  // The theory beside the simulation (docs/references.md, "Slump and spread"): the correlation band
+  // for this τy and ρ, and the Roussel–Coussot pancake spread (meaningful for slumps above ~200
+  // mm). The correlations were fitted to the Abrams cone only; the pancake holds for any mould's
   // volume. A scene with another mould (a mini-cone, a cylinder) gets the pancake alone.
   const auto& band = theory.band;
   const bool abrams = theory.abrams_cone;

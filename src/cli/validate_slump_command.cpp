@@ -1,4 +1,4 @@
-// `concal validate-slump`: issue 6's validation suite of the virtual slump, all cases at once,
+// `concal validate-slump`: the validation suite of the virtual slump, all cases at once,
 // checked against slump theory; the exit status says whether every check passed.
 #include <fmt/format.h>
 #include <algorithm>

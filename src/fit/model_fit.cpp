@@ -706,8 +706,8 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
   BinghamGuess guess = initial_bingham(points, setup);
   if (setup.conversion == Conversion::reiner_riwlin) {
     // The straight-line guess assumes a fully sheared gap, which a wide gap at low speed is not
-    // (validation-references.md §2: τy −35 %). A two-parameter Reiner–Riwlin Bingham fit is cheap
-    // and starts the richer laws close to the data.
+    // (Reiner & Riwlin 1927; τy −35 % on an ICAR-like gap). A two-parameter Reiner–Riwlin Bingham
+    // fit is cheap and starts the richer laws close to the data.
     auto refined = solve_from(points, setup, ModelKind::bingham, FixedChoices{},
                               {guess.tau_y_Pa, guess.mu_p_Pas}, guess.residual_scale_Nm);
     if (refined->summary.IsSolutionUsable()) {

@@ -21,12 +21,12 @@ if(CONCAL_HAVE_CUDA)
   target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(concal_solver_cuda PUBLIC concal_analytic)
   # The stage lambdas run on the device (exec.hpp's CONCAL_LAMBDA); the resource report goes to the
-  # build log (docs/gpu-notes.md reads it).
+  # build log (docs/performance.md, "Where the time goes").
   target_compile_options(concal_solver_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xptxas=-v>)
   # Division and square root to within 2 ulp instead of IEEE-rounded (nvcc --prec-div=false
   # --prec-sqrt=false; pow, exp and denormals untouched): the pair terms hold several of each, each
-  # a multi-instruction sequence when rounded exactly (docs/gpu-notes.md, row 20).
+  # a multi-instruction sequence when rounded exactly (docs/performance.md).
   option(CONCAL_CUDA_FAST_DIVISION "CUDA: division and sqrt within 2 ulp (not IEEE-rounded)" OFF)
   if(CONCAL_CUDA_FAST_DIVISION)
     target_compile_options(concal_solver_cuda PRIVATE

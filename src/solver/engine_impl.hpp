@@ -560,8 +560,8 @@ struct EngineImpl : Engine {
     // next as well, where each step's first pass is one more iteration of the same fixed point.
     // Fresh at every step, the slump's paste at rest (dp 10 mm) started each solve 2.5 mm/s RMS
     // out of balance, 97 % of it in the layer on the plate: 23 CG and 1.5 Picard iterations per
-    // step; relaxed from the last step's ghosts, 1.3–2.2 CG and 1.0 Picard (docs/gpu-notes.md,
-    // row 18). The fixed point, and so the no-slip, is the same.
+    // step; relaxed from the last step's ghosts, 1.3–2.2 CG and 1.0 Picard (docs/solver.md,
+    // "Implicit viscosity"). The fixed point, and so the no-slip, is the same.
     const Real keep = all && !ghosts_valid ? Real(0) : Real(0.5);
     ghosts_valid = true;
     exec.for_each_lanes(
@@ -834,7 +834,7 @@ struct EngineImpl : Engine {
     // the next. Damping the step's change of explicit force in that start by the Jacobi factor
     // 1/D (the response of stiff modes) halved the CG count of a paste at rest, but the iterate
     // accepted at the CG floor then carried its bias on the soft modes from step to step: the
-    // slump's creep speed swung between 0.1 and 1.3 mm/s instead of a steady 0.6 (row 18).
+    // slump's creep speed swung between 0.1 and 1.3 mm/s instead of a steady 0.6.
     if (!visc_a_valid) {
       for (auto& buffer : visc_a) {
         buffer.resize(static_cast<std::size_t>(n));

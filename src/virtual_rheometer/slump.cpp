@@ -101,7 +101,7 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   m.max_speed_ms = max_speed_ms;
   const double centre_radius = std::max(2 * dp, 0.02);
   // The edge in each of the four axis directions (+x, +y, −x, −y): the farthest particle within
-  // kEdgeSector_rad of it. A strip of ±dp about the axis (before session 19) read a rim one
+  // kEdgeSector_rad of it. A strip of ±dp about the axis read a rim one
   // particle thick through whichever particle sat in the strip, so a rim particle drifting out of
   // it moved a diameter by up to ~2 dp (36 mm at dp 20 mm); at ±10° the arc holds several rim
   // particles at any spacing, and the distance from the axis (not the projection) keeps a
@@ -289,8 +289,8 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.steps = sim.steps();
   r.wall_s = loop.wall_s;
   r.events = sim.wall_events();
-  // Measured on seven slump cases at dp 20 mm (docs/benchmarks.md, session 15): 0.4 as 0.2 to
-  // 0.8 mm, 0.5 lopsided fast flows, 0.6 a blow-up.
+  // Measured on seven slump cases at dp 20 mm (docs/slump.md, "The numerics the scene sets"): 0.4
+  // as 0.2 to 0.8 mm, 0.5 lopsided fast flows, 0.6 a blow-up.
   if (scene.cfl > 0.4) {
     r.events.push_back(fmt::format(
         "WARNING: cfl {} is above 0.4, the largest measured to give the slump of cfl 0.2; fast "
@@ -301,7 +301,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     r.events.push_back(fmt::format(
         "WARNING: dp = {} m puts only {:.2g} particles across the paste's narrowest width: a "
         "check of "
-        "stability and trends, not a measurement (docs/benchmarks.md: the slump has converged "
+        "stability and trends, not a measurement (docs/slump.md: the slump has converged "
         "to ~1 mm at dp = 0.015 m)",
         scene.particle_spacing_m, across));
   }
@@ -314,7 +314,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   // A weak regularisation does not hold the yield stress: near τy the paste creeps at up to γ̇·H
   // with γ̇ = τy/η0 (analytic::creep_shear_rate_at_yield_s), an upper bound since not all of it
   // stands at τy. On the built-in scene at dp 30 mm (`concal study slump --dp-list-m 0.03
-  // --plateau-ratios 10,100,1000,100000`, docs/benchmarks.md "Session 22 (CPU)") plateaus of
+  // --plateau-ratios 10,100,1000,100000`, docs/slump.md "The law and its plateau") plateaus of
   // 1e5 / 1e4 / 1e3 / 1e2 / 10 μp slump −0.1 / 0 / +4.4 / +20.8 / +46.2 mm beyond the default
   // 1e4, against bounds over 5 s of 0.15 / 1.5 / 15 / 150 / 1500 mm. Warning from a 10 mm bound
   // flags 1e3 μp and weaker, whose excess is already 4× the ~1 mm the slump moves with dp from

@@ -30,8 +30,8 @@ std::vector<SlumpCase> slump_validation_cases() {
   };
   // The plateau is 4e5 Pa·s (1e4 × the default μp) for each 5 s of run across the suite (3.2e6
   // for the 40 s of the cases run to arrest), so the regularisation's creep bound is the same
-  // everywhere and only the named parameter changes (validation-references.md §15); 5000 Pa needs
-  // 4e6 to hold its shape against a stress of order τy.
+  // everywhere and only the named parameter changes (docs/slump.md, "The law and its plateau");
+  // 5000 Pa needs 4e6 to hold its shape against a stress of order τy.
   return {
       at_arrest({"tau100", 100, 40, 4e5, 2300, 5, R::slump, 237}),
       at_arrest({"tau200", 200, 40, 4e5, 2300, 5, R::slump, 231}),
@@ -48,8 +48,8 @@ std::vector<SlumpCase> slump_validation_cases() {
       // The pancake neglects inertia, and §11's independence of μp holds "while inertia is
       // small": μp = 40 and 80 Pa·s, the lower SCC range. Below ~40 Pa·s the collapse carries the
       // paste past the static shape (2-D column: +9 % at 20 Pa·s; 3-D at dp 10 mm: 494 / 466 mm
-      // at 5 / 20 Pa·s against 432 / 423 at 40 / 80), so the session-10 pair 5 / 20 mixed inertia
-      // into both checks (docs/benchmarks.md, session 11). 8 s covers the slower approach.
+      // at 5 / 20 Pa·s against 432 / 423 at 40 / 80), so a pair at 5 / 20 Pa·s would mix inertia
+      // into both checks. 8 s covers the slower approach.
       {"spread130_mu40", 130, 40, 4e5, 2400, 8, R::spread, 0},
       {"spread130_mu80", 130, 80, 4e5, 2400, 8, R::spread, 0},
       {"spread52_mu40", 52, 40, 4e5, 2400, 8, R::spread, 0},
@@ -58,15 +58,15 @@ std::vector<SlumpCase> slump_validation_cases() {
       // simulation removes the mould at once (the usual numerical set-up, Němeček 2021, Acta
       // Polytech. CTU Proc. 30:58). 4 m/s gives the same slump to 0.1 mm (τy = 400 Pa, dp 15
       // mm). The lift speed moves the slump (Yarahmadi et al. 2015, Appl. Rheol. 25:23416): here
-      // 214 → 231 mm from 0.06 to 2 m/s at τy = 400 Pa (docs/benchmarks.md, session 13).
+      // 214 → 231 mm from 0.06 to 2 m/s at τy = 400 Pa (docs/slump.md, "The lift and the plate").
       at_arrest({"tau200_release", 200, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
       at_arrest({"tau400_release", 400, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
       at_arrest({"tau1000_release", 1000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
       at_arrest({"tau2000_release", 2000, 40, 4e5, 2300, 5, R::slump, 0, kQuickRelease_ms}),
       // The band's cases at the standard's lift on a plate the paste slides on. Neither
-      // correlation's source states its base condition (validation-references.md §13), and the
+      // correlation's source states its base condition (Hu et al. 1996, Roussel 2006), and the
       // plate moves the slump more than the lift does: τy = 400 Pa at dp 10 mm 216.8 mm no-slip,
-      // 245.0 mm slipping (docs/benchmarks.md, session 21). The pancake (§11) needs the yield
+      // 245.0 mm slipping (docs/slump.md, "The lift and the plate"). The pancake needs the yield
       // stress at the base, so the spread cases keep the no-slip plate.
       at_arrest(
           {"tau200_slip_plate", 200, 40, 4e5, 2300, 5, R::slump, 0, kStandardLiftSpeed_ms, true}),
@@ -205,7 +205,7 @@ std::vector<ValidationCheck> check_slump_validation(const std::vector<SlumpCaseR
                                                  run.r.stop_reason, run.r.paste_lost),
                       ok});
   }
-  // Slump regime (validation-references.md §13): inside the band of Hu–de Larrard (with its stated
+  // Slump regime (Hu et al. 1996, Roussel 2006): inside the band of Hu–de Larrard (with its stated
   // 195 Pa average error) and Roussel 2006 for τy = 200–2000 Pa: a band, not a tight tolerance
   // (analytic/slump.hpp). The correlations' own values are printed beside it.
   for (const auto& run : runs) {

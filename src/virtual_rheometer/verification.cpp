@@ -174,7 +174,7 @@ void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& su
   r->passed = !summary.failed && r->error <= r->tolerance;
 }
 
-// Plane Poiseuille, Newtonian (validation-references.md §7; Morris, Fox & Zhu 1997 parameters:
+// Plane Poiseuille, Newtonian (Morris, Fox & Zhu 1997 parameters:
 // L = 0.5 mm, ν = 1e-6 m²/s, F = 1e-4 m/s², u_max = F L²/(2ν) = 1.25e-5 m/s).
 VerificationResult poiseuille_newtonian(const CaseSettings& c) {
   const int resolution = c.resolution;
@@ -206,7 +206,7 @@ VerificationResult poiseuille_newtonian(const CaseSettings& c) {
   return r;
 }
 
-// Plane Couette: bottom wall fixed, top wall moving at U (validation-references.md §9).
+// Plane Couette: bottom wall fixed, top wall moving at U.
 VerificationResult couette(const CaseSettings& c) {
   const int resolution = c.resolution;
   VerificationResult r;
@@ -231,7 +231,7 @@ VerificationResult couette(const CaseSettings& c) {
   return r;
 }
 
-// Plane Poiseuille of a Bingham fluid through a regularised law (validation-references.md §8):
+// Plane Poiseuille of a Bingham fluid through a regularised law:
 // half-width 0.5 m, ρg = 1 Pa/m, τy = 0.2 Pa, μp = 1 Pa·s: plug half-width 0.2 m, plug speed
 // 0.045 m/s.
 // A Bingham fluid through one of the regularisations (HBP or bi-viscosity) with its plateau at
@@ -306,7 +306,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   return r;
 }
 
-// Bingham Couette between plates (validation-references.md §9: "Bingham: plug at the wall where
+// Bingham Couette between plates ("Bingham: plug at the wall where
 // the stress is below τy"): the top plate moves at U and a body force g drives the paste along x
 // too. Momentum gives a linear stress τ(z) = τ0 − ρgz; where |τ| ≤ τy the paste moves as a plug.
 // With U chosen so that the plug reaches the moving plate, the plug spans [z_p, L] and moves at U,
@@ -314,7 +314,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
 //   u(z) = (ρg/(2μp)) (z + L)(2 z_p + L − z),   U = (ρg/(2μp)) (z_p + L)²,
 // valid while the stress at the plate stays inside the yield surface: L − 2y0 ≤ z_p ≤ L with
 // y0 = τy/(ρg). The plug attached to a moving wall is what tests the walls' part in the implicit
-// solve (issue 5) and the yield surface at a wall, which plane Poiseuille has not.
+// solve and the yield surface at a wall, which plane Poiseuille has not.
 VerificationResult couette_bingham(const CaseSettings& c) {
   const int resolution = c.resolution;
   VerificationResult r;
@@ -359,7 +359,7 @@ VerificationResult couette_bingham(const CaseSettings& c) {
   return r;
 }
 
-// A 2-D water column at rest in a DBC tank (validation-references.md §6): p = ρ g d and no motion.
+// A 2-D water column at rest in a DBC tank: p = ρ g d and no motion.
 VerificationResult hydrostatic(const CaseSettings& c) {
   const int resolution = c.resolution;
   VerificationResult r;
@@ -431,7 +431,7 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   return r;
 }
 
-// Start-up of Newtonian plane Poiseuille flow from rest (validation-references.md §7; Morris, Fox &
+// Start-up of Newtonian plane Poiseuille flow from rest (Morris, Fox &
 // Zhu 1997): with y across the channel of half-width L, the series solution is
 //   u(y, t) = F/(2ν) (L² − y²) − Σ_k 16 (−1)^k F L² / (ν π³ (2k+1)³) cos((2k+1)π y/(2L))
 //             · exp(−(2k+1)² π² ν t / (4L²)),
@@ -491,7 +491,7 @@ VerificationResult poiseuille_startup(const CaseSettings& c) {
 }
 
 // A block of bi-viscosity paste on a plate whose gravity stress stays below τy (τ′ = τy/(ρgH) =
-// 1.02 > 0.5: no slump, validation-references.md §12) must come to rest and stay there. A
+// 1.02 > 0.5: no slump, Pashias et al. 1996) must come to rest and stay there. A
 // regularised fluid creeps at γ̇ ≈ τ/η0 (η0 the plateau viscosity, τ ≤ ρgH/2): with η0 = 1e4 μp
 // = 4e5 Pa·s the creep speed is below γ̇ H ≈ 2.5e-4 m/s. Pass: after the first 0.5 s the fastest
 // particle stays below 1 mm/s and the top moves less than dp/10.
@@ -575,7 +575,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
 
 // A 2-D column of bi-viscosity paste released on a no-slip plate spreads until the stress at its
 // base falls to τy; the front must come to rest at the static thin-layer length, the plane form
-// of Roussel & Coussot's pancake (analytic/slump.hpp, validation-references.md §11): the spread
+// of Roussel & Coussot's pancake (analytic/slump.hpp): the spread
 // regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The scene is
 // data/scenes/column_collapse_2d.toml (embedded; why its paste and numerics: its header and
 // docs/solver.md): a column against a free-slip wall at x = 0, the symmetry plane of a column
@@ -583,7 +583,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
 // kept at 3 and 4 spacings.
 //  - μp = 80 Pa·s keeps inertia small (Re = ρUW/μp ≈ 1.5 at the ~0.5 m/s peak), so the front does
 //    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 9 % past it, μp = 5 Pa·s left the
-//    1 m plate (docs/benchmarks.md, session 11). The price is a slow approach from below (front
+//    1 m plate (docs/validation.md). The price is a slow approach from below (front
 //    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the file's 12 s run.
 //  - Pass: front within 10 % of L, the issue's tolerance for the same theory in radius, which is
 //    itself good to O(h/L) ≈ 8 %.

@@ -92,7 +92,7 @@ void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
 }
 
 // Neighbour cells: h on the GPU (1.5× faster than 2h on an H200 at 1–4 M particles,
-// docs/gpu-notes.md row 4), 2h on the CPU (no clear gain measured there; the reference keeps its
+// docs/performance.md), 2h on the CPU (no clear gain measured there; the reference keeps its
 // candidate order).
 int default_cells_per_support(Backend backend) {
   return backend == Backend::cuda ? 2 : 1;
@@ -284,9 +284,9 @@ void Simulation::choose_viscosity_integration() {
   const double ratio = dt_acoustic / dt_viscous;
   // Explicit viscosity needs up to `ratio` times the steps. With the CG's warm start and floor an
   // implicit step of a slow paste costs about one explicit step (1 Picard, ~0.5 CG), so implicit
-  // pays from a ratio of about 2: on the slump scene at dp 40 mm (CPU, 2 cores, session 16) it
+  // pays from a ratio of about 2: on the slump scene at dp 40 mm (CPU, 2 cores) it
   // was 2.3× faster at a ratio of 3, 4.1× at 6 and 10× at 12.6 (Herschel–Bulkley n = 2.5), with
-  // the slump and spread of the explicit run to 0.2 mm (docs/benchmarks.md, session 16).
+  // the slump and spread of the explicit run to 0.2 mm (docs/solver.md, "Implicit viscosity").
   constexpr double kImplicitWhenRatioAbove = 2.0;
   switch (scene_.solver.viscosity_integration) {
     case ViscosityIntegration::explicit_euler:

@@ -13,8 +13,8 @@
 // half of a run to 12 / 24 / 48 s gives 570 / 578 / 590 mm while the front itself stands at 559 /
 // 569 / 579 mm (the samples from 40 s on: 595 mm); the slump scene at dp 15 mm (τy 400 Pa) fits
 // 216.9 / 221.3 / 224.8 mm from runs to 5 / 15 / 40 s that end at 215.3 / 219.0 / 222.4 mm
-// (docs/benchmarks.md, session 33). The extrapolation is therefore reported as a lower estimate of
-// the arrested value, with the final value as the other bound.
+// (docs/slump.md, "When a run ends"). The extrapolation is therefore reported as a lower estimate
+// of the arrested value, with the final value as the other bound.
 #pragma once
 
 #include <span>

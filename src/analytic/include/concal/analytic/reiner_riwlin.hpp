@@ -1,6 +1,6 @@
 // Reiner–Riwlin: a yield-stress fluid between coaxial cylinders (inner radius R1 turning at ω,
 // outer radius R2, height H, no end effects), with the partially sheared (plug) case. The second
-// conversion of `concal fit`, as the ICAR instrument uses it (validation-references.md §2).
+// conversion of `concal fit`, as the ICAR instrument uses it (Reiner & Riwlin 1927).
 //
 // With τ(r) = T/(2πHr²) and γ̇ = −r dω/dr, ω = ∫_{R1}^{R2} γ̇(τ(r))/r dr = ∫_{τ2}^{τ1} γ̇(τ)/(2τ) dτ
 // (Krieger's form, τ1 = τ(R1), τ2 = τ(R2)); material with τ ≤ τy does not shear, so the sheared
@@ -25,7 +25,7 @@ void validate(const CoaxialGeometry& geometry);
 // Shear stress at radius r for a torque T: T/(2πHr²).
 double rr_stress_Pa(const CoaxialGeometry& g, double torque_Nm, double radius_m);
 
-// Bingham in closed form (validation-references.md §2): fully sheared while τ(R2) ≥ τy,
+// Bingham in closed form (Reiner & Riwlin 1927): fully sheared while τ(R2) ≥ τy,
 // ω = (T/(4πHμp))(1/R1² − 1/R2²) − (τy/μp) ln(R2/R1); otherwise Rp replaces R2.
 double rr_bingham_speed_rad_s(const CoaxialGeometry& g, double tau_y_Pa, double mu_p_Pas,
                               double torque_Nm);

@@ -1,6 +1,6 @@
 // Slump-test theory for the Abrams cone (EN 12350-2 / ASTM C143: top 100 mm, bottom 200 mm,
-// height 300 mm): the formulas a simulated slump is judged against (validation-references.md
-// §11–13). Pure functions, SI units unless the name says otherwise.
+// height 300 mm): the formulas a simulated slump is judged against (docs/references.md,
+// "Slump and spread"). Pure functions, SI units unless the name says otherwise.
 //
 //   - Roussel & Coussot 2005 (J. Rheol. 49:705), spread ("pancake") regime: the static thin-layer
 //     profile h(r) = √(2τy(R − r)/(ρg)) holding the volume Ω gives τy = 225ρgΩ²/(128π²R⁵). Valid
@@ -66,7 +66,7 @@ constexpr double kHuDeLarrardMinTauY_Pa = 100, kHuDeLarrardMaxTauY_Pa = 2000;
 // Roussel 2006, clamped to [0, 300] mm; valid where it gives 50–250 mm.
 double roussel_2006_slump_mm(double tau_y_Pa, double density_kgm3);
 
-// Hu & de Larrard's stated average error in τy over 100–2000 Pa (validation-references.md §13).
+// Hu & de Larrard's stated average error in τy over 100–2000 Pa (Hu et al. 1996).
 constexpr double kHuDeLarrardAverageError_Pa = 195;
 
 // The band the correlations span at (τy, ρ), and whether τy lies where both were fitted.

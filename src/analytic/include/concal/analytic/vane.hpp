@@ -1,4 +1,5 @@
-// The six-region torque model of a vane rheometer (seed Eqs. 27–39, corrected per seed-errata.md).
+// The six-region torque model of a vane rheometer (seed Eqs. 27–39, read as docs/references.md
+// says).
 //
 // The vane (diameter D, height h) turns at N rev/s, ω = 2πN, blade tip speed V = ωD/2, in a
 // container of diameter Dt (annulus width e = (Dt − D)/2), with material of depth z1 below and z2
@@ -172,7 +173,8 @@ struct VaneConversion {
 VaneConversion six_region_conversion(const VaneGeometry& g);
 
 // The paper's printed constants (199.0551 Pa/(N·m), 4.3938 s⁻¹ per rev/s). They are ≈ 2.0038×
-// what the derivation gives (seed-errata.md) and exist only to reproduce the paper's tables.
+// what the derivation gives (docs/references.md, "The seed paper") and exist only to reproduce the
+// paper's tables.
 VaneConversion paper_conversion();
 inline constexpr double kPaperStressPerTorque_Pa_per_Nm = 199.0551;
 inline constexpr double kPaperBinghamRatePerSpeed_s = 4.3938;

@@ -1,4 +1,4 @@
-// Wendland C2 smoothing kernel, 2-D and 3-D (seed Eq. 6, normalised per seed-errata.md):
+// Wendland C2 smoothing kernel, 2-D and 3-D (seed Eq. 6, normalised as docs/references.md says):
 //   W(r, h) = α_D (1 − q/2)⁴ (2q + 1),  q = r/h ∈ [0, 2],  α_D = 7/(4πh²) (2-D), 21/(16πh³) (3-D).
 // The paper prints (2 − q)⁴(1 + 2q) with the same α_D, which integrates to 16, not 1.
 #pragma once
@@ -9,7 +9,7 @@ namespace concal::solver {
 
 // The constants 1/h and −5α/h² are computed once at make(), so a pair's kernel costs
 // multiplications only: r/h and the division by h² were two IEEE divisions per pair on the GPU,
-// each a Newton sequence with a slow-path branch (docs/gpu-notes.md, row 24).
+// each a Newton sequence with a slow-path branch.
 template <class Real>
 struct WendlandC2 {
   Real h;                     // smoothing length [m]

@@ -4,7 +4,7 @@
 // lane holds the particle's total, and all lanes then write the same result. On the CPU (and in
 // every CPU-only build) there is one lane and both are the identity. Why: the slump's paste is
 // 44 k particles at dp = 5 mm, 1/6 of the threads an H100 keeps resident, so one thread per
-// particle leaves most of the card idle (docs/gpu-notes.md, optimisation 12).
+// particle leaves most of the card idle (docs/performance.md).
 #pragma once
 
 #include "concal/analytic/hd.hpp"

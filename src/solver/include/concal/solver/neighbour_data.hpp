@@ -1,5 +1,6 @@
 // What a pair term of the forces pass reads of its neighbour j, and the packed copy of it the
-// GPU gathers instead of the structure-of-arrays fields (docs/gpu-notes.md, row 19).
+// GPU gathers instead of the structure-of-arrays fields (docs/performance.md, "What each
+// optimisation gave").
 //
 // Why: the fused continuity + momentum pass reads up to 15 scalars of each neighbour (position,
 // velocity, density, mass, pressure, kind, wall id; η and the no-slip ghost velocity for the
@@ -11,9 +12,8 @@
 //   viscous:  (ṽx, ṽy, ṽz, η)   stress: (p, flags, m, m/ρ)   flags: 0 fluid, 1 wall, 2 moving wall
 // m is in two records: the distance test reads the position record alone, and nvcc did not reuse
 // that load for m in the pair terms, which sit behind the test; reading m there from the position
-// record was a fifth scattered load per pair (the sm_90 code, docs/gpu-notes.md row 23), and the
-// stress record had the room (8 B more per particle than (p, flags)). m/ρ fills its last slot
-// (row 24).
+// record was a fifth scattered load per pair (the sm_90 code), and the stress record had the
+// room (8 B more per particle than (p, flags)). m/ρ fills its last slot.
 #pragma once
 
 #include "concal/analytic/hd.hpp"
@@ -26,8 +26,8 @@ namespace concal::solver {
 // pair loop. Why: read through the arrays inside the pair terms (p.vx[i], …), which sit in
 // conditional blocks (fluid or wall a and b) the compiler does not hoist loads out of, these
 // fields were loaded again on every pair: 13 of the fused pass's 19 loads per fluid pair in the
-// sm_90 code (docs/gpu-notes.md, row 23). As values they stay in registers.
-// 1/ρ_a with them: the pair terms multiply by it instead of dividing by ρ_a ρ_b (row 24).
+// sm_90 code. As values they stay in registers.
+// 1/ρ_a with them: the pair terms multiply by it instead of dividing by ρ_a ρ_b.
 template <class Real>
 struct Centre {
   Real vx, vy, vz, rho, inv_rho, pressure, eta;
@@ -39,8 +39,7 @@ CONCAL_HD Centre<Real> centre_of(const ParticleView<Real>& p, int i) {
 }
 
 // Neighbour j as the continuity and momentum sums see it. volume = m/ρ, which both sums need
-// (V_b, and m_b/(ρ_a ρ_b) = V_b/ρ_a): the packed record holds it, so a pair divides by ρ_b no more
-// (row 24).
+// (V_b, and m_b/(ρ_a ρ_b) = V_b/ρ_a): the packed record holds it, so a pair divides by ρ_b no more.
 template <class Real>
 struct Neighbour {
   Real vx, vy, vz, rho, mass, pressure, volume;

@@ -38,8 +38,8 @@ struct GridView {
   // particle count, so a warp's consecutive particles read one cache line per entry),
   // particle-major on the CPU (a core writes and reads its particle's entries in one run of
   // memory). Why: a pass's cost is the scan over 3–4× as many candidates as pairs
-  // (docs/gpu-notes.md, row 6), and one scan per list then serves every pass of the step, or of
-  // several steps with a skin (rows 13–14).
+  // (docs/performance.md, "What each optimisation gave"), and one scan per list then serves every
+  // pass of the step, or of several steps with a skin.
   const std::int32_t* list = nullptr;
   const std::int32_t* list_count = nullptr;
   long list_particle_stride = 0, list_entry_stride = 0;
@@ -142,7 +142,7 @@ struct GridView {
     // A row whose nearest point (in y and z) is d away holds neighbours only within
     // √(support² − d²) of x_i along x: rows out of reach are skipped and the others trimmed to
     // the cells that reach (cells of h: 84 of the 125 stencil cells on average, 0.67 of the
-    // candidates; docs/gpu-notes.md, optimisation 7). The margin keeps the trim conservative
+    // candidates; docs/performance.md). The margin keeps the trim conservative
     // under rounding (a pair at the support edge has ∇W = 0 anyway).
     const Real reach2 = support * support * Real(1.0001);
     for (int oz = lo[2]; oz <= hi[2]; ++oz) {

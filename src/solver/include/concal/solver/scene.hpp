@@ -76,7 +76,7 @@ struct Material {
   analytic::RheologyLaw<double> law{};
 };
 
-// How the laminar viscous term is integrated (issue 5): explicitly (dt ≤ 0.125 h²ρ/η_max), by
+// How the laminar viscous term is integrated: explicitly (dt ≤ 0.125 h²ρ/η_max), by
 // backward Euler with Picard iterations and CG, or chosen at start from the two time-step limits.
 enum class ViscosityIntegration { explicit_euler, implicit, automatic };
 

@@ -1,4 +1,4 @@
-// The virtual slump test (issue 6): the Abrams cone scene, the slump and spread measurements, and
+// The virtual slump test: the Abrams cone scene, the slump and spread measurements, and
 // the run loop that stops when the material has come to rest.
 #pragma once
 
@@ -25,8 +25,8 @@ inline constexpr double kStandardLiftSpeed_ms = 0.12;
 
 // The end time of a run judged at arrest (`simulate-slump --to-arrest`, the validation suite's
 // band and monotony cases): by 40 s the extrapolation to arrest has settled to ~1 mm (τy = 400
-// Pa at dp 15 mm: ≥ 225.1 mm from a 40 s run, ≥ 226.0 mm from a 100 s one; docs/benchmarks.md,
-// session 34), where at 5 s the paste is still 7–15 mm short of it.
+// Pa at dp 15 mm: ≥ 225.1 mm from a 40 s run, ≥ 226.0 mm from a 100 s one; docs/slump.md,
+// "When a run ends"), where at 5 s the paste is still 7–15 mm short of it.
 inline constexpr double kArrestEndTime_s = 40;
 
 // A regularised law holds τy only as a zero-rate viscosity η0, so near τy the paste creeps at up
@@ -34,8 +34,8 @@ inline constexpr double kArrestEndTime_s = 40;
 // the cone's height H in a run of T seconds. The least η0 [Pa·s] that keeps that bound within
 // kHeldCreep_m over max(T, the seed's 5 s): a default plateau no weaker than this holds τy for
 // the slump. 1.5 mm is the bound of the seed's paste at its plateau of 1e4 μp (τy 400 Pa, μp
-// 40 Pa·s, 4e5 Pa·s), where a 10× stronger plateau moved the slump by 0.1 mm (docs/benchmarks.md
-// "Session 22 (CPU)"); the floor therefore lifts the default only where τy/μp > 10 1/s.
+// 40 Pa·s, 4e5 Pa·s), where a 10× stronger plateau moved the slump by 0.1 mm (docs/slump.md,
+// "The law and its plateau"); the floor therefore lifts the default only where τy/μp > 10 1/s.
 inline constexpr double kHeldCreep_m = 1.5e-3;
 double plateau_viscosity_holding_yield_Pas(double tau_y_Pa, double end_time_s);
 

@@ -1,7 +1,7 @@
-// The virtual slump's validation suite (issue 6): named paste-only cases on the built-in scene,
+// The virtual slump's validation suite: named paste-only cases on the built-in scene,
 // run together (one host thread and one CUDA stream each, so small scenes share one GPU), and the
-// checks their results must pass against slump theory (validation-references.md §11–15) and the
-// seed's yield-stress table. The checks are a pure function of the results.
+// checks their results must pass against slump theory (docs/references.md, "Slump and spread") and
+// the seed's yield-stress table. The checks are a pure function of the results.
 #pragma once
 
 #include <functional>

@@ -1,4 +1,4 @@
-// Built-in verification cases: scenes with a known answer (validation-references.md §6–9), each
+// Built-in verification cases: scenes with a known answer (docs/validation.md), each
 // run through the solver and compared with its analytic solution.
 #pragma once
 

@@ -12,7 +12,7 @@
 // take its density down to ρ0 but not below, as eos_pressure keeps a wall from pulling
 // (physics.hpp). Measured before this rule, τy = 5000 Pa (dp 25 mm): the lift put the cone of
 // paste at −2 to −26 kPa within 0.05 s, the tension yielded it, and its top sank 49 mm where
-// theory says it does not move; with it, 1.0 mm (docs/benchmarks.md, session 14). Static walls
+// theory says it does not move; with it, 1.0 mm (docs/solver.md, "Bodies and walls"). Static walls
 // keep the plain sum: applied to the base plate too, the rule changed no slump measured (τy 400
 // Pa, dp 15 mm: 216.0 mm either way) and the verification channels need none.
 #pragma once

@@ -1,6 +1,6 @@
 // Stages "continuity" and "momentum" in one neighbour pass (the default of every scene): both
 // sum over the same pairs with the same kernel gradient, so one loop loads each candidate and
-// evaluates ∇W once instead of twice (docs/gpu-notes.md, optimisation 5). The terms and their
+// evaluates ∇W once instead of twice (docs/performance.md). The terms and their
 // order are those of the two stages' own passes (ContinuitySum, MomentumSum), so the fused pass
 // gives the same numbers; tests compare the two.
 #pragma once

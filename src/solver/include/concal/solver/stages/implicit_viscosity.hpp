@@ -51,7 +51,7 @@ struct ViscousRow {
 // The coefficients dt|c_ab| of a Picard iteration, stored per neighbour-list entry by the solve's
 // start and read back by every CG iteration: η, the positions and dt are fixed within a Picard
 // iteration, so the CG's product needs only Σ_b stored_b in_b, not the kernel, the law's inputs
-// and two divisions per pair again (docs/gpu-notes.md, row 21). Wall and out-of-support entries
+// and two divisions per pair again. Wall and out-of-support entries
 // hold 0 (a wall's CG direction is 0 anyway), so the sum runs over the whole list in its order:
 // the same terms as recomputed, to the bit.
 template <class Real>

@@ -48,7 +48,7 @@ struct MomentumSum {
                      const PhysicsParams<Real>& phys) {
     using std::abs;
     // m_b/(ρ_a ρ_b) and 1/(r² + η²) as products: one division here instead of four
-    // (docs/gpu-notes.md, row 24; the continuity sum takes the same reciprocal).
+    // (the continuity sum takes the same reciprocal).
     const Real m_over_rho_ab = b.volume * centre.inv_rho;
     const Real inv_r2_eta2 = Real(1) / (r2 + phys.eta2);
     const Real vx = centre.vx - b.vx, vy = centre.vy - b.vy, vz = centre.vz - b.vz;
