@@ -119,29 +119,15 @@ std::optional<StopReason> ProgressReporter::on_step(Simulation& sim, const StepI
 }
 
 FrameWriter::FrameWriter(std::string out_dir, double interval_s, std::string pvd_name)
-    : dir_(std::move(out_dir)),
-      pvd_name_(std::move(pvd_name)),
-      interval_s_(interval_s),
-      next_s_(interval_s) {
+    : Sampler(interval_s, [this](Simulation& sim) { write(sim); }),
+      dir_(std::move(out_dir)),
+      pvd_name_(std::move(pvd_name)) {
   fs::create_directories(dir_);
-}
-
-std::optional<StopReason> FrameWriter::on_step(Simulation& sim, const StepInfo&) {
-  if (sim.time_s() >= next_s_ - kDueSlack_s) {
-    write(sim);
-    next_s_ += interval_s_;
-  }
-  return std::nullopt;
-}
-
-void FrameWriter::on_stop(Simulation& sim, const StopReason&) {
-  if (last_s_ < sim.time_s()) write(sim);  // the final state (or the state at a failure)
 }
 
 void FrameWriter::write(Simulation& sim) {
   const std::string name = fmt::format("frame_{:04d}.vtp", frame_++);
   write_vtp((fs::path(dir_) / name).string(), sim.snapshot());
-  last_s_ = sim.time_s();
   index_ += fmt::format("    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
                         sim.time_s(), name);
   write_file_atomically((fs::path(dir_) / pvd_name_).string(),

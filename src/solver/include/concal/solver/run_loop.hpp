@@ -128,18 +128,16 @@ class ProgressReporter : public Observer {
 // VTK frames (frame_NNNN.vtp, every field with a VTK name in particles.hpp) at the start, every
 // interval_s and at the stop, and their ParaView index `pvd_name`, rewritten (atomically) with
 // each frame so that a run cut short still leaves an index of what it wrote.
-class FrameWriter : public Observer {
+class FrameWriter : public Sampler {
  public:
   FrameWriter(std::string out_dir, double interval_s, std::string pvd_name);
-  void on_start(Simulation& sim) override { write(sim); }
-  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
-  void on_stop(Simulation& sim, const StopReason&) override;
+  FrameWriter(const FrameWriter&) = delete;  // its sampling function holds `this`
+  FrameWriter& operator=(const FrameWriter&) = delete;
   int frames() const { return frame_; }
 
  private:
   void write(Simulation& sim);
   std::string dir_, pvd_name_, index_;
-  double interval_s_, next_s_, last_s_ = -1;
   int frame_ = 0;
 };
 

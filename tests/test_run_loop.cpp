@@ -1,0 +1,165 @@
+// The run loop (run_loop.hpp): where it stops and why, when its observers are called, and what
+// the frame writer leaves behind, on a small 2-D water box.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "concal/solver/run_loop.hpp"
+
+namespace {
+
+using namespace concal::solver;
+namespace fs = std::filesystem;
+
+Scene water_box(double end_time_s) {
+  Scene s = parse_scene(R"(
+[simulation]
+dimension = 2
+particle_spacing_m = 0.01
+end_time_s = 0.02
+gravity_ms2 = [0.0, 0.0, -9.81]
+[domain]
+min_m = [-0.04, 0.0, -0.04]
+max_m = [0.24, 0.0, 0.24]
+[material]
+density_kgm3 = 1000.0
+sound_speed_ms = 10.0
+model = "newtonian"
+mu_Pas = 0.001
+[[fluid]]
+shape = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [0.1, 0.0, 0.1]
+[[wall]]
+name = "tank"
+shape = "box"
+min_m = [-0.03, 0.0, -0.03]
+max_m = [0.23, 0.0, 0.0]
+)",
+                        "box.toml");
+  s.end_time_s = end_time_s;
+  return s;
+}
+
+TEST(RunLoop, StopsAtTheEndTimeWithEveryStepSeen) {
+  Simulation sim(water_box(0.01));
+  long seen = 0;
+  auto count = OnEachStep::watching([&](Simulation&, const StepInfo&) { ++seen; });
+  const RunLoopResult r = run_loop(sim, {&count});
+  EXPECT_EQ(r.stop.kind, StopKind::end_time);
+  EXPECT_NEAR(sim.time_s(), 0.01, 1e-12);  // the last step lands on the end time
+  EXPECT_EQ(r.steps, sim.steps());
+  EXPECT_EQ(seen, r.steps);
+  EXPECT_EQ(r.particle_steps, r.steps * sim.engine().size());
+}
+
+TEST(RunLoop, AStopRuleEndsTheRunAndLaterObserversDoNotSeeThatStep) {
+  Simulation sim(water_box(1.0));
+  long before = 0, after = 0;
+  auto first = OnEachStep::watching([&](Simulation&, const StepInfo&) { ++before; });
+  OnEachStep stop([](Simulation& s, const StepInfo&) -> std::optional<StopReason> {
+    if (s.steps() < 5) return std::nullopt;
+    return StopReason{StopKind::wall_time, "five steps"};
+  });
+  auto last = OnEachStep::watching([&](Simulation&, const StepInfo&) { ++after; });
+  const RunLoopResult r = run_loop(sim, {&first, &stop, &last});
+  EXPECT_EQ(r.stop.kind, StopKind::wall_time);
+  EXPECT_EQ(r.stop.message, "five steps");
+  EXPECT_EQ(sim.steps(), 5);
+  EXPECT_EQ(before, 5);
+  EXPECT_EQ(after, 4);
+}
+
+TEST(RunLoop, MaxStepsStopsTheRun) {
+  Scene s = water_box(1.0);
+  s.max_steps = 7;
+  Simulation sim(s);
+  const RunLoopResult r = run_loop(sim, {});
+  EXPECT_EQ(r.stop.kind, StopKind::max_steps);
+  EXPECT_EQ(sim.steps(), 7);
+}
+
+TEST(RunLoop, ASamplerRunsAtTheStartEachIntervalAndTheEnd) {
+  // 0.02 s sampled every 0.005 s: at 0, at the first steps past 0.005, 0.010 and 0.015, and at the
+  // end (0.02, unless a sample fell on it already).
+  const Scene scene = water_box(0.02);
+  Simulation sim(scene);
+  // A step is at most the acoustic limit cfl·h/c0 (the box is at rest: no force limit below it).
+  const double dt_max = scene.cfl * scene.smoothing_length_m() / scene.material.sound_speed_ms;
+  std::vector<double> times;
+  Sampler sampler(0.005, [&](Simulation& s) { times.push_back(s.time_s()); });
+  run_loop(sim, {&sampler});
+  ASSERT_GE(times.size(), 5u);
+  ASSERT_LE(times.size(), 5u);
+  EXPECT_EQ(times.front(), 0.0);
+  for (std::size_t k = 1; k < 4; ++k) {
+    EXPECT_GE(times[k], 0.005 * double(k) - 1e-12) << k;
+    EXPECT_LT(times[k], 0.005 * double(k) + dt_max) << k;  // at the first step past it
+  }
+  EXPECT_NEAR(times.back(), 0.02, 1e-12);
+}
+
+TEST(RunLoop, TheRestRuleWaitsForItsHoldAndItsArming) {
+  // The box at rest on its floor: slower than 1 m/s from the start, so with a hold of 0.004 s the
+  // rule fires after 0.004 s once armed, and never while unarmed.
+  Simulation sim(water_box(0.05));
+  bool armed = false;
+  RestRule rest(1.0, 0.004, [&](Simulation& s) { return armed = armed || s.time_s() >= 0.01; });
+  const RunLoopResult r = run_loop(sim, {&rest});
+  EXPECT_EQ(r.stop.kind, StopKind::at_rest);
+  EXPECT_GE(rest.rest_since_s(), 0.01);
+  EXPECT_LT(rest.rest_since_s(), 0.0102);
+  EXPECT_GE(sim.time_s() - rest.rest_since_s(), 0.004);
+  EXPECT_NE(r.stop.message.find("at rest"), std::string::npos);
+}
+
+TEST(RunLoop, TheFrameWriterLeavesFramesAndAnIndexOfThem) {
+  const fs::path dir = fs::temp_directory_path() / ("concal_frames_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  {
+    Simulation sim(water_box(0.01));
+    FrameWriter frames(dir.string(), 0.005, "run.pvd");
+    run_loop(sim, {&frames});
+    EXPECT_EQ(frames.frames(), 3);  // 0, ~0.005 and 0.01 s
+  }
+  std::ifstream in(dir / "run.pvd");
+  const std::string pvd((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* name : {"frame_0000.vtp", "frame_0001.vtp", "frame_0002.vtp"}) {
+    EXPECT_NE(pvd.find(name), std::string::npos) << name;
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  }
+  EXPECT_FALSE(fs::exists(dir / "frame_0003.vtp"));
+  // Every field with a VTK name, the points first.
+  std::ifstream frame(dir / "frame_0002.vtp");
+  const std::string vtp((std::istreambuf_iterator<char>(frame)), std::istreambuf_iterator<char>());
+  for (const char* array : {"position_m", "velocity_ms", "density_kgm3", "pressure_Pa",
+                            "apparent_viscosity_Pas", "shear_rate_s", "kind", "body"}) {
+    EXPECT_NE(vtp.find(std::string("Name=\"") + array + "\""), std::string::npos) << array;
+  }
+  EXPECT_LT(vtp.find("<Points>"), vtp.find("velocity_ms"));
+  fs::remove_all(dir);
+}
+
+TEST(RunLoop, AFailedStepStopsTheRunWithItsMessage) {
+  // A particle started faster than the sound speed is a runaway: the first step fails.
+  Simulation sim(water_box(0.01));
+  auto& p = sim.particles();
+  for (int i = 0; i < p.size(); ++i) {
+    if (p.kind[i] == std::uint8_t(ParticleKind::fluid)) {
+      p.vx[i] = 50;
+      break;
+    }
+  }
+  const RunLoopResult r = run_loop(sim, {});
+  EXPECT_EQ(r.stop.kind, StopKind::failed);
+  EXPECT_NE(r.stop.message.find("runs away"), std::string::npos) << r.stop.message;
+  EXPECT_EQ(r.steps, 0);
+}
+
+}  // namespace
