@@ -115,6 +115,11 @@ for part in $PARTS; do
       OMP_NUM_THREADS=16 timeout ${TEST_TIMEOUT:-200} $G/test_solver \
         --gtest_filter="${TEST_FILTER:-*cuda*:*BackendParity*:*OnTheGpu*}" 2>&1 |
         tee "$OUT/test_solver_gpu.log" | grep -E "^\[  |error|front|cpu error" | grep -v "RUN"
+      # The body table's reduction on the card, where the bundle has it.
+      if [ -x $G/test_bodies ]; then
+        timeout ${BODIES_TEST_TIMEOUT:-60} $G/test_bodies --gtest_filter="*cuda*" 2>&1 |
+          tee "$OUT/test_bodies_gpu.log" | grep -E "^\[  |error" | grep -v "RUN"
+      fi
       # The slump's GPU tests (the wall-force pass on the card), where the bundle has them.
       if [ -x $G/test_slump ]; then
         timeout ${SLUMP_TEST_TIMEOUT:-30} $G/test_slump --gtest_filter="*cuda*" 2>&1 |

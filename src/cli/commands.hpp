@@ -54,7 +54,7 @@ struct SimulateArgs {
 struct VerifyArgs {
   std::vector<std::string> cases;
   int resolution = 0;
-  std::string viscosity_integration = "explicit";
+  std::string viscosity_integration;  // empty: each case's own
   double plateau_ratio = 0, picard_tolerance = 0, position_jitter = 0;
   int picard_max_iterations = 0, force_evaluations = 0;
   std::string backend = "auto", json_out;

@@ -106,9 +106,9 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
   cmd->add_option("--viscosity-integration", args.viscosity_integration,
-                  "explicit, implicit or auto")
-      ->check(CLI::IsMember({"explicit", "implicit", "auto"}))
-      ->capture_default_str();
+                  "explicit, implicit or auto for every case (default: each case's own: explicit "
+                  "for the channels, auto for the stopped block and the column collapse)")
+      ->check(CLI::IsMember({"explicit", "implicit", "auto"}));
   cmd->add_option("--plateau-ratio", args.plateau_ratio,
                   "Bingham cases: plateau viscosity over mu_p (default 41)");
   cmd->add_option("--picard-tolerance", args.picard_tolerance,

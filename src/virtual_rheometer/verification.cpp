@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include "concal/analytic/arrest.hpp"
@@ -78,7 +79,10 @@ VerificationResult kernel_case() {
 // What every case of one `run_verification` call shares, passed explicitly.
 struct CaseSettings {
   int resolution;
-  solver::ViscosityIntegration integration;
+  // The integration asked for; none: each case's own (explicit for the channels, whose two
+  // integrations give the same profile; auto for the stiff stopped block and column collapse,
+  // whose 1e4 μp plateau needs millions of explicit steps).
+  std::optional<solver::ViscosityIntegration> integration;
   double plateau_ratio;  // 0: the case's default
   solver::Backend backend;
   solver::ImplicitSolverOptions implicit;
@@ -101,7 +105,8 @@ Scene channel(const CaseSettings& c, double half_width_m, const analytic::Rheolo
               double density, double sound_speed, double body_force, double end_time) {
   Scene s;
   s.source = "channel";
-  s.solver.viscosity_integration = c.integration;
+  s.solver.viscosity_integration =
+      c.integration.value_or(solver::ViscosityIntegration::explicit_euler);
   s.dimension = 2;
   const double dp = 2 * half_width_m / c.resolution;
   s.particle_spacing_m = dp;
@@ -369,7 +374,8 @@ VerificationResult hydrostatic(const CaseSettings& c) {
   const double dp = H / resolution;
   Scene s;
   s.source = "hydrostatic";
-  s.solver.viscosity_integration = c.integration;
+  s.solver.viscosity_integration =
+      c.integration.value_or(solver::ViscosityIntegration::explicit_euler);
   s.dimension = 2;
   s.particle_spacing_m = dp;
   s.end_time_s = 0.5;
@@ -506,7 +512,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
   Scene s;
   s.source = "stopped-block";
   s.dimension = 2;
-  s.solver.viscosity_integration = c.integration;
+  s.solver.viscosity_integration = c.integration.value_or(solver::ViscosityIntegration::automatic);
   s.particle_spacing_m = dp;
   s.end_time_s = 1.0;
   s.output_interval_s = 1.0;
@@ -608,11 +614,9 @@ VerificationResult column_collapse(const CaseSettings& c) {
   }
   s.domain_max_m[0] = s.walls.at(0).shape.max_m[0] + 4 * dp;
   if (c.plateau_ratio > 0) s.material.law.mu_max_Pas = c.plateau_ratio * law.mu;
-  // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: "explicit" (the
-  // other cases' default) keeps the file's "auto", which picks implicit here.
-  if (c.integration != solver::ViscosityIntegration::explicit_euler) {
-    s.solver.viscosity_integration = c.integration;
-  }
+  // Explicitly the 4e5 Pa·s plateau would need ~1e5 steps per acoustic step: by default the
+  // file's "auto", which picks implicit here.
+  if (c.integration) s.solver.viscosity_integration = *c.integration;
   const double file_jitter = s.position_jitter, file_cg_floor = s.solver.implicit.cg_floor_c0;
   s = configured(s, c);
   if (c.position_jitter == 0) s.position_jitter = file_jitter;
@@ -717,7 +721,7 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   // 0.1 tolerance; at 30 rows 0.081 perturbed, 0.062 / 0.077 in float (docs/solver.md).
   const bool bingham = name == "poiseuille-bingham-hbp" || name == "poiseuille-bingham-biviscosity";
   CaseSettings c{options.resolution > 0 ? options.resolution : (bingham ? 30 : 20),
-                 solver::ViscosityIntegration::explicit_euler,
+                 std::nullopt,
                  options.plateau_ratio,
                  solver::choose_backend(options.backend),
                  {},
@@ -731,7 +735,9 @@ VerificationResult run_verification(const std::string& name, const VerificationO
     c.integration = solver::ViscosityIntegration::implicit;
   } else if (options.viscosity_integration == "auto") {
     c.integration = solver::ViscosityIntegration::automatic;
-  } else if (options.viscosity_integration != "explicit") {
+  } else if (options.viscosity_integration == "explicit") {
+    c.integration = solver::ViscosityIntegration::explicit_euler;
+  } else if (!options.viscosity_integration.empty()) {
     throw InputError(fmt::format("viscosity integration '{}' is not explicit, implicit or auto",
                                  options.viscosity_integration));
   }

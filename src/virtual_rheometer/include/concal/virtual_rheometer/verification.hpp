@@ -39,7 +39,9 @@ std::vector<std::string> verification_case_names();
 
 struct VerificationOptions {
   int resolution = 0;                              // particles across; 0: the case's default
-  std::string viscosity_integration = "explicit";  // "explicit", "implicit" or "auto"
+  // "explicit", "implicit" or "auto"; empty: each case's own (explicit for the channels, auto for
+  // the stopped block and the column collapse, whose stiff plateau needs implicit viscosity).
+  std::string viscosity_integration;
   double plateau_ratio = 0;  // Bingham cases: plateau viscosity / μp; 0: the case's default (41)
   std::string backend = "cpu";         // "cpu", "cuda" or "auto"
   double picard_tolerance = 0;         // implicit runs; 0: the solver's default
