@@ -520,8 +520,8 @@ TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   r = run("simulate-slump --model hbp --mu-p-Pas 40 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("mu_Pasn (--K-Pasn)"), std::string::npos) << r.output;
-  // A spacing wider than half the cone's 100 mm top leaves no cone to lift (dp 0.3 m used to
-  // "measure" a 150 mm slump and a 0 mm spread).
+  // A spacing wider than half the cone's 100 mm top leaves no cone to lift (at dp 0.3 m a run
+  // would "measure" a 150 mm slump and a 0 mm spread).
   r = run("simulate-slump --dp-m 0.3 --backend cpu -q --json " + path("out.json"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("not resolved"), std::string::npos) << r.output;

@@ -677,8 +677,8 @@ INSTANTIATE_TEST_SUITE_P(
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
     });
 // The GPU's float arithmetic through the CPU engine, on every machine. The Bingham channels run at
-// their default 30 rows, where their error no longer hangs on the exact lattice (20 rows: 0.074
-// on it, 0.11–0.145 in float or perturbed; docs/solver.md).
+// their default 30 rows, where their error does not hang on the exact lattice (20 rows: 0.074
+// on it, 0.11–0.145 in float or perturbed; docs/validation.md).
 INSTANTIATE_TEST_SUITE_P(CasesInFloat, Verification,
                          testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
                                                           "couette", "poiseuille-startup",
@@ -1045,7 +1045,7 @@ TEST_P(ImplicitViscosityOn, StartUpTransientMatchesTheSeriesSolution) {
 }
 
 TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
-  // 4 rows (CI size; 10 rows are in docs/solver.md): plateau 1e4 and 1e6 μp, the block must be
+  // 4 rows (CI size; 10 rows are in docs/validation.md): plateau 1e4 and 1e6 μp, the block must be
   // at rest after 0.5 s (fastest particle < 1 mm/s, top moving < dp/10); plateau 1e2 μp must stay
   // stable but creeps, at the order the regularisation predicts (γ̇ ≈ (ρgH/2)/η0 over H ≈ 25 mm/s).
   concal::virtual_rheometer::VerificationOptions options;
@@ -1114,7 +1114,7 @@ TEST(ImplicitViscosity, BinghamChannelReachesTheExplicitProfile) {
   // both errors are ~20 % there, their difference must stay below 0.5 % of the plug speed). In
   // double the particles stay on the exact lattice; in float they leave it by rounding, and this
   // under-resolved channel's profile then moves with the arrangement by several % of u_plug
-  // (cpu-float: 2.4 % and, after the predictor fix, 4.3 %; CUDA 1.3 %; docs/solver.md), so the
+  // (cpu-float: 2.4 % and, after the predictor fix, 4.3 %; CUDA 1.3 %; docs/validation.md), so the
   // float backends are checked at 30 rows against the analytic profile instead (below).
   concal::virtual_rheometer::VerificationOptions options;
   options.resolution = 12;

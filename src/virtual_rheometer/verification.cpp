@@ -303,7 +303,7 @@ VerificationResult poiseuille_bingham(const CaseSettings& c, analytic::ModelKind
   }
   r.params["plug_half_width_measured_m"] = plug;
   // Error: max deviation over rows relative to the plug speed; the discretisation error is about
-  // second order (docs/solver.md: 26 % at 10 rows, 7 % at 20, 2.4 % at 30), plus ≤ 1 % from the
+  // second order (docs/validation.md: 26 % at 10 rows, 7 % at 20, 2.4 % at 30), plus ≤ 1 % from the
   // regularisation.
   r.tolerance = 0.10;
   r.resolution = resolution;
@@ -466,7 +466,7 @@ VerificationResult poiseuille_startup(const CaseSettings& c) {
   law.mu = nu * rho;
   r.model = "newtonian";
   const double times[] = {0.0225, 0.045, 0.1125};
-  Scene scene = channel(c, L, law, rho, 10 * u_max, F, times[2] + 1e-9);
+  Scene scene = channel(c, L, law, rho, 10 * u_max, F, times[2]);
   // Time accuracy: the slowest mode decays over τ = 4L²/(π²ν) = 0.101 s; dt ≤ τ/50 keeps the
   // backward-Euler (implicit) lag below ~2 % of the transient. The explicit step is far below.
   scene.max_dt_s = tau / 50;
@@ -584,7 +584,7 @@ VerificationResult stopped_block(const CaseSettings& c) {
 // of Roussel & Coussot's pancake (analytic/slump.hpp): the spread
 // regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The scene is
 // data/scenes/column_collapse_2d.toml (embedded; why its paste and numerics: its header and
-// docs/solver.md): a column against a free-slip wall at x = 0, the symmetry plane of a column
+// docs/validation.md): a column against a free-slip wall at x = 0, the symmetry plane of a column
 // twice as wide. Here only the spacing changes, with the walls' thickness and the domain's margin
 // kept at 3 and 4 spacings.
 //  - μp = 80 Pa·s keeps inertia small (Re = ρUW/μp ≈ 1.5 at the ~0.5 m/s peak), so the front does
@@ -718,7 +718,7 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   // Default rows across: 20; the Bingham channels 30. At 20 rows their error depends on the
   // particle arrangement more than on anything else: 0.074 on the exact lattice, 0.13–0.145 once
   // the start is perturbed by 0.1–5 % of dp (`--position-jitter`) or rounded to float, against a
-  // 0.1 tolerance; at 30 rows 0.081 perturbed, 0.062 / 0.077 in float (docs/solver.md).
+  // 0.1 tolerance; at 30 rows 0.081 perturbed, 0.062 / 0.077 in float (docs/validation.md).
   const bool bingham = name == "poiseuille-bingham-hbp" || name == "poiseuille-bingham-biviscosity";
   CaseSettings c{options.resolution > 0 ? options.resolution : (bingham ? 30 : 20),
                  std::nullopt,
