@@ -28,7 +28,7 @@ add_dependencies(test_cli concal)
 
 concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)
 
-concal_add_test(test_bodies unit test_bodies.cpp test_scene_schema.cpp test_run_loop.cpp
+concal_add_test(test_bodies unit test_bodies.cpp test_scene_schema.cpp test_run_loop.cpp test_walls.cpp
   LIBS concal_solver)
 
 concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)

@@ -55,6 +55,7 @@ struct VerifyArgs {
   std::vector<std::string> cases;
   int resolution = 0;
   std::string viscosity_integration;  // empty: each case's own
+  std::string wall_pressure;          // empty: the scenes' default
   double plateau_ratio = 0, picard_tolerance = 0, position_jitter = 0;
   int picard_max_iterations = 0, force_evaluations = 0;
   std::string backend = "auto", json_out;

@@ -109,6 +109,9 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
                   "explicit, implicit or auto for every case (default: each case's own: explicit "
                   "for the channels, auto for the stopped block and the column collapse)")
       ->check(CLI::IsMember({"explicit", "implicit", "auto"}));
+  cmd->add_option("--wall-pressure", args.wall_pressure,
+                  "extrapolated (Adami 2012) or dynamic (DBC, the default) walls for every case")
+      ->check(CLI::IsMember({"extrapolated", "dynamic"}));
   cmd->add_option("--plateau-ratio", args.plateau_ratio,
                   "Bingham cases: plateau viscosity over mu_p (default 41)");
   cmd->add_option("--picard-tolerance", args.picard_tolerance,
@@ -146,6 +149,7 @@ int run_verify(const VerifyArgs& args) {
     options.picard_max_iterations = args.picard_max_iterations;
     options.position_jitter = args.position_jitter;
     options.force_evaluations_per_step = args.force_evaluations;
+    options.wall_pressure = args.wall_pressure;
     const auto r = virtual_rheometer::run_verification(name, options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,

@@ -25,6 +25,7 @@
 #include "concal/solver/stages/no_slip.hpp"
 #include "concal/solver/stages/rheology.hpp"
 #include "concal/solver/stages/wall_force.hpp"
+#include "concal/solver/stages/wall_pressure.hpp"
 
 namespace concal::solver {
 
@@ -56,6 +57,8 @@ PhysicsParams<Real> physics_in(const PhysicsParams<double>& d) {
   p.law.c_Pas2 = Real(l.c_Pas2);
   p.law.shear_rate_floor_s = Real(l.shear_rate_floor_s);
   p.body_flags = d.body_flags;
+  p.body_steps = d.body_steps;
+  p.extrapolated_wall_pressure = d.extrapolated_wall_pressure;
   p.wall_contact_radius = Real(d.wall_contact_radius);
   p.wall_contact_accel = Real(d.wall_contact_accel);
   return p;
@@ -76,6 +79,7 @@ CONCAL_STAGE_PASS(ContinuityPass, continuity_kernel)
 CONCAL_STAGE_PASS(MomentumPass, momentum_kernel)
 CONCAL_STAGE_PASS(ContinuityMomentumPass, continuity_momentum_kernel)
 CONCAL_STAGE_PASS(WallForcePass, wall_force_kernel)
+CONCAL_STAGE_PASS(WallPressurePass, wall_pressure_kernel)
 #undef CONCAL_STAGE_PASS
 
 template <class Exec, class Real>
@@ -201,9 +205,10 @@ struct EngineImpl : Engine {
     exec.upload(body_motion, motions);
     exec.upload(motion_table, s.motion_table);
     exec.upload(body_pose, poses);
-    body_steps.resize(static_cast<std::size_t>(body_count));
+    exec.upload(body_steps, std::vector<BodyStep>(static_cast<std::size_t>(body_count)));
     load_frames.resize(static_cast<std::size_t>(body_count));
     phys.body_flags = body_count > 0 ? body_flags.data() : nullptr;
+    phys.body_steps = body_count > 0 ? body_steps.data() : nullptr;
     cell_start.resize(static_cast<std::size_t>(cells));
     cell_end.resize(static_cast<std::size_t>(cells));
     cell_has_fluid.resize(static_cast<std::size_t>(cells));
@@ -585,6 +590,9 @@ struct EngineImpl : Engine {
   }
   void wall_forces() override {
     pass_over_current_neighbours("wall-force", WallForcePass{});
+  }
+  void wall_pressure() override {
+    neighbour_pass("wall-pressure", WallPressurePass{});
   }
   // The records of the current state: after the equation of state, the rheology and the no-slip
   // ghosts, which the forces pass reads (neighbour_data.hpp). The pass writes none of them.

@@ -87,7 +87,8 @@ struct CaseSettings {
   solver::Backend backend;
   solver::ImplicitSolverOptions implicit;
   double position_jitter = 0;
-  int force_evaluations_per_step = 0;  // 0: the scene's default
+  int force_evaluations_per_step = 0;                 // 0: the scene's default
+  std::optional<solver::WallPressure> wall_pressure;  // none: the scene's default
 };
 
 // The scene with the run's implicit-solver settings (the cases build their scenes with defaults).
@@ -97,6 +98,7 @@ Scene configured(Scene scene, const CaseSettings& c) {
   if (c.force_evaluations_per_step > 0) {
     scene.solver.force_evaluations_per_step = c.force_evaluations_per_step;
   }
+  if (c.wall_pressure) scene.wall_pressure = *c.wall_pressure;
   return scene;
 }
 
@@ -726,7 +728,14 @@ VerificationResult run_verification(const std::string& name, const VerificationO
                  solver::choose_backend(options.backend),
                  {},
                  options.position_jitter,
-                 options.force_evaluations_per_step};
+                 options.force_evaluations_per_step,
+                 std::nullopt};
+  if (options.wall_pressure == "extrapolated") c.wall_pressure = solver::WallPressure::extrapolated;
+  if (options.wall_pressure == "dynamic") c.wall_pressure = solver::WallPressure::dynamic;
+  if (!options.wall_pressure.empty() && !c.wall_pressure) {
+    throw InputError(
+        fmt::format("wall pressure '{}' is not extrapolated or dynamic", options.wall_pressure));
+  }
   if (options.picard_tolerance > 0) c.implicit.picard_tolerance = options.picard_tolerance;
   if (options.picard_max_iterations > 0) {
     c.implicit.picard_max_iterations = options.picard_max_iterations;

@@ -328,6 +328,18 @@ std::vector<SectionSpec> build_schema() {
           .range(between(0, 0.25, true))
           .help("the fluid starts this fraction of dp off the lattice (uniform, fixed seed)")
           .example("0.1"),
+      choice<Scene>(
+          "wall_pressure", {"extrapolated", "dynamic"},
+          [](auto& s) -> auto& { return s.wall_pressure; },
+          [](const std::string& v) {
+            return v == "dynamic" ? WallPressure::dynamic : WallPressure::extrapolated;
+          },
+          [](WallPressure w) { return w == WallPressure::dynamic ? "dynamic" : "extrapolated"; })
+          .help("a wall's pressure from its own continuity equation (dynamic boundary particles: "
+                "a layer flowing over the wall floats 1.5 dp above it), or extrapolated from the "
+                "fluid around it (Adami et al. 2012: no gap, but a no-slip wall then holds a "
+                "yield-stress layer beyond τy; docs/solver.md)")
+          .example("\"extrapolated\""),
       boolean<Scene>(
           "wall_contact", [](auto& s) -> auto& { return s.wall_contact; })
           .help("the short-range fluid–wall contact force that keeps fluid out of the walls")

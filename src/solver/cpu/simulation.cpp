@@ -160,6 +160,8 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   physics_.artificial_viscosity = scene_.material.artificial_viscosity;
   physics_.laminar_viscosity = !scene_.material.inviscid;
   physics_.law = scene_.material.law;
+  physics_.extrapolated_wall_pressure =
+      !scene_.walls.empty() && scene_.wall_pressure == WallPressure::extrapolated;
   if (!scene_.walls.empty() && scene_.wall_contact) {
     // stages/momentum.hpp: the range and strength of the fluid–wall contact force.
     const double dp = scene_.particle_spacing_m;
@@ -246,6 +248,7 @@ std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame
     // The pressures of the present densities: the step's were those of its mid-step state. The
     // next step computes its own again before its forces pass.
     engine_->equation_of_state();
+    if (physics_.extrapolated_wall_pressure) engine_->wall_pressure();
     engine_->wall_forces();
     host_stale_ = true;
     loads_current_ = true;  // until the state changes: other frames need only the reduction
@@ -400,6 +403,10 @@ void Simulation::build_stages() {
                          : "neighbour-search (cell list, sorted)",
                      [e] { e->neighbour_search(); }});
   stages_.push_back({"equation-of-state (Tait)", [e] { e->equation_of_state(); }});
+  if (physics_.extrapolated_wall_pressure) {
+    stages_.push_back(
+        {"wall pressure (extrapolated from the fluid, Adami 2012)", [e] { e->wall_pressure(); }});
+  }
   // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) {
     if (!scene_.walls.empty()) {

@@ -107,15 +107,19 @@ CONCAL_HD inline void motion_integral(const BodyMotion& m, const MotionSample* t
 
 // The move of one body over a sub-step [from, from + dt], applied to its particles by
 // move_body_particle: a translation by displacement_m ending at velocity_ms, or a rotation by
-// angle_rad about the axis ending at angular speed omega_rads (0 once the motion has stopped).
+// angle_rad about the axis ending at angular speed omega_rads (0 once the motion has stopped);
+// and the change of velocity (or angular speed) over the sub-step per second, the body's
+// acceleration the wall-pressure stage takes into account.
 struct BodyStep {
   MotionKind kind = MotionKind::fixed;
   double displacement_m[3] = {0, 0, 0};
   double velocity_ms[3] = {0, 0, 0};
+  double acceleration_ms2[3] = {0, 0, 0};
   double axis_point_m[3] = {0, 0, 0};
   double axis[3] = {0, 0, 1};
   double angle_rad = 0;
   double omega_rads = 0;
+  double angular_acceleration_rads2 = 0;
 };
 
 // Where a body is and how it moves: its reference point (a rotating body's axis point; the point
@@ -136,6 +140,11 @@ CONCAL_HD inline void advance_body(const BodyMotion& m, const MotionSample* tabl
   if (m.kind == MotionKind::translate) {
     motion_integral(m, table, from, dt, s.displacement_m);
     motion_value_at(m, table, from + dt, s.velocity_ms);
+    double before[3];
+    motion_value_at(m, table, from, before);
+    for (int a = 0; a < 3; ++a) {
+      s.acceleration_ms2[a] = dt > 0 ? (s.velocity_ms[a] - before[a]) / dt : 0.0;
+    }
     for (int a = 0; a < 3; ++a) {
       pose->position_m[a] += s.displacement_m[a];
       pose->velocity_ms[a] = s.velocity_ms[a];
@@ -159,6 +168,13 @@ CONCAL_HD inline void advance_body(const BodyMotion& m, const MotionSample* tabl
       s.angle_rad = angle[0];
       s.omega_rads = omega[0];
     }
+    double omega_before[3];
+    motion_value_at(m, table, from, omega_before);
+    if (m.table_count == 0) {
+      const bool moving_before = from >= m.start_s && from < m.stop_s;
+      omega_before[0] = moving_before ? m.omega_rads : 0.0;
+    }
+    s.angular_acceleration_rads2 = dt > 0 ? (s.omega_rads - omega_before[0]) / dt : 0.0;
     // The orientation turns by the angle about the axis: q ← (cos θ/2, sin θ/2 k) q.
     using std::cos;
     using std::sin;

@@ -129,6 +129,8 @@ class Engine {
   virtual void continuity() = 0;
   virtual void momentum() = 0;
   virtual void continuity_and_momentum() = 0;  // both in one neighbour pass (stages/forces.hpp)
+  // Each wall particle's pressure and density from the fluid around it (stages/wall_pressure.hpp).
+  virtual void wall_pressure() = 0;
   // Measurement: each wall particle's acceleration becomes the force the fluid exerts on it over
   // its mass (stages/wall_force.hpp); the fluid's state is untouched. Reads the neighbour data of
   // the last pass as they are (no re-sort), so a run measured and one not stay the same bit for

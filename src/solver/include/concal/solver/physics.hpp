@@ -29,6 +29,11 @@ struct PhysicsParams {
   // The body table's flags, one byte per body (bodies.hpp: kBodySlip, kBodyMoving), in the
   // engine's memory; null: no bodies.
   const std::uint8_t* body_flags = nullptr;
+  // Each body's last step (bodies.hpp), for the walls' own accelerations; null: none moves.
+  const BodyStep* body_steps = nullptr;
+  // Walls take their pressure from the fluid around them (stages/wall_pressure.hpp) instead of
+  // from their own continuity equation (DBC): they then need no density rate.
+  bool extrapolated_wall_pressure = false;
   // Fluid–wall contact force (stages/momentum.hpp): range r0 [m] and strength A [m/s²]; 0: off.
   Real wall_contact_radius = 0;
   Real wall_contact_accel = 0;

@@ -76,6 +76,11 @@ struct Material {
   analytic::RheologyLaw<double> law{};
 };
 
+// How a wall particle gets its pressure: extrapolated from the fluid around it (Adami, Hu & Adams
+// 2012; stages/wall_pressure.hpp), or from its own density's continuity equation (dynamic boundary
+// particles, as the seed: paste flowing over such a wall floats 1.5 dp above it).
+enum class WallPressure { extrapolated, dynamic };
+
 // How the laminar viscous term is integrated: explicitly (dt ≤ 0.125 h²ρ/η_max), by
 // backward Euler with Picard iterations and CG, or chosen at start from the two time-step limits.
 enum class ViscosityIntegration { explicit_euler, implicit, automatic };
@@ -136,8 +141,9 @@ struct Scene {
   // Fluid particles start this fraction of dp (per axis, uniform, fixed seed) off the lattice:
   // 0 keeps the lattice. A run's sensitivity to its particle arrangement (docs/solver.md).
   double position_jitter = 0;
-  // The fluid–wall contact force that keeps fluid out of DBC walls (stages/momentum.hpp).
+  // The fluid–wall contact force that keeps fluid out of the walls (stages/momentum.hpp).
   bool wall_contact = true;
+  WallPressure wall_pressure = WallPressure::dynamic;
   SolverSettings solver;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};

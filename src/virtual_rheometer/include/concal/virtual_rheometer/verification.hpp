@@ -48,6 +48,7 @@ struct VerificationOptions {
   int picard_max_iterations = 0;       // implicit runs; 0: the solver's default
   double position_jitter = 0;          // fluid start positions off the lattice, fraction of dp
   int force_evaluations_per_step = 0;  // 1 or 2 (solver::Scene); 0: the scene's default
+  std::string wall_pressure;           // "extrapolated" or "dynamic"; empty: the scene's default
 };
 
 // Runs one case; throws concal::InputError for an unknown name or option.

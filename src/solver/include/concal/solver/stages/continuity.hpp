@@ -10,7 +10,7 @@
 // (p → 0, the free surface it becomes); below ρ0 it is suction: the paste would be put in
 // tension by a wall it has already left. So a moving wall's part of a fluid particle's rate may
 // take its density down to ρ0 but not below, as eos_pressure keeps a wall from pulling
-// (physics.hpp). Measured before this rule, τy = 5000 Pa (dp 25 mm): the lift put the cone of
+// (physics.hpp). Measured without this rule, τy = 5000 Pa (dp 25 mm): the lift put the cone of
 // paste at −2 to −26 kPa within 0.05 s, the tension yielded it, and its top sank 49 mm where
 // theory says it does not move; with it, 1.0 mm (docs/solver.md, "Bodies and walls"). Static walls
 // keep the plain sum: applied to the base plate too, the rule changed no slump measured (τy 400
@@ -90,10 +90,13 @@ CONCAL_HD auto fluid_or_fluid_neighbour(const ParticleView<Real>& p, bool fluid_
   return [&p, fluid_i](int j) { return fluid_i || p.is_fluid(j); };
 }
 
-// A wall particle with no fluid in reach: its density rate is 0 and it needs no neighbour loop.
+// A wall particle with no density rate to sum: no fluid in reach, or a wall whose density comes
+// from the fluid's pressure (stages/wall_pressure.hpp). Its rate is 0 and it needs no loop.
 template <class Real>
-CONCAL_HD bool wall_without_fluid(int i, const ParticleView<Real>& p, const GridView<Real>& grid) {
-  if (p.is_fluid(i) || grid.fluid_in_stencil(p, i)) return false;
+CONCAL_HD bool wall_without_rate(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
+                                 const PhysicsParams<Real>& phys) {
+  if (p.is_fluid(i)) return false;
+  if (!phys.extrapolated_wall_pressure && grid.fluid_in_stencil(p, i)) return false;
   p.drho[i] = Real(0);
   return true;
 }
@@ -101,7 +104,7 @@ CONCAL_HD bool wall_without_fluid(int i, const ParticleView<Real>& p, const Grid
 template <class Real>
 CONCAL_HD void continuity_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys, Lanes lanes = {}) {
-  if (wall_without_fluid(i, p, grid)) return;
+  if (wall_without_rate(i, p, grid, phys)) return;
   const bool fluid_i = p.is_fluid(i);
   ContinuitySum<Real> sum;
   const Centre<Real> a = centre_of(p, i);

@@ -20,7 +20,7 @@ CONCAL_HD void continuity_momentum_kernel(int i, const ParticleView<Real>& p,
                                           const PhysicsParams<Real>& phys, Lanes lanes = {}) {
   const bool fluid_i = p.is_fluid(i);
   if (!fluid_i) clear_acceleration(i, p);  // walls: density rate only
-  if (wall_without_fluid(i, p, grid)) return;
+  if (wall_without_rate(i, p, grid, phys)) return;
   // One loop for walls and fluid, so a warp holding both (the paste against the cone and the
   // plate) runs it once rather than a wall loop and then a fluid loop.
   ContinuitySum<Real> continuity;
