@@ -10,6 +10,7 @@
 
 #include "concal/virtual_rheometer/slump.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
+#include "concal/virtual_rheometer/verification.hpp"
 #include "options.hpp"
 
 namespace concal::cli {
@@ -53,12 +54,9 @@ struct SimulateArgs {
 
 struct VerifyArgs {
   std::vector<std::string> cases;
-  int resolution = 0;
-  std::string viscosity_integration;  // empty: each case's own
-  std::string wall_pressure;          // empty: the scenes' default
-  double plateau_ratio = 0, picard_tolerance = 0, position_jitter = 0;
-  int picard_max_iterations = 0, force_evaluations = 0;
-  std::string backend = "auto", json_out;
+  virtual_rheometer::VerificationOptions options;
+  std::string json_out;
+  VerifyArgs() { options.backend = "auto"; }  // the command picks the GPU where there is one
 };
 
 // simulate-slump and study slump: the options map onto a slump spec (virtual_rheometer/

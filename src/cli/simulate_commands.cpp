@@ -99,32 +99,32 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
   std::string names;
   for (const auto& n : virtual_rheometer::verification_case_names()) names += " " + n;
   cmd->add_option("cases", args.cases, "Cases to run (default: all):" + names);
-  cmd->add_option("--resolution", args.resolution,
+  cmd->add_option("--resolution", args.options.resolution,
                   "Particles across the channel/column (0: default)");
-  cmd->add_option("--backend", args.backend,
+  cmd->add_option("--backend", args.options.backend,
                   "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
-  cmd->add_option("--viscosity-integration", args.viscosity_integration,
+  cmd->add_option("--viscosity-integration", args.options.viscosity_integration,
                   "explicit, implicit or auto for every case (default: each case's own: explicit "
                   "for the channels, auto for the stopped block and the column collapse)")
       ->check(CLI::IsMember({"explicit", "implicit", "auto"}));
-  cmd->add_option("--wall-pressure", args.wall_pressure,
+  cmd->add_option("--wall-pressure", args.options.wall_pressure,
                   "extrapolated (Adami 2012) or dynamic (DBC, the default) walls for every case")
       ->check(CLI::IsMember({"extrapolated", "dynamic"}));
-  cmd->add_option("--plateau-ratio", args.plateau_ratio,
+  cmd->add_option("--plateau-ratio", args.options.plateau_ratio,
                   "Bingham cases: plateau viscosity over mu_p (default 41)");
-  cmd->add_option("--picard-tolerance", args.picard_tolerance,
+  cmd->add_option("--picard-tolerance", args.options.picard_tolerance,
                   "Implicit runs: RMS velocity change that ends the Picard iterations (0: default)")
       ->check(non_negative_number());
-  cmd->add_option("--picard-max-iterations", args.picard_max_iterations,
+  cmd->add_option("--picard-max-iterations", args.options.picard_max_iterations,
                   "Implicit runs: Picard iterations per step at most (0: default)")
       ->check(non_negative_number());
-  cmd->add_option("--position-jitter", args.position_jitter,
+  cmd->add_option("--position-jitter", args.options.position_jitter,
                   "Start the fluid this fraction of dp off the lattice (fixed seed): how much a "
                   "result depends on the particle arrangement")
       ->check(CLI::Range(0.0, 0.2499));
-  cmd->add_option("--force-evaluations", args.force_evaluations,
+  cmd->add_option("--force-evaluations", args.options.force_evaluations_per_step,
                   "Force evaluations per step: 1 (the predictor reuses the last step's mid-step "
                   "forces; the default) or 2 (the symplectic scheme's fresh forces)")
       ->check(CLI::IsMember({1, 2}));
@@ -136,21 +136,11 @@ int run_verify(const VerifyArgs& args) {
   const auto names = args.cases.empty() ? virtual_rheometer::verification_case_names() : args.cases;
   json cases = json::array();
   bool all_passed = true;
-  fmt::print("backend: {}\n", solver::to_string(solver::choose_backend(args.backend)));
+  fmt::print("backend: {}\n", solver::to_string(solver::choose_backend(args.options.backend)));
   fmt::print("{:<32} {:>11} {:>10} {:>6} {:>8} {:>9} {:>8}\n", "case", "error", "tolerance",
              "result", "steps", "wall [s]", "res");
   for (const auto& name : names) {
-    virtual_rheometer::VerificationOptions options;
-    options.resolution = args.resolution;
-    options.viscosity_integration = args.viscosity_integration;
-    options.plateau_ratio = args.plateau_ratio;
-    options.backend = args.backend;
-    options.picard_tolerance = args.picard_tolerance;
-    options.picard_max_iterations = args.picard_max_iterations;
-    options.position_jitter = args.position_jitter;
-    options.force_evaluations_per_step = args.force_evaluations;
-    options.wall_pressure = args.wall_pressure;
-    const auto r = virtual_rheometer::run_verification(name, options);
+    const auto r = virtual_rheometer::run_verification(name, args.options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,
                r.tolerance, r.passed ? "pass" : "FAIL", r.steps, r.wall_s, r.resolution);
@@ -178,8 +168,8 @@ int run_verify(const VerifyArgs& args) {
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {
-    solver::write_file_atomically(args.json_out,
-                                  json{{"cases", cases}, {"backend", args.backend}}.dump(2) + "\n");
+    solver::write_file_atomically(
+        args.json_out, json{{"cases", cases}, {"backend", args.options.backend}}.dump(2) + "\n");
   }
   return all_passed ? 0 : 2;
 }

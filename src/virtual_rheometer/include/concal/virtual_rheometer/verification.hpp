@@ -38,7 +38,7 @@ struct VerificationResult {
 std::vector<std::string> verification_case_names();
 
 struct VerificationOptions {
-  int resolution = 0;                              // particles across; 0: the case's default
+  int resolution = 0;  // particles across; 0: the case's default
   // "explicit", "implicit" or "auto"; empty: each case's own (explicit for the channels, auto for
   // the stopped block and the column collapse, whose stiff plateau needs implicit viscosity).
   std::string viscosity_integration;
