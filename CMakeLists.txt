@@ -41,6 +41,7 @@ message(STATUS "concal: CUDA backend ${CONCAL_HAVE_CUDA}")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -158,6 +158,32 @@ for part in $PARTS; do
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q $a \
           --json "$OUT/slump_run$k.json" 2>&1 | tee -a "$OUT/slump_runs.log"
       done ;;
+    calibrate)  # twin experiments: a slump run with known parameters (judged at arrest), then
+      # calibrated back. CALIBRATE_TWINS: entries "NAME|simulate-slump args|slump or flow|
+      # calibrate args" separated by ';'. The measured values are the truth run's: its slump (or
+      # spread) at arrest, and with "flow" its T500.
+      IFS=';' read -ra twins <<< "${CALIBRATE_TWINS:-}"
+      for t in "${twins[@]}"; do
+        IFS='|' read -r name truth measure cal <<< "$t"
+        j="$OUT/twin_${name}_truth.json"
+        echo "== twin $name: truth $truth" | tee -a "$OUT/calibrate.log"
+        # shellcheck disable=SC2086
+        timeout ${CALIBRATE_TRUTH_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q \
+          --to-arrest $truth --json "$j" 2>&1 | tee -a "$OUT/calibrate.log"
+        val() { grep -o "\"$1\": [-0-9.e+]*" "$j" | head -1 | awk '{print $2}'; }
+        if [ "$measure" = flow ]; then
+          spread=$(val spread_arrest_estimate_mm); [ -z "$spread" ] && spread=$(val spread_mm)
+          target="--spread-mm $spread --t500-s $(val t500_s)"
+        else
+          slump=$(val slump_arrest_estimate_mm); [ -z "$slump" ] && slump=$(val slump_mm)
+          target="--slump-mm $slump"
+        fi
+        echo "== twin $name: calibrate $target $cal" | tee -a "$OUT/calibrate.log"
+        # shellcheck disable=SC2086
+        timeout ${CALIBRATE_TIMEOUT:-400} $G/concal calibrate --backend cuda $target $cal \
+          --json "$OUT/twin_${name}.json" --cache "$OUT/twin_${name}_cache.json" 2>&1 |
+          tee -a "$OUT/calibrate.log"
+      done ;;
     validate)
       # concal validate-slump: the whole suite in one process, one CUDA stream per case. At the
       # default 7.5 mm its 14 cases judged at arrest (40 s) outlast one call: pass --cases (3–4 of

@@ -35,3 +35,6 @@ concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheom
 
 concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp test_slump_spec.cpp
   LIBS concal_virtual_rheometer concal_solver concal_fit)
+
+concal_add_test(test_calibration validation test_calibration.cpp
+  LIBS concal_virtual_rheometer concal_fit concal_solver)

@@ -541,6 +541,76 @@ TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   }
 }
 
+TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
+  const std::string out = " --backend cpu --dp-m 0.05 --t-end-s 2 -q --json " + path("cal.json");
+  const struct {
+    const char* args;
+    const char* message;
+  } cases[] = {
+      {"--slump-mm 350", "cone's height"},
+      {"--spread-mm 150", "200 mm base"},
+      {"--spread-mm 450 --t500-s 2", "no T500"},
+      {"--slump-mm 200 --slump-sd-mm 0", "--slump-sd-mm 0: must be > 0"},
+      {"--slump-mm 200 --params tau_y_Pa,viscosity", "unknown parameter 'viscosity'"},
+      {"--slump-mm 200 --fix mu_p_Pas=abc", "'abc' is not a number"},
+      {"--slump-mm 200 --bounds tau_y_Pa=10", "expected key=lower:upper"},
+      {"--slump-mm 200 --bounds tau_y_Pa=900:100", "need 0 < lower < upper"},
+      {"--slump-mm 200 --prior-weight 1", "needs the fit"},
+      {"--slump-mm 200 --params tau_y_Pa --fix tau_y_Pa=300", "tune it or fix it"},
+      {"--slump-mm 200 --coarse-dp-m 0.04", "coarser"},
+      // A target no τy within the bounds reaches: the message names the bound and what it gives.
+      {"--slump-mm 200 --bounds tau_y_Pa=3000:5000", "lower bound 3000"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run(std::string("calibrate ") + c.args + out);
+    EXPECT_EQ(r.exit_code, 1) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+    EXPECT_FALSE(fs::exists(path("cal.json"))) << c.args;
+  }
+  // Both a slump and a slump flow: refused by the option parser.
+  const auto r = run("calibrate --slump-mm 200 --spread-mm 500" + out);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_FALSE(fs::exists(path("cal.json")));
+}
+
+// End to end at a spacing that only checks the plumbing (dp 50 mm: two particles across the
+// cone's top, ~2 s a run): the result's keys, the per-simulation table, and simulate-slump reading
+// the result back as a law.
+TEST_F(Cli, CalibrateWritesAResultSimulateSlumpReadsBack) {
+  const auto r = run("calibrate --slump-mm 150 --backend cpu --dp-m 0.05 --t-end-s 3 -q --json " +
+                     path("cal.json") + " --out " + path("cal") + " --cache " + path("cache.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(path("cal.json"));
+  const auto j = nlohmann::json::parse(in);
+  for (const char* key : {"params", "ci95", "fixed", "measured", "simulated", "evaluations",
+                          "simulations", "converged", "message", "wall_s"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_TRUE(j["converged"].get<bool>());
+  const double tau = j["params"]["tau_y_Pa"].get<double>();
+  EXPECT_GT(tau, j["ci95"]["tau_y_Pa"][0].get<double>());
+  EXPECT_LT(tau, j["ci95"]["tau_y_Pa"][1].get<double>());
+  EXPECT_EQ(j["fixed"]["mu_p_Pas"].get<double>(), 40);
+  EXPECT_NEAR(j["simulated"]["slump_mm"].get<double>(), 150, 0.25 * 5);
+  EXPECT_EQ(j["evaluations"].size(), j["simulations"].get<std::size_t>());
+  EXPECT_TRUE(fs::exists(path("cal/evaluations.csv")));
+  // The rerun takes every point from the cache.
+  const auto again =
+      run("calibrate --slump-mm 150 --backend cpu --dp-m 0.05 --t-end-s 3 -q "
+          "--cache " +
+          path("cache.json"));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("after 0 simulations"), std::string::npos) << again.output;
+  // simulate-slump takes the calibrated law.
+  const auto back = run("simulate-slump --rheology " + path("cal.json") +
+                        " --backend cpu --dp-m 0.05 --t-end-s 0.2 -q");
+  ASSERT_EQ(back.exit_code, 0) << back.output;
+  // ... which prints the theory for its τy (to 4 digits).
+  std::array<char, 64> tau_text{};
+  std::snprintf(tau_text.data(), tau_text.size(), "theory at tau_y = %.4g Pa", tau);
+  EXPECT_NE(back.output.find(tau_text.data()), std::string::npos) << back.output;
+}
+
 TEST_F(Cli, VerifyKernelJson) {
   const RunResult r = run("verify kernel --json " + path("v.json"));
   ASSERT_EQ(r.exit_code, 0) << r.output;

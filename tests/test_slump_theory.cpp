@@ -88,6 +88,22 @@ TEST(SlumpTheory, AbramsPancakeAndHuppertSpread) {
   EXPECT_EQ(huppert_spread_radius_m(2300, 40, V, 0), 0.0);
 }
 
+TEST(SlumpTheory, CorrelationsAndHuppertInvertedRoundTrip) {
+  // By hand: a 186.07 mm slump at 2400 kg/m³ is Hu–de Larrard's 1000 Pa (212 + 113.93·2400/347
+  // = 999.98) and 181.67 mm Roussel 2006's ((25.5 − 18.167)·2400/17.6 = 999.95).
+  EXPECT_NEAR(hu_de_larrard_yield_stress_Pa(186.07, 2400), 1000, 0.05);
+  EXPECT_NEAR(roussel_2006_yield_stress_Pa(181.67, 2400), 1000, 0.05);
+  for (double tau : {150.0, 400.0, 900.0, 1300.0}) {
+    EXPECT_NEAR(hu_de_larrard_yield_stress_Pa(hu_de_larrard_slump_mm(tau, 2300), 2300), tau, 1e-9);
+    EXPECT_NEAR(roussel_2006_yield_stress_Pa(roussel_2006_slump_mm(tau, 2300), 2300), tau, 1e-9);
+  }
+  // Huppert's μ for the radius it gives (the 0.2989 m of 40 Pa·s at 5 s above), and μ ∝ t/R⁸.
+  const double V = AbramsCone{}.volume_m3();
+  EXPECT_NEAR(huppert_viscosity_Pas(2300, V, huppert_spread_radius_m(2300, 40, V, 5), 5), 40, 1e-9);
+  EXPECT_NEAR(huppert_viscosity_Pas(2300, V, 0.25, 4) / huppert_viscosity_Pas(2300, V, 0.25, 2),
+              2.0, 1e-12);
+}
+
 TEST(SlumpTheory, PlanarPancakeHoldsItsAreaUnderTheStaticProfile) {
   // Independent of the closed form: integrate the static thin-layer profile
   // h(x) = √(2τy(L − x)/(ρg)) over the predicted length by the midpoint rule (the integrand's

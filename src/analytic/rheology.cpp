@@ -76,25 +76,32 @@ std::vector<ParamInfo> parameter_list(ModelKind kind) {
   });
 }
 
-void set_parameter(RheologyLaw<double>& law, std::string_view key, double value) {
+namespace {
+
+// The field a key names on `law`'s model; throws InvalidParameter for a key it does not have.
+double& parameter_field(RheologyLaw<double>& law, std::string_view key) {
   bool known = false;
   for (const ParamInfo& p : parameter_list(law.kind)) known = known || p.key == key;
   if (!known) {
     throw InvalidParameter(fmt::format("{} has no parameter '{}'", to_string(law.kind), key));
   }
-  if (key == "tau_y_Pa") {
-    law.tau_y_Pa = value;
-  } else if (key == "n") {
-    law.n = value;
-  } else if (key == "m_s") {
-    law.m_s = value;
-  } else if (key == "mu_max_Pas") {
-    law.mu_max_Pas = value;
-  } else if (key == "c_Pas2") {
-    law.c_Pas2 = value;
-  } else {
-    law.mu = value;  // mu_Pas, mu_p_Pas, K_Pasn, mu_Pasn: the law's viscosity-like coefficient
-  }
+  if (key == "tau_y_Pa") return law.tau_y_Pa;
+  if (key == "n") return law.n;
+  if (key == "m_s") return law.m_s;
+  if (key == "mu_max_Pas") return law.mu_max_Pas;
+  if (key == "c_Pas2") return law.c_Pas2;
+  return law.mu;  // mu_Pas, mu_p_Pas, K_Pasn, mu_Pasn: the law's viscosity-like coefficient
+}
+
+}  // namespace
+
+void set_parameter(RheologyLaw<double>& law, std::string_view key, double value) {
+  parameter_field(law, key) = value;
+}
+
+double get_parameter(const RheologyLaw<double>& law, std::string_view key) {
+  RheologyLaw<double> copy = law;
+  return parameter_field(copy, key);
 }
 
 namespace {

@@ -72,6 +72,20 @@ double roussel_2006_slump_mm(double tau_y_Pa, double density_kgm3) {
   return std::clamp(10.0 * (25.5 - 17.6 * tau_y_Pa / density_kgm3), 0.0, 300.0);
 }
 
+double hu_de_larrard_yield_stress_Pa(double slump_mm, double density_kgm3) {
+  return 212.0 + (300.0 - slump_mm) * density_kgm3 / 347.0;
+}
+
+double roussel_2006_yield_stress_Pa(double slump_mm, double density_kgm3) {
+  return (25.5 - 0.1 * slump_mm) * density_kgm3 / 17.6;
+}
+
+double huppert_viscosity_Pas(double density_kgm3, double volume_m3, double radius_m, double t_s,
+                             double g_ms2) {
+  return std::pow(0.894, 8) * density_kgm3 * g_ms2 * std::pow(volume_m3, 3) * t_s /
+         (3 * std::pow(radius_m, 8));
+}
+
 SlumpBand slump_correlation_band(double tau_y_Pa, double density_kgm3) {
   const double a = hu_de_larrard_slump_mm(tau_y_Pa, density_kgm3);
   const double b = roussel_2006_slump_mm(tau_y_Pa, density_kgm3);

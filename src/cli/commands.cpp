@@ -6,7 +6,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/fit/raw_log.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/solver/files.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/solver/scene_schema.hpp"
 #include "report.hpp"
 
@@ -160,10 +160,10 @@ int run_fit(const FitArgs& args) {
                          {"valid", a.valid}};
     }
     out["warnings"] = warnings;
-    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   if (!args.csv_out.empty()) {
-    solver::write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
+    write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
   }
   return 0;
 }
@@ -196,13 +196,13 @@ int run_filter(const FilterCommandArgs& args) {
   }
   print_warnings(loaded.warnings);
   if (!args.output.empty())
-    solver::write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
+    write_file_atomically(args.output, points_csv(loaded.points, setup, {}));
   if (!args.json_out.empty()) {
     json out = {{"input", args.log},
                 {"conversion", conversion_json(setup)},
                 {"points", points_json(loaded.points, setup)},
                 {"warnings", loaded.warnings}};
-    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   return 0;
 }
@@ -255,7 +255,7 @@ int run_convert(const ConvertArgs& args) {
     csv += fmt::format("{:.8g},{:.8g},{:.8g},{:.8g}\n", speed[i], torque[i], c.shear_stress_Pa,
                        c.shear_rate_s);
   }
-  if (!args.output.empty()) solver::write_file_atomically(args.output, csv);
+  if (!args.output.empty()) write_file_atomically(args.output, csv);
   return 0;
 }
 

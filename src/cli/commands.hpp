@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "concal/fit/calibration.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
+#include "concal/virtual_rheometer/slump_calibration.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 #include "options.hpp"
@@ -65,6 +67,8 @@ struct SlumpArgs {
   virtual_rheometer::SlumpSpec spec;
   std::string rheology_json, fit_model, plate, backend = "auto", json_out;
   bool quiet = false;
+  bool uncertainty = false;  // simulate-slump: the corners of the fit's 95 % intervals
+  int jobs = 0;              // ... run this many at once (0: all on CUDA, one on the CPU)
 };
 
 void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run);
@@ -91,6 +95,7 @@ struct StudyArgs {
 void add_study_command(CLI::App& app, StudyArgs& args, std::function<int()>& run);
 int run_study_slump(const StudyArgs& args);
 int run_slump(const SlumpArgs& args);
+int run_slump_uncertainty(const SlumpArgs& args);
 
 struct ValidateSlumpArgs {
   double dp_m = 0.0075, spread_dp_m = 0.0075, max_wall_s = 0;
@@ -102,6 +107,22 @@ struct ValidateSlumpArgs {
   std::string backend = "auto", json_out;
   bool list = false;
 };
+// calibrate: the options map onto a slump calibration request (virtual_rheometer/
+// slump_calibration.hpp) and the driver's options.
+struct CalibrateArgs {
+  virtual_rheometer::SlumpCalibrationRequest request;
+  fit::CalibrationOptions options;
+  std::vector<std::string> fix, bounds;
+  std::string rheology_json, fit_model, plate, backend = "auto", json_out, out_dir;
+  double dp_m = 0.015;
+  std::optional<double> coarse_dp_m;
+  // Each run's end: the measures are extrapolated to arrest from it (docs/calibration.md).
+  double t_end_s = 10;
+  bool quiet = false;
+};
+void add_calibrate_command(CLI::App& app, CalibrateArgs& args, std::function<int()>& run);
+int run_calibrate(const CalibrateArgs& args);
+
 void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& args, std::function<int()>& run);
 int run_validate_slump(const ValidateSlumpArgs& args);
 

@@ -6,7 +6,7 @@
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/solver/files.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/solver/simulation.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
@@ -85,7 +85,7 @@ int run_simulate(const SimulateArgs& args) {
   if (!args.json_out.empty()) {
     json out = summary_json(s);
     out["scene"] = args.scene;
-    solver::write_file_atomically(args.json_out, out.dump(2) + "\n");
+    write_file_atomically(args.json_out, out.dump(2) + "\n");
   }
   if (s.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", s.failure);
@@ -168,7 +168,7 @@ int run_verify(const VerifyArgs& args) {
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {
-    solver::write_file_atomically(
+    write_file_atomically(
         args.json_out, json{{"cases", cases}, {"backend", args.options.backend}}.dump(2) + "\n");
   }
   return all_passed ? 0 : 2;

@@ -9,9 +9,10 @@
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/fit/fit_result.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/solver/files.hpp"
+#include "concal/virtual_rheometer/slump_calibration.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
 #include "slump_json.hpp"
 
@@ -101,7 +102,15 @@ void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
   CLI::App* cmd = app.add_subcommand("simulate-slump",
                                      "Virtual slump test on the Abrams cone (slump and spread)");
   add_slump_options(cmd, a);
-  cmd->callback([&run, &a] { run = [&a] { return run_slump(a); }; });
+  cmd->add_flag("--uncertainty", a.uncertainty,
+                "With --rheology: run the fit's parameters at every corner of their 95 % "
+                "intervals and report the slump and spread band they imply");
+  cmd->add_option("--jobs", a.jobs,
+                  "--uncertainty runs at once (default: all on CUDA, one on the CPU)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([&run, &a] {
+    run = [&a] { return a.uncertainty ? run_slump_uncertainty(a) : run_slump(a); };
+  });
 }
 
 void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
@@ -166,6 +175,8 @@ int run_slump(const SlumpArgs& a) {
       r.failed ? "STOPPED" : "done", r.final.slump_mm, r.final.spread_mm, r.final.spread_x_mm,
       r.final.spread_y_mm, r.final.spread_area_mm, r.final_time_s, r.stop_reason, change,
       r.particles, r.steps, r.wall_s, r.backend, r.viscosity_integration);
+  fmt::print("  T500 (EN 12350-8: from the lift to a 500 mm spread): {}\n",
+             r.t500_s ? fmt::format("{:.2f} s", *r.t500_s) : std::string("not reached"));
   if (r.arrest_slump_mm.valid) {
     // Matson & Hogg 2007: a yield-stress paste reaches its arrested shape only as 1/tⁿ.
     fmt::print(
@@ -255,13 +266,77 @@ int run_slump(const SlumpArgs& a) {
                 {"stages", r.stages},
                 {"events", r.events},
                 {"timeseries", series}});
-    solver::write_file_atomically(a.json_out, out.dump(2) + "\n");
+    write_file_atomically(a.json_out, out.dump(2) + "\n");
   }
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", r.failure);
     return 2;
   }
   return 0;
+}
+
+int run_slump_uncertainty(const SlumpArgs& a) {
+  if (a.rheology_json.empty()) {
+    throw InputError("--uncertainty: give the fit whose intervals to run (--rheology FIT.json)");
+  }
+  const fit::FittedLaw fitted = fit::read_fitted_law(a.rheology_json, a.fit_model);
+  virtual_rheometer::SlumpSpec spec = slump_spec(a);
+  spec.run.progress = false;
+  const virtual_rheometer::PreparedSlump prepared = virtual_rheometer::prepare_slump(spec);
+  const solver::Backend backend = solver::choose_backend(a.backend);
+  const int corners = 1 + (1 << fitted.ci95.size());
+  const int jobs = a.jobs > 0 ? a.jobs : (backend == solver::Backend::cuda ? corners : 1);
+  fmt::print("concal simulate-slump --uncertainty: {}; {} runs ({} at once) on {}, dp = {:.4g} m\n",
+             fitted.source, corners, jobs, solver::to_string(backend),
+             prepared.scene.particle_spacing_m);
+  const auto show = [](const std::map<std::string, double>& params) {
+    std::string s;
+    for (const auto& [key, value] : params) s += fmt::format(" {} = {:.4g}", key, value);
+    return s;
+  };
+  const auto runs = virtual_rheometer::slump_uncertainty(
+      spec, fitted.ci95, backend, jobs, [&](const virtual_rheometer::UncertaintyRun& run) {
+        const auto& r = run.result;
+        fmt::print("  {}: slump {:.1f} mm, spread {:.1f} mm, T500 {}{}\n", show(run.params),
+                   virtual_rheometer::slump_at_arrest_mm(r),
+                   virtual_rheometer::spread_at_arrest_mm(r),
+                   r.t500_s ? fmt::format("{:.2f} s", *r.t500_s) : std::string("not reached"),
+                   r.failed ? "; FAILED: " + r.failure : fmt::format("; {:.1f} s", r.wall_s));
+        std::fflush(stdout);
+      });
+  double slump_lo = 1e300, slump_hi = -1e300, spread_lo = 1e300, spread_hi = -1e300;
+  bool failed = false;
+  json corner_json = json::array();
+  for (const auto& run : runs) {
+    failed = failed || run.result.failed;
+    if (run.result.failed) continue;
+    const double s = virtual_rheometer::slump_at_arrest_mm(run.result);
+    const double d = virtual_rheometer::spread_at_arrest_mm(run.result);
+    slump_lo = std::min(slump_lo, s);
+    slump_hi = std::max(slump_hi, s);
+    spread_lo = std::min(spread_lo, d);
+    spread_hi = std::max(spread_hi, d);
+    json entry = slump_result_json(run.result);
+    entry["params"] = run.params;
+    corner_json.push_back(entry);
+  }
+  const auto& centre = runs.front().result;
+  fmt::print(
+      "the fit's 95 % corners give: slump {:.1f} – {:.1f} mm (centre {:.1f}), spread {:.1f} – "
+      "{:.1f} mm (centre {:.1f}){}\n",
+      slump_lo, slump_hi, virtual_rheometer::slump_at_arrest_mm(centre), spread_lo, spread_hi,
+      virtual_rheometer::spread_at_arrest_mm(centre),
+      spec.to_arrest ? " at arrest" : " (at the run's end; --to-arrest judges them at arrest)");
+  if (!a.json_out.empty()) {
+    write_file_atomically(a.json_out, json{{"model_source", fitted.source},
+                                           {"slump_band_mm", {slump_lo, slump_hi}},
+                                           {"spread_band_mm", {spread_lo, spread_hi}},
+                                           {"centre", slump_result_json(centre)},
+                                           {"corners", corner_json}}
+                                              .dump(2) +
+                                          "\n");
+  }
+  return failed ? 2 : 0;
 }
 
 }  // namespace concal::cli
@@ -322,12 +397,13 @@ int run_study_slump(const StudyArgs& args) {
                      {"slump_mm", row.result.final.slump_mm},
                      {"spread_mm", row.result.final.spread_mm},
                      {"spread_area_mm", row.result.final.spread_area_mm},
+                     {"t500_s", row.result.t500_s ? json(*row.result.t500_s) : json()},
                      {"stopped", row.result.stopped},
                      {"final_time_s", row.result.final_time_s},
                      {"backend", row.result.backend}});
     }
-    solver::write_file_atomically(args.slump.json_out,
-                                  json{{"model_source", note}, {"runs", out}}.dump(2) + "\n");
+    write_file_atomically(args.slump.json_out,
+                          json{{"model_source", note}, {"runs", out}}.dump(2) + "\n");
   }
   return 0;
 }

@@ -22,6 +22,8 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"stop_reason", r.stop_reason},
           {"final_time_s", r.final_time_s},
           {"cone_clear_s", r.cone_clear_s},
+          // EN 12350-8: from the lift until the spread reached 500 mm; null if it never did
+          {"t500_s", r.t500_s ? nlohmann::json(*r.t500_s) : nullptr},
           {"last_second_slump_change_mm", r.last_second_slump_change_mm},
           {"last_second_spread_change_mm", r.last_second_spread_change_mm},
           // null unless the run stopped at rest

@@ -10,7 +10,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/solver/files.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/virtual_rheometer/slump_validation.hpp"
 #include "slump_json.hpp"
 
@@ -160,7 +160,7 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
   }
   fmt::print("{} of {} checks pass\n", passed, checks.size());
   if (!a.json_out.empty()) {
-    solver::write_file_atomically(a.json_out,
+    write_file_atomically(a.json_out,
                                   json{{"cases", cases_json},
                                        {"checks", checks_json},
                                        {"all_pass", passed == static_cast<int>(checks.size())}}

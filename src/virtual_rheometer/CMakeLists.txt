@@ -9,10 +9,10 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/data/scenes/column_collapse_2d.toml)
 
 add_library(concal_virtual_rheometer STATIC verification.cpp slump.cpp slump_spec.cpp
-            slump_validation.cpp)
+            slump_validation.cpp slump_calibration.cpp)
 target_include_directories(concal_virtual_rheometer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)
 target_link_libraries(concal_virtual_rheometer
-  PUBLIC concal_solver concal_analytic
+  PUBLIC concal_solver concal_fit concal_analytic
   PRIVATE fmt::fmt concal_warnings Threads::Threads)

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/analytic/slump.hpp"
-#include "concal/solver/files.hpp"
 #include "concal/solver/run_loop.hpp"
 #include "embedded_scenes.hpp"
 
@@ -365,6 +365,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     r.arrest_slump_mm = analytic::extrapolate_to_arrest(t, slump, n, from_s);
     r.arrest_spread_mm = analytic::extrapolate_to_arrest(t, spread, n, from_s);
   }
+  r.t500_s = time_to_spread_s(r.series, kT500Spread_mm);
   if (files) {
     std::string csv =
         "time_s,slump_mm,spread_mm,spread_x_mm,spread_y_mm,spread_area_mm,max_speed_ms,steps,"
@@ -377,10 +378,28 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
           s.max_speed_ms, s.steps, s.picard_iterations, s.cg_iterations, s.plate_load_N,
           s.cone_force_z_N, s.cone_face_normal_N, s.cone_face_drag_N);
     }
-    solver::write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(),
-                                  csv);
+    write_file_atomically((fs::path(settings.out_dir) / "slump_timeseries.csv").string(), csv);
   }
   return r;
+}
+
+std::optional<double> time_to_spread_s(const std::vector<SlumpMeasure>& series, double spread_mm) {
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    if (series[k].spread_mm < spread_mm) continue;
+    if (k == 0) return series[0].time_s;
+    const SlumpMeasure &a = series[k - 1], &b = series[k];
+    return a.time_s +
+           (b.time_s - a.time_s) * (spread_mm - a.spread_mm) / (b.spread_mm - a.spread_mm);
+  }
+  return std::nullopt;
+}
+
+double slump_at_arrest_mm(const SlumpResult& r) {
+  return r.arrest_slump_mm.valid ? r.arrest_slump_mm.arrested : r.final.slump_mm;
+}
+
+double spread_at_arrest_mm(const SlumpResult& r) {
+  return r.arrest_spread_mm.valid ? r.arrest_spread_mm.arrested : r.final.spread_mm;
 }
 
 }  // namespace concal::virtual_rheometer

@@ -1,6 +1,8 @@
 // The CPU backend: the shared engine in double, run with OpenMP.
 #include <omp.h>
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "../engine_impl.hpp"
@@ -22,6 +24,12 @@ Backend choose_backend(const std::string& name) {
     return built_with_cuda() && !cuda_devices().empty() ? Backend::cuda : Backend::cpu;
   }
   throw InputError(fmt::format("backend '{}' is not auto, cpu, cuda or cpu-float", name));
+}
+
+void share_cpu_cores(int jobs) {
+  // omp_set_num_threads sets the calling thread's own nthreads-var, which its parallel regions
+  // use; other threads keep theirs.
+  omp_set_num_threads(std::max(1, omp_get_num_procs() / std::max(1, jobs)));
 }
 
 std::string to_string(Backend backend) {

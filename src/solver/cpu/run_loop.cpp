@@ -11,7 +11,7 @@
 #include <type_traits>
 
 #include "concal/analytic/errors.hpp"
-#include "concal/solver/files.hpp"
+#include "concal/analytic/files.hpp"
 
 namespace concal::solver {
 

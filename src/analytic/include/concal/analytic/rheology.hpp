@@ -278,6 +278,8 @@ std::vector<ParamInfo> parameter_list(ModelKind kind);
 // Sets the field a key names (tau_y_Pa, mu_Pas, mu_p_Pas, K_Pasn, mu_Pasn, n, m_s, mu_max_Pas,
 // c_Pas2); throws InvalidParameter for a key the law's model does not have.
 void set_parameter(RheologyLaw<double>& law, std::string_view key, double value);
+// The value of the field a key names; the same keys and errors.
+double get_parameter(const RheologyLaw<double>& law, std::string_view key);
 
 // Throws InvalidParameter with a message naming the model, key, value and the accepted range.
 void validate(const RheologyLaw<double>& law);

@@ -66,6 +66,20 @@ constexpr double kHuDeLarrardMinTauY_Pa = 100, kHuDeLarrardMaxTauY_Pa = 2000;
 // Roussel 2006, clamped to [0, 300] mm; valid where it gives 50–250 mm.
 double roussel_2006_slump_mm(double tau_y_Pa, double density_kgm3);
 
+// The correlations solved for τy: the yield stress each gives for a measured slump (unclamped,
+// so a slump outside a correlation's range gives a τy outside its range, possibly ≤ 0 for
+// Hu–de Larrard above 300 mm + its intercept; callers clamp to their bounds). The start of a
+// calibration.
+double hu_de_larrard_yield_stress_Pa(double slump_mm, double density_kgm3);
+double roussel_2006_yield_stress_Pa(double slump_mm, double density_kgm3);
+
+// Huppert 1982 solved for the viscosity: the μ whose viscous current of `volume_m3` reaches
+// radius R at time t (μ = 0.894⁸ ρ g V³ t / (3 R⁸)). With R = 250 mm and t = T500 the plastic
+// viscosity a slump flow's T500 implies for a paste without yield stress; a yield stress slows
+// the flow, so for a real paste it is an upper estimate, the start of a calibration.
+double huppert_viscosity_Pas(double density_kgm3, double volume_m3, double radius_m, double t_s,
+                             double g_ms2 = kStandardGravity_ms2);
+
 // Hu & de Larrard's stated average error in τy over 100–2000 Pa (Hu et al. 1996).
 constexpr double kHuDeLarrardAverageError_Pa = 195;
 

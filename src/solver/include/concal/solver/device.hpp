@@ -33,6 +33,11 @@ double gpu_memory_used_bytes();
 Backend choose_backend(const std::string& name);
 std::string to_string(Backend backend);
 
+// Runs that share the CPU (a batch of slumps, one host thread each) split its cores: the CPU
+// engine's OpenMP team on the calling thread gets `share` of them (at least one), so `jobs` runs
+// at once do not oversubscribe the cores.
+void share_cpu_cores(int jobs);
+
 // Evaluates stress and apparent viscosity of a law at each rate on the GPU (float), with the same
 // templates the CPU uses. False (with the reason) without CUDA or without a GPU.
 bool gpu_evaluate_law(const analytic::RheologyLaw<float>& law, const std::vector<float>& rates,

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,9 @@ struct SlumpResult {
   std::vector<std::string> stages;
   std::vector<std::string> events;
   double cone_clear_s = -1;  // when the cone left the computation
+  // EN 12350-8's T500: the time from the start of the lift (t = 0) until the spread (the mean of
+  // the two diameters) first reaches 500 mm, interpolated between samples; none if it never did.
+  std::optional<double> t500_s;
   // Change over the last second of the run (a regularised fluid creeps: report it).
   double last_second_slump_change_mm = 0;
   double last_second_spread_change_mm = 0;
@@ -178,5 +182,17 @@ struct SlumpResult {
 
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                       const SlumpSettings& settings);
+
+// The spread the slump-flow test reads its time at (EN 12350-8) [mm].
+inline constexpr double kT500Spread_mm = 500;
+
+// When a series of measurements first reaches `spread_mm` (the mean diameter), linear between the
+// two samples that straddle it; none if it never does.
+std::optional<double> time_to_spread_s(const std::vector<SlumpMeasure>& series, double spread_mm);
+
+// The measures a slump is judged by at arrest: the run's extrapolation to arrest where it has
+// one (a run that ended still moving), else its final value.
+double slump_at_arrest_mm(const SlumpResult& r);
+double spread_at_arrest_mm(const SlumpResult& r);
 
 }  // namespace concal::virtual_rheometer

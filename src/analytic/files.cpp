@@ -1,4 +1,4 @@
-#include "concal/solver/files.hpp"
+#include "concal/analytic/files.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 
 #include "concal/analytic/errors.hpp"
 
-namespace concal::solver {
+namespace concal {
 
 void write_file_atomically(const std::string& path, const std::string& contents) {
   const std::filesystem::path target(path);
@@ -38,4 +38,4 @@ void write_file_atomically(const std::string& path, const std::string& contents)
   }
 }
 
-}  // namespace concal::solver
+}  // namespace concal
