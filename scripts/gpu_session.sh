@@ -161,15 +161,19 @@ for part in $PARTS; do
     calibrate)  # twin experiments: a slump run with known parameters (judged at arrest), then
       # calibrated back. CALIBRATE_TWINS: entries "NAME|simulate-slump args|slump or flow|
       # calibrate args" separated by ';'. The measured values are the truth run's: its slump (or
-      # spread) at arrest, and with "flow" its T500.
+      # spread) at arrest, and with "flow" its T500. Truth args "@OTHER" reuse twin OTHER's truth.
       IFS=';' read -ra twins <<< "${CALIBRATE_TWINS:-}"
       for t in "${twins[@]}"; do
         IFS='|' read -r name truth measure cal <<< "$t"
         j="$OUT/twin_${name}_truth.json"
-        echo "== twin $name: truth $truth" | tee -a "$OUT/calibrate.log"
-        # shellcheck disable=SC2086
-        timeout ${CALIBRATE_TRUTH_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q \
-          --to-arrest $truth --json "$j" 2>&1 | tee -a "$OUT/calibrate.log"
+        if [ "${truth#@}" != "$truth" ]; then
+          j="$OUT/twin_${truth#@}_truth.json"
+        else
+          echo "== twin $name: truth $truth" | tee -a "$OUT/calibrate.log"
+          # shellcheck disable=SC2086
+          timeout ${CALIBRATE_TRUTH_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q \
+            --to-arrest $truth --json "$j" 2>&1 | tee -a "$OUT/calibrate.log"
+        fi
         val() { grep -o "\"$1\": [-0-9.e+]*" "$j" | head -1 | awk '{print $2}'; }
         if [ "$measure" = flow ]; then
           spread=$(val spread_arrest_estimate_mm); [ -z "$spread" ] && spread=$(val spread_mm)

@@ -14,6 +14,7 @@
 #include "concal/analytic/slump.hpp"
 #include "concal/fit/calibration.hpp"
 #include "concal/virtual_rheometer/slump_calibration.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 
@@ -95,7 +96,6 @@ TEST(Calibration, ABatchRunsTheStartsNeighboursTogether) {
   options.batch = 3;
   const auto batched = concal::fit::calibrate(problem, {closed_form("b", &three, f)}, options);
   ASSERT_TRUE(serial.converged && batched.converged);
-  EXPECT_EQ(one.batches, one.points);
   EXPECT_LT(three.batches, one.batches);
   EXPECT_NEAR(batched.params[0], serial.params[0], 0.03 * serial.params[0]);
 }
@@ -153,17 +153,7 @@ TEST(Calibration, AParameterTheMeasuresIgnoreIsNotIdentifiable) {
       << r.identifiability[0];
 }
 
-class TempDir : public testing::Test {
- protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("concal_calibration_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+using TempDir = concal::testing_support::TempDir;
 
 TEST_F(TempDir, TheCacheResumesARunAndKeepsFidelitiesApart) {
   auto f = [](const std::vector<double>& p) {

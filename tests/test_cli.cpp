@@ -15,6 +15,8 @@
 #include <sstream>
 #include <string>
 
+#include "temp_dir.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -39,20 +41,8 @@ std::string sample(const std::string& name) {
   return std::string(CONCAL_SOURCE_DIR) + "/data/logs/" + name;
 }
 
-class Cli : public testing::Test {
+class Cli : public concal::testing_support::TempDir {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("concal_cli_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path(name)) << text;
-    return path(name);
-  }
   // A 20 ms slump at dp 40 mm (to check what is simulated, not how it slumps): its JSON, or null
   // with a failure when the run fails.
   nlohmann::json short_slump(const std::string& args, const std::string& name) const {
@@ -69,7 +59,6 @@ class Cli : public testing::Test {
     std::ifstream in(path(name));
     return nlohmann::json::parse(in);
   }
-  fs::path dir_;
 };
 
 TEST_F(Cli, FitJsonHasTheDocumentedKeys) {
@@ -539,6 +528,40 @@ TEST_F(Cli, SimulateSlumpRejectsBadInput) {
     EXPECT_NE(r.exit_code, 0) << option;
     EXPECT_NE(r.output.find("must be"), std::string::npos) << option << ": " << r.output;
   }
+}
+
+TEST_F(Cli, SimulateSlumpUncertaintyRunsTheFitsCorners) {
+  // E1's Bingham fit gives intervals for τy and μp: the centre and 2² corners, each with the
+  // corner's parameters; the band spans their slumps. A short coarse run checks the plumbing.
+  ASSERT_EQ(run("fit " + sample("E1.csv") + " --json " + path("fit.json")).exit_code, 0);
+  const auto r = run("simulate-slump --rheology " + path("fit.json") +
+                     " --fit-model bingham --uncertainty --dp-m 0.05 --t-end-s 0.1 --backend cpu "
+                     "--jobs 2 --json " +
+                     path("u.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(path("u.json"));
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["corners"].size(), 5u);
+  std::ifstream fit_in(path("fit.json"));
+  const auto fit = nlohmann::json::parse(fit_in);
+  nlohmann::json ci;
+  for (const auto& f : fit["fits"]) {
+    if (f["model"] == "bingham") ci = f["ci95"];
+  }
+  double lo = 1e9, hi = -1e9;
+  int at_lower_tau = 0;
+  for (const auto& c : j["corners"]) {
+    const double s = c["slump_mm"].get<double>();
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+    at_lower_tau += c["params"]["tau_y_Pa"].get<double>() == ci["tau_y_Pa"][0].get<double>();
+  }
+  EXPECT_EQ(at_lower_tau, 2);  // two corners at each end of τy's interval
+  EXPECT_DOUBLE_EQ(j["slump_band_mm"][0].get<double>(), lo);
+  EXPECT_DOUBLE_EQ(j["slump_band_mm"][1].get<double>(), hi);
+  // Without a fit there are no intervals to run.
+  const auto no_fit = run("simulate-slump --uncertainty --backend cpu -q");
+  EXPECT_EQ(no_fit.exit_code, 1) << no_fit.output;
 }
 
 TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {

@@ -14,6 +14,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/fit/fit_result.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 
@@ -34,22 +35,7 @@ double held_plateau_Pas(double tau_y_Pa, double end_s = 5.0) {
   return tau_y_Pa * 0.3 * std::max(end_s, 5.0) / 1.5e-3;
 }
 
-class TempDir : public testing::Test {
- protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() / ("concal_spec_" + std::to_string(::getpid()) + "_" +
-                                     testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) const {
-    const auto path = (dir_ / name).string();
-    std::ofstream(path) << text;
-    return path;
-  }
-  fs::path dir_;
-};
+using TempDir = concal::testing_support::TempDir;
 
 TEST(SlumpSpec, GivenParametersApplyToTheNamedModelBeforeItsRegularisation) {
   // Herschel–Bulkley with its three parameters runs as HBP whose consistency is K and whose

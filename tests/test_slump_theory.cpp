@@ -93,7 +93,8 @@ TEST(SlumpTheory, CorrelationsAndHuppertInvertedRoundTrip) {
   // = 999.98) and 181.67 mm Roussel 2006's ((25.5 − 18.167)·2400/17.6 = 999.95).
   EXPECT_NEAR(hu_de_larrard_yield_stress_Pa(186.07, 2400), 1000, 0.05);
   EXPECT_NEAR(roussel_2006_yield_stress_Pa(181.67, 2400), 1000, 0.05);
-  for (double tau : {150.0, 400.0, 900.0, 1300.0}) {
+  // (Hu–de Larrard is clamped at 300 mm below 212 Pa: round trips start above it.)
+  for (double tau : {250.0, 400.0, 900.0, 1300.0}) {
     EXPECT_NEAR(hu_de_larrard_yield_stress_Pa(hu_de_larrard_slump_mm(tau, 2300), 2300), tau, 1e-9);
     EXPECT_NEAR(roussel_2006_yield_stress_Pa(roussel_2006_slump_mm(tau, 2300), 2300), tau, 1e-9);
   }

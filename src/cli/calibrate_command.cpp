@@ -301,12 +301,14 @@ int run_calibrate(const CalibrateArgs& a) {
   if (result.levels.size() > 1) {
     const auto& coarse = result.levels.front();
     const auto& fine = result.levels.back();
+    // What the coarse level saved, taking its own search from theory's start as what the fine
+    // level would have needed from there (the two measure the same slump at different spacings).
+    const int saved = coarse.simulations - fine.simulations;
     fmt::print(
-        "  multi-fidelity: {} simulations at {} from the theory start, then {} at {} from the "
-        "coarse optimum (search and intervals); a search from the theory start at {} would have "
-        "taken about {}\n",
-        coarse.simulations, coarse.name, fine.simulations, fine.name, fine.name,
-        coarse.simulations);
+        "  multi-fidelity: {} simulations at {} from theory's start, then {} at {} from the coarse "
+        "optimum; fine runs saved against a fine search from theory (about {} runs): {}\n",
+        coarse.simulations, coarse.name, fine.simulations, fine.name, coarse.simulations,
+        saved > 0 ? fmt::format("about {}", saved) : std::string("none"));
   }
   for (const auto& note : plan.notes) fmt::print("  note: {}\n", note);
   json params = json::object(), ci95 = json::object(), fixed = json::object();

@@ -262,11 +262,12 @@ LevelOptimum secant_search(Driver& d, const Fidelity& level, FidelityRuns& runs,
     out.misfit = best->r * best->r;
     out.converged = converged;
     out.message = std::move(message);
-    // The slope near the root: the two samples closest to it on either side if bracketed, else
-    // the two nearest.
+    // The slope near the root: the secant across the narrowest bracket, if that is as local as
+    // the sensitivity stencil (±step about the root); a wider one averages the curvature (a
+    // slump's slope in ln τy halves between 600 and 300 Pa) and would understate the interval.
     std::vector<Sample> by_x = samples;
     std::sort(by_x.begin(), by_x.end(), [](auto& a, auto& b) { return a.x < b.x; });
-    double span = std::numeric_limits<double>::infinity();
+    double span = 2 * std::log1p(options.sensitivity_step_rel) + 1e-12;
     for (std::size_t k = 1; k < by_x.size(); ++k) {
       const double w = by_x[k].x - by_x[k - 1].x;
       if (by_x[k].r * by_x[k - 1].r <= 0 && w > 0 && w < span) {
