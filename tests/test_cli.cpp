@@ -564,6 +564,56 @@ TEST_F(Cli, SimulateSlumpUncertaintyRunsTheFitsCorners) {
   EXPECT_EQ(no_fit.exit_code, 1) << no_fit.output;
 }
 
+// README, "Exit status": every user error exits 1 with one line "concal: error: ..." naming the
+// option; --help and --version succeed.
+TEST_F(Cli, OptionErrorsFollowTheExitContract) {
+  for (const char* args : {"fit", "fit " CONCAL_SOURCE_DIR "/data/logs/E1.csv --bogus",
+                           "fit /nonexistent.csv", "simulate-slump --dp-m abc",
+                           "calibrate --slump-mm 200 --spread-mm 500", "no-such-command", ""}) {
+    const auto r = run(args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_EQ(r.output.rfind("concal: error: ", 0), 0u) << args << ": " << r.output;
+  }
+  EXPECT_EQ(run("--help").exit_code, 0);
+  EXPECT_EQ(run("--version").exit_code, 0);
+  EXPECT_EQ(run("calibrate --help").exit_code, 0);
+}
+
+// No data loss: an output that is an input or another output, an output in a missing folder or in
+// place of a folder, and an output folder that is a file are refused before any work, the files
+// as they were.
+TEST_F(Cli, OutputsThatWouldLoseDataAreRefusedBeforeAnyWork) {
+  const std::string log = path("my.csv");
+  fs::copy_file(sample("E1.csv"), log);
+  const auto size = fs::file_size(log);
+  const std::string dot = (dir_ / "." / "my.csv").string();
+  const std::string file = write("afile", "keep\n");
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"fit " + log + " --csv " + log, "is also the input"},
+      {"fit " + log + " --csv " + dot, "is also the input"},
+      {"filter " + log + " -o " + log, "is also the input"},
+      {"fit " + log + " --json " + path("a.json") + " --csv " + path("a.json"), "the same file"},
+      {"fit " + log + " --json " + path("missing/a.json"), "does not exist"},
+      {"fit " + log + " --json " + dir_.string(), "is a folder"},
+      // A slump of minutes at dp 5 mm: refused at once, not after the run.
+      {"simulate-slump --dp-m 0.005 --json " + path("missing/s.json"), "does not exist"},
+      {"simulate-slump --dp-m 0.005 --out " + file, "is a file, not a folder"},
+      {"calibrate --slump-mm 200 --json " + path("c.json") + " --cache " + path("c.json"),
+       "the same file"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run(c.args);
+    EXPECT_EQ(r.exit_code, 1) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+  }
+  EXPECT_EQ(fs::file_size(log), size);
+  std::ifstream in(file);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "keep\n");
+  EXPECT_FALSE(fs::exists(path("a.json")));
+}
+
 TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
   const std::string out = " --backend cpu --dp-m 0.05 --t-end-s 2 -q --json " + path("cal.json");
   const struct {

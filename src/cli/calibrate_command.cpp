@@ -164,6 +164,17 @@ void add_calibrate_command(CLI::App& app, CalibrateArgs& a, std::function<int()>
 }
 
 int run_calibrate(const CalibrateArgs& a) {
+  namespace fs = std::filesystem;
+  const auto in_out = [&](const char* name) {
+    return a.out_dir.empty() ? std::string() : (fs::path(a.out_dir) / name).string();
+  };
+  // The cache is read and rewritten: it may not be any other input or output.
+  check_paths({{"--scene", a.request.base.scene_file}, {"--rheology", a.rheology_json}},
+              {{"--json", a.json_out},
+               {"--cache", a.options.cache_file},
+               {"--out's calibration.json", in_out("calibration.json")},
+               {"--out's evaluations.csv", in_out("evaluations.csv")}},
+              {{"--out", a.out_dir}});
   virtual_rheometer::SlumpCalibrationRequest request = a.request;
   auto& spec = request.base;
   spec.inputs.name = [](const std::string& key) {

@@ -4,9 +4,9 @@
 #include <numbers>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/fit/raw_log.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/analytic/files.hpp"
 #include "concal/solver/scene_schema.hpp"
 #include "report.hpp"
 
@@ -112,6 +112,8 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
 }
 
 int run_fit(const FitArgs& args) {
+  check_paths({{"the log", args.log}, {"--geometry", args.geometry.file}},
+              {{"--json", args.json_out}, {"--csv", args.csv_out}});
   const fit::FitSetup setup = make_setup(args);
   const fit::FilterOptions filter = resolve_filter(args.filter);
   Points loaded = load_points(args.log, args.points_only, filter);
@@ -184,6 +186,8 @@ void add_filter_command(CLI::App& app, FilterCommandArgs& args, std::function<in
 }
 
 int run_filter(const FilterCommandArgs& args) {
+  check_paths({{"the log", args.log}, {"--geometry", args.geometry.file}},
+              {{"--output", args.output}, {"--json", args.json_out}});
   fit::FitSetup setup;
   setup.conversion = *fit::conversion_from_string(args.conversion);
   setup.geometry = resolve_geometry(args.geometry);
@@ -224,6 +228,8 @@ void add_convert_command(CLI::App& app, ConvertArgs& args, std::function<int()>&
 }
 
 int run_convert(const ConvertArgs& args) {
+  check_paths({{"the table", args.table}, {"--geometry", args.geometry.file}},
+              {{"--output", args.output}});
   fit::FitSetup setup;
   setup.conversion = *fit::conversion_from_string(args.conversion);
   setup.geometry = resolve_geometry(args.geometry);

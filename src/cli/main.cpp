@@ -2,6 +2,7 @@
 // ARCHITECTURE.md for the path from here to each module.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
+#include <filesystem>
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
@@ -36,7 +37,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version print and succeed; every other parse error is a user error (exit 1)
+    // in the one form of the README's contract.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    fmt::print(stderr, "concal: error: {} (concal --help, or concal COMMAND --help)\n", e.what());
+    return 1;
   }
   try {
     return run();
@@ -44,6 +49,9 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "concal: error: {}\n", e.what());
   } catch (const concal::InvalidParameter& e) {
     fmt::print(stderr, "concal: error: {}\n", e.what());
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A folder that cannot be created or written (a file in its place, no permission).
+    fmt::print(stderr, "concal: error: {}: {}\n", e.path1().string(), e.code().message());
   } catch (const std::exception& e) {
     fmt::print(stderr, "concal: internal error: {}\n", e.what());
     return 3;

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 
 #include "concal/analytic/errors.hpp"
@@ -22,6 +24,51 @@ CLI::Validator number_check(std::function<bool(double)> ok, const std::string& r
 }
 
 }  // namespace
+
+void check_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
+                 const std::vector<NamedPath>& output_folders) {
+  namespace fs = std::filesystem;
+  // The same file however it is spelt (./a.csv, a.csv, a link to it).
+  const auto same = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+  };
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    const auto& out = outputs[k];
+    if (out.path.empty()) continue;
+    for (const auto& in : inputs) {
+      if (!in.path.empty() && same(in.path, out.path)) {
+        throw InputError(fmt::format(
+            "{} {} is also the input ({}): it would be overwritten; write the output elsewhere",
+            out.option, out.path, in.option));
+      }
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      if (!outputs[j].path.empty() && same(outputs[j].path, out.path)) {
+        throw InputError(fmt::format("{} and {} name the same file ({}): give each its own",
+                                     outputs[j].option, out.option, out.path));
+      }
+    }
+    if (fs::is_directory(out.path)) {
+      throw InputError(fmt::format("{} {}: is a folder; give a file name", out.option, out.path));
+    }
+    const fs::path folder = fs::path(out.path).parent_path();
+    // A file inside an output folder the command creates is fine.
+    const bool created = std::any_of(
+        output_folders.begin(), output_folders.end(),
+        [&](const NamedPath& dir) { return !dir.path.empty() && same(dir.path, folder.string()); });
+    if (!folder.empty() && !created && !fs::is_directory(folder)) {
+      throw InputError(fmt::format("{} {}: the folder {} does not exist; create it first",
+                                   out.option, out.path, folder.string()));
+    }
+  }
+  for (const auto& dir : output_folders) {
+    if (!dir.path.empty() && fs::exists(dir.path) && !fs::is_directory(dir.path)) {
+      throw InputError(fmt::format("{} {}: is a file, not a folder; give a folder for the outputs",
+                                   dir.option, dir.path));
+    }
+  }
+}
 
 CLI::Validator positive_number() {
   return number_above(0);

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "concal/analytic/vane.hpp"
 #include "concal/fit/plateaus.hpp"
@@ -12,6 +13,18 @@ namespace concal::cli {
 
 // Checks for numeric options that say the rule and the value given (CLI11's PositiveNumber
 // prints the whole range of a double instead).
+// The files a command reads and writes, by the option (or argument) that names each, checked
+// before any work so that a run cannot end by losing data or after hours on a path it cannot
+// write: an output that is one of the inputs or another output, an output in a folder that does not
+// exist or where a folder is, and an output folder that is a file are each an InputError naming the
+// options. Empty paths are not given.
+struct NamedPath {
+  std::string option;
+  std::string path;
+};
+void check_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
+                 const std::vector<NamedPath>& output_folders = {});
+
 CLI::Validator positive_number();
 CLI::Validator non_negative_number();
 CLI::Validator number_above(double bound);

@@ -5,8 +5,8 @@
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
-#include "concal/solver/device.hpp"
 #include "concal/analytic/files.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/solver/simulation.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
@@ -59,6 +59,7 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
 }
 
 int run_simulate(const SimulateArgs& args) {
+  check_paths({{"the scene", args.scene}}, {{"--json", args.json_out}}, {{"--out", args.out_dir}});
   const solver::Scene scene = solver::load_scene(args.scene);
   solver::Simulation sim(scene, solver::choose_backend(args.backend));
   if (!args.quiet) {
@@ -133,6 +134,7 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
 }
 
 int run_verify(const VerifyArgs& args) {
+  check_paths({}, {{"--json", args.json_out}});
   const auto names = args.cases.empty() ? virtual_rheometer::verification_case_names() : args.cases;
   json cases = json::array();
   bool all_passed = true;
@@ -168,8 +170,8 @@ int run_verify(const VerifyArgs& args) {
                      {"notes", r.notes}});
   }
   if (!args.json_out.empty()) {
-    write_file_atomically(
-        args.json_out, json{{"cases", cases}, {"backend", args.options.backend}}.dump(2) + "\n");
+    write_file_atomically(args.json_out,
+                          json{{"cases", cases}, {"backend", args.options.backend}}.dump(2) + "\n");
   }
   return all_passed ? 0 : 2;
 }

@@ -80,6 +80,8 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
 // The spec of the command line: its options, the fit it names read back, and messages that name
 // the options (--tau-y-Pa for tau_y_Pa).
 virtual_rheometer::SlumpSpec slump_spec(const SlumpArgs& a) {
+  check_paths({{"--scene", a.spec.scene_file}, {"--rheology", a.rheology_json}},
+              {{"--json", a.json_out}}, {{"--out", a.spec.run.out_dir}});
   virtual_rheometer::SlumpSpec spec = a.spec;
   spec.inputs.name = [](const std::string& key) {
     std::string option = "--" + key;

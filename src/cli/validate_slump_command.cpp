@@ -8,9 +8,9 @@
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/analytic/slump.hpp"
 #include "concal/solver/device.hpp"
-#include "concal/analytic/files.hpp"
 #include "concal/virtual_rheometer/slump_validation.hpp"
 #include "slump_json.hpp"
 
@@ -54,6 +54,7 @@ void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& a, std::functi
 }
 
 int run_validate_slump(const ValidateSlumpArgs& a) {
+  check_paths({}, {{"--json", a.json_out}});
   std::vector<vr::SlumpCase> cases;
   const auto all = vr::slump_validation_cases();
   // The name column fits the longest case name, so the table stays aligned whatever cases exist.
@@ -160,12 +161,11 @@ int run_validate_slump(const ValidateSlumpArgs& a) {
   }
   fmt::print("{} of {} checks pass\n", passed, checks.size());
   if (!a.json_out.empty()) {
-    write_file_atomically(a.json_out,
-                                  json{{"cases", cases_json},
-                                       {"checks", checks_json},
-                                       {"all_pass", passed == static_cast<int>(checks.size())}}
-                                          .dump(2) +
-                                      "\n");
+    write_file_atomically(a.json_out, json{{"cases", cases_json},
+                                           {"checks", checks_json},
+                                           {"all_pass", passed == static_cast<int>(checks.size())}}
+                                              .dump(2) +
+                                          "\n");
   }
   return passed == static_cast<int>(checks.size()) ? 0 : 3;
 }
