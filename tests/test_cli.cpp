@@ -574,6 +574,21 @@ TEST_F(Cli, OptionErrorsFollowTheExitContract) {
     EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
     EXPECT_EQ(r.output.rfind("concal: error: ", 0), 0u) << args << ": " << r.output;
   }
+  // A value no option means is refused, never replaced by a default: NaN and infinities for every
+  // number, and each option's own range.
+  const std::string log = sample("E1.csv");
+  for (const std::string& args : std::vector<std::string>{
+           "simulate-slump --mu-max-Pas nan -q", "calibrate --slump-mm inf",
+           "study slump --dp-list-m 0.02,nan", "fit " + log + " --hbp-m-s -10",
+           "fit " + log + " --critical-rate-s 0", "verify couette --resolution -5",
+           "simulate --vtk-every-s -1 " CONCAL_SOURCE_DIR "/data/scenes/slump.toml",
+           "calibrate --slump-mm 200 --batch 0"}) {
+    const auto r = run(args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    const bool named = r.output.find("not a finite number") != std::string::npos ||
+                       r.output.find("must be > 0") != std::string::npos;
+    EXPECT_TRUE(named) << args << ": " << r.output;
+  }
   EXPECT_EQ(run("--help").exit_code, 0);
   EXPECT_EQ(run("--version").exit_code, 0);
   EXPECT_EQ(run("calibrate --help").exit_code, 0);

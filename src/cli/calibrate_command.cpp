@@ -144,10 +144,10 @@ void add_calibrate_command(CLI::App& app, CalibrateArgs& a, std::function<int()>
   cmd->add_option("--batch", a.options.batch,
                   "Simulations run together (GPU streams or CPU threads) where the next points "
                   "are known ahead")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--max-simulations", a.options.max_simulations, "Simulations at most")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
   cmd->add_option("--tolerance-sd", a.options.tolerance_sd,
                   "Converged when every measure is within this many of its sd")

@@ -100,9 +100,11 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
                 "rev/s (to reproduce its tables; the fits are unaffected)");
   cmd->add_flag("--robust", args.robust, "Cauchy loss: down-weight outlying plateau points");
   cmd->add_option("--hbp-m-s", args.hbp_m_s,
-                  "Papanastasiou m [s] held fixed (default: ln(100)/slowest nominal rate)");
+                  "Papanastasiou m [s] held fixed (default: ln(100)/slowest nominal rate)")
+      ->check(positive_number());
   cmd->add_option("--critical-rate-s", args.critical_rate_s,
-                  "Bi-viscosity critical shear rate [1/s] (default: 1 % of the slowest rate)");
+                  "Bi-viscosity critical shear rate [1/s] (default: 1 % of the slowest rate)")
+      ->check(positive_number());
   cmd->add_option("--json", args.json_out, "Write the full result as JSON (atomically)");
   cmd->add_option("--csv", args.csv_out, "Write the points and model predictions as CSV");
   cmd->add_flag("-q,--quiet", args.quiet, "Print nothing but warnings and errors");

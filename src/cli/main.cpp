@@ -43,6 +43,12 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "concal: error: {} (concal --help, or concal COMMAND --help)\n", e.what());
     return 1;
   }
+  // CLI11 reads "nan" and "inf" as numbers; no option of concal means either, and a NaN slips past
+  // every range check (a NaN plateau viscosity became the default one). Refused here for all.
+  if (const auto bad = concal::cli::non_finite_number(app)) {
+    fmt::print(stderr, "concal: error: {}: not a finite number\n", *bad);
+    return 1;
+  }
   try {
     return run();
   } catch (const concal::InputError& e) {

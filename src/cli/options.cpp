@@ -4,6 +4,7 @@
 #include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 
@@ -24,6 +25,22 @@ CLI::Validator number_check(std::function<bool(double)> ok, const std::string& r
 }
 
 }  // namespace
+
+std::optional<std::string> non_finite_number(const CLI::App& app) {
+  for (const CLI::Option* option : app.get_options()) {
+    for (const std::string& text : option->results()) {
+      char* end = nullptr;
+      const double value = std::strtod(text.c_str(), &end);
+      if (!text.empty() && end == text.c_str() + text.size() && !std::isfinite(value)) {
+        return fmt::format("{} {}", option->get_name(), text);
+      }
+    }
+  }
+  for (const CLI::App* sub : app.get_subcommands()) {
+    if (auto bad = non_finite_number(*sub)) return bad;
+  }
+  return std::nullopt;
+}
 
 void check_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
                  const std::vector<NamedPath>& output_folders) {

@@ -25,6 +25,10 @@ struct NamedPath {
 void check_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
                  const std::vector<NamedPath>& output_folders = {});
 
+// The first option given a value that reads as a number but is not finite ("--mu-max-Pas nan"),
+// as "OPTION VALUE", searching the chosen subcommands; none if every value is finite or no number.
+std::optional<std::string> non_finite_number(const CLI::App& app);
+
 CLI::Validator positive_number();
 CLI::Validator non_negative_number();
 CLI::Validator number_above(double bound);

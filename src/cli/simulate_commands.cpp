@@ -52,7 +52,8 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
                   "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
       ->capture_default_str();
-  cmd->add_option("--vtk-every-s", args.vtk_every_s, "Seconds between frames (default: scene)");
+  cmd->add_option("--vtk-every-s", args.vtk_every_s, "Seconds between frames (default: scene)")
+      ->check(positive_number());
   cmd->add_option("--json", args.json_out, "Write the run summary as JSON (atomically)");
   cmd->add_flag("-q,--quiet", args.quiet, "Only the summary");
   cmd->callback([&run, &args] { run = [&args] { return run_simulate(args); }; });
@@ -101,7 +102,8 @@ void add_verify_command(CLI::App& app, VerifyArgs& args, std::function<int()>& r
   for (const auto& n : virtual_rheometer::verification_case_names()) names += " " + n;
   cmd->add_option("cases", args.cases, "Cases to run (default: all):" + names);
   cmd->add_option("--resolution", args.options.resolution,
-                  "Particles across the channel/column (0: default)");
+                  "Particles across the channel/column (default: each case's)")
+      ->check(positive_number());
   cmd->add_option("--backend", args.options.backend,
                   "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))

@@ -109,7 +109,7 @@ void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
                 "intervals and report the slump and spread band they imply");
   cmd->add_option("--jobs", a.jobs,
                   "--uncertainty runs at once (default: all on CUDA, one on the CPU)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   cmd->callback([&run, &a] {
     run = [&a] { return a.uncertainty ? run_slump_uncertainty(a) : run_slump(a); };
   });
