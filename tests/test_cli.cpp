@@ -629,6 +629,20 @@ TEST_F(Cli, OutputsThatWouldLoseDataAreRefusedBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(path("a.json")));
 }
 
+// Bounded resources: a spacing whose particles would not fit the memory is refused at once, with
+// the estimate and a spacing that fits, rather than allocating until the process dies.
+TEST_F(Cli, AScenePastTheMemoryIsRefusedWithASpacingThatFits) {
+  auto r = run("simulate-slump --dp-m 0.0001 --backend cpu -q --json " + path("s.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("use dp >="), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("s.json")));
+  // The built-in cone at dp 10 mm (at most 6.5e4 particles by its bounding boxes, ~0.25 GiB) under
+  // a bound of 10 MiB: refused, with a spacing of about (0.25 GiB / 10 MiB)^(1/3) × 10 mm = 29 mm.
+  r = run("--max-memory-GiB 0.01 simulate-slump --dp-m 0.01 --backend cpu -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("use dp >= 0.029 m"), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
   const std::string out = " --backend cpu --dp-m 0.05 --t-end-s 2 -q --json " + path("cal.json");
   const struct {

@@ -6,11 +6,19 @@
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/simulation.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"concal: fresh-concrete rheology from vane logs, virtual tests and calibration"};
   app.set_version_flag("--version", CONCAL_VERSION);
   app.require_subcommand(1);
+  // Options of the app itself may stand before or after the subcommand's.
+  app.fallthrough();
+  double max_memory_GiB = 0;
+  app.add_option("--max-memory-GiB", max_memory_GiB,
+                 "Memory a simulation may use (default: what the machine has available); a scene "
+                 "that would need more is refused with the spacing that fits")
+      ->check(concal::cli::positive_number());
 
   std::function<int()> run;
   concal::cli::FitArgs fit_args;
@@ -49,6 +57,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "concal: error: {}: not a finite number\n", *bad);
     return 1;
   }
+  concal::solver::set_memory_limit_bytes(max_memory_GiB * 0x1p30);
   try {
     return run();
   } catch (const concal::InputError& e) {

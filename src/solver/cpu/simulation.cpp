@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/solver/stages/momentum.hpp"
 
 namespace concal::solver {
@@ -139,7 +140,79 @@ BodySetup body_of(const Wall& w, std::vector<MotionSample>* table) {
   return b;
 }
 
+// The lattice points of a box at spacing dp (an upper bound of the particles a shape inside it
+// gives), as a double: a scene at dp 1e-6 m would overflow any integer count.
+double lattice_points(const Vec& lo, const Vec& hi, double dp, int dimension) {
+  double n = 1;
+  for (int a = 0; a < 3; ++a) {
+    if (dimension == 2 && a == 1) continue;
+    n *= std::max(0.0, std::round((hi[a] - lo[a]) / dp));
+  }
+  return n;
+}
+
+// The memory the machine offers a run [bytes]: the limit set (set_memory_limit_bytes), else the
+// host's available memory (MemAvailable) and, on CUDA, the device's free memory.
+double memory_limit_bytes_ = 0;
+double available_memory_bytes(Backend backend) {
+  if (memory_limit_bytes_ > 0) return memory_limit_bytes_;
+  double host = static_cast<double>(::sysconf(_SC_AVPHYS_PAGES)) *
+                static_cast<double>(::sysconf(_SC_PAGESIZE));
+  std::ifstream meminfo("/proc/meminfo");
+  for (std::string key; meminfo >> key;) {
+    double kB = 0;
+    if (key == "MemAvailable:" && meminfo >> kB) host = 1024 * kB;
+  }
+  if (backend != Backend::cuda) return host;
+  const auto devices = cuda_devices();
+  if (devices.empty()) return host;
+  return std::min(host, devices.front().memory_GiB * 0x1p30 - gpu_memory_used_bytes());
+}
+
 }  // namespace
+
+void set_memory_limit_bytes(double bytes) {
+  memory_limit_bytes_ = bytes;
+}
+
+void check_scene_fits_memory(const Scene& scene, Backend backend) {
+  const double dp = scene.particle_spacing_m;
+  double points = 0;
+  for (const Wall& wall : scene.walls) {
+    Vec lo, hi;
+    if (wall.shape.kind == ShapeKind::plane) {
+      lo = {scene.domain_min_m[0], scene.domain_min_m[1], scene.domain_min_m[2]};
+      hi = {scene.domain_max_m[0], scene.domain_max_m[1], scene.domain_max_m[2]};
+      // A plane's layers span the domain across it, `layers` deep along its normal.
+      const double across = lattice_points(lo, hi, dp, scene.dimension);
+      const double along = std::max({std::abs(wall.shape.normal[0]) * (hi[0] - lo[0]),
+                                     std::abs(wall.shape.normal[1]) * (hi[1] - lo[1]),
+                                     std::abs(wall.shape.normal[2]) * (hi[2] - lo[2])}) /
+                           dp;
+      points += across * std::min(1.0, (wall.shape.layers + 1) / std::max(along, 1.0));
+    } else {
+      bounds(wall.shape, dp, true, &lo, &hi);
+      points += lattice_points(lo, hi, dp, scene.dimension);
+    }
+  }
+  for (const Shape& s : scene.fluid) {
+    Vec lo, hi;
+    bounds(s, dp, false, &lo, &hi);
+    points += lattice_points(lo, hi, dp, scene.dimension);
+  }
+  const double need = points * kBytesPerParticleBound;
+  const double have = available_memory_bytes(backend);
+  if (need <= have) return;
+  const double workable = dp * std::pow(need / have, 1.0 / scene.dimension);
+  throw InputError(fmt::format(
+      "particle_spacing_m = {:.3g} m asks for up to {:.3g} particles, ~{:.3g} GiB at {:.0f} kB "
+      "each, where {:.3g} GiB is available ({}): use dp >= {:.2g} m",
+      dp, points, need / 0x1p30, kBytesPerParticleBound / 1024, have / 0x1p30,
+      memory_limit_bytes_ > 0    ? "the bound --max-memory-GiB sets"
+      : backend == Backend::cuda ? "host and GPU memory free now; --max-memory-GiB sets a bound"
+                                 : "host memory available now; --max-memory-GiB sets a bound",
+      workable));
+}
 
 Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   validate(scene_);
@@ -176,6 +249,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
     setup.bodies.push_back(body_of(wall, &setup.motion_table));
   }
+  check_scene_fits_memory(scene_, backend);
   build_particles();
   choose_viscosity_integration();
   setup.physics = physics_;

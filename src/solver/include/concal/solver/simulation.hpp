@@ -55,6 +55,20 @@ struct RunSummary {
   double max_cg_residual = 0;
 };
 
+// A run's memory per particle, at most: 3.3 kB measured on the CPU (double, with the neighbour
+// list, h = 1.73 dp; `concal simulate --json` bytes_per_particle), 1.9 kB on the GPU (float);
+// 4 kB bounds both with a margin for the sort's buffers.
+inline constexpr double kBytesPerParticleBound = 4096;
+
+// Refuses (InputError, with the estimate and the nearest workable spacing) a scene whose particles,
+// counted from the lattice of each shape's bounding box (an upper bound), would not fit the memory
+// the machine offers: a spacing of 1e-6 m once allocated until the process died. Called by
+// Simulation before it allocates.
+void check_scene_fits_memory(const Scene& scene, Backend backend);
+
+// The memory a run may use [bytes] (`concal --max-memory-GiB`); 0: what the machine has available.
+void set_memory_limit_bytes(double bytes);
+
 class Simulation {
  public:
   // The CPU backend is the reference (double); Backend::cuda runs the same stages in float on the
