@@ -643,6 +643,20 @@ TEST_F(Cli, AScenePastTheMemoryIsRefusedWithASpacingThatFits) {
   EXPECT_NE(r.output.find("use dp >= 0.029 m"), std::string::npos) << r.output;
 }
 
+// A file or scene a command cannot use whole is refused, never patched with defaults.
+TEST_F(Cli, IncompleteOrUnfitInputFilesAreRefused) {
+  const std::string partial = write("partial.toml", "vane_diameter_m = 0.1\nvane_height_m = 0.1\n");
+  auto r = run("fit " + sample("E1.csv") + " --geometry " + partial + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("missing depth_below_m, depth_above_m, container_diameter_m"),
+            std::string::npos)
+      << r.output;
+  r = run("simulate-slump --scene " CONCAL_SOURCE_DIR
+          "/data/scenes/column_collapse_2d.toml --backend cpu -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("2-D scene"), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
   const std::string out = " --backend cpu --dp-m 0.05 --t-end-s 2 -q --json " + path("cal.json");
   const struct {

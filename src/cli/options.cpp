@@ -156,6 +156,17 @@ analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::Van
     }
     *match->target = *value;
   }
+  // A geometry file is the rig's data: a key left out would silently be the seed's value.
+  std::string missing;
+  for (const Key& k : keys) {
+    if (!table.contains(k.name)) missing += (missing.empty() ? "" : ", ") + std::string(k.name);
+  }
+  if (!missing.empty()) {
+    throw InputError(fmt::format(
+        "{}: missing {}; a geometry file gives all five dimensions (data/geometry/seed_icar.toml "
+        "has the seed's), and an option such as --vane-diameter-m overrides one",
+        path, missing));
+  }
   try {
     analytic::validate(g);
   } catch (const InvalidParameter& e) {

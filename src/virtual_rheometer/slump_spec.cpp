@@ -129,6 +129,14 @@ PreparedSlump prepare_slump(const SlumpSpec& spec) {
   PreparedSlump out;
   solver::Scene& scene = out.scene;
   scene = spec.scene_file.empty() ? slump_scene() : solver::load_scene(spec.scene_file);
+  // The measurements are of a 3-D heap on a plate (heights at the axis, two diameters): a plane
+  // flow has neither.
+  if (scene.dimension != 3) {
+    throw InputError(fmt::format(
+        "{}: a {}-D scene; the slump test needs a 3-D mould on a plate (concal simulate runs "
+        "plane flows)",
+        spec.scene_file, scene.dimension));
+  }
   auto& law = scene.material.law;
   std::string& note = out.law_note;
   note = spec.scene_file.empty() ? "the built-in scene's law" : "the scene's law";
