@@ -26,8 +26,9 @@ struct RunResult {
   std::string output;  // stdout and stderr together
 };
 
-RunResult run(const std::string& args) {
-  const std::string command = std::string(CONCAL_BINARY) + " " + args + " 2>&1";
+// Runs concal with `args`, behind `prefix` (a wrapper such as timeout) when given.
+RunResult run(const std::string& args, const std::string& prefix = "") {
+  const std::string command = prefix + std::string(CONCAL_BINARY) + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return {-1, "popen failed"};
   std::string output;
@@ -655,6 +656,23 @@ TEST_F(Cli, IncompleteOrUnfitInputFilesAreRefused) {
           "/data/scenes/column_collapse_2d.toml --backend cpu -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("2-D scene"), std::string::npos) << r.output;
+}
+
+// Ctrl-C (SIGINT) ends a run after its step: what was done is written (the time series, the JSON
+// saying so) and the exit status is 128 + 2. coreutils' timeout sends the signal after 2 s.
+TEST_F(Cli, AnInterruptedRunWritesWhatItDidAndExits130) {
+  const auto r =
+      run("--max-memory-GiB 4 simulate-slump --dp-m 0.04 --t-end-s 600 --to-arrest --backend cpu "
+          "-q --out " +
+              path("out") + " --json " + path("s.json"),
+          "timeout --preserve-status -s INT 2 ");
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("INTERRUPTED"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(path("out/slump_timeseries.csv")));
+  std::ifstream in(path("s.json"));
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_TRUE(j["interrupted"].get<bool>());
+  EXPECT_LT(j["final_time_s"].get<double>(), 600);
 }
 
 TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {

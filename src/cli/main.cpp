@@ -2,10 +2,12 @@
 // ARCHITECTURE.md for the path from here to each module.
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <filesystem>
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/run_loop.hpp"
 #include "concal/solver/simulation.hpp"
 
 int main(int argc, char** argv) {
@@ -58,8 +60,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   concal::solver::set_memory_limit_bytes(max_memory_GiB * 0x1p30);
+  // Ctrl-C or a TERM from a scheduler: every run stops after its step and the command writes what
+  // was done, then exits 128 + the signal (130, 143). A second signal ends the process at once.
+  for (int signal : {SIGINT, SIGTERM}) {
+    std::signal(signal, [](int s) {
+      concal::solver::request_stop(s);
+      std::signal(s, SIG_DFL);
+    });
+  }
+  const auto status = [](int rc) {
+    const int signal = concal::solver::stop_requested();
+    return signal ? 128 + signal : rc;
+  };
   try {
-    return run();
+    return status(run());
   } catch (const concal::InputError& e) {
     fmt::print(stderr, "concal: error: {}\n", e.what());
   } catch (const concal::InvalidParameter& e) {

@@ -174,9 +174,12 @@ int run_slump(const SlumpArgs& a) {
   fmt::print(
       "{}: slump {:.1f} mm, spread {:.1f} mm (x {:.1f}, y {:.1f}; area-equivalent {:.1f}) at t "
       "= {:.3g} s\n  {}\n  {}\n  {} particles, {} steps, {:.1f} s wall on {}; viscosity {}\n",
-      r.failed ? "STOPPED" : "done", r.final.slump_mm, r.final.spread_mm, r.final.spread_x_mm,
-      r.final.spread_y_mm, r.final.spread_area_mm, r.final_time_s, r.stop_reason, change,
-      r.particles, r.steps, r.wall_s, r.backend, r.viscosity_integration);
+      r.failed        ? "STOPPED"
+      : r.interrupted ? "INTERRUPTED"
+                      : "done",
+      r.final.slump_mm, r.final.spread_mm, r.final.spread_x_mm, r.final.spread_y_mm,
+      r.final.spread_area_mm, r.final_time_s, r.stop_reason, change, r.particles, r.steps, r.wall_s,
+      r.backend, r.viscosity_integration);
   fmt::print("  T500 (EN 12350-8: from the lift to a 500 mm spread): {}\n",
              r.t500_s ? fmt::format("{:.2f} s", *r.t500_s) : std::string("not reached"));
   if (r.arrest_slump_mm.valid) {

@@ -49,6 +49,7 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"cfl", r.cfl},
           {"backend", r.backend},
           {"failed", r.failed},
+          {"interrupted", r.interrupted},
           {"failure", r.failure}};
 }
 

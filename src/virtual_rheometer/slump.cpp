@@ -272,6 +272,10 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
       r.failure = loop.stop.message;
       r.stop_reason = "failed: " + r.failure;
       break;
+    case solver::StopKind::interrupted:
+      r.stop_reason = loop.stop.message + " (not at rest)";
+      r.interrupted = true;
+      break;
     case solver::StopKind::wall_time:
       r.stop_reason = loop.stop.message + " (not at rest)";
       break;

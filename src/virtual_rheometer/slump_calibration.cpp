@@ -71,8 +71,10 @@ fit::SimulatedMeasures calibration_measures(const SlumpResult& r) {
   m.values["t500_s"] = r.t500_s.value_or(r.final_time_s);
   if (!r.t500_s) m.lower_bounds.insert("t500_s");
   m.wall_s = r.wall_s;
-  m.failed = r.failed;
-  m.message = r.failure;
+  // An interrupted run measured nothing: reported failed, it is not cached, and the calibration
+  // resumes from the runs that finished.
+  m.failed = r.failed || r.interrupted;
+  m.message = r.interrupted ? r.stop_reason : r.failure;
   return m;
 }
 

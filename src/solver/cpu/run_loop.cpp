@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,20 @@ namespace fs = std::filesystem;
 // A sample is due at the first step at or past its time (1e-12 s: the steps' sums of dt).
 constexpr double kDueSlack_s = 1e-12;
 
+namespace {
+// Lock-free, so a signal handler may set it.
+std::atomic<int> stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+}  // namespace
+
+void request_stop(int signal) {
+  stop_signal.store(signal, std::memory_order_relaxed);
+}
+
+int stop_requested() {
+  return stop_signal.load(std::memory_order_relaxed);
+}
+
 RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
@@ -35,6 +50,11 @@ RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers)
     if (sim.steps() >= scene.max_steps) {
       result.stop = {StopKind::max_steps, fmt::format("max_steps {} reached at t = {:.4g} s",
                                                       scene.max_steps, sim.time_s())};
+      break;
+    }
+    if (const int signal = stop_requested()) {
+      result.stop = {StopKind::interrupted,
+                     fmt::format("interrupted (signal {}) at t = {:.4g} s", signal, sim.time_s())};
       break;
     }
     const StepInfo info = sim.step();

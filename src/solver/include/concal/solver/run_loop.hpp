@@ -7,8 +7,10 @@
 //   a new stop rule        an Observer whose on_step returns a StopReason (RestRule, WallTimeLimit)
 //   output                 FrameWriter (VTK frames and their .pvd), TimeSeriesWriter (CSV)
 //
-// The loop itself stops at the scene's end time, at its max_steps, and when a step fails (NaN or
-// a runaway: the state is then the last good one, and the failure is in sim.failure()).
+// The loop itself stops at the scene's end time, at its max_steps, when a step fails (NaN or a
+// runaway: the state is then the last good one, and the failure is in sim.failure()), and when
+// the process is asked to stop (request_stop, from SIGINT/SIGTERM): every run in the process then
+// ends after its current step, and its observers write what was done.
 #pragma once
 
 #include <functional>
@@ -21,7 +23,12 @@
 
 namespace concal::solver {
 
-enum class StopKind { end_time, max_steps, failed, at_rest, wall_time };
+enum class StopKind { end_time, max_steps, failed, at_rest, wall_time, interrupted };
+
+// Asks every run loop of the process to stop after its current step (async-signal-safe: a signal
+// handler calls it with its signal number); stop_requested() is that number, 0 if none.
+void request_stop(int signal);
+int stop_requested();
 
 struct StopReason {
   StopKind kind = StopKind::end_time;

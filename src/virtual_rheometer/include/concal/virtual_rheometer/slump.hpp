@@ -178,6 +178,7 @@ struct SlumpResult {
   double max_mach = 0;
   bool failed = false;
   std::string failure;
+  bool interrupted = false;  // stopped by SIGINT/SIGTERM: a partial run, not a measurement
 };
 
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
