@@ -143,6 +143,19 @@ TEST(RunLoop, TheFrameWriterLeavesFramesAndAnIndexOfThem) {
     EXPECT_NE(vtp.find(std::string("Name=\"") + array + "\""), std::string::npos) << array;
   }
   EXPECT_LT(vtp.find("<Points>"), vtp.find("velocity_ms"));
+  // The folder reused by a shorter run: the earlier run's extra frames go, other files stay.
+  std::ofstream(dir / "notes.txt") << "mine\n";
+  std::ofstream(dir / "frame_0009.vtp") << "stale\n";
+  {
+    Simulation sim(water_box(0.004));
+    FrameWriter frames(dir.string(), 0.005, "run.pvd");
+    run_loop(sim, {&frames});
+    EXPECT_EQ(frames.frames(), 2);  // 0 and 0.004 s
+  }
+  EXPECT_TRUE(fs::exists(dir / "frame_0001.vtp"));
+  EXPECT_FALSE(fs::exists(dir / "frame_0002.vtp"));
+  EXPECT_FALSE(fs::exists(dir / "frame_0009.vtp"));
+  EXPECT_TRUE(fs::exists(dir / "notes.txt"));
   fs::remove_all(dir);
 }
 

@@ -143,6 +143,16 @@ FrameWriter::FrameWriter(std::string out_dir, double interval_s, std::string pvd
       dir_(std::move(out_dir)),
       pvd_name_(std::move(pvd_name)) {
   fs::create_directories(dir_);
+  // A reused folder: an earlier run's frames (this writer's own names, frame_NNNN.vtp) would
+  // outlast this run's last frame and mix two runs in one folder. Nothing else is touched.
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename().string();
+    const bool frame = name.size() == 14 && name.rfind("frame_", 0) == 0 &&
+                       name.compare(10, 4, ".vtp") == 0 &&
+                       std::all_of(name.begin() + 6, name.begin() + 10,
+                                   [](char c) { return c >= '0' && c <= '9'; });
+    if (frame && entry.is_regular_file()) fs::remove(entry.path());
+  }
 }
 
 void FrameWriter::write(Simulation& sim) {

@@ -134,7 +134,8 @@ class ProgressReporter : public Observer {
 
 // VTK frames (frame_NNNN.vtp, every field with a VTK name in particles.hpp) at the start, every
 // interval_s and at the stop, and their ParaView index `pvd_name`, rewritten (atomically) with
-// each frame so that a run cut short still leaves an index of what it wrote.
+// each frame so that a run cut short still leaves an index of what it wrote. An earlier run's
+// frames in the folder are removed first, so that it holds one run.
 class FrameWriter : public Sampler {
  public:
   FrameWriter(std::string out_dir, double interval_s, std::string pvd_name);
