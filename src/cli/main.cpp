@@ -1,7 +1,11 @@
 // concal: calibrate fresh-concrete rheology. Each subcommand lives in commands.cpp; see
 // ARCHITECTURE.md for the path from here to each module.
 #include <fmt/format.h>
+#include <time.h>
+#include <unistd.h>
 #include <CLI/CLI.hpp>
+
+#include <atomic>
 #include <csignal>
 #include <filesystem>
 
@@ -61,11 +65,21 @@ int main(int argc, char** argv) {
   }
   concal::solver::set_memory_limit_bytes(max_memory_GiB * 0x1p30);
   // Ctrl-C or a TERM from a scheduler: every run stops after its step and the command writes what
-  // was done, then exits 128 + the signal (130, 143). A second signal ends the process at once.
+  // was done, then exits 128 + the signal (130, 143). A signal a second or more after the first
+  // ends the process at once; one sooner is the same request delivered twice (coreutils' timeout
+  // and batch schedulers signal the process and its group).
   for (int signal : {SIGINT, SIGTERM}) {
     std::signal(signal, [](int s) {
-      concal::solver::request_stop(s);
-      std::signal(s, SIG_DFL);
+      static std::atomic<long long> first_ns{0};
+      timespec now{};
+      ::clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+      const long long ns = now.tv_sec * 1000000000LL + now.tv_nsec;
+      if (!concal::solver::stop_requested()) {
+        first_ns.store(ns);
+        concal::solver::request_stop(s);
+      } else if (ns - first_ns.load() >= 1000000000LL) {
+        ::_exit(128 + s);
+      }
     });
   }
   const auto status = [](int rc) {
