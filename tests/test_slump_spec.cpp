@@ -37,6 +37,16 @@ double held_plateau_Pas(double tau_y_Pa, double end_s = 5.0) {
 
 using TempDir = concal::testing_support::TempDir;
 
+TEST(SlumpSpec, ANonFiniteParameterIsAnErrorNotADefault) {
+  // Without the check a NaN plateau read as "not given" and became the default 1e4 μp.
+  vr::SlumpSpec spec = with_model("bi-viscosity");
+  spec.inputs.mu_max_Pas = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(vr::prepare_slump(spec), InputError);
+  spec.inputs.mu_max_Pas.reset();
+  spec.inputs.tau_y_Pa = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(vr::prepare_slump(spec), InputError);
+}
+
 TEST(SlumpSpec, GivenParametersApplyToTheNamedModelBeforeItsRegularisation) {
   // Herschel–Bulkley with its three parameters runs as HBP whose consistency is K and whose
   // default m = 1e4 K / τy follows the given τy and K (not the scene's 400 Pa and 40 Pa·s).

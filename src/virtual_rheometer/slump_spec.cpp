@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <string_view>
@@ -38,7 +39,12 @@ void set_given_parameters(analytic::RheologyLaw<double>* law, const LawInputs& i
                {"m_s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", in.m_s},
                {"mu_max_Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", in.mu_max_Pas}};
   for (const auto& g : given) {
-    if (!g.value || !g.key) continue;
+    if (!g.value) continue;
+    // A NaN would pass for "not given" below (a plateau !(μ_max > 0) gets the default one).
+    if (!std::isfinite(*g.value)) {
+      throw InputError(fmt::format("{} {}: not a finite number", in.name(g.input), *g.value));
+    }
+    if (!g.key) continue;
     try {
       analytic::set_parameter(*law, g.key, *g.value);
     } catch (const InvalidParameter&) {
