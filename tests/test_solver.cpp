@@ -1077,13 +1077,15 @@ TEST_P(ImplicitViscosityOn, BlockBelowItsYieldStressStopsAndStaysAtRest) {
   EXPECT_GT(creep[1e2], creep[1e4]);
 }
 
-TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsToTheThinLayerLength) {
-  // The spread regime in 2-D (verification case column-collapse): the front against the planar
-  // thin-layer length L = 596.2 mm. 10 rows (CI size): the column is 10 particles wide and the
-  // final layer 5 thick at the wall; measured −6.3 % (20 rows: −4 %, docs/validation.md), inside
-  // the case's 10 %. The front must still be approaching slowly (< 5 mm in the last second: the
-  // approach at μp = 80 Pa·s takes ~10 s, and a front running on at the end would be a paste
-  // that has not stopped) and the height at the wall within 10 % of the profile's √(2τyL/(ρg)).
+TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsAsTheNoSlipThinLayerModel) {
+  // The spread regime in 2-D (verification case column-collapse): the front and profile at 12 s
+  // against the no-slip thin-layer model of the same release (analytic/thin_layer.hpp: front
+  // 478.0 mm, 57.2 mm at the wall), which approaches the static length L = 596.2 mm as 1/t.
+  // 10 rows (CI size): the column is 10 particles wide and the layer 5 thick at the wall; measured
+  // front −3.3 % (20 rows: −1.9 %, docs/validation.md), inside the case's 10 %, the model's own
+  // O(h/L) ≈ 12 %. The front must still be approaching slowly (< 5 mm in the last second: a front
+  // running on at the end would be a paste that slides) and the height at the wall within 10 % of
+  // the model's (measured +0.9 %).
   concal::virtual_rheometer::VerificationOptions options;
   std::string why;
   if (!options_on(GetParam(), &options, &why)) GTEST_SKIP() << why;
@@ -1091,18 +1093,20 @@ TEST_P(ImplicitViscosityOn, YieldStressColumnSpreadsToTheThinLayerLength) {
   const auto r = run_verification("column-collapse", options);
   EXPECT_TRUE(r.passed) << r.error << " " << r.notes;
   EXPECT_LT(std::abs(r.params.at("front_change_last_second_m")), 5e-3) << r.notes;
-  EXPECT_NEAR(r.params.at("height_at_wall_m") / r.params.at("theory_height_at_wall_m"), 1.0, 0.1)
+  EXPECT_NEAR(r.params.at("height_at_wall_m") / r.params.at("thin_layer_height_at_wall_m"), 1.0,
+              0.1)
       << r.notes;
+  // The profile: RMS of the column tops against the model within 15 % of its wall height (a
+  // column top is resolved to ±dp/2 = 9 % of the 57 mm; measured 9.3 %).
+  EXPECT_LT(r.params.at("profile_rms_over_wall_height"), 0.15) << r.notes;
   EXPECT_EQ(r.params.at("fluid_particles_lost"), 0.0) << r.notes;
-  // The front's 1/t extrapolation to arrest (analytic/arrest.hpp, Matson & Hogg 2007) must land
-  // above the front (measured −4.4 % against the front's −6.2 % on the CPU) and, as a lower
-  // estimate, not above L: the same 10 rows run to 48 s fit 593.6–594.8 mm from their samples
-  // after 36–40 s (−0.4 to −0.2 %, docs/validation.md), so L + 1 % leaves room only
-  // for that residue and the float backends' rounding, not for an extrapolation that overshoots.
+  // The front's 1/t extrapolation to arrest (analytic/arrest.hpp, Matson & Hogg 2007) from the
+  // run's second half is a lower estimate of where it stops: above the front and below L (the
+  // model itself, extrapolated from 6 and 12 s, gives 520 mm for the 596 it reaches).
   const double L = r.params.at("theory_length_m"), front = r.params.at("front_m");
   const double arrest = r.params.at("front_arrest_estimate_m");
   EXPECT_GT(arrest, front) << r.notes;
-  EXPECT_LT(arrest, 1.01 * L) << r.notes;
+  EXPECT_LT(arrest, L) << r.notes;
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, ImplicitViscosityOn, testing::Values("cpu", "cpu-float", "cuda"),

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -10,6 +11,7 @@
 #include "concal/analytic/arrest.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/slump.hpp"
+#include "concal/analytic/thin_layer.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/run_loop.hpp"
@@ -582,9 +584,11 @@ VerificationResult stopped_block(const CaseSettings& c) {
 }
 
 // A 2-D column of bi-viscosity paste released on a no-slip plate spreads until the stress at its
-// base falls to τy; the front must come to rest at the static thin-layer length, the plane form
-// of Roussel & Coussot's pancake (analytic/slump.hpp): the spread
-// regime of the slump test, at a resolution 3-D runs on a CPU cannot reach. The scene is
+// base falls to τy, approaching the static thin-layer length (the plane form of Roussel &
+// Coussot's pancake, analytic/slump.hpp) slowly, as 1/t: the spread regime of the slump test, at
+// a resolution 3-D runs on a CPU cannot reach. The reference at the run's end time is the
+// no-slip thin-layer (lubrication) model of the same release (analytic/thin_layer.hpp, Liu & Mei
+// 1989): its front and its profile; the static length is the limit beside it. The scene is
 // data/scenes/column_collapse_2d.toml (embedded; why its paste and numerics: its header and
 // docs/validation.md): a column against a free-slip wall at x = 0, the symmetry plane of a column
 // twice as wide. Here only the spacing changes, with the walls' thickness and the domain's margin
@@ -593,8 +597,10 @@ VerificationResult stopped_block(const CaseSettings& c) {
 //    not overshoot the static shape: at 20 rows μp = 20 Pa·s ran 9 % past it, μp = 5 Pa·s left the
 //    1 m plate (docs/validation.md). The price is a slow approach from below (front
 //    time scale μp/(ρgh)·(L/h)² ≈ 10 s), hence the file's 12 s run.
-//  - Pass: front within 10 % of L, the tolerance for the same theory in radius, which is
-//    itself good to O(h/L) ≈ 8 %.
+//  - Pass: front within 10 % of the thin-layer model's, which is itself good to O(h/L) ≈ 12 % at
+//    12 s (57 mm over 478 mm) and leaves out inertia and the column's early, not thin, collapse.
+//    A plate the paste slides on runs ahead of it: dynamic walls' cushion puts the front at
+//    +17 % (docs/validation.md).
 VerificationResult column_collapse(const CaseSettings& c) {
   VerificationResult r;
   r.name = "column-collapse";
@@ -632,6 +638,21 @@ VerificationResult column_collapse(const CaseSettings& c) {
               {"mu_max_Pas", s.material.law.mu_max_Pas},
               {"theory_length_m", length_m},
               {"theory_height_at_wall_m", height_m}};
+  // The no-slip thin-layer model of the same release at the end time: 2 mm cells over the plate.
+  analytic::ThinLayerRelease release;
+  release.tau_y_Pa = law.tau_y_Pa;
+  release.mu_p_Pas = law.mu;
+  release.density_kgm3 = rho;
+  release.g_ms2 = g;
+  release.base_half_width_m = release.top_half_width_m = W;
+  release.height_m = H;
+  release.plate_m = s.walls.at(0).shape.max_m[0];
+  release.cells = int(std::lround(release.plate_m / 2e-3));
+  const std::array<double, 1> end_time_s = {s.end_time_s};
+  const analytic::ThinLayerSpread layer = analytic::thin_layer_spread(release, end_time_s);
+  const double layer_front_m = layer.front_m[0];
+  r.params["thin_layer_front_m"] = layer_front_m;
+  r.params["thin_layer_height_at_wall_m"] = layer.height_m[0];
   Simulation sim(s, c.backend);
   // The front: the largest fluid x plus the half spacing a particle stands for; the height at the
   // wall likewise, over the first two columns of particles.
@@ -684,13 +705,36 @@ VerificationResult column_collapse(const CaseSettings& c) {
   // The front's extrapolation to arrest (a lower estimate; NaN when the front does not approach
   // its limit as 1/t).
   r.params["front_arrest_estimate_m"] = arrest.valid ? arrest.arrested : std::nan("");
-  r.error = std::abs(front_m - length_m) / length_m;
-  r.error_measure = "|front − L| / L (planar thin-layer length L)";
+  // The profile: the top of each dp-wide column of particles against the model's height at the
+  // column's centre, RMS over the model's layer, relative to its height at the wall.
+  const auto& P = sim.particles();
+  const int columns = int(std::ceil(layer_front_m / dp));
+  std::vector<double> top_m(columns, 0.0);
+  for (int i = 0; i < P.size(); ++i) {
+    const int k = int(std::floor(P.x[i] / dp));
+    if (P.kind[i] == std::uint8_t(solver::ParticleKind::fluid) && k >= 0 && k < columns) {
+      top_m[k] = std::max(top_m[k], P.z[i] + 0.5 * dp);
+    }
+  }
+  double squares = 0;
+  for (int k = 0; k < columns; ++k) {
+    const double x = (k + 0.5) * dp;
+    const auto cell = std::min<std::size_t>(std::size_t(x / (release.plate_m / release.cells)),
+                                            layer.height_m.size() - 1);
+    squares += (top_m[k] - layer.height_m[cell]) * (top_m[k] - layer.height_m[cell]);
+  }
+  r.params["profile_rms_over_wall_height"] =
+      columns > 0 ? std::sqrt(squares / columns) / layer.height_m[0] : 0.0;
+  r.error = std::abs(front_m - layer_front_m) / layer_front_m;
+  r.error_measure = "|front − x_N| / x_N (no-slip thin-layer model's front x_N at the end time)";
   r.tolerance = 0.1;
   r.resolution = rows;
   finish(&r, sim, summary);
-  r.notes += fmt::format(" front {:.1f} mm (theory {:.1f}), wall height {:.1f} mm (theory {:.1f});",
-                         1e3 * front_m, 1e3 * length_m, 1e3 * wall_height, 1e3 * height_m);
+  r.notes += fmt::format(
+      " front {:.1f} mm (thin-layer model {:.1f} at {:g} s; at rest {:.1f}), wall height {:.1f} mm"
+      " (model {:.1f}; at rest {:.1f}), profile RMS {:.1f} % of it;",
+      1e3 * front_m, 1e3 * layer_front_m, s.end_time_s, 1e3 * length_m, 1e3 * wall_height,
+      1e3 * layer.height_m[0], 1e3 * height_m, 100 * r.params["profile_rms_over_wall_height"]);
   r.notes +=
       fmt::format(" front moved {:.1f} mm in the last second", 1e3 * (front_m - front_last_second));
   if (arrest.valid) {

@@ -337,8 +337,8 @@ std::vector<SectionSpec> build_schema() {
           [](WallPressure w) { return w == WallPressure::dynamic ? "dynamic" : "extrapolated"; })
           .help("a wall's pressure from its own continuity equation (dynamic boundary particles: "
                 "a layer flowing over the wall floats 1.5 dp above it), or extrapolated from the "
-                "fluid around it (Adami et al. 2012: no gap, but a no-slip wall then holds a "
-                "yield-stress layer beyond τy; docs/solver.md)")
+                "fluid around it (Adami et al. 2012: no gap; a 2-D layer then spreads as no-slip "
+                "theory says, a 3-D spread still stops short of it; docs/solver.md)")
           .example("\"extrapolated\""),
       boolean<Scene>(
           "wall_contact", [](auto& s) -> auto& { return s.wall_contact; })

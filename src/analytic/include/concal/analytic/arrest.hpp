@@ -8,11 +8,11 @@
 // that line in u = 1/tⁿ over the run's late samples gives x∞.
 //
 // Before the 1/tⁿ regime the approach is slower than 1/tⁿ, so the fit of a window that ends too
-// early falls short of x∞ and rises as the window moves on: on the 2-D column collapse
-// (verification case column-collapse, 10 rows, exact static length 596.2 mm) the fit of the last
-// half of a run to 12 / 24 / 48 s gives 570 / 578 / 590 mm while the front itself stands at 559 /
-// 569 / 579 mm (the samples from 40 s on: 595 mm); the slump scene at dp 15 mm (τy 400 Pa) fits
-// 216.9 / 221.3 / 224.8 mm from runs to 5 / 15 / 40 s that end at 215.3 / 219.0 / 222.4 mm
+// early falls short of x∞ and rises as the window moves on: on the 2-D column collapse on
+// dynamic walls (verification case column-collapse, 10 rows, static length 596.2 mm) the fit of the
+// last half of a run to 12 / 24 / 48 s gives 570 / 578 / 590 mm while the front itself stands at
+// 559 / 569 / 579 mm (the samples from 40 s on: 595 mm); the slump scene at dp 15 mm (τy 400 Pa)
+// fits 216.9 / 221.3 / 224.8 mm from runs to 5 / 15 / 40 s that end at 215.3 / 219.0 / 222.4 mm
 // (docs/slump.md, "When a run ends"). The extrapolation is therefore reported as a lower estimate
 // of the arrested value, with the final value as the other bound.
 #pragma once
