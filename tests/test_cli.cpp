@@ -658,6 +658,24 @@ TEST_F(Cli, IncompleteOrUnfitInputFilesAreRefused) {
   EXPECT_NE(r.output.find("2-D scene"), std::string::npos) << r.output;
 }
 
+// Magnitudes no instrument or paste has are refused before they become silent garbage: a torque
+// log scaled by 1e300 overflowed the fit's squares (R² = NaN, exit 0), and τy = 1e200 Pa
+// overflowed the implicit solve's coefficients (the paste moved where it must stand still).
+TEST_F(Cli, MagnitudesBeyondAnyRheometerOrPasteAreRefused) {
+  const std::string log =
+      write("huge.csv", "time_s,speed_rps,torque_Nm\n0.0,0.5,6.4e300\n0.1,0.5,6.4e300\n");
+  auto r = run("fit " + log + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("huge.csv:2: torque_Nm value '6.4e300' is beyond what a rheometer"),
+            std::string::npos)
+      << r.output;
+  r = run("simulate-slump --tau-y-Pa 1e200 --backend cpu -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--tau-y-Pa 1e+200: above the 1e+06 the solver represents"),
+            std::string::npos)
+      << r.output;
+}
+
 // Ctrl-C (SIGINT) ends a run after its step: what was done is written (the time series, the JSON
 // saying so) and the exit status is 128 + 2. coreutils' timeout sends the signal after 2 s.
 TEST_F(Cli, AnInterruptedRunWritesWhatItDidAndExits130) {

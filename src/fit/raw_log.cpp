@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -283,6 +284,17 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
         fail(line_no, fmt::format("{} value '{}' is not finite", trim(header[c]), trim(cells[c])));
       }
       values[q] = *value * to_si[q];
+      // Beyond any rheometer: the largest concrete rheometers measure ~100 N·m and turn at a few
+      // rev/s, so a value 1000× past that is a wrong unit or a corrupt file, and squared in the
+      // fit it would overflow (a log scaled by 1e300 fitted to R² = NaN).
+      constexpr double kLargest[3] = {std::numeric_limits<double>::infinity(), 100.0, 1e5};
+      if (std::abs(values[q]) > kLargest[q]) {
+        fail(line_no,
+             fmt::format("{} value '{}' is beyond what a rheometer measures (|{}| ≤ {:g} "
+                         "{}): check the column's unit",
+                         trim(header[c]), trim(cells[c]), quantity_name(static_cast<Quantity>(q)),
+                         kLargest[q], q == 1 ? "rev/s" : "N·m"));
+      }
     }
     if (is_raw_log && !log.time_s.empty() && !(values[0] > log.time_s.back())) {
       fail(line_no, fmt::format("time {} s does not increase (previous sample: {} s at line {})",

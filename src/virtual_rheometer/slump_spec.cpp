@@ -28,21 +28,36 @@ void set_given_parameters(analytic::RheologyLaw<double>* law, const LawInputs& i
       kind == ModelKind::bingham            ? "; " + in.name("mu_max_Pas") + " its plateau"
       : kind == ModelKind::herschel_bulkley ? "; " + in.name("m_s") + " its regularisation"
                                             : std::string();
+  // The largest value of each the solver represents. Fresh concrete's yield stress is below ~1e4
+  // Pa and a paste above ρgH/2 ≈ 3.4 kPa does not slump at all (Pashias et al. 1996); at 1e6 Pa
+  // the plateau that holds it is 1e9 Pa·s and the run still stands still (slump 0.1 mm), while at
+  // 1e200 Pa the implicit solve's coefficients overflow the number type and the paste moved.
+  // Viscosities likewise: fresh concrete's are below ~1e3 Pa·s.
+  constexpr double kLargestStress_Pa = 1e6, kLargestViscosity_Pas = 1e6, kLargestPlateau_Pas = 1e10;
+  const double inf = std::numeric_limits<double>::infinity();
   const struct {
     const char* input;
     const char* key;
     const std::optional<double>& value;
-  } given[] = {{"tau_y_Pa", "tau_y_Pa", in.tau_y_Pa},
-               {"mu_p_Pas", mu_key, in.mu_p_Pas},
-               {"K_Pasn", k_key, in.K_Pasn},
-               {"n", "n", in.n},
-               {"m_s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", in.m_s},
-               {"mu_max_Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", in.mu_max_Pas}};
+    double largest;
+  } given[] = {{"tau_y_Pa", "tau_y_Pa", in.tau_y_Pa, kLargestStress_Pa},
+               {"mu_p_Pas", mu_key, in.mu_p_Pas, kLargestViscosity_Pas},
+               {"K_Pasn", k_key, in.K_Pasn, kLargestViscosity_Pas},
+               {"n", "n", in.n, inf},
+               {"m_s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", in.m_s, inf},
+               {"mu_max_Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", in.mu_max_Pas,
+                kLargestPlateau_Pas}};
   for (const auto& g : given) {
     if (!g.value) continue;
     // A NaN would pass for "not given" below (a plateau !(μ_max > 0) gets the default one).
     if (!std::isfinite(*g.value)) {
       throw InputError(fmt::format("{} {}: not a finite number", in.name(g.input), *g.value));
+    }
+    if (*g.value > g.largest) {
+      throw InputError(fmt::format(
+          "{} {:g}: above the {:g} the solver represents (fresh concrete: τy below ~1e4 Pa, "
+          "viscosities below ~1e3 Pa·s; a paste above τy ≈ ρgH/2 does not slump at all)",
+          in.name(g.input), *g.value, g.largest));
     }
     if (!g.key) continue;
     try {
