@@ -42,6 +42,15 @@ std::string sample(const std::string& name) {
   return std::string(CONCAL_SOURCE_DIR) + "/data/logs/" + name;
 }
 
+// A user error (README, "Exit status"): exit 1 and a message that says `says`.
+testing::AssertionResult user_error(const RunResult& r, const std::string& says) {
+  if (r.exit_code == 1 && r.output.find(says) != std::string::npos) {
+    return testing::AssertionSuccess();
+  }
+  return testing::AssertionFailure()
+         << "exit " << r.exit_code << ", expected 1 saying '" << says << "'; output: " << r.output;
+}
+
 class Cli : public concal::testing_support::TempDir {
  protected:
   // A 20 ms slump at dp 40 mm (to check what is simulated, not how it slumps): its JSON, or null
@@ -451,9 +460,7 @@ TEST_F(Cli, SimulateSlumpNamesTheOptionsOfTheModelsParameters) {
   // options: an option the model has no parameter for names the option and the model's
   // parameters, each with the option that sets it.
   const auto r = run("simulate-slump --model bingham --K-Pasn 3 -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("--K-Pasn: the bingham model has no such parameter"), std::string::npos)
-      << r.output;
+  EXPECT_TRUE(user_error(r, "--K-Pasn: the bingham model has no such parameter"));
   EXPECT_NE(r.output.find("mu_p_Pas (--mu-p-Pas)"), std::string::npos) << r.output;
   // The given parameters are what is simulated (a 20 ms run at dp 40 mm).
   const auto hb =
@@ -498,31 +505,25 @@ TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
 TEST_F(Cli, SimulateSlumpRejectsBadInput) {
   const std::string bad = write("bad.json", "{\"fits\": 3}");
   auto r = run("simulate-slump --rheology " + bad + " -q --json " + path("out.json"));
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "bad.json"));
   EXPECT_FALSE(fs::exists(path("out.json")));
   r = run("simulate-slump --model modified-bingham -q");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("modified Bingham"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "modified Bingham"));
   r = run("simulate-slump --model bingham --n 0.5 -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   // An HBP law's μ is set by --K-Pasn: the error names the option of each parameter.
   r = run("simulate-slump --model hbp --mu-p-Pas 40 -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("mu_Pasn (--K-Pasn)"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "mu_Pasn (--K-Pasn)"));
   // A spacing wider than half the cone's 100 mm top leaves no cone to lift (at dp 0.3 m a run
   // would "measure" a 150 mm slump and a 0 mm spread).
   r = run("simulate-slump --dp-m 0.3 --backend cpu -q --json " + path("out.json"));
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("not resolved"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "not resolved"));
   EXPECT_FALSE(fs::exists(path("out.json")));
   // h below dp: too few neighbours for the sums to mean anything.
   r = run("simulate-slump --cfl 1.5 --backend cpu -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("cfl 1.5 must be in (0, 1]"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "cfl 1.5 must be in (0, 1]"));
   r = run("simulate-slump --smoothing-factor 0.1 --backend cpu -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("smoothing_factor 0.1"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "smoothing_factor 0.1"));
   for (const char* option : {"--dp-m -0.01", "--t-end-s 0", "--density-kgm3 0",
                              "--lift-speed-ms -0.1", "--rest-hold-s -1"}) {
     r = run(std::string("simulate-slump -q ") + option);
@@ -621,8 +622,7 @@ TEST_F(Cli, OutputsThatWouldLoseDataAreRefusedBeforeAnyWork) {
   };
   for (const auto& c : cases) {
     const auto r = run(c.args);
-    EXPECT_EQ(r.exit_code, 1) << c.args << ": " << r.output;
-    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+    EXPECT_TRUE(user_error(r, c.message)) << c.args;
   }
   EXPECT_EQ(fs::file_size(log), size);
   std::ifstream in(file);
@@ -634,28 +634,22 @@ TEST_F(Cli, OutputsThatWouldLoseDataAreRefusedBeforeAnyWork) {
 // the estimate and a spacing that fits, rather than allocating until the process dies.
 TEST_F(Cli, AScenePastTheMemoryIsRefusedWithASpacingThatFits) {
   auto r = run("simulate-slump --dp-m 0.0001 --backend cpu -q --json " + path("s.json"));
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("use dp >="), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "use dp >="));
   EXPECT_FALSE(fs::exists(path("s.json")));
   // The built-in cone at dp 10 mm (at most 6.5e4 particles by its bounding boxes, ~0.25 GiB) under
   // a bound of 10 MiB: refused, with a spacing of about (0.25 GiB / 10 MiB)^(1/3) × 10 mm = 29 mm.
   r = run("--max-memory-GiB 0.01 simulate-slump --dp-m 0.01 --backend cpu -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("use dp >= 0.029 m"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "use dp >= 0.029 m"));
 }
 
 // A file or scene a command cannot use whole is refused, never patched with defaults.
 TEST_F(Cli, IncompleteOrUnfitInputFilesAreRefused) {
   const std::string partial = write("partial.toml", "vane_diameter_m = 0.1\nvane_height_m = 0.1\n");
   auto r = run("fit " + sample("E1.csv") + " --geometry " + partial + " -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("missing depth_below_m, depth_above_m, container_diameter_m"),
-            std::string::npos)
-      << r.output;
+  EXPECT_TRUE(user_error(r, "missing depth_below_m, depth_above_m, container_diameter_m"));
   r = run("simulate-slump --scene " CONCAL_SOURCE_DIR
           "/data/scenes/column_collapse_2d.toml --backend cpu -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("2-D scene"), std::string::npos) << r.output;
+  EXPECT_TRUE(user_error(r, "2-D scene"));
 }
 
 // Magnitudes no instrument or paste has are refused before they become silent garbage: a torque
@@ -665,15 +659,19 @@ TEST_F(Cli, MagnitudesBeyondAnyRheometerOrPasteAreRefused) {
   const std::string log =
       write("huge.csv", "time_s,speed_rps,torque_Nm\n0.0,0.5,6.4e300\n0.1,0.5,6.4e300\n");
   auto r = run("fit " + log + " -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("huge.csv:2: torque_Nm value '6.4e300' is beyond what a rheometer"),
-            std::string::npos)
-      << r.output;
+  EXPECT_TRUE(user_error(r, "huge.csv:2: torque_Nm value '6.4e300' is beyond what a rheometer"));
   r = run("simulate-slump --tau-y-Pa 1e200 --backend cpu -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("--tau-y-Pa 1e+200: above the 1e+06 the solver represents"),
-            std::string::npos)
-      << r.output;
+  EXPECT_TRUE(user_error(r, "--tau-y-Pa 1e+200: above the 1e+06 the solver represents"));
+  // A scene file's law is held to the same bounds by the solver's scene check: the built-in
+  // scene with its τy replaced.
+  std::ifstream in(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
+  std::string text(std::istreambuf_iterator<char>(in), {});
+  const std::string key = "tau_y_Pa = 400.0";
+  ASSERT_NE(text.find(key), std::string::npos);
+  text.replace(text.find(key), key.size(), "tau_y_Pa = 1e200");
+  const std::string scene = write("stiff.toml", text);
+  r = run("simulate-slump --scene " + scene + " --backend cpu -q");
+  EXPECT_TRUE(user_error(r, "material: tau_y_Pa 1e+200 is above the 1e+06 the solver represents"));
 }
 
 // Ctrl-C (SIGINT) ends a run after its step: what was done is written (the time series, the JSON
@@ -715,8 +713,7 @@ TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
   };
   for (const auto& c : cases) {
     const auto r = run(std::string("calibrate ") + c.args + out);
-    EXPECT_EQ(r.exit_code, 1) << c.args << ": " << r.output;
-    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << ": " << r.output;
+    EXPECT_TRUE(user_error(r, c.message)) << c.args;
     EXPECT_FALSE(fs::exists(path("cal.json"))) << c.args;
   }
   // Both a slump and a slump flow: refused by the option parser.

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/scene.hpp"
 
 namespace concal::virtual_rheometer {
 
@@ -28,25 +29,21 @@ void set_given_parameters(analytic::RheologyLaw<double>* law, const LawInputs& i
       kind == ModelKind::bingham            ? "; " + in.name("mu_max_Pas") + " its plateau"
       : kind == ModelKind::herschel_bulkley ? "; " + in.name("m_s") + " its regularisation"
                                             : std::string();
-  // The largest value of each the solver represents. Fresh concrete's yield stress is below ~1e4
-  // Pa and a paste above ρgH/2 ≈ 3.4 kPa does not slump at all (Pashias et al. 1996); at 1e6 Pa
-  // the plateau that holds it is 1e9 Pa·s and the run still stands still (slump 0.1 mm), while at
-  // 1e200 Pa the implicit solve's coefficients overflow the number type and the paste moved.
-  // Viscosities likewise: fresh concrete's are below ~1e3 Pa·s.
-  constexpr double kLargestStress_Pa = 1e6, kLargestViscosity_Pas = 1e6, kLargestPlateau_Pas = 1e10;
+  // Checked here too, before the scene, so that the message names the option
+  // (solver::validate names the scene key).
   const double inf = std::numeric_limits<double>::infinity();
   const struct {
     const char* input;
     const char* key;
     const std::optional<double>& value;
     double largest;
-  } given[] = {{"tau_y_Pa", "tau_y_Pa", in.tau_y_Pa, kLargestStress_Pa},
-               {"mu_p_Pas", mu_key, in.mu_p_Pas, kLargestViscosity_Pas},
-               {"K_Pasn", k_key, in.K_Pasn, kLargestViscosity_Pas},
+  } given[] = {{"tau_y_Pa", "tau_y_Pa", in.tau_y_Pa, solver::kLargestYieldStress_Pa},
+               {"mu_p_Pas", mu_key, in.mu_p_Pas, solver::kLargestViscosity_Pas},
+               {"K_Pasn", k_key, in.K_Pasn, solver::kLargestViscosity_Pas},
                {"n", "n", in.n, inf},
                {"m_s", kind == ModelKind::herschel_bulkley ? nullptr : "m_s", in.m_s, inf},
                {"mu_max_Pas", kind == ModelKind::bingham ? nullptr : "mu_max_Pas", in.mu_max_Pas,
-                kLargestPlateau_Pas}};
+                solver::kLargestPlateauViscosity_Pas}};
   for (const auto& g : given) {
     if (!g.value) continue;
     // A NaN would pass for "not given" below (a plateau !(μ_max > 0) gets the default one).

@@ -453,6 +453,21 @@ void validate(const Scene& s) {
   if (!(std::isfinite(s.material.density_kgm3) && s.material.density_kgm3 > 0)) {
     fail(fmt::format("material: density_kgm3 {} must be > 0", s.material.density_kgm3));
   }
+  const auto& law = s.material.law;
+  const struct {
+    const char* key;
+    double value, largest;
+  } magnitudes[] = {{"tau_y_Pa", law.tau_y_Pa, kLargestYieldStress_Pa},
+                    {"mu_p_Pas, mu_Pas or K_Pasn", law.mu, kLargestViscosity_Pas},
+                    {"mu_max_Pas", law.mu_max_Pas, kLargestPlateauViscosity_Pas}};
+  for (const auto& m : magnitudes) {
+    if (m.value > m.largest) {
+      fail(
+          fmt::format("material: {} {:g} is above the {:g} the solver represents (fresh "
+                      "concrete: τy below ~1e4 Pa, viscosities below ~1e3 Pa·s)",
+                      m.key, m.value, m.largest));
+    }
+  }
   if (!(s.position_jitter >= 0 && s.position_jitter < 0.25)) {
     fail(fmt::format("simulation: position_jitter {} must be in [0, 0.25)", s.position_jitter));
   }

@@ -163,6 +163,15 @@ Scene load_scene(const std::string& path);
 Scene parse_scene(const std::string& text, const std::string& source);
 
 // Checks a scene built in code (the verification cases) the same way.
+// The largest law parameters the solver represents. Fresh concrete's yield stress is below
+// ~1e4 Pa (a paste above ρgH/2 ≈ 3.4 kPa does not slump at all, Pashias et al. 1996) and its
+// viscosities below ~1e3 Pa·s. At τy = 1e6 Pa the plateau that holds it is 1e9 Pa·s and the slump
+// stands still (0.1 mm); at τy = 1e200 Pa the implicit solve's coefficients overflowed the number
+// type and the paste moved.
+inline constexpr double kLargestYieldStress_Pa = 1e6;
+inline constexpr double kLargestViscosity_Pas = 1e6;  // μ, μp, K
+inline constexpr double kLargestPlateauViscosity_Pas = 1e10;
+
 void validate(const Scene& scene);
 
 }  // namespace concal::solver
