@@ -8,6 +8,7 @@ set_property(CACHE CONCAL_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(CONCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CONCAL_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(CONCAL_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(CONCAL_FUZZ "Also build the readers' libFuzzer targets (clang; scripts/fuzz.sh)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -56,6 +57,15 @@ target_compile_options(concal_warnings INTERFACE
 if(CONCAL_SANITIZE)
   target_compile_options(concal_warnings INTERFACE
     $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=address,undefined -fno-omit-frame-pointer>)
+  target_link_options(concal_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(CONCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CONCAL_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++): libFuzzer is clang's")
+  endif()
+  # Our code instrumented for coverage and checked by ASan/UBSan; the targets add libFuzzer's main.
+  target_compile_options(concal_warnings INTERFACE
+    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer>)
   target_link_options(concal_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

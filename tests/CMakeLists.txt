@@ -24,7 +24,8 @@ concal_add_test(test_fit validation
   test_raw_log.cpp test_plateaus.cpp test_fit.cpp
   LIBS concal_fit Boost::headers nlohmann_json::nlohmann_json)
 
-concal_add_test(test_cli cli test_cli.cpp LIBS nlohmann_json::nlohmann_json)
+concal_add_test(test_cli cli test_cli.cpp test_bad_inputs.cpp
+  LIBS nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
 add_dependencies(test_cli concal)
 
 concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)
@@ -39,3 +40,5 @@ concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp t
 
 concal_add_test(test_calibration validation test_calibration.cpp
   LIBS concal_virtual_rheometer concal_fit concal_solver)
+
+add_subdirectory(fuzz)

@@ -1,5 +1,6 @@
-// The `concal` executable end to end: output contract of `fit --json`, the other subcommands, and
-// bad input (clear message naming file and line, non-zero exit, no output file).
+// The `concal` executable end to end: the output contract of `fit --json`, each command's
+// outputs, a failed run leaving an existing output untouched, and interrupts (bad input is the
+// corpus of tests/bad_inputs, run by test_bad_inputs.cpp).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -160,66 +161,6 @@ TEST_F(Cli, FilterAndConvert) {
   std::istringstream(row) >> speed >> comma >> torque >> comma >> stress >> comma >> rate;
   EXPECT_NEAR(stress, 99.34, 0.01);
   EXPECT_NEAR(rate, 0.5 * 2.193, 0.001);
-}
-
-struct BadCase {
-  const char* name;
-  const char* file_text;  // nullptr: a path that does not exist
-  const char* extra_args;
-  const char* expected;  // fragment of the error message
-};
-
-const std::string kHeader = "time_s,speed_rps,torque_Nm\n";
-
-// A log with `plateaus` steps of 6 s at 50 Hz.
-std::string steps_log(int plateaus) {
-  std::ostringstream out;
-  out << kHeader;
-  double t = 0;
-  for (int k = 0; k < plateaus; ++k) {
-    const double speed = 0.5 - 0.1 * k;
-    for (int i = 0; i < 300; ++i, t += 0.02) {
-      out << t << "," << speed << "," << 4.0 + speed + 0.01 * ((i * 7) % 5) << "\n";
-    }
-  }
-  return out.str();
-}
-
-TEST_F(Cli, BadInputFailsCleanlyWithoutOutput) {
-  const std::string two_plateaus = steps_log(2);
-  const std::string header_only = kHeader;
-  const std::vector<BadCase> cases = {
-      {"missing", nullptr, "", "does not exist"},
-      {"empty", "", "", "the file is empty"},
-      {"no_header", "0,0.5,1\n1,0.5,2\n", "", ":1: no header row"},
-      {"missing_column", "time_s,speed_rps\n0,1\n", "", ":1: no torque column"},
-      {"unknown_unit", "time_s,speed_furlong,torque_Nm\n0,1,1\n", "", ":1: unknown unit 'furlong'"},
-      {"non_numeric", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.5,x\n", "",
-       ":3: torque_Nm value 'x'"},
-      {"nan", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,nan,2\n", "",
-       ":3: speed_rps value 'nan' is not finite"},
-      {"time_back", "time_s,speed_rps,torque_Nm\n0,0.5,1\n2,0.5,2\n1,0.5,3\n", "",
-       ":4: time 1 s does not increase"},
-      {"no_rotation", "time_s,speed_rps,torque_Nm\n0,0,1\n1,0,2\n", "", "no rotation"},
-      {"constant_torque", "time_s,speed_rps,torque_Nm\n0,0.5,1\n1,0.4,1\n", "",
-       "the torque is constant"},
-      {"too_few_plateaus", two_plateaus.c_str(), "--model bingham", "2 plateau point(s) found"},
-      {"no_plateau", "time_s,speed_rps,torque_Nm\n0,0.5,1\n0.5,0.4,2\n1,0.3,3\n", "",
-       "no speed plateau"},
-      {"bad_option", two_plateaus.c_str(), "--window-s -1", "--window-s"},
-  };
-  for (const BadCase& c : cases) {
-    const std::string log =
-        c.file_text ? write(std::string(c.name) + ".csv", c.file_text) : path("does_not_exist.csv");
-    const std::string json = path(std::string(c.name) + ".json");
-    const RunResult r = run("fit " + log + " " + c.extra_args + " --json " + json);
-    EXPECT_NE(r.exit_code, 0) << c.name << "\n" << r.output;
-    EXPECT_NE(r.output.find(c.expected), std::string::npos) << c.name << "\n" << r.output;
-    if (c.file_text && std::string(c.expected).rfind(":", 0) == 0) {
-      EXPECT_NE(r.output.find(log + c.expected), std::string::npos) << c.name << "\n" << r.output;
-    }
-    EXPECT_FALSE(fs::exists(json)) << c.name << ": an output file was written";
-  }
 }
 
 TEST_F(Cli, FailedRunLeavesAnExistingOutputUntouched) {
@@ -502,36 +443,6 @@ TEST_F(Cli, StudySlumpTabulatesResolutionAndRegularisation) {
   EXPECT_NE(bad.output.find("0.5 must be > 1"), std::string::npos) << bad.output;
 }
 
-TEST_F(Cli, SimulateSlumpRejectsBadInput) {
-  const std::string bad = write("bad.json", "{\"fits\": 3}");
-  auto r = run("simulate-slump --rheology " + bad + " -q --json " + path("out.json"));
-  EXPECT_TRUE(user_error(r, "bad.json"));
-  EXPECT_FALSE(fs::exists(path("out.json")));
-  r = run("simulate-slump --model modified-bingham -q");
-  EXPECT_TRUE(user_error(r, "modified Bingham"));
-  r = run("simulate-slump --model bingham --n 0.5 -q");
-  EXPECT_EQ(r.exit_code, 1) << r.output;
-  // An HBP law's μ is set by --K-Pasn: the error names the option of each parameter.
-  r = run("simulate-slump --model hbp --mu-p-Pas 40 -q");
-  EXPECT_TRUE(user_error(r, "mu_Pasn (--K-Pasn)"));
-  // A spacing wider than half the cone's 100 mm top leaves no cone to lift (at dp 0.3 m a run
-  // would "measure" a 150 mm slump and a 0 mm spread).
-  r = run("simulate-slump --dp-m 0.3 --backend cpu -q --json " + path("out.json"));
-  EXPECT_TRUE(user_error(r, "not resolved"));
-  EXPECT_FALSE(fs::exists(path("out.json")));
-  // h below dp: too few neighbours for the sums to mean anything.
-  r = run("simulate-slump --cfl 1.5 --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "cfl 1.5 must be in (0, 1]"));
-  r = run("simulate-slump --smoothing-factor 0.1 --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "smoothing_factor 0.1"));
-  for (const char* option : {"--dp-m -0.01", "--t-end-s 0", "--density-kgm3 0",
-                             "--lift-speed-ms -0.1", "--rest-hold-s -1"}) {
-    r = run(std::string("simulate-slump -q ") + option);
-    EXPECT_NE(r.exit_code, 0) << option;
-    EXPECT_NE(r.output.find("must be"), std::string::npos) << option << ": " << r.output;
-  }
-}
-
 TEST_F(Cli, SimulateSlumpUncertaintyRunsTheFitsCorners) {
   // E1's Bingham fit gives intervals for τy and μp: the centre and 2² corners, each with the
   // corner's parameters; the band spans their slumps. A short coarse run checks the plumbing.
@@ -566,114 +477,6 @@ TEST_F(Cli, SimulateSlumpUncertaintyRunsTheFitsCorners) {
   EXPECT_EQ(no_fit.exit_code, 1) << no_fit.output;
 }
 
-// README, "Exit status": every user error exits 1 with one line "concal: error: ..." naming the
-// option; --help and --version succeed.
-TEST_F(Cli, OptionErrorsFollowTheExitContract) {
-  for (const char* args : {"fit", "fit " CONCAL_SOURCE_DIR "/data/logs/E1.csv --bogus",
-                           "fit /nonexistent.csv", "simulate-slump --dp-m abc",
-                           "calibrate --slump-mm 200 --spread-mm 500", "no-such-command", ""}) {
-    const auto r = run(args);
-    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
-    EXPECT_EQ(r.output.rfind("concal: error: ", 0), 0u) << args << ": " << r.output;
-  }
-  // A value no option means is refused, never replaced by a default: NaN and infinities for every
-  // number, and each option's own range.
-  const std::string log = sample("E1.csv");
-  for (const std::string& args : std::vector<std::string>{
-           "simulate-slump --mu-max-Pas nan -q", "calibrate --slump-mm inf",
-           "study slump --dp-list-m 0.02,nan", "fit " + log + " --hbp-m-s -10",
-           "fit " + log + " --critical-rate-s 0", "verify couette --resolution -5",
-           "simulate --vtk-every-s -1 " CONCAL_SOURCE_DIR "/data/scenes/slump.toml",
-           "calibrate --slump-mm 200 --batch 0"}) {
-    const auto r = run(args);
-    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
-    const bool named = r.output.find("not a finite number") != std::string::npos ||
-                       r.output.find("must be > 0") != std::string::npos;
-    EXPECT_TRUE(named) << args << ": " << r.output;
-  }
-  EXPECT_EQ(run("--help").exit_code, 0);
-  EXPECT_EQ(run("--version").exit_code, 0);
-  EXPECT_EQ(run("calibrate --help").exit_code, 0);
-}
-
-// No data loss: an output that is an input or another output, an output in a missing folder or in
-// place of a folder, and an output folder that is a file are refused before any work, the files
-// as they were.
-TEST_F(Cli, OutputsThatWouldLoseDataAreRefusedBeforeAnyWork) {
-  const std::string log = path("my.csv");
-  fs::copy_file(sample("E1.csv"), log);
-  const auto size = fs::file_size(log);
-  const std::string dot = (dir_ / "." / "my.csv").string();
-  const std::string file = write("afile", "keep\n");
-  const struct {
-    std::string args, message;
-  } cases[] = {
-      {"fit " + log + " --csv " + log, "is also the input"},
-      {"fit " + log + " --csv " + dot, "is also the input"},
-      {"filter " + log + " -o " + log, "is also the input"},
-      {"fit " + log + " --json " + path("a.json") + " --csv " + path("a.json"), "the same file"},
-      {"fit " + log + " --json " + path("missing/a.json"), "does not exist"},
-      {"fit " + log + " --json " + dir_.string(), "is a folder"},
-      // A slump of minutes at dp 5 mm: refused at once, not after the run.
-      {"simulate-slump --dp-m 0.005 --json " + path("missing/s.json"), "does not exist"},
-      {"simulate-slump --dp-m 0.005 --out " + file, "is a file, not a folder"},
-      {"calibrate --slump-mm 200 --json " + path("c.json") + " --cache " + path("c.json"),
-       "the same file"},
-  };
-  for (const auto& c : cases) {
-    const auto r = run(c.args);
-    EXPECT_TRUE(user_error(r, c.message)) << c.args;
-  }
-  EXPECT_EQ(fs::file_size(log), size);
-  std::ifstream in(file);
-  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "keep\n");
-  EXPECT_FALSE(fs::exists(path("a.json")));
-}
-
-// Bounded resources: a spacing whose particles would not fit the memory is refused at once, with
-// the estimate and a spacing that fits, rather than allocating until the process dies.
-TEST_F(Cli, AScenePastTheMemoryIsRefusedWithASpacingThatFits) {
-  auto r = run("simulate-slump --dp-m 0.0001 --backend cpu -q --json " + path("s.json"));
-  EXPECT_TRUE(user_error(r, "use dp >="));
-  EXPECT_FALSE(fs::exists(path("s.json")));
-  // The built-in cone at dp 10 mm (at most 6.5e4 particles by its bounding boxes, ~0.25 GiB) under
-  // a bound of 10 MiB: refused, with a spacing of about (0.25 GiB / 10 MiB)^(1/3) × 10 mm = 29 mm.
-  r = run("--max-memory-GiB 0.01 simulate-slump --dp-m 0.01 --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "use dp >= 0.029 m"));
-}
-
-// A file or scene a command cannot use whole is refused, never patched with defaults.
-TEST_F(Cli, IncompleteOrUnfitInputFilesAreRefused) {
-  const std::string partial = write("partial.toml", "vane_diameter_m = 0.1\nvane_height_m = 0.1\n");
-  auto r = run("fit " + sample("E1.csv") + " --geometry " + partial + " -q");
-  EXPECT_TRUE(user_error(r, "missing depth_below_m, depth_above_m, container_diameter_m"));
-  r = run("simulate-slump --scene " CONCAL_SOURCE_DIR
-          "/data/scenes/column_collapse_2d.toml --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "2-D scene"));
-}
-
-// Magnitudes no instrument or paste has are refused before they become silent garbage: a torque
-// log scaled by 1e300 overflowed the fit's squares (R² = NaN, exit 0), and τy = 1e200 Pa
-// overflowed the implicit solve's coefficients (the paste moved where it must stand still).
-TEST_F(Cli, MagnitudesBeyondAnyRheometerOrPasteAreRefused) {
-  const std::string log =
-      write("huge.csv", "time_s,speed_rps,torque_Nm\n0.0,0.5,6.4e300\n0.1,0.5,6.4e300\n");
-  auto r = run("fit " + log + " -q");
-  EXPECT_TRUE(user_error(r, "huge.csv:2: torque_Nm value '6.4e300' is beyond what a rheometer"));
-  r = run("simulate-slump --tau-y-Pa 1e200 --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "--tau-y-Pa 1e+200: above the 1e+06 the solver represents"));
-  // A scene file's law is held to the same bounds by the solver's scene check: the built-in
-  // scene with its τy replaced.
-  std::ifstream in(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
-  std::string text(std::istreambuf_iterator<char>(in), {});
-  const std::string key = "tau_y_Pa = 400.0";
-  ASSERT_NE(text.find(key), std::string::npos);
-  text.replace(text.find(key), key.size(), "tau_y_Pa = 1e200");
-  const std::string scene = write("stiff.toml", text);
-  r = run("simulate-slump --scene " + scene + " --backend cpu -q");
-  EXPECT_TRUE(user_error(r, "material: tau_y_Pa 1e+200 is above the 1e+06 the solver represents"));
-}
-
 // Ctrl-C (SIGINT) ends a run after its step: what was done is written (the time series, the JSON
 // saying so) and the exit status is 128 + 2. coreutils' timeout sends the signal after 2 s.
 TEST_F(Cli, AnInterruptedRunWritesWhatItDidAndExits130) {
@@ -691,35 +494,44 @@ TEST_F(Cli, AnInterruptedRunWritesWhatItDidAndExits130) {
   EXPECT_LT(j["final_time_s"].get<double>(), 600);
 }
 
-TEST_F(Cli, CalibrateRejectsBadInputWithoutOutput) {
-  const std::string out = " --backend cpu --dp-m 0.05 --t-end-s 2 -q --json " + path("cal.json");
-  const struct {
-    const char* args;
-    const char* message;
-  } cases[] = {
-      {"--slump-mm 350", "cone's height"},
-      {"--spread-mm 150", "200 mm base"},
-      {"--spread-mm 450 --t500-s 2", "no T500"},
-      {"--slump-mm 200 --slump-sd-mm 0", "--slump-sd-mm 0: must be > 0"},
-      {"--slump-mm 200 --params tau_y_Pa,viscosity", "unknown parameter 'viscosity'"},
-      {"--slump-mm 200 --fix mu_p_Pas=abc", "'abc' is not a number"},
-      {"--slump-mm 200 --bounds tau_y_Pa=10", "expected key=lower:upper"},
-      {"--slump-mm 200 --bounds tau_y_Pa=900:100", "need 0 < lower < upper"},
-      {"--slump-mm 200 --prior-weight 1", "needs the fit"},
-      {"--slump-mm 200 --params tau_y_Pa --fix tau_y_Pa=300", "tune it or fix it"},
-      {"--slump-mm 200 --coarse-dp-m 0.04", "coarser"},
-      // A target no τy within the bounds reaches: the message names the bound and what it gives.
-      {"--slump-mm 200 --bounds tau_y_Pa=3000:5000", "lower bound 3000"},
+// Interrupted with checkpoints on, then restarted: the frames, their index and the time series
+// are those of the run left alone, byte for byte. The dam break's neighbour list is rebuilt at
+// every step here (skin 0): with a skin, the checkpoint the interrupt writes re-sorts the
+// interrupted run at the rounding level (checkpoint.hpp), which a run left alone does not do.
+TEST_F(Cli, AnInterruptedRunRestartedFromItsCheckpointIsTheRunLeftAlone) {
+  std::ifstream in(CONCAL_SOURCE_DIR "/data/scenes/dam_break_2d.toml");
+  std::string text(std::istreambuf_iterator<char>(in), {});
+  const std::string key = "end_time_s = 1.0";
+  ASSERT_NE(text.find(key), std::string::npos);
+  text.replace(text.find(key), key.size(), "end_time_s = 0.3");  // ~3 s on one core
+  const std::string scene = write("dam.toml", text + "\n[solver]\nneighbour_skin = 0.0\n");
+  const std::string common = "simulate " + scene + " --backend cpu -q --vtk-every-s 0.05";
+  ASSERT_EQ(run(common + " --out " + path("alone")).exit_code, 0);
+  const auto cut = run(
+      common + " --checkpoint-every-s 0.02 --out " + path("cut") + " --json " + path("cut.json"),
+      "timeout --preserve-status -s INT 1 ");
+  ASSERT_EQ(cut.exit_code, 130) << cut.output;
+  std::ifstream cut_json(path("cut.json"));
+  EXPECT_LT(nlohmann::json::parse(cut_json)["final_time_s"].get<double>(), 0.3);
+  const auto resumed = run(common + " --out " + path("cut") + " --restart " +
+                           path("cut/checkpoint.bin") + " --json " + path("resumed.json"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  const auto bytes = [](const fs::path& file) {
+    std::ifstream f(file, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
   };
-  for (const auto& c : cases) {
-    const auto r = run(std::string("calibrate ") + c.args + out);
-    EXPECT_TRUE(user_error(r, c.message)) << c.args;
-    EXPECT_FALSE(fs::exists(path("cal.json"))) << c.args;
+  int compared = 0;
+  for (const auto& entry : fs::directory_iterator(path("alone"))) {
+    const fs::path twin = fs::path(path("cut")) / entry.path().filename();
+    EXPECT_EQ(bytes(entry.path()), bytes(twin)) << entry.path().filename();
+    ++compared;
   }
-  // Both a slump and a slump flow: refused by the option parser.
-  const auto r = run("calibrate --slump-mm 200 --spread-mm 500" + out);
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_FALSE(fs::exists(path("cal.json")));
+  EXPECT_EQ(compared, 9);  // 7 frames (0 to 0.3 s every 0.05 s), run.pvd, timeseries.csv
+  // The checkpoint of another scene is refused before any work.
+  const std::string other = write("other.toml", text);
+  const auto wrong = run("simulate " + other + " --backend cpu -q --vtk-every-s 0.05 --out " +
+                         path("other") + " --restart " + path("cut/checkpoint.bin"));
+  EXPECT_TRUE(user_error(wrong, "the checkpoint was written by another run"));
 }
 
 // End to end at a spacing that only checks the plumbing (dp 50 mm: two particles across the
@@ -770,7 +582,10 @@ TEST_F(Cli, VerifyKernelJson) {
   EXPECT_NE(run("verify no-such-case").exit_code, 0);
 }
 
-TEST_F(Cli, InfoAndVersion) {
+// --help and --version succeed (README, "Exit status"); bad input is tests/bad_inputs' corpus.
+TEST_F(Cli, HelpInfoAndVersion) {
+  EXPECT_EQ(run("--help").exit_code, 0);
+  EXPECT_EQ(run("calibrate --help").exit_code, 0);
   const RunResult v = run("--version");
   EXPECT_EQ(v.exit_code, 0);
   EXPECT_NE(v.output.find("0."), std::string::npos);

@@ -40,8 +40,11 @@ TEST(RawLog, ConvertsUnitsInEverySpelling) {
   };
   for (const Case& c : cases) {
     // A second row with another torque: a log of one constant torque is rejected on purpose.
-    const auto log =
-        parse_raw_log(std::string(c.header) + "\n2,30,1500,20\n3,30,1600,20\n", "u.csv");
+    // The temperature column's rows have its cell (a row longer than the header is refused).
+    const bool four = std::string(c.header).find("Temperature") != std::string::npos;
+    const auto log = parse_raw_log(std::string(c.header) + (four ? "\n2,30,1500,20\n3,30,1600,20\n"
+                                                                 : "\n2,30,1500\n3,30,1600\n"),
+                                   "u.csv");
     ASSERT_EQ(log.size(), 2u) << c.header;
     EXPECT_NEAR(log.time_s[0], c.time, 1e-12) << c.header;
     EXPECT_NEAR(log.speed_rps[0], c.speed, 1e-12) << c.header;

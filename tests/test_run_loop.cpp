@@ -4,12 +4,15 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <vector>
 
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/checkpoint.hpp"
 #include "concal/solver/run_loop.hpp"
 
 namespace {
@@ -173,6 +176,79 @@ TEST(RunLoop, AFailedStepStopsTheRunWithItsMessage) {
   EXPECT_EQ(r.stop.kind, StopKind::failed);
   EXPECT_NE(r.stop.message.find("runs away"), std::string::npos) << r.stop.message;
   EXPECT_EQ(r.steps, 0);
+}
+
+// Fields of two particle states that differ in any bit (NaN equal to NaN).
+std::vector<std::string> differing_fields(const ParticleArrays<double>& a,
+                                          const ParticleArrays<double>& b) {
+  std::vector<std::string> names;
+  std::vector<const void*> first;
+  for_each_field(a,
+                 [&](const char*, const auto& v, FieldRole, const char*) { first.push_back(&v); });
+  std::size_t k = 0;
+  for_each_field(b, [&](const char* name, const auto& v, FieldRole, const char*) {
+    const auto& u = *static_cast<const std::decay_t<decltype(v)>*>(first[k++]);
+    if (u.size() != v.size() ||
+        (!u.empty() && std::memcmp(u.data(), v.data(), u.size() * sizeof(u[0])) != 0)) {
+      names.push_back(name);
+    }
+  });
+  return names;
+}
+
+// A restart continues bit for bit: the slump's cone lifting off a Bingham-like paste (moving
+// walls, implicit viscosity with its warm starts, the neighbour list with its skin) stepped 60
+// times, checkpointed through a file, then stepped on both in the run that wrote it and in a new
+// simulation restored from the file. The CPU backend is deterministic for a fixed thread count,
+// so every field must agree in every bit, and the body table with them.
+TEST(Checkpoint, ARestoredSimulationTakesTheSameStepsBitForBit) {
+  Scene scene = load_scene(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
+  scene.particle_spacing_m = 0.04;
+  Simulation a(scene);
+  for (int i = 0; i < 60; ++i) a.step();
+  ASSERT_TRUE(a.failure().empty()) << a.failure();
+  ASSERT_TRUE(a.implicit_viscosity());
+  const std::string file =
+      (fs::temp_directory_path() / ("concal_checkpoint_" + std::to_string(::getpid()))).string();
+  write_checkpoint(file, a.checkpoint());
+  for (int i = 0; i < 60; ++i) a.step();
+
+  Simulation b(scene);
+  b.restore(read_checkpoint(file));
+  fs::remove(file);
+  EXPECT_EQ(b.steps(), 60);
+  for (int i = 0; i < 60; ++i) b.step();
+  ASSERT_TRUE(b.failure().empty()) << b.failure();
+  EXPECT_EQ(a.time_s(), b.time_s());
+  EXPECT_EQ(a.force_evaluations(), b.force_evaluations());
+  EXPECT_EQ(differing_fields(a.snapshot(), b.snapshot()), std::vector<std::string>{});
+  const auto pa = a.engine().body_poses(), pb = b.engine().body_poses();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(std::memcmp(&pa[i], &pb[i], sizeof pa[i]), 0) << "body " << i;
+  }
+}
+
+// A file that is not a checkpoint, or one cut short, is refused naming it.
+TEST(Checkpoint, ATruncatedOrForeignFileIsRefused) {
+  Simulation sim(water_box(0.01));
+  sim.step();
+  const std::string file =
+      (fs::temp_directory_path() / ("concal_checkpoint_" + std::to_string(::getpid()))).string();
+  write_checkpoint(file, sim.checkpoint());
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes(std::istreambuf_iterator<char>(in), {});
+  fs::remove(file);
+  EXPECT_NO_THROW(parse_checkpoint(bytes, "whole.bin"));
+  for (const std::size_t keep :
+       {std::size_t(0), std::size_t(10), bytes.size() / 2, bytes.size() - 1}) {
+    try {
+      parse_checkpoint(bytes.substr(0, keep), "cut.bin");
+      ADD_FAILURE() << "a checkpoint cut to " << keep << " bytes was read";
+    } catch (const concal::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("cut.bin: not a"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

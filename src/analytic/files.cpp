@@ -7,10 +7,20 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "concal/analytic/errors.hpp"
 
 namespace concal {
+
+std::string read_file(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open {} (missing or unreadable)", path, what));
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw InputError(fmt::format("{}: reading {} failed", path, what));
+  return buffer.str();
+}
 
 void write_file_atomically(const std::string& path, const std::string& contents) {
   const std::filesystem::path target(path);

@@ -119,7 +119,14 @@ int run_fit(const FitArgs& args) {
   const fit::FitSetup setup = make_setup(args);
   const fit::FilterOptions filter = resolve_filter(args.filter);
   Points loaded = load_points(args.log, args.points_only, filter);
-  fit::FitReport report = fit::fit_models(loaded.points, requested_models(args.model), setup);
+  // The fitter knows points, not files: its input errors get the log's name here.
+  fit::FitReport report = [&] {
+    try {
+      return fit::fit_models(loaded.points, requested_models(args.model), setup);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: {}", args.log, e.what()));
+    }
+  }();
 
   std::vector<std::string> warnings = loaded.warnings;
   warnings.insert(warnings.end(), report.warnings.begin(), report.warnings.end());

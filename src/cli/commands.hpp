@@ -49,8 +49,8 @@ struct ConvertArgs {
 };
 
 struct SimulateArgs {
-  std::string scene, out_dir = "out/simulate", backend = "auto", json_out;
-  double vtk_every_s = 0;
+  std::string scene, out_dir = "out/simulate", backend = "auto", json_out, restart;
+  double vtk_every_s = 0, checkpoint_every_s = 0;
   bool quiet = false;
 };
 

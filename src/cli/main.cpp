@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
+#include <fmt/ranges.h>
 #include <atomic>
 #include <csignal>
 #include <filesystem>
@@ -54,6 +55,15 @@ int main(int argc, char** argv) {
     // --help and --version print and succeed; every other parse error is a user error (exit 1)
     // in the one form of the README's contract.
     if (e.get_exit_code() == 0) return app.exit(e);
+    // A misspelt command is left over as an extra word, which CLI11 reports as "a subcommand is
+    // required": name the word and the commands instead.
+    if (app.get_subcommands().empty() && !app.remaining().empty()) {
+      std::vector<std::string> names;
+      for (const CLI::App* sub : app.get_subcommands({})) names.push_back(sub->get_name());
+      fmt::print(stderr, "concal: error: unknown command '{}'; commands: {}\n",
+                 app.remaining().front(), fmt::join(names, ", "));
+      return 1;
+    }
     fmt::print(stderr, "concal: error: {} (concal --help, or concal COMMAND --help)\n", e.what());
     return 1;
   }

@@ -1,7 +1,6 @@
 #include "options.hpp"
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -9,6 +8,7 @@
 #include <functional>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/fit/vane_geometry_file.hpp"
 
 namespace concal::cli {
 
@@ -121,63 +121,9 @@ void add_geometry_options(CLI::App& app, GeometryArgs& args) {
                  "Container diameter Dt [m] (seed: 0.38)");
 }
 
-analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::VaneGeometry g) {
-  toml::table table;
-  try {
-    table = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: {}", path, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
-  struct Key {
-    const char* name;
-    double* target;
-  };
-  const Key keys[] = {{"vane_diameter_m", &g.vane_diameter_m},
-                      {"vane_height_m", &g.vane_height_m},
-                      {"depth_below_m", &g.depth_below_m},
-                      {"depth_above_m", &g.depth_above_m},
-                      {"container_diameter_m", &g.container_diameter_m}};
-  for (auto&& [key, node] : table) {
-    const auto line = node.source().begin.line;
-    const Key* match = nullptr;
-    for (const Key& k : keys) {
-      if (key.str() == k.name) match = &k;
-    }
-    if (!match) {
-      std::string known;
-      for (const Key& k : keys) known += (known.empty() ? "" : ", ") + std::string(k.name);
-      throw InputError(
-          fmt::format("{}:{}: unknown key '{}'; known keys: {}", path, line, key.str(), known));
-    }
-    const auto value = node.value<double>();
-    if (!value) {
-      throw InputError(fmt::format("{}:{}: {} must be a number (metres)", path, line, key.str()));
-    }
-    *match->target = *value;
-  }
-  // A geometry file is the rig's data: a key left out would silently be the seed's value.
-  std::string missing;
-  for (const Key& k : keys) {
-    if (!table.contains(k.name)) missing += (missing.empty() ? "" : ", ") + std::string(k.name);
-  }
-  if (!missing.empty()) {
-    throw InputError(fmt::format(
-        "{}: missing {}; a geometry file gives all five dimensions (data/geometry/seed_icar.toml "
-        "has the seed's), and an option such as --vane-diameter-m overrides one",
-        path, missing));
-  }
-  try {
-    analytic::validate(g);
-  } catch (const InvalidParameter& e) {
-    throw InputError(fmt::format("{}: {}", path, e.what()));
-  }
-  return g;
-}
-
 analytic::VaneGeometry resolve_geometry(const GeometryArgs& args) {
   analytic::VaneGeometry g = analytic::seed_vane_geometry();
-  if (!args.file.empty()) g = read_geometry_file(args.file, g);
+  if (!args.file.empty()) g = fit::read_vane_geometry(args.file);
   if (args.vane_diameter_m) g.vane_diameter_m = *args.vane_diameter_m;
   if (args.vane_height_m) g.vane_height_m = *args.vane_height_m;
   if (args.depth_below_m) g.depth_below_m = *args.depth_below_m;

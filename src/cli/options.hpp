@@ -48,10 +48,6 @@ void add_geometry_options(CLI::App& app, GeometryArgs& args);
 // The seed's geometry, then the file's values, then single options on top; validated.
 analytic::VaneGeometry resolve_geometry(const GeometryArgs& args);
 
-// Reads a geometry TOML file (flat keys vane_diameter_m, vane_height_m, depth_below_m,
-// depth_above_m, container_diameter_m; any subset). Errors name the file, line and key.
-analytic::VaneGeometry read_geometry_file(const std::string& path, analytic::VaneGeometry base);
-
 struct FilterArgs {
   fit::FilterOptions options;
   std::string breakdown;  // "auto" or seconds

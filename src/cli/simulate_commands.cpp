@@ -27,6 +27,8 @@ json summary_json(const solver::RunSummary& s) {
           {"stages", s.stages},
           {"failed", s.failed},
           {"failure", s.failure},
+          {"interrupted", s.interrupted},
+          {"restarted_at_s", s.started_at_s > 0 ? json(s.started_at_s) : json()},
           {"particle_steps_per_s", s.particle_steps_per_s},
           {"backend", s.backend},
           {"viscosity_integration", s.viscosity_integration},
@@ -55,13 +57,27 @@ void add_simulate_command(CLI::App& app, SimulateArgs& args, std::function<int()
   cmd->add_option("--vtk-every-s", args.vtk_every_s, "Seconds between frames (default: scene)")
       ->check(positive_number());
   cmd->add_option("--json", args.json_out, "Write the run summary as JSON (atomically)");
+  cmd->add_option("--checkpoint-every-s", args.checkpoint_every_s,
+                  "Write OUT/checkpoint.bin every this many simulated seconds and at the stop "
+                  "(an interrupted run too), for --restart")
+      ->check(positive_number());
+  cmd->add_option("--restart", args.restart,
+                  "Continue the run a checkpoint holds (same scene, options, backend and build), "
+                  "bit for bit; its frames and time series continue in --out")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", args.quiet, "Only the summary");
   cmd->callback([&run, &args] { run = [&args] { return run_simulate(args); }; });
 }
 
 int run_simulate(const SimulateArgs& args) {
+  // The checkpoint is rewritten in place as the restarted run goes on: an input it may replace.
   check_paths({{"the scene", args.scene}}, {{"--json", args.json_out}}, {{"--out", args.out_dir}});
+  if (args.checkpoint_every_s > 0 && args.out_dir.empty()) {
+    throw InputError("--checkpoint-every-s writes OUT/checkpoint.bin: give --out");
+  }
   const solver::Scene scene = solver::load_scene(args.scene);
+  std::optional<solver::Checkpoint> restart;
+  if (!args.restart.empty()) restart = solver::read_checkpoint(args.restart);
   solver::Simulation sim(scene, solver::choose_backend(args.backend));
   if (!args.quiet) {
     fmt::print(
@@ -74,13 +90,26 @@ int run_simulate(const SimulateArgs& args) {
   options.out_dir = args.out_dir;
   options.vtk_every_s = args.vtk_every_s;
   options.progress = !args.quiet;
+  options.checkpoint_every_s = args.checkpoint_every_s;
+  options.checkpoint_path = (std::filesystem::path(args.out_dir) / "checkpoint.bin").string();
+  // What the run is, for a restart to match: the build, the backend (its thread count too: the
+  // CPU's reductions follow it), the frame interval and the scene file's text.
+  options.run_key = fmt::format("concal {} simulate\nbackend {}\nvtk_every_s {:a}\n{}",
+                                CONCAL_VERSION, sim.backend_description(), args.vtk_every_s,
+                                read_file(args.scene, "the scene file"));
+  options.restart = restart ? &*restart : nullptr;
   const solver::RunSummary s = sim.run(options);
   fmt::print(
-      "{} {} steps to t = {:.6g} s in {:.2f} s wall: {:.3g} particle-steps/s, {:.3g} s per "
+      "{} {} steps to t = {:.6g} s{} in {:.2f} s wall: {:.3g} particle-steps/s, {:.3g} s per "
       "physical second; {} particles ({} fluid, {} wall), {} left the domain\n"
       "  time step limited by force {} / acoustic {} / viscous {} steps\n",
-      s.failed ? "STOPPED after" : "done:", s.steps, s.final_time_s, s.wall_s,
-      s.particle_steps_per_s, s.wall_s_per_physical_s, s.particles, s.fluid_particles,
+      s.failed        ? "STOPPED after"
+      : s.interrupted ? "INTERRUPTED after"
+                      : "done:",
+      s.steps, s.final_time_s,
+      s.started_at_s > 0 ? fmt::format(" (from the checkpoint at t = {:.6g} s)", s.started_at_s)
+                         : "",
+      s.wall_s, s.particle_steps_per_s, s.wall_s_per_physical_s, s.particles, s.fluid_particles,
       s.wall_particles, s.removed_particles, s.limited_by_force, s.limited_by_acoustic,
       s.limited_by_viscous);
   if (!args.out_dir.empty()) fmt::print("  frames: {}/run.pvd (ParaView)\n", args.out_dir);

@@ -47,6 +47,70 @@ namespace {
 
 constexpr int kCacheVersion = 1;
 
+// A map of unit-named numbers (an entry's "params" or "values"), or nullopt.
+std::optional<std::map<std::string, double>> numbers_of(const json& object) {
+  if (!object.is_object()) return std::nullopt;
+  std::map<std::string, double> out;
+  for (const auto& [key, value] : object.items()) {
+    if (!value.is_number() || !std::isfinite(value.get<double>())) return std::nullopt;
+    out[key] = value.get<double>();
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<CachedSimulation> parse_calibration_cache(const std::string& text,
+                                                      const std::string& source) {
+  const auto not_a_cache = [&](const std::string& why) {
+    return InputError(fmt::format("{}: {}; give another --cache file or remove it", source, why));
+  };
+  json file;
+  try {
+    file = json::parse(text);
+  } catch (const json::exception& e) {
+    throw not_a_cache(fmt::format("not a calibration cache ({})", e.what()));
+  }
+  if (!file.is_object() || !file.contains("concal_calibration_cache") ||
+      file["concal_calibration_cache"] != kCacheVersion || !file.contains("entries") ||
+      !file["entries"].is_array()) {
+    throw not_a_cache(fmt::format("not a concal calibration cache (version {})", kCacheVersion));
+  }
+  std::vector<CachedSimulation> entries;
+  for (std::size_t i = 0; i < file["entries"].size(); ++i) {
+    const json& e = file["entries"][i];
+    const auto bad = [&](const char* what) {
+      return not_a_cache(fmt::format("entry {} {}", i, what));
+    };
+    if (!e.is_object()) throw bad("is not an object");
+    CachedSimulation c;
+    if (!e.contains("fidelity") || !e["fidelity"].is_string())
+      throw bad("has no \"fidelity\" name");
+    c.fidelity = e["fidelity"].get<std::string>();
+    const auto params = e.contains("params") ? numbers_of(e["params"]) : std::nullopt;
+    const auto values = e.contains("values") ? numbers_of(e["values"]) : std::nullopt;
+    if (!params) throw bad("has no \"params\" of finite numbers");
+    if (!values) throw bad("has no \"values\" of finite numbers");
+    c.params = *params;
+    c.measures.values = *values;
+    if (e.contains("lower_bounds")) {
+      if (!e["lower_bounds"].is_array()) throw bad("has \"lower_bounds\" that is not a list");
+      for (const auto& key : e["lower_bounds"]) {
+        if (!key.is_string()) throw bad("has a \"lower_bounds\" entry that is not a name");
+        c.measures.lower_bounds.insert(key.get<std::string>());
+      }
+    }
+    if (e.contains("wall_s")) {
+      if (!e["wall_s"].is_number()) throw bad("has a \"wall_s\" that is not a number");
+      c.measures.wall_s = e["wall_s"].get<double>();
+    }
+    entries.push_back(std::move(c));
+  }
+  return entries;
+}
+
+namespace {
+
 std::string point_text(const CalibrationProblem& problem, const Point& p) {
   std::string s;
   for (std::size_t k = 0; k < p.size(); ++k) {
@@ -61,68 +125,48 @@ class Cache {
   Cache(std::string path, const CalibrationProblem& problem) : path_(std::move(path)) {
     for (const auto& t : problem.tuned) keys_.push_back(t.key);
     if (path_.empty() || !std::filesystem::exists(path_)) return;
-    std::ifstream in(path_);
-    json file;
-    try {
-      in >> file;
-    } catch (const json::exception& e) {
-      throw InputError(
-          fmt::format("{}: not a calibration cache ({}); give another --cache file "
-                      "or remove it",
-                      path_, e.what()));
-    }
-    if (!file.is_object() || file.value("concal_calibration_cache", 0) != kCacheVersion ||
-        !file.contains("entries") || !file["entries"].is_array()) {
-      throw InputError(fmt::format(
-          "{}: not a concal calibration cache (version {}); give another --cache file or remove it",
-          path_, kCacheVersion));
-    }
-    entries_ = file["entries"];
+    entries_ = parse_calibration_cache(read_file(path_, "the calibration cache"), path_);
   }
 
   std::optional<SimulatedMeasures> find(const std::string& fidelity, const Point& p) const {
     for (const auto& e : entries_) {
-      if (e.value("fidelity", "") != fidelity || !e.contains("params")) continue;
-      const json& params = e["params"];
-      bool same = params.size() == keys_.size();
+      if (e.fidelity != fidelity || e.params.size() != keys_.size()) continue;
+      bool same = true;
       for (std::size_t k = 0; same && k < keys_.size(); ++k) {
-        same = params.contains(keys_[k]) && params[keys_[k]].is_number() &&
-               std::abs(params[keys_[k]].get<double>() - p[k]) <= 1e-12 * std::abs(p[k]);
+        const auto it = e.params.find(keys_[k]);
+        same = it != e.params.end() && std::abs(it->second - p[k]) <= 1e-12 * std::abs(p[k]);
       }
-      if (!same) continue;
-      SimulatedMeasures m;
-      for (const auto& [key, value] : e.at("values").items()) m.values[key] = value.get<double>();
-      for (const auto& key : e.value("lower_bounds", json::array())) {
-        m.lower_bounds.insert(key.get<std::string>());
-      }
-      m.wall_s = e.value("wall_s", 0.0);
-      return m;
+      if (same) return e.measures;
     }
     return std::nullopt;
   }
 
   void add(const std::string& fidelity, const Point& p, const SimulatedMeasures& m) {
     if (m.failed) return;  // a failure is not a result to reuse
-    json params = json::object();
-    for (std::size_t k = 0; k < keys_.size(); ++k) params[keys_[k]] = p[k];
-    entries_.push_back({{"fidelity", fidelity},
-                        {"params", params},
-                        {"values", m.values},
-                        {"lower_bounds", m.lower_bounds},
-                        {"wall_s", m.wall_s}});
+    CachedSimulation e{fidelity, {}, m};
+    for (std::size_t k = 0; k < keys_.size(); ++k) e.params[keys_[k]] = p[k];
+    entries_.push_back(std::move(e));
   }
 
   void save() const {
     if (path_.empty()) return;
+    json entries = json::array();
+    for (const auto& e : entries_) {
+      entries.push_back({{"fidelity", e.fidelity},
+                         {"params", e.params},
+                         {"values", e.measures.values},
+                         {"lower_bounds", e.measures.lower_bounds},
+                         {"wall_s", e.measures.wall_s}});
+    }
     write_file_atomically(
         path_,
-        json{{"concal_calibration_cache", kCacheVersion}, {"entries", entries_}}.dump(1) + "\n");
+        json{{"concal_calibration_cache", kCacheVersion}, {"entries", entries}}.dump(1) + "\n");
   }
 
  private:
   std::string path_;
   std::vector<std::string> keys_;
-  json entries_ = json::array();
+  std::vector<CachedSimulation> entries_;
 };
 
 // Raised inside a search when the simulation budget is spent.
@@ -347,10 +391,11 @@ LevelOptimum secant_search(Driver& d, const Fidelity& level, FidelityRuns& runs,
             const bool low = std::abs(best->x - lo) < 1e-12;
             throw InputError(fmt::format(
                 "the measured {} = {:.4g} is not reached with {} within [{:.4g}, {:.4g}]: at "
-                "its {} bound {:.4g} the simulation ({}) gives {:.4g}, the nearest attainable; "
+                "its {} bound {:.4g} the simulation ({}) gives {} = {:.4g}, the nearest "
+                "attainable; "
                 "widen --bounds {} or check the measurement",
                 m.key, m.value, t.key, t.lower, t.upper, low ? "lower" : "upper", std::exp(best->x),
-                level.name, best->s.values.at(m.key), t.key));
+                level.name, m.key, best->s.values.at(m.key), t.key));
           }
           return finish(true, fmt::format("the step in {} is below {:.3g} %", t.key,
                                           100 * options.x_tolerance_rel));

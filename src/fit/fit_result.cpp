@@ -1,10 +1,10 @@
 #include "concal/fit/fit_result.hpp"
 
 #include <fmt/format.h>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 
 namespace concal::fit {
 
@@ -21,11 +21,14 @@ std::string string_member(const json& object, const char* key) {
 }  // namespace
 
 FittedLaw read_fitted_law(const std::string& path, const std::string& wanted) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open the fit result", path));
+  return parse_fitted_law(read_file(path, "the fit result"), path, wanted);
+}
+
+FittedLaw parse_fitted_law(const std::string& text, const std::string& path,
+                           const std::string& wanted) {
   json fit;
   try {
-    in >> fit;
+    fit = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(fmt::format("{}: not a JSON fit result ({})", path, e.what()));
   }
@@ -63,6 +66,11 @@ FittedLaw read_fitted_law(const std::string& path, const std::string& wanted) {
           ci95[key][0].is_number() && ci95[key][1].is_number()) {
         out.ci95[key] = {ci95[key][0].get<double>(), ci95[key][1].get<double>()};
       }
+    }
+    try {
+      analytic::validate(out.law);
+    } catch (const InvalidParameter& e) {
+      throw InputError(fmt::format("{}: the {} fit's parameters: {}", path, model, e.what()));
     }
     out.source = fmt::format("{} from {} ({})", model, path,
                              wanted.empty() ? "its recommended model" : "--fit-model");

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 
 namespace concal::fit {
 namespace {
@@ -202,6 +203,23 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
                               : fmt::format("{}: {}", source, problem));
   };
   if (text.find_first_not_of(" \t\r\n") == std::string_view::npos) fail(0, "the file is empty");
+  if (text.starts_with("\xFF\xFE") || text.starts_with("\xFE\xFF")) {
+    fail(0, "the file is UTF-16 text: save it as UTF-8 or ASCII CSV");
+  }
+  // Control bytes other than tab, CR and LF do not occur in a CSV export: a binary file (a
+  // spreadsheet's .xlsx, an instrument's raw dump) given in place of one.
+  if (const auto bad = std::find_if(text.begin(), text.end(),
+                                    [](char c) {
+                                      const auto u = static_cast<unsigned char>(c);
+                                      return (u < 0x20 && c != '\t' && c != '\r' && c != '\n') ||
+                                             u == 0x7F;
+                                    });
+      bad != text.end()) {
+    const auto offset = static_cast<std::size_t>(bad - text.begin());
+    fail(static_cast<int>(std::count(text.begin(), bad, '\n')) + 1,
+         fmt::format("byte 0x{:02X} at offset {} is not text: give the rheometer's CSV export",
+                     static_cast<unsigned char>(*bad), offset));
+  }
 
   std::vector<std::string_view> lines;
   for (std::size_t start = 0; start <= text.size();) {
@@ -268,6 +286,15 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
     if (is_skippable(lines[i])) continue;
     const int line_no = static_cast<int>(i) + 1;
     const std::vector<std::string> cells = split(lines[i], delimiter);
+    // Cells past the header's are a misaligned row, most often a decimal comma in a
+    // comma-separated file ("0,5" read as two cells); an empty trailing cell is harmless.
+    if (cells.size() > header.size() &&
+        std::any_of(cells.begin() + static_cast<std::ptrdiff_t>(header.size()), cells.end(),
+                    [](const std::string& c) { return !trim(c).empty(); })) {
+      fail(line_no, fmt::format("{} cells, but the header has {}: with a decimal comma, separate "
+                                "the columns with ';' or a tab",
+                                cells.size(), header.size()));
+    }
     double values[3] = {0, 0, 0};
     for (int q = column[0] < 0 ? 1 : 0; q < 3; ++q) {
       const auto c = static_cast<std::size_t>(column[q]);
@@ -330,14 +357,6 @@ RawLog parse_table(std::string_view text, const std::string& source, bool is_raw
   return log;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the file (missing or unreadable)", path));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 }  // namespace
 
 RawLog parse_raw_log(std::string_view text, const std::string& source) {
@@ -345,7 +364,7 @@ RawLog parse_raw_log(std::string_view text, const std::string& source) {
 }
 
 RawLog read_raw_log(const std::string& path) {
-  return parse_raw_log(read_text(path), path);
+  return parse_raw_log(read_file(path, "the log"), path);
 }
 
 RawLog parse_point_table(std::string_view text, const std::string& source) {
@@ -353,7 +372,7 @@ RawLog parse_point_table(std::string_view text, const std::string& source) {
 }
 
 RawLog read_point_table(const std::string& path) {
-  return parse_point_table(read_text(path), path);
+  return parse_point_table(read_file(path, "the point table"), path);
 }
 
 }  // namespace concal::fit

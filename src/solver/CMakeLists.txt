@@ -9,6 +9,7 @@ add_library(concal_solver STATIC
   cpu/scene_schema.cpp
   cpu/simulation.cpp
   cpu/run_loop.cpp
+  cpu/checkpoint.cpp
   cpu/engine.cpp)
 target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_solver

@@ -7,6 +7,7 @@
 // nvcc's extended lambdas require public member functions; the class is a struct for that reason.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -269,11 +270,55 @@ struct EngineImpl : Engine {
   }
 
   void upload(const ParticleArrays<double>& h) override {
+    load(h);
+    visc_a_valid = false;  // a new state: no previous viscous correction to start from
+    ghosts_valid = false;
+    const auto p = view();
+    if (has_walls) {
+      exec.for_each(
+          n, CONCAL_LAMBDA(int i) {
+            p.vvx[i] = p.vx[i];
+            p.vvy[i] = p.vy[i];
+            p.vvz[i] = p.vz[i];
+          });
+    }
+  }
+
+  EngineCarry carry() const override {
+    EngineCarry c;
+    if (visc_a_valid) {
+      for (int a = 0; a < 3; ++a) exec.download(visc_a[a], n, &c.viscous_acceleration[a]);
+    }
+    c.wall_ghosts = ghosts_valid;
+    exec.download(body_pose, body_count, &c.body_poses);
+    exec.download(body_steps, body_count, &c.body_steps);
+    return c;
+  }
+
+  void resume(const ParticleArrays<double>& h, const EngineCarry& c) override {
+    load(h);
+    // Fluid that left the domain in the step before the checkpoint is cut off at the next sort.
+    pending_removed =
+        int(std::count(h.kind.begin(), h.kind.end(), std::uint8_t(ParticleKind::removed)));
+    visc_a_valid = !c.viscous_acceleration[0].empty();
+    if (visc_a_valid) {
+      for (int a = 0; a < 3; ++a) exec.upload(visc_a[a], c.viscous_acceleration[a]);
+    }
+    ghosts_valid = c.wall_ghosts;
+    exec.upload(body_pose, c.body_poses);
+    exec.upload(body_steps, c.body_steps);
+  }
+
+  void forget_neighbour_list() override {
+    list_valid = list_built = false;
+  }
+
+  // The particle fields and the buffers sized by them; upload and resume differ in what they
+  // keep of the warm starts.
+  void load(const ParticleArrays<double>& h) {
     n = h.size();
     list_valid = list_built = false;
     lanes = choose_lanes(h);
-    visc_a_valid = false;  // a new state: no previous viscous correction to start from
-    ghosts_valid = false;
     pending_removed = 0;
 #define CONCAL_UPLOAD_FIELD(name, type, role, vtk) exec.upload(name, h.name);
     CONCAL_PARTICLE_FIELDS(CONCAL_UPLOAD_FIELD)
@@ -298,15 +343,6 @@ struct EngineImpl : Engine {
     keys.resize(static_cast<std::size_t>(n));
     sorted_keys.resize(static_cast<std::size_t>(n));
     order.resize(static_cast<std::size_t>(n));
-    const auto p = view();
-    if (has_walls) {
-      exec.for_each(
-          n, CONCAL_LAMBDA(int i) {
-            p.vvx[i] = p.vx[i];
-            p.vvy[i] = p.vy[i];
-            p.vvz[i] = p.vz[i];
-          });
-    }
   }
 
   void download(ParticleArrays<double>* h) const override {

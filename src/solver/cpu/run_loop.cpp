@@ -35,12 +35,32 @@ int stop_requested() {
   return stop_signal.load(std::memory_order_relaxed);
 }
 
-RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers) {
+void Observer::restore(Simulation&, const std::string&) {
+  throw InputError(
+      "this run keeps measurements a checkpoint does not hold, so it cannot continue from one; "
+      "run it from the start");
+}
+
+RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers,
+                       const Checkpoint* resume) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   const Scene& scene = sim.scene();
   RunLoopResult result;
-  for (Observer* o : observers) o->on_start(sim);
+  if (resume) {
+    if (resume->observers.size() != observers.size()) {
+      throw InputError(
+          fmt::format("the checkpoint holds {} observers' states, the run has {}: it "
+                      "was written by another command",
+                      resume->observers.size(), observers.size()));
+    }
+    sim.restore(*resume);
+    for (std::size_t i = 0; i < observers.size(); ++i) {
+      observers[i]->restore(sim, resume->observers[i]);
+    }
+  } else {
+    for (Observer* o : observers) o->on_start(sim);
+  }
   for (;;) {
     if (sim.time_s() >= scene.end_time_s - kDueSlack_s) {
       result.stop = {StopKind::end_time,
@@ -92,7 +112,30 @@ std::optional<StopReason> Sampler::on_step(Simulation& sim, const StepInfo&) {
 }
 
 void Sampler::on_stop(Simulation& sim, const StopReason&) {
+  before_stop_ = saved_state();
   if (last_s_ < sim.time_s()) call(sim);
+}
+
+std::string Sampler::saved_state() const {
+  if (!before_stop_.empty()) return before_stop_;
+  StateWriter w;
+  save_schedule(w);
+  return w.bytes();
+}
+
+void Sampler::restore(Simulation&, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  restore_schedule(r);
+}
+
+void Sampler::save_schedule(StateWriter& w) const {
+  w.put(next_s_);
+  w.put(last_s_);
+}
+
+void Sampler::restore_schedule(StateReader& r) {
+  next_s_ = r.real();
+  last_s_ = r.real();
 }
 
 void Sampler::call(Simulation& sim) {
@@ -105,6 +148,17 @@ OnEachStep OnEachStep::watching(std::function<void(Simulation&, const StepInfo&)
     fn(sim, info);
     return std::optional<StopReason>();
   });
+}
+
+std::string RestRule::saved_state() const {
+  StateWriter w;
+  w.put(since_s_);
+  return w.bytes();
+}
+
+void RestRule::restore(Simulation&, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  since_s_ = r.real();
 }
 
 std::optional<StopReason> RestRule::on_step(Simulation& sim, const StepInfo&) {
@@ -143,6 +197,9 @@ FrameWriter::FrameWriter(std::string out_dir, double interval_s, std::string pvd
       dir_(std::move(out_dir)),
       pvd_name_(std::move(pvd_name)) {
   fs::create_directories(dir_);
+}
+
+void FrameWriter::on_start(Simulation& sim) {
   // A reused folder: an earlier run's frames (this writer's own names, frame_NNNN.vtp) would
   // outlast this run's last frame and mix two runs in one folder. Nothing else is touched.
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -153,6 +210,23 @@ FrameWriter::FrameWriter(std::string out_dir, double interval_s, std::string pvd
                                    [](char c) { return c >= '0' && c <= '9'; });
     if (frame && entry.is_regular_file()) fs::remove(entry.path());
   }
+  Sampler::on_start(sim);
+}
+
+std::string FrameWriter::saved_state() const {
+  if (!before_stop_.empty()) return before_stop_;
+  StateWriter w;
+  save_schedule(w);
+  w.put(frame_);
+  w.put(index_);
+  return w.bytes();
+}
+
+void FrameWriter::restore(Simulation&, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  restore_schedule(r);
+  frame_ = r.int32();
+  index_ = r.text();
 }
 
 void FrameWriter::write(Simulation& sim) {
@@ -174,6 +248,85 @@ std::optional<StopReason> StepTotals::on_step(Simulation&, const StepInfo& info)
   cg_iterations += info.cg_iterations;
   max_cg_residual = std::max(max_cg_residual, info.cg_residual);
   return std::nullopt;
+}
+
+std::string StepTotals::saved_state() const {
+  StateWriter w;
+  for (long v : {limited_by_force, limited_by_acoustic, limited_by_viscous, picard_iterations,
+                 cg_iterations}) {
+    w.put(v);
+  }
+  w.put(max_cg_residual);
+  return w.bytes();
+}
+
+void StepTotals::restore(Simulation&, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  for (long* v : {&limited_by_force, &limited_by_acoustic, &limited_by_viscous, &picard_iterations,
+                  &cg_iterations}) {
+    *v = r.integer();
+  }
+  max_cg_residual = r.real();
+}
+
+std::string TimeSeriesWriter::saved_state() const {
+  StateWriter w;
+  w.put(implicit_);
+  w.put(csv_);
+  return w.bytes();
+}
+
+void TimeSeriesWriter::restore(Simulation&, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  implicit_ = r.boolean();
+  csv_ = r.text();
+}
+
+void CheckpointWriter::on_start(Simulation& sim) {
+  next_s_ = sim.time_s() + interval_s_;
+}
+
+std::optional<StopReason> CheckpointWriter::on_step(Simulation& sim, const StepInfo&) {
+  if (sim.time_s() >= next_s_ - kDueSlack_s) {
+    while (next_s_ <= sim.time_s() + kDueSlack_s) next_s_ += interval_s_;
+    write(sim);
+  }
+  return std::nullopt;
+}
+
+void CheckpointWriter::on_stop(Simulation& sim, const StopReason&) {
+  if (last_s_ < sim.time_s()) write(sim);
+}
+
+std::string CheckpointWriter::saved_state() const {
+  StateWriter w;
+  w.put(interval_s_);
+  w.put(next_s_);
+  w.put(last_s_);
+  w.put(written_);
+  return w.bytes();
+}
+
+void CheckpointWriter::restore(Simulation& sim, const std::string& state) {
+  StateReader r(state, "the checkpoint");
+  const double interval_s = r.real();
+  next_s_ = r.real();
+  last_s_ = r.real();
+  written_ = r.int32();
+  if (interval_s_ <= 0) {
+    interval_s_ = interval_s;
+  } else if (interval_s_ != interval_s) {
+    next_s_ = sim.time_s() + interval_s_;
+  }
+}
+
+void CheckpointWriter::write(Simulation& sim) {
+  last_s_ = sim.time_s();
+  ++written_;
+  Checkpoint c = sim.checkpoint();
+  c.run_key = run_key_;
+  for (const Observer* o : *observers_) c.observers.push_back(o->saved_state());
+  write_checkpoint(path_, c);
 }
 
 void TimeSeriesWriter::on_start(Simulation& sim) {
@@ -296,7 +449,22 @@ RunSummary Simulation::run(const RunOptions& options, const std::vector<Observer
                        info.dt_s, info.limit);
   });
   observers.push_back(&progress);
-  const RunLoopResult loop = run_loop(*this, observers);
+  std::optional<CheckpointWriter> checkpoints;
+  // A restarted run keeps writing checkpoints (at the interval it is given, else the one it
+  // continues): the writer is one of the observers whose states the checkpoint holds.
+  if (options.checkpoint_every_s > 0 || options.restart) {
+    checkpoints.emplace(options.checkpoint_path, options.checkpoint_every_s, options.run_key,
+                        &observers);
+    observers.push_back(&*checkpoints);
+  }
+  if (options.restart && options.restart->run_key != options.run_key) {
+    throw InputError(fmt::format(
+        "{}: the checkpoint was written by another run (another scene, option, backend or "
+        "concal build); restart a run with the command and scene that wrote it",
+        options.restart->source));
+  }
+  const double started_at_s = options.restart ? options.restart->time_s : 0.0;
+  const RunLoopResult loop = run_loop(*this, observers, options.restart);
   RunSummary summary;
   summary.stages = stage_names_;
   summary.viscosity_integration = viscosity_choice_;
@@ -306,6 +474,8 @@ RunSummary Simulation::run(const RunOptions& options, const std::vector<Observer
   summary.final_time_s = time_s_;
   summary.failed = loop.stop.kind == StopKind::failed;
   summary.failure = summary.failed ? loop.stop.message : std::string();
+  summary.interrupted = loop.stop.kind == StopKind::interrupted;
+  summary.started_at_s = started_at_s;
   summary.limited_by_force = totals.limited_by_force;
   summary.limited_by_acoustic = totals.limited_by_acoustic;
   summary.limited_by_viscous = totals.limited_by_viscous;
@@ -322,7 +492,8 @@ RunSummary Simulation::run(const RunOptions& options, const std::vector<Observer
   summary.removed_particles = removed_;
   summary.particle_steps_per_s =
       loop.wall_s > 0 ? static_cast<double>(loop.particle_steps) / loop.wall_s : 0;
-  summary.wall_s_per_physical_s = time_s_ > 0 ? loop.wall_s / time_s_ : 0;
+  summary.wall_s_per_physical_s =
+      time_s_ > started_at_s ? loop.wall_s / (time_s_ - started_at_s) : 0;
   return summary;
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/solver/scene_schema.hpp"
 
 namespace concal::solver {
@@ -19,6 +20,17 @@ double Shape::radius_at(double z) const {
   const double span = z_max_m - z_min_m;
   const double t = span > 0 ? std::clamp((z - z_min_m) / span, 0.0, 1.0) : 0.0;
   return radius_bottom_m + t * (radius_top_m - radius_bottom_m);
+}
+
+void Shape::bounds(double grow_m, Vec* lo, Vec* hi) const {
+  if (kind == ShapeKind::box) {
+    *lo = min_m;
+    *hi = max_m;
+    return;
+  }
+  const double r = std::max(radius_bottom_m, radius_top_m) + grow_m;
+  *lo = {center_m[0] - r, center_m[1] - r, z_min_m};
+  *hi = {center_m[0] + r, center_m[1] + r, z_max_m};
 }
 
 namespace {
@@ -323,7 +335,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
   try {
     root = toml::parse(text, source);
   } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: {}", source, e.source().begin.line,
+    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
   Scene scene;
@@ -421,11 +433,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
 }
 
 Scene load_scene(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open the scene file", path));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_scene(buffer.str(), path);
+  return parse_scene(read_file(path, "the scene file"), path);
 }
 
 void validate(const Scene& s) {
@@ -483,6 +491,22 @@ void validate(const Scene& s) {
           fmt::format("domain: the periodic length along {} ({} m) must be at least 3 kernel "
                       "supports ({} m) for the neighbour search",
                       "xyz"[a], length, 3 * support));
+    }
+  }
+  // Paste outside the domain leaves it on the first step: a slump of what is left would be
+  // garbage. Half a spacing of slack for regions that end on the domain's faces.
+  for (std::size_t i = 0; i < s.fluid.size(); ++i) {
+    Vec lo, hi;
+    s.fluid[i].bounds(0.0, &lo, &hi);
+    for (int a = 0; a < 3; ++a) {
+      if (s.dimension == 2 && a == 1) continue;
+      const double slack = 0.5 * s.particle_spacing_m;
+      if (lo[a] < s.domain_min_m[a] - slack || hi[a] > s.domain_max_m[a] + slack) {
+        fail(
+            fmt::format("fluid[{}]: spans {} = [{:.4g}, {:.4g}] m, outside the domain's [{:.4g}, "
+                        "{:.4g}] m; move the region or enlarge [domain]",
+                        i, "xyz"[a], lo[a], hi[a], s.domain_min_m[a], s.domain_max_m[a]));
+      }
     }
   }
   if (s.dimension == 2 && s.gravity_ms2[1] != 0)

@@ -214,7 +214,7 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
           .applies(round)
           .required(round)
           .help("the top (> z_min_m)")
-          .example("0.3"),
+          .example("0.15"),
   };
   if (wall) {
     const auto plane = on({"plane"});

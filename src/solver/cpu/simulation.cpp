@@ -82,14 +82,7 @@ bool inside_wall(const Vec& p, const Shape& s, int dimension, double dp) {
 
 // Bounding box of a shape (shells grown by their layers) for lattice generation.
 void bounds(const Shape& s, double dp, bool wall, Vec* lo, Vec* hi) {
-  if (s.kind == ShapeKind::box) {
-    *lo = s.min_m;
-    *hi = s.max_m;
-    return;
-  }
-  const double r = std::max(s.radius_bottom_m, s.radius_top_m) + (wall ? s.layers * dp : 0.0);
-  *lo = {s.center_m[0] - r, s.center_m[1] - r, s.z_min_m};
-  *hi = {s.center_m[0] + r, s.center_m[1] + r, s.z_max_m};
+  s.bounds(wall ? s.layers * dp : 0.0, lo, hi);
 }
 
 // Neighbour cells: h on the GPU (1.5× faster than 2h on an H200 at 1–4 M particles,
@@ -205,9 +198,9 @@ void check_scene_fits_memory(const Scene& scene, Backend backend) {
   if (need <= have) return;
   const double workable = dp * std::pow(need / have, 1.0 / scene.dimension);
   throw InputError(fmt::format(
-      "particle_spacing_m = {:.3g} m asks for up to {:.3g} particles, ~{:.3g} GiB at {:.0f} kB "
-      "each, where {:.3g} GiB is available ({}): use dp >= {:.2g} m",
-      dp, points, need / 0x1p30, kBytesPerParticleBound / 1024, have / 0x1p30,
+      "{}: particle_spacing_m = {:.3g} m asks for up to {:.3g} particles, ~{:.3g} GiB at {:.0f} "
+      "kB each, where {:.3g} GiB is available ({}): use dp >= {:.2g} m",
+      scene.source, dp, points, need / 0x1p30, kBytesPerParticleBound / 1024, have / 0x1p30,
       memory_limit_bytes_ > 0    ? "the bound --max-memory-GiB sets"
       : backend == Backend::cuda ? "host and GPU memory free now; --max-memory-GiB sets a bound"
                                  : "host memory available now; --max-memory-GiB sets a bound",
@@ -328,6 +321,41 @@ std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame
     loads_current_ = true;  // until the state changes: other frames need only the reduction
   }
   return engine_->body_loads(frames.empty() ? body_frames() : frames);
+}
+
+Checkpoint Simulation::checkpoint() {
+  Checkpoint c;
+  c.time_s = time_s_;
+  c.steps = steps_;
+  c.force_evaluations = force_evaluations_;
+  c.removed_particles = removed_;
+  c.forces_current = forces_current_;
+  c.removable_walls = removable_walls_;
+  c.wall_events = wall_events_;
+  c.particles = snapshot();
+  c.engine = engine_->carry();
+  engine_->forget_neighbour_list();
+  return c;
+}
+
+void Simulation::restore(const Checkpoint& c) {
+  if (c.engine.body_poses.size() != scene_.walls.size() ||
+      c.engine.body_steps.size() != scene_.walls.size()) {
+    throw InputError(fmt::format("the checkpoint holds {} bodies, the scene {}",
+                                 c.engine.body_poses.size(), scene_.walls.size()));
+  }
+  particles_ = c.particles;
+  engine_->resume(particles_, c.engine);
+  host_dirty_ = host_stale_ = false;
+  state_valid_ = loads_current_ = false;
+  forces_current_ = c.forces_current;
+  time_s_ = c.time_s;
+  steps_ = c.steps;
+  force_evaluations_ = c.force_evaluations;
+  removed_ = c.removed_particles;
+  removable_walls_ = c.removable_walls;
+  wall_events_ = c.wall_events;
+  failure_.clear();
 }
 
 void Simulation::sync_to_engine() {

@@ -61,6 +61,19 @@ struct SimulatedMeasures {
   std::string message;
 };
 
+// One finished simulation as a calibration's --cache file keeps it: the fidelity's key, the tuned
+// parameters (unit-named) and what it measured.
+struct CachedSimulation {
+  std::string fidelity;
+  std::map<std::string, double> params;
+  SimulatedMeasures measures;
+};
+
+// A cache file's entries from its text; throws concal::InputError naming `source` (and the entry)
+// for a file that is not a cache of this version or an entry that is not whole.
+std::vector<CachedSimulation> parse_calibration_cache(const std::string& text,
+                                                      const std::string& source);
+
 // One level of fidelity (a particle spacing): its name for the output, the key that names
 // everything its simulations depend on besides the tuned parameters (the cache matches on it),
 // and the evaluator, which runs a batch of points (each in the tuned parameters' order) together.

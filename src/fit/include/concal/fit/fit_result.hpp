@@ -25,5 +25,8 @@ struct FittedLaw {
 // concal::InputError naming the file and what is missing: not JSON, no "fits" array, no such
 // fit, a model the solver does not know, a parameter that is not a number.
 FittedLaw read_fitted_law(const std::string& path, const std::string& model = "");
+// The same from the file's text; `source` names it in errors.
+FittedLaw parse_fitted_law(const std::string& text, const std::string& source,
+                           const std::string& model = "");
 
 }  // namespace concal::fit

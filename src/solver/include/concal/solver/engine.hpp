@@ -97,6 +97,17 @@ struct ImplicitSettings {
   double cg_floor_ms = 0;
 };
 
+// What an engine carries from one step to the next besides the particle fields, for a restart
+// (checkpoint.hpp): the implicit solve's warm starts and the body table's state.
+struct EngineCarry {
+  // The last implicit solve's viscous acceleration (v − v*)/dt per particle, x, y, z: the next
+  // step's half kick and the solve's start. Empty: none yet.
+  std::vector<double> viscous_acceleration[3];
+  bool wall_ghosts = false;  // vvx, vvy, vvz hold the last solve's wall ghost velocities
+  std::vector<BodyPose> body_poses;
+  std::vector<BodyStep> body_steps;
+};
+
 struct ImplicitResult {
   bool converged = true;      // false: CG missed its tolerance
   int picard_iterations = 0;  // negative: Picard did not settle within its maximum
@@ -111,8 +122,15 @@ class Engine {
   virtual Backend backend() const = 0;
   virtual std::string description() const = 0;  // backend, precision, device
 
+  // A new state: the warm starts of the implicit solve start afresh.
   virtual void upload(const ParticleArrays<double>& host) = 0;
   virtual void download(ParticleArrays<double>* host) const = 0;
+  // A restart: the state as download() and carry() gave it, warm starts included, so that the
+  // steps after it are those the engine would have taken. The neighbour list is built anew at the
+  // next search; forget_neighbour_list() makes the engine that wrote the checkpoint do the same.
+  virtual EngineCarry carry() const = 0;
+  virtual void resume(const ParticleArrays<double>& host, const EngineCarry& carry) = 0;
+  virtual void forget_neighbour_list() = 0;
   virtual int size() const = 0;
   virtual double bytes_per_particle() const = 0;   // device (or host) memory the state takes
   virtual int neighbour_lanes() const = 0;         // threads per particle in neighbour passes

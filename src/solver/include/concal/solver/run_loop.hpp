@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "concal/solver/checkpoint.hpp"
 #include "concal/solver/progress.hpp"
 #include "concal/solver/simulation.hpp"
 
@@ -45,6 +46,11 @@ class Observer {
   virtual std::optional<StopReason> on_step(Simulation&, const StepInfo&) { return std::nullopt; }
   // Once, after the last step, with the reason.
   virtual void on_stop(Simulation&, const StopReason&) {}
+  // A restart (checkpoint.hpp): what the observer carries from step to step, as bytes
+  // (StateWriter), and restore(), which replaces on_start when a run continues from a checkpoint.
+  // An observer that cannot continue a run says so: the default refuses.
+  virtual std::string saved_state() const { return {}; }
+  virtual void restore(Simulation&, const std::string& state);
 };
 
 struct RunLoopResult {
@@ -55,13 +61,16 @@ struct RunLoopResult {
 };
 
 // Steps `sim` until its scene's end time or max_steps, a failed step, or an observer's stop;
-// observers are called in the order given.
-RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers);
+// observers are called in the order given. With `resume`, the run continues from that checkpoint
+// (the simulation's state and each observer's, in this order) instead of starting.
+RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers,
+                       const Checkpoint* resume = nullptr);
 
 // ---- observers --------------------------------------------------------------------------------
 
 // Calls fn(sim) every interval_s of simulated time: at the start, then at the first step at or
-// past each multiple of the interval, and at the stop when the state is newer than the last call.
+// past each multiple of the interval, and at the stop when the state is newer than the last call
+// (a sample a restarted run replaces: saved_state() is the schedule's before it).
 class Sampler : public Observer {
  public:
   Sampler(double interval_s, std::function<void(Simulation&)> fn)
@@ -69,6 +78,15 @@ class Sampler : public Observer {
   void on_start(Simulation& sim) override;
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
   void on_stop(Simulation& sim, const StopReason&) override;
+  std::string saved_state() const override;
+  void restore(Simulation&, const std::string& state) override;
+
+ protected:
+  void save_schedule(StateWriter& w) const;
+  void restore_schedule(StateReader& r);
+  // The saved state as it was before the stop's sample: a restart continues the schedule, and the
+  // stop's extra sample is overwritten by the samples the run goes on to take.
+  std::string before_stop_;
 
  private:
   void call(Simulation& sim);
@@ -99,6 +117,8 @@ class RestRule : public Observer {
   RestRule(double speed_ms, double hold_s, std::function<bool(Simulation&)> armed)
       : speed_ms_(speed_ms), hold_s_(hold_s), armed_(std::move(armed)) {}
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  std::string saved_state() const override;
+  void restore(Simulation&, const std::string& state) override;
   double rest_since_s() const { return since_s_; }  // −1: not at rest
 
  private:
@@ -113,6 +133,7 @@ class WallTimeLimit : public Observer {
   explicit WallTimeLimit(double max_wall_s) : max_wall_s_(max_wall_s) {}
   void on_start(Simulation&) override;
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  void restore(Simulation& sim, const std::string&) override { on_start(sim); }  // this run's
 
  private:
   double max_wall_s_;
@@ -126,6 +147,7 @@ class ProgressReporter : public Observer {
   ProgressReporter(bool shown, Detail detail) : bar_(shown), detail_(std::move(detail)) {}
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
   void on_stop(Simulation&, const StopReason&) override { bar_.finish(); }
+  void restore(Simulation&, const std::string&) override {}
 
  private:
   ProgressBar bar_;
@@ -135,12 +157,16 @@ class ProgressReporter : public Observer {
 // VTK frames (frame_NNNN.vtp, every field with a VTK name in particles.hpp) at the start, every
 // interval_s and at the stop, and their ParaView index `pvd_name`, rewritten (atomically) with
 // each frame so that a run cut short still leaves an index of what it wrote. An earlier run's
-// frames in the folder are removed first, so that it holds one run.
+// frames in the folder are removed at the start, so that it holds one run; a restarted run
+// continues the numbering and the index of the run it continues.
 class FrameWriter : public Sampler {
  public:
   FrameWriter(std::string out_dir, double interval_s, std::string pvd_name);
   FrameWriter(const FrameWriter&) = delete;  // its sampling function holds `this`
   FrameWriter& operator=(const FrameWriter&) = delete;
+  void on_start(Simulation& sim) override;
+  std::string saved_state() const override;
+  void restore(Simulation& sim, const std::string& state) override;
   int frames() const { return frame_; }
 
  private:
@@ -153,6 +179,8 @@ class FrameWriter : public Sampler {
 class StepTotals : public Observer {
  public:
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
+  std::string saved_state() const override;
+  void restore(Simulation&, const std::string& state) override;
   long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
   long picard_iterations = 0, cg_iterations = 0;
   double max_cg_residual = 0;
@@ -166,10 +194,41 @@ class TimeSeriesWriter : public Observer {
   void on_start(Simulation& sim) override;
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo& info) override;
   void on_stop(Simulation& sim, const StopReason&) override;
+  std::string saved_state() const override;
+  void restore(Simulation&, const std::string& state) override;
 
  private:
   std::string path_, csv_;
   bool implicit_ = false;
+};
+
+// A checkpoint (checkpoint.hpp) every interval_s of simulated time after the start and at the
+// stop, written atomically to `path` with `run_key` and the saved states of `observers` (the
+// run's, this one among them, in the order a restart restores them). Put it last: it saves what
+// the others made of the step. A restarted writer keeps the interval of the run it continues
+// when given 0.
+class CheckpointWriter : public Observer {
+ public:
+  CheckpointWriter(std::string path, double interval_s, std::string run_key,
+                   const std::vector<Observer*>* observers)
+      : path_(std::move(path)),
+        run_key_(std::move(run_key)),
+        interval_s_(interval_s),
+        observers_(observers) {}
+  void on_start(Simulation& sim) override;
+  std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
+  void on_stop(Simulation& sim, const StopReason&) override;
+  std::string saved_state() const override;
+  void restore(Simulation&, const std::string& state) override;
+  int written() const { return written_; }
+
+ private:
+  void write(Simulation& sim);
+  std::string path_, run_key_;
+  double interval_s_;
+  const std::vector<Observer*>* observers_;
+  double next_s_ = 0, last_s_ = -1;
+  int written_ = 0;
 };
 
 // Writes one frame as VTK XML PolyData (ParaView): every field with a VTK name in particles.hpp.

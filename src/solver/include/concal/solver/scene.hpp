@@ -32,6 +32,8 @@ struct Shape {
 
   // Radius of a cylinder/cone at height z (linear between bottom and top).
   double radius_at(double z) const;
+  // Bounding box of a box, cylinder or cone, its radius grown by `grow_m` (a shell's layers).
+  void bounds(double grow_m, Vec* lo, Vec* hi) const;
 };
 
 // A wall's prescribed motion as the scene gives it (bodies.hpp evaluates it): a translation at

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "concal/solver/checkpoint.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/particles.hpp"
 #include "concal/solver/physics.hpp"
@@ -32,6 +33,12 @@ struct RunOptions {
   std::string out_dir;     // VTK frames, run.pvd and timeseries.csv; empty: no files
   double vtk_every_s = 0;  // 0: the scene's output interval
   bool progress = false;   // a progress bar with ETA on stderr
+  // A checkpoint (checkpoint.hpp) every this much simulated time and at the stop, to
+  // checkpoint_path; 0: none. run_key says what the run is (the restart checks it).
+  double checkpoint_every_s = 0;
+  std::string checkpoint_path;
+  std::string run_key;
+  const Checkpoint* restart = nullptr;  // continue from this checkpoint instead of starting
 };
 
 struct RunSummary {
@@ -44,7 +51,9 @@ struct RunSummary {
   int removed_particles = 0;  // fluid that left the domain
   std::vector<std::string> stages;
   bool failed = false;
-  std::string failure;  // step, time, particle and quantity when a run stops on NaN/runaway
+  std::string failure;       // step, time, particle and quantity when a run stops on NaN/runaway
+  bool interrupted = false;  // SIGINT/SIGTERM ended it (run_loop.hpp, request_stop)
+  double started_at_s = 0;   // 0, or the checkpoint's time for a restarted run
   double particle_steps_per_s = 0;
   double wall_s_per_physical_s = 0;
   long limited_by_force = 0, limited_by_acoustic = 0, limited_by_viscous = 0;
@@ -82,6 +91,12 @@ class Simulation {
   // see each step after the totals.
   RunSummary run(const RunOptions& options = {}, const std::vector<Observer*>& observers = {});
 
+  // The state a restart continues from (checkpoint.hpp; the observers' states and the run key
+  // are the caller's to add), and the restart itself: the run then takes the steps this run
+  // would have. Taking a checkpoint makes the next step build its neighbour list anew.
+  Checkpoint checkpoint();
+  // Throws InputError when the checkpoint does not fit this simulation's body table.
+  void restore(const Checkpoint& checkpoint);
   double time_s() const { return time_s_; }
   long steps() const { return steps_; }
   const std::vector<std::string>& stage_names() const { return stage_names_; }

@@ -14,7 +14,13 @@ namespace concal::solver {
 template <class Real>
 CONCAL_HD void rheology_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                const PhysicsParams<Real>& phys, Lanes lanes = {}) {
-  if (!p.is_fluid(i)) return;
+  if (!p.is_fluid(i)) {
+    // A wall's slot holds what the sort left there (derived fields are not permuted): no pass
+    // reads a wall's γ̇, and the frames show 0. Its η stays: a Newtonian step recomputes no η,
+    // so a fluid particle sorted into a wall's slot reads that slot's.
+    p.shear_rate[i] = Real(0);
+    return;
+  }
   Real g[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};  // g[k][l] = ∂v_l/∂x_k
   const Real v_a[3] = {p.vx[i], p.vy[i], p.vz[i]};   // once, not per pair (neighbour_data.hpp)
   for_each_gradient(
