@@ -31,6 +31,6 @@ for t in "${targets[@]}"; do
     echo "fuzz_$t: FOUND A CRASH (input in $build/crashes/, log $build/fuzz_$t.log)"
   fi
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb" $build/fuzz_$t.log | tr '\n' ' '
-  echo "cov: $(grep -o 'cov: [0-9]*' $build/fuzz_$t.log | tail -1)"
+  echo "coverage: $(grep -o 'cov: [0-9]*' $build/fuzz_$t.log | tail -1 | awk '{print $2}') edges"
 done
 exit $failed

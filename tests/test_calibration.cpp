@@ -13,6 +13,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/slump.hpp"
 #include "concal/fit/calibration.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/slump_calibration.hpp"
 #include "temp_dir.hpp"
 
@@ -316,6 +317,51 @@ TEST(SlumpCalibration, TwinExperimentRecoversTheYieldStressFromASlump) {
   // The interval holds the truth.
   EXPECT_LT(r.ci95[0][0], 300);
   EXPECT_GT(r.ci95[0][1], 300);
+}
+
+// Twin experiment of a slump flow on the GPU (skipped without one: at the spacings two CPU cores
+// run, a lattice does not thin the cone's paste below ~2.3 dp and the spread never reaches the
+// 500 mm of a T500, docs/calibration.md): τy 40 Pa and μp 120 Pa·s at dp 10 mm to 8 s, its spread
+// at arrest and T500 calibrated back at the same spacing from theory's start. At dp 7.5 mm the same
+// twin recovered τy to 3.1 % and μp to 2.9 % in 17 runs; the search stops within 0.25 sd of each
+// measure (3.75 mm of spread, 0.125 s of T500), which is ±5 % of τy (the spread moves ~70 mm per
+// unit ln τy here) but up to ±40 % of μp (T500 moves ~0.3 s per unit ln μp): τy within 8 %, μp
+// inside its 95 % interval, and both intervals hold the truth.
+TEST(SlumpCalibration, TwinExperimentRecoversYieldStressAndViscosityFromASlumpFlowOnTheGpu) {
+  std::string why;
+  if (concal::solver::cuda_devices(&why).empty()) GTEST_SKIP() << "no GPU visible: " << why;
+  vr::SlumpSpec spec;
+  spec.model = "bingham";
+  spec.end_time_s = 8;
+  const double dp = 0.01;
+  vr::SlumpSpec truth = spec;
+  truth.inputs.tau_y_Pa = 40;
+  truth.inputs.mu_p_Pas = 120;
+  truth.dp_m = dp;
+  truth.to_arrest = true;
+  const auto measured = vr::run_slump(truth, concal::solver::Backend::cuda).result;
+  ASSERT_FALSE(measured.failed) << measured.failure;
+  ASSERT_TRUE(measured.t500_s) << "the truth's spread never reached 500 mm";
+  vr::SlumpCalibrationRequest request;
+  request.base = spec;
+  request.target.spread_mm = vr::spread_at_arrest_mm(measured);
+  request.target.t500_s = measured.t500_s;
+  const auto plan = vr::plan_slump_calibration(request);
+  ASSERT_EQ(plan.problem.tuned.size(), 2u);
+  ASSERT_EQ(plan.problem.tuned[0].key, "tau_y_Pa");
+  const auto level =
+      vr::slump_fidelity(plan.base, {"tau_y_Pa", "mu_p_Pas"}, dp, concal::solver::Backend::cuda, 5);
+  CalibrationOptions options;
+  options.batch = 5;
+  const auto r = concal::fit::calibrate(plan.problem, {level}, options);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_NEAR(r.params[0], 40, 0.08 * 40);
+  EXPECT_LE(r.simulations, 30);
+  const double truths[2] = {40, 120};
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(r.ci95[k][0], truths[k]) << plan.problem.tuned[k].key;
+    EXPECT_GT(r.ci95[k][1], truths[k]) << plan.problem.tuned[k].key;
+  }
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/checkpoint.hpp"
+#include "concal/solver/device.hpp"
 #include "concal/solver/run_loop.hpp"
 
 namespace {
@@ -199,12 +200,19 @@ std::vector<std::string> differing_fields(const ParticleArrays<double>& a,
 // A restart continues bit for bit: the slump's cone lifting off a Bingham-like paste (moving
 // walls, implicit viscosity with its warm starts, the neighbour list with its skin) stepped 60
 // times, checkpointed through a file, then stepped on both in the run that wrote it and in a new
-// simulation restored from the file. The CPU backend is deterministic for a fixed thread count,
-// so every field must agree in every bit, and the body table with them.
-TEST(Checkpoint, ARestoredSimulationTakesTheSameStepsBitForBit) {
+// simulation restored from the file. Each backend is deterministic (the CPU for a fixed thread
+// count), so every field must agree in every bit, and the body table with them; the float engines
+// carry each position's low part through the checkpoint's double.
+class CheckpointOn : public testing::TestWithParam<Backend> {};
+
+TEST_P(CheckpointOn, ARestoredSimulationTakesTheSameStepsBitForBit) {
+  std::string why;
+  if (GetParam() == Backend::cuda && cuda_devices(&why).empty()) {
+    GTEST_SKIP() << "no GPU visible: " << why;
+  }
   Scene scene = load_scene(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
   scene.particle_spacing_m = 0.04;
-  Simulation a(scene);
+  Simulation a(scene, GetParam());
   for (int i = 0; i < 60; ++i) a.step();
   ASSERT_TRUE(a.failure().empty()) << a.failure();
   ASSERT_TRUE(a.implicit_viscosity());
@@ -213,7 +221,7 @@ TEST(Checkpoint, ARestoredSimulationTakesTheSameStepsBitForBit) {
   write_checkpoint(file, a.checkpoint());
   for (int i = 0; i < 60; ++i) a.step();
 
-  Simulation b(scene);
+  Simulation b(scene, GetParam());
   b.restore(read_checkpoint(file));
   fs::remove(file);
   EXPECT_EQ(b.steps(), 60);
@@ -228,6 +236,14 @@ TEST(Checkpoint, ARestoredSimulationTakesTheSameStepsBitForBit) {
     EXPECT_EQ(std::memcmp(&pa[i], &pb[i], sizeof pa[i]), 0) << "body " << i;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, CheckpointOn,
+                         testing::Values(Backend::cpu, Backend::cpu_float, Backend::cuda),
+                         [](const testing::TestParamInfo<Backend>& param) {
+                           return param.param == Backend::cpu         ? std::string("cpu")
+                                  : param.param == Backend::cpu_float ? std::string("cpu_float")
+                                                                      : std::string("cuda");
+                         });
 
 // A file that is not a checkpoint, or one cut short, is refused naming it.
 TEST(Checkpoint, ATruncatedOrForeignFileIsRefused) {
