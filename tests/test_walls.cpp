@@ -177,6 +177,58 @@ TEST(Walls, TheSlumpsPasteRestsOnTheExtrapolatedPlateIn3D) {
   }
 }
 
+// A wall's own `pressure` key: every wall saying "extrapolated" under a dynamic scene is the
+// extrapolated scene, bit for bit; and a mixed scene (the plate extrapolated, the symmetry wall
+// dynamic) keeps the plate's layer on it while the dynamic wall beside the paste integrates its
+// own density (the lifted cone's case in the slump).
+TEST(Walls, EachWallMayTakeItsOwnPressure) {
+  Scene scene_wide = spreading_column(WallPressure::extrapolated, true, 0.05);
+  Scene per_wall = spreading_column(WallPressure::dynamic, true, 0.05);
+  for (Wall& w : per_wall.walls) w.pressure = WallPressure::extrapolated;
+  Simulation a(scene_wide), b(per_wall);
+  for (int i = 0; i < 40; ++i) {
+    a.step();
+    b.step();
+  }
+  ASSERT_TRUE(a.failure().empty() && b.failure().empty()) << a.failure() << b.failure();
+  const auto& pa = a.snapshot();
+  const auto& pb = b.snapshot();
+  EXPECT_EQ(pa.x, pb.x);
+  EXPECT_EQ(pa.vz, pb.vz);
+  EXPECT_EQ(pa.rho, pb.rho);
+
+  Scene mixed = spreading_column(WallPressure::extrapolated, true, 3.0);
+  mixed.walls[1].pressure = WallPressure::dynamic;  // the symmetry wall at x = 0
+  Simulation sim(mixed);
+  const auto summary = sim.run();
+  ASSERT_FALSE(summary.failed) << summary.failure;
+  const Band band = rows_band(sim, 0.12);
+  ASSERT_GE(band.columns, 6);
+  EXPECT_LT(band.highest, 0.75) << "the layer floats over the extrapolated plate";
+  // The dynamic wall integrates its own density: 40 steps in, its particles' densities are not
+  // those the extrapolation gives the same wall.
+  Simulation c(spreading_column(WallPressure::extrapolated, true, 0.05));
+  Scene short_mixed = spreading_column(WallPressure::extrapolated, true, 0.05);
+  short_mixed.walls[1].pressure = WallPressure::dynamic;
+  Simulation d(short_mixed);
+  for (int i = 0; i < 40; ++i) {
+    c.step();
+    d.step();
+  }
+  const auto symmetry_densities = [](Simulation& run) {
+    std::vector<double> rho;
+    const auto& q = run.snapshot();
+    for (int i = 0; i < q.size(); ++i) {
+      if (q.kind[i] == std::uint8_t(ParticleKind::boundary) && q.body[i] == 1) {
+        rho.push_back(q.rho[i]);
+      }
+    }
+    std::sort(rho.begin(), rho.end());
+    return rho;
+  };
+  EXPECT_NE(symmetry_densities(c), symmetry_densities(d));
+}
+
 TEST_P(WallsOn, AColumnAtRestLoadsThePlateWithItsWeight) {
   // A water column at rest in a tank: the base carries its weight, the side walls only push
   // sideways. Summed over the fluid, the weight is Σ m g; the plate's load from the wall-force

@@ -592,6 +592,20 @@ std::vector<SectionSpec> build_schema() {
                           .help("free slip: the wall adds no shear (default no-slip)")
                           .example("true"));
   wall.keys.push_back(
+      choice<Wall>(
+          "pressure", {"extrapolated", "dynamic"}, [](auto& w) -> auto& { return w.pressure; },
+          [](const std::string& v) {
+            return v == "dynamic" ? WallPressure::dynamic : WallPressure::extrapolated;
+          },
+          [](const std::optional<WallPressure>& w) {
+            return !w                            ? "[simulation] wall_pressure"
+                   : *w == WallPressure::dynamic ? "dynamic"
+                                                 : "extrapolated";
+          })
+          .help("this wall's pressure, as [simulation] wall_pressure says for every wall (a lifted "
+                "mould may keep dynamic pressure under an extrapolated plate)")
+          .example("\"dynamic\""));
+  wall.keys.push_back(
       boolean<Wall>(
           "remove_when_clear", [](auto& w) -> auto& { return w.remove_when_clear; })
           .help("taken out once its lowest particle is a kernel support above the fluid (a "

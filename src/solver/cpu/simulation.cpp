@@ -110,10 +110,11 @@ Vec reference_point(const Wall& w) {
 }
 
 // A wall as a row of the body table; its motion table's rows appended to `table`.
-BodySetup body_of(const Wall& w, std::vector<MotionSample>* table) {
+BodySetup body_of(const Wall& w, WallPressure pressure, std::vector<MotionSample>* table) {
   BodySetup b;
-  b.flags =
-      static_cast<std::uint8_t>((w.slip ? kBodySlip : 0) | (w.motion.moves() ? kBodyMoving : 0));
+  b.flags = static_cast<std::uint8_t>(
+      (w.slip ? kBodySlip : 0) | (w.motion.moves() ? kBodyMoving : 0) |
+      (pressure == WallPressure::extrapolated ? kBodyExtrapolatedPressure : 0));
   const Motion& m = w.motion;
   b.motion.kind = m.kind;
   b.motion.omega_rads = m.omega_rads;
@@ -226,8 +227,11 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   physics_.artificial_viscosity = scene_.material.artificial_viscosity;
   physics_.laminar_viscosity = !scene_.material.inviscid;
   physics_.law = scene_.material.law;
-  physics_.extrapolated_wall_pressure =
-      !scene_.walls.empty() && scene_.wall_pressure == WallPressure::extrapolated;
+  physics_.extrapolated_wall_pressure = false;
+  for (const Wall& w : scene_.walls) {
+    physics_.extrapolated_wall_pressure =
+        physics_.extrapolated_wall_pressure || scene_.pressure_of(w) == WallPressure::extrapolated;
+  }
   if (!scene_.walls.empty() && scene_.wall_contact) {
     // stages/momentum.hpp: the range and strength of the fluid–wall contact force.
     const double dp = scene_.particle_spacing_m;
@@ -240,7 +244,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     const Wall& wall = scene_.walls[w];
     any_moving_wall_ = any_moving_wall_ || wall.motion.moves();
     if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
-    setup.bodies.push_back(body_of(wall, &setup.motion_table));
+    setup.bodies.push_back(body_of(wall, scene_.pressure_of(wall), &setup.motion_table));
   }
   check_scene_fits_memory(scene_, backend);
   build_particles();

@@ -20,9 +20,11 @@ namespace concal::solver {
 enum class BodyKind : std::uint8_t { fixed = 0, prescribed = 1, free = 2 };
 
 // One byte per body for the pair terms: free slip (stages/no_slip.hpp), moving (the receding-wall
-// rule of stages/continuity.hpp).
+// rule of stages/continuity.hpp), pressure extrapolated from the fluid (stages/wall_pressure.hpp;
+// else the body's particles integrate their own density, dynamic boundary particles).
 inline constexpr std::uint8_t kBodySlip = 1;
 inline constexpr std::uint8_t kBodyMoving = 2;
+inline constexpr std::uint8_t kBodyExtrapolatedPressure = 4;
 
 // One row of a motion table: from time_s on, the value (a translation's velocity [m/s], or a
 // rotation's angular speed [rad/s] in value[0]) is interpolated linearly to the next row's, and

@@ -31,8 +31,9 @@ struct PhysicsParams {
   const std::uint8_t* body_flags = nullptr;
   // Each body's last step (bodies.hpp), for the walls' own accelerations; null: none moves.
   const BodyStep* body_steps = nullptr;
-  // Walls take their pressure from the fluid around them (stages/wall_pressure.hpp) instead of
-  // from their own continuity equation (DBC): they then need no density rate.
+  // Some walls (those whose body has kBodyExtrapolatedPressure) take their pressure from the fluid
+  // around them (stages/wall_pressure.hpp) instead of from their own continuity equation (DBC):
+  // they then need no density rate.
   bool extrapolated_wall_pressure = false;
   // Fluid–wall contact force (stages/momentum.hpp): range r0 [m] and strength A [m/s²]; 0: off.
   Real wall_contact_radius = 0;
@@ -51,6 +52,12 @@ CONCAL_HD bool body_has(const PhysicsParams<Real>& phys, const View& p, int j, s
 template <class Real, class View>
 CONCAL_HD bool is_slip_body(const PhysicsParams<Real>& phys, const View& p, int j) {
   return body_has(phys, p, j, kBodySlip);
+}
+
+// Whether particle j belongs to a body whose pressure is extrapolated from the fluid.
+template <class Real, class View>
+CONCAL_HD bool has_extrapolated_pressure(const PhysicsParams<Real>& phys, const View& p, int j) {
+  return phys.extrapolated_wall_pressure && body_has(phys, p, j, kBodyExtrapolatedPressure);
 }
 
 // Whether particle j belongs to a moving body (stages/continuity.hpp).

@@ -53,6 +53,11 @@ struct Motion {
   bool moves() const { return kind != MotionKind::fixed; }
 };
 
+// How a wall particle gets its pressure: extrapolated from the fluid around it (Adami, Hu & Adams
+// 2012; stages/wall_pressure.hpp), or from its own density's continuity equation (dynamic boundary
+// particles, as the seed: paste flowing over such a wall floats 1.5 dp above it).
+enum class WallPressure { extrapolated, dynamic };
+
 struct Wall {
   std::string name;
   Shape shape;
@@ -63,6 +68,8 @@ struct Wall {
   // Taken out of the computation once its lowest particle is a kernel support above the highest
   // fluid particle (a lifted slump cone).
   bool remove_when_clear = false;
+  // This wall's pressure; unset: the scene's wall_pressure.
+  std::optional<WallPressure> pressure;
 };
 
 struct Material {
@@ -77,11 +84,6 @@ struct Material {
   bool inviscid = false;
   analytic::RheologyLaw<double> law{};
 };
-
-// How a wall particle gets its pressure: extrapolated from the fluid around it (Adami, Hu & Adams
-// 2012; stages/wall_pressure.hpp), or from its own density's continuity equation (dynamic boundary
-// particles, as the seed: paste flowing over such a wall floats 1.5 dp above it).
-enum class WallPressure { extrapolated, dynamic };
 
 // How the laminar viscous term is integrated: explicitly (dt ≤ 0.125 h²ρ/η_max), by
 // backward Euler with Picard iterations and CG, or chosen at start from the two time-step limits.
@@ -145,7 +147,8 @@ struct Scene {
   double position_jitter = 0;
   // The fluid–wall contact force that keeps fluid out of the walls (stages/momentum.hpp).
   bool wall_contact = true;
-  WallPressure wall_pressure = WallPressure::dynamic;
+  WallPressure wall_pressure = WallPressure::dynamic;  // a wall's, where it does not say
+  WallPressure pressure_of(const Wall& w) const { return w.pressure.value_or(wall_pressure); }
   SolverSettings solver;
   Vec domain_min_m{0, 0, 0}, domain_max_m{0, 0, 0};
   std::array<bool, 3> periodic{false, false, false};

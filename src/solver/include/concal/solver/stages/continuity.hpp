@@ -96,7 +96,7 @@ template <class Real>
 CONCAL_HD bool wall_without_rate(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                  const PhysicsParams<Real>& phys) {
   if (p.is_fluid(i)) return false;
-  if (!phys.extrapolated_wall_pressure && grid.fluid_in_stencil(p, i)) return false;
+  if (!has_extrapolated_pressure(phys, p, i) && grid.fluid_in_stencil(p, i)) return false;
   p.drho[i] = Real(0);
   return true;
 }

@@ -54,7 +54,7 @@ CONCAL_HD void wall_acceleration(int i, const ParticleView<Real>& p, const BodyS
 template <class Real>
 CONCAL_HD void wall_pressure_kernel(int i, const ParticleView<Real>& p, const GridView<Real>& grid,
                                     const PhysicsParams<Real>& phys, Lanes lanes = {}) {
-  if (p.is_fluid(i)) return;
+  if (p.is_fluid(i) || !has_extrapolated_pressure(phys, p, i)) return;
   if (!grid.fluid_in_stencil(p, i)) {
     p.pressure[i] = Real(0);
     p.rho[i] = phys.rho0;
