@@ -40,6 +40,24 @@ for part in $PARTS; do
           ${BENCH_VARIANT_SIZES:-${BENCH_SIZES:-100000 1000000 4000000 16000000}} 2>&1 |
           tee -a "$OUT/bench_variants.log"
       done ;;
+    walls)  # the spread case (tau_y 130, mu_p 40, 2400 kg/m3, 8 s) on three wall setups of the
+      # built-in scene: dynamic, extrapolated, and the plate extrapolated under a dynamic cone;
+      # WALLS_LIFTS (default "0.12 2"), WALLS_DP (default 0.0075), frames at the end for the
+      # lowest-row profile (docs/solver.md, "Walls without a gap")
+      for setup in dynamic extrapolated mixed; do
+        f=/tmp/slump_walls_$setup.toml
+        cp data/scenes/slump.toml $f
+        [ $setup != dynamic ] && sed -i 's/^gravity_ms2 = \(.*\)/gravity_ms2 = \1\nwall_pressure = "extrapolated"/' $f
+        [ $setup = mixed ] && sed -i 's/^remove_when_clear = true/pressure = "dynamic"\nremove_when_clear = true/' $f
+        for lift in ${WALLS_LIFTS:-0.12 2}; do
+          n=walls_${setup}_lift${lift//./_}
+          echo "== $n" | tee -a "$OUT/walls.log"
+          timeout ${WALLS_TIMEOUT:-90} $G/concal simulate-slump --backend cuda --scene $f -q \
+            --model bingham --tau-y-Pa 130 --mu-p-Pas 40 --density-kgm3 2400 \
+            --dp-m ${WALLS_DP:-0.0075} --lift-speed-ms $lift --t-end-s 8 --rest-speed-ms 0 \
+            --json "$OUT/$n.json" --out "$OUT/$n" --vtk-every-s 8 2>&1 | tee -a "$OUT/walls.log"
+        done
+      done ;;
     slump-variants)  # the slump scene with [solver] keys set: entries "key=value,..." or
       # "default" (e.g. SLUMP_VARIANTS="neighbour_lanes=1 neighbour_lanes=4 neighbour_list=false")
       for e in ${SLUMP_VARIANTS:-default}; do
