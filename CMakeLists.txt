@@ -56,7 +56,8 @@ target_compile_options(concal_warnings INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
 if(CONCAL_SANITIZE)
   target_compile_options(concal_warnings INTERFACE
-    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=address,undefined -fno-omit-frame-pointer>)
+    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=address,undefined -fno-sanitize-recover=undefined
+     -fno-omit-frame-pointer>)
   target_link_options(concal_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 if(CONCAL_FUZZ)
@@ -65,7 +66,8 @@ if(CONCAL_FUZZ)
   endif()
   # Our code instrumented for coverage and checked by ASan/UBSan; the targets add libFuzzer's main.
   target_compile_options(concal_warnings INTERFACE
-    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer>)
+    $<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined
+     -fno-sanitize-recover=undefined -fno-omit-frame-pointer>)
   target_link_options(concal_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
