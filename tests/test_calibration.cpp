@@ -323,10 +323,12 @@ TEST(SlumpCalibration, TwinExperimentRecoversTheYieldStressFromASlump) {
 // run, a lattice does not thin the cone's paste below ~2.3 dp and the spread never reaches the
 // 500 mm of a T500, docs/calibration.md): τy 40 Pa and μp 120 Pa·s at dp 10 mm to 8 s, its spread
 // at arrest and T500 calibrated back at the same spacing from theory's start. At dp 7.5 mm the same
-// twin recovered τy to 3.1 % and μp to 2.9 % in 17 runs; the search stops within 0.25 sd of each
-// measure (3.75 mm of spread, 0.125 s of T500), which is ±5 % of τy (the spread moves ~70 mm per
-// unit ln τy here) but up to ±40 % of μp (T500 moves ~0.3 s per unit ln μp): τy within 8 %, μp
-// inside its 95 % interval, and both intervals hold the truth.
+// twin recovered τy to 3.1 % and μp to 2.9 % in 17 runs. The search stops within 0.25 sd of each
+// measure (3.75 mm of spread, 0.125 s of T500). A pancake's spread goes as τy^(−1/5)
+// (Roussel–Coussot), ~130 mm per unit ln τy at 650 mm, so 3.75 mm is ~3 % of τy; τy within 8 %
+// leaves room for its coupling with μp through the spread. T500 moved 0.26 s per unit ln μp at
+// μp 30 Pa·s (docs/calibration.md), so 0.125 s is up to ~±50 % of μp: μp is judged by its 95 %
+// interval only, and both intervals must hold the truth. Not yet run on a card.
 TEST(SlumpCalibration, TwinExperimentRecoversYieldStressAndViscosityFromASlumpFlowOnTheGpu) {
   std::string why;
   if (concal::solver::cuda_devices(&why).empty()) GTEST_SKIP() << "no GPU visible: " << why;
