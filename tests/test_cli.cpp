@@ -52,6 +52,20 @@ testing::AssertionResult user_error(const RunResult& r, const std::string& says)
          << "exit " << r.exit_code << ", expected 1 saying '" << says << "'; output: " << r.output;
 }
 
+// Compares every file of folder `a` with its namesake in `b`, byte for byte; returns how many.
+int expect_same_files(const fs::path& a, const fs::path& b) {
+  const auto bytes = [](const fs::path& file) {
+    std::ifstream f(file, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  int compared = 0;
+  for (const auto& entry : fs::directory_iterator(a)) {
+    EXPECT_EQ(bytes(entry.path()), bytes(b / entry.path().filename())) << entry.path().filename();
+    ++compared;
+  }
+  return compared;
+}
+
 class Cli : public concal::testing_support::TempDir {
  protected:
   // A 20 ms slump at dp 40 mm (to check what is simulated, not how it slumps): its JSON, or null
@@ -516,21 +530,59 @@ TEST_F(Cli, AnInterruptedRunRestartedFromItsCheckpointIsTheRunLeftAlone) {
   const auto resumed = run(common + " --out " + path("cut") + " --restart " +
                            path("cut/checkpoint.bin") + " --json " + path("resumed.json"));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  const auto bytes = [](const fs::path& file) {
-    std::ifstream f(file, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  };
-  int compared = 0;
-  for (const auto& entry : fs::directory_iterator(path("alone"))) {
-    const fs::path twin = fs::path(path("cut")) / entry.path().filename();
-    EXPECT_EQ(bytes(entry.path()), bytes(twin)) << entry.path().filename();
-    ++compared;
-  }
-  EXPECT_EQ(compared, 9);  // 7 frames (0 to 0.3 s every 0.05 s), run.pvd, timeseries.csv
+  EXPECT_EQ(expect_same_files(path("alone"), path("cut")),
+            9);  // 7 frames (0 to 0.3 s every 0.05 s), run.pvd, timeseries.csv
   // The checkpoint of another scene is refused before any work.
   const std::string other = write("other.toml", text);
   const auto wrong = run("simulate " + other + " --backend cpu -q --vtk-every-s 0.05 --out " +
                          path("other") + " --restart " + path("cut/checkpoint.bin"));
+  EXPECT_TRUE(user_error(wrong, "the checkpoint was written by another run"));
+}
+
+// The slump stopped by its wall-time limit with checkpoints on, then restarted: the frames, the
+// index, the time series and the result are those of the slump left alone (the neighbour list
+// built every step, as above), from t = 0: the series is the whole run's, and the cone's clearing
+// time, the rest rule's state and the totals come through the checkpoint. Restarting the finished
+// run's checkpoint gives its result again without a step.
+TEST_F(Cli, ASlumpCutShortAndRestartedIsTheSlumpLeftAlone) {
+  std::ifstream in(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
+  std::string text(std::istreambuf_iterator<char>(in), {});
+  ASSERT_NE(text.find("[solver]"), std::string::npos);
+  text.replace(text.find("[solver]"), 8, "[solver]\nneighbour_skin = 0.0");
+  // dp 40 mm, the cone lifted at 2 m/s: clear at 0.16 s, at rest at 0.56 s (~1 s on 2 cores).
+  const std::string common = "simulate-slump --scene " + write("slump.toml", text) +
+                             " --dp-m 0.04 --lift-speed-ms 2 --backend cpu -q --vtk-every-s 0.1";
+  ASSERT_EQ(run(common + " --out " + path("alone") + " --json " + path("alone.json")).exit_code, 0);
+  const auto cut = run(common + " --max-wall-s 0.2 --checkpoint-every-s 0.02 --out " + path("cut") +
+                       " --json " + path("cut.json"));
+  ASSERT_EQ(cut.exit_code, 0) << cut.output;
+  const auto json_of = [&](const std::string& name) {
+    std::ifstream f(path(name));
+    return nlohmann::json::parse(f);
+  };
+  ASSERT_FALSE(json_of("cut.json")["stopped"].get<bool>()) << "cut short: the wall-time limit";
+  const auto resumed = run(common + " --out " + path("cut") + " --restart " +
+                           path("cut/checkpoint.bin") + " --json " + path("resumed.json"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(expect_same_files(path("alone"), path("cut")),
+            9);  // 7 frames (0 to 0.56 s every 0.1 s and the stop), slump.pvd, the CSV
+  auto alone = json_of("alone.json");
+  EXPECT_TRUE(alone["stopped"].get<bool>());
+  EXPECT_GT(alone["cone_clear_s"].get<double>(), 0);
+  for (const char* name : {"resumed.json", "again.json"}) {
+    if (std::string(name) == "again.json") {
+      const auto again = run(common + " --out " + path("cut") + " --restart " +
+                             path("cut/checkpoint.bin") + " --json " + path(name));
+      ASSERT_EQ(again.exit_code, 0) << again.output;
+    }
+    auto j = json_of(name);
+    EXPECT_GT(j["restarted_at_s"].get<double>(), 0) << name;
+    for (auto* r : {&alone, &j}) r->erase("wall_s"), r->erase("restarted_at_s");
+    EXPECT_EQ(alone, j) << name;
+  }
+  // A checkpoint of other options is refused before any work.
+  const auto wrong = run(common + " --tau-y-Pa 300 --out " + path("other") + " --restart " +
+                         path("cut/checkpoint.bin"));
   EXPECT_TRUE(user_error(wrong, "the checkpoint was written by another run"));
 }
 

@@ -66,6 +66,7 @@ struct VerifyArgs {
 struct SlumpArgs {
   virtual_rheometer::SlumpSpec spec;
   std::string rheology_json, fit_model, plate, backend = "auto", json_out;
+  std::string restart;  // simulate-slump: a checkpoint to continue
   bool quiet = false;
   bool uncertainty = false;  // simulate-slump: the corners of the fit's 95 % intervals
   int jobs = 0;              // ... run this many at once (0: all on CUDA, one on the CPU)

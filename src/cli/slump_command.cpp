@@ -110,7 +110,20 @@ void add_slump_command(CLI::App& app, SlumpArgs& a, std::function<int()>& run) {
   cmd->add_option("--jobs", a.jobs,
                   "--uncertainty runs at once (default: all on CUDA, one on the CPU)")
       ->check(non_negative_number());
+  cmd->add_option("--checkpoint-every-s", a.spec.run.checkpoint_every_s,
+                  "Write OUT/checkpoint.bin every this many simulated seconds and at the stop "
+                  "(an interrupted or wall-time-limited run too), for --restart")
+      ->check(positive_number());
+  cmd->add_option("--restart", a.restart,
+                  "Continue the run a checkpoint holds (the same options, backend and build), "
+                  "bit for bit; the result is the whole run's, its frames and time series "
+                  "continued in --out")
+      ->check(CLI::ExistingFile);
   cmd->callback([&run, &a] {
+    if (a.uncertainty && (a.spec.run.checkpoint_every_s > 0 || !a.restart.empty())) {
+      throw CLI::ValidationError(
+          "--checkpoint-every-s and --restart are for one run, not --uncertainty's corners");
+    }
     run = [&a] { return a.uncertainty ? run_slump_uncertainty(a) : run_slump(a); };
   });
 }
@@ -142,7 +155,16 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
 
 int run_slump(const SlumpArgs& a) {
   const virtual_rheometer::SlumpSpec spec = slump_spec(a);
-  const virtual_rheometer::PreparedSlump prepared = virtual_rheometer::prepare_slump(spec);
+  virtual_rheometer::PreparedSlump prepared = virtual_rheometer::prepare_slump(spec);
+  if (spec.run.checkpoint_every_s > 0 && spec.run.out_dir.empty()) {
+    throw InputError("--checkpoint-every-s writes OUT/checkpoint.bin: give --out");
+  }
+  // What the run is, for a restart to match (the backend's description is added by run_slump).
+  prepared.run.run_key =
+      fmt::format("concal {} simulate-slump\nvtk_every_s {:a}\n{}", CONCAL_VERSION,
+                  spec.run.vtk_every_s, virtual_rheometer::slump_spec_key(spec));
+  std::optional<solver::Checkpoint> restart;
+  if (!a.restart.empty()) restart = solver::read_checkpoint(a.restart);
   const solver::Scene& scene = prepared.scene;
   const std::string& note = prepared.law_note;
   const auto& law = scene.material.law;
@@ -160,7 +182,8 @@ int run_slump(const SlumpArgs& a) {
                analytic::to_string(law.kind), note, params_text, scene.material.density_kgm3,
                scene.particle_spacing_m);
   }
-  const auto r = virtual_rheometer::run_slump(scene, backend, prepared.run);
+  const auto r =
+      virtual_rheometer::run_slump(scene, backend, prepared.run, restart ? &*restart : nullptr);
   const virtual_rheometer::SlumpTheory theory = virtual_rheometer::slump_theory(scene);
   // Still changing? At rest, the change while at rest; the last second then may hold the flow.
   const std::string change =
@@ -173,12 +196,14 @@ int run_slump(const SlumpArgs& a) {
                               r.last_second_slump_change_mm, r.last_second_spread_change_mm);
   fmt::print(
       "{}: slump {:.1f} mm, spread {:.1f} mm (x {:.1f}, y {:.1f}; area-equivalent {:.1f}) at t "
-      "= {:.3g} s\n  {}\n  {}\n  {} particles, {} steps, {:.1f} s wall on {}; viscosity {}\n",
-      r.failed        ? "STOPPED"
-      : r.interrupted ? "INTERRUPTED"
-                      : "done",
+      "= {:.3g} s\n  {}\n  {}\n  {} particles, {} steps, {:.1f} s wall{} on {}; viscosity {}\n",
+      r.failed              ? "STOPPED"
+      : r.interrupted       ? "INTERRUPTED"
+      : r.wall_time_limited ? "CUT SHORT"
+                            : "done",
       r.final.slump_mm, r.final.spread_mm, r.final.spread_x_mm, r.final.spread_y_mm,
       r.final.spread_area_mm, r.final_time_s, r.stop_reason, change, r.particles, r.steps, r.wall_s,
+      r.started_at_s > 0 ? fmt::format(" from the checkpoint at t = {:.4g} s", r.started_at_s) : "",
       r.backend, r.viscosity_integration);
   fmt::print("  T500 (EN 12350-8: from the lift to a 500 mm spread): {}\n",
              r.t500_s ? fmt::format("{:.2f} s", *r.t500_s) : std::string("not reached"));

@@ -50,6 +50,10 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"backend", r.backend},
           {"failed", r.failed},
           {"interrupted", r.interrupted},
+          {"wall_time_limited", r.wall_time_limited},
+          // a restarted run: the checkpoint's time (steps and series are the whole run's, wall_s
+          // this process's)
+          {"restarted_at_s", r.started_at_s > 0 ? nlohmann::json(r.started_at_s) : nullptr},
           {"failure", r.failure}};
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <set>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -183,10 +184,82 @@ double paste_width_m(const solver::Scene& scene) {
   return width;
 }
 
+// The slump's record: the measures (measure_slump and the wall loads, with the run's totals so
+// far) at the start, every output interval and at the stop, and when the cone cleared. Its saved
+// state is the series so far, so that a restarted run's result is the whole run's.
+class SlumpRecorder : public solver::Sampler {
+ public:
+  SlumpRecorder(double interval_s, PasteBase base, const solver::StepTotals& totals,
+                SlumpResult& result)
+      : Sampler(interval_s, [this](solver::Simulation& s) { sample(s); }),
+        base_(base),
+        totals_(totals),
+        r_(result) {}
+  SlumpRecorder(const SlumpRecorder&) = delete;  // its sampling function holds `this`
+  SlumpRecorder& operator=(const SlumpRecorder&) = delete;
+
+  std::optional<solver::StopReason> on_step(solver::Simulation& s,
+                                            const solver::StepInfo& info) override {
+    if (r_.cone_clear_s < 0 && !s.walls_pending_removal() && !s.wall_events().empty()) {
+      r_.cone_clear_s = s.time_s();
+    }
+    return Sampler::on_step(s, info);
+  }
+  std::string saved_state() const override {
+    if (!before_stop_.empty()) return before_stop_;
+    static_assert(std::is_trivially_copyable_v<SlumpMeasure>);
+    solver::StateWriter w;
+    save_schedule(w);
+    w.put(initial_height_m_);
+    w.put(r_.cone_clear_s);
+    w.put_array(r_.series);
+    return w.bytes();
+  }
+  void restore(solver::Simulation&, const std::string& state) override {
+    solver::StateReader in(state, "the checkpoint");
+    restore_schedule(in);
+    initial_height_m_ = in.real();
+    r_.cone_clear_s = in.real();
+    r_.series = in.array<SlumpMeasure>();
+  }
+  double initial_height_m() const { return initial_height_m_; }
+
+ private:
+  void sample(solver::Simulation& s) {
+    SlumpMeasure forces;
+    measure_slump_forces(s, &forces);
+    SlumpMeasure m = measure_slump(s.snapshot(), s.scene().particle_spacing_m, s.time_s(),
+                                   s.max_fluid_speed_ms(), initial_height_m_, base_);
+    // The slump is counted from the height measured at t = 0 (the lattice rounds the cone's
+    // 300 mm by up to dp/2).
+    if (r_.series.empty()) {
+      initial_height_m_ -= 1e-3 * m.slump_mm;
+      m.slump_mm = 0;
+    }
+    m.plate_load_N = forces.plate_load_N;
+    m.cone_force_z_N = forces.cone_force_z_N;
+    m.cone_face_normal_N = forces.cone_face_normal_N;
+    m.cone_face_drag_N = forces.cone_face_drag_N;
+    m.steps = s.steps();
+    m.picard_iterations = totals_.picard_iterations;
+    m.cg_iterations = totals_.cg_iterations;
+    r_.series.push_back(m);
+  }
+
+  PasteBase base_;
+  const solver::StepTotals& totals_;
+  SlumpResult& r_;
+  double initial_height_m_ = kConeHeight_m;
+};
+
 }  // namespace
 
+std::string slump_checkpoint_path(const SlumpSettings& settings) {
+  return (std::filesystem::path(settings.out_dir) / "checkpoint.bin").string();
+}
+
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
-                      const SlumpSettings& settings) {
+                      const SlumpSettings& settings, const solver::Checkpoint* restart) {
   namespace fs = std::filesystem;
   // Fewer than 2 particles across the cone's top leave no cone to lift (at dp = 0.3 m the
   // "spread" was 0 and the "slump" 150 mm): refuse. Below 5 the run still shows stability and
@@ -209,36 +282,22 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   r.stages = sim.stage_names();
   r.particles = sim.engine().size();
   const bool files = !settings.out_dir.empty();
+  // A restart that cannot go on is refused before anything is written.
+  const bool checkpointed = settings.checkpoint_every_s > 0 || restart;
+  const std::string run_key = settings.run_key + "\nbackend " + r.backend;
+  if (checkpointed && !files) {
+    throw InputError("--checkpoint-every-s and --restart keep OUT/checkpoint.bin: give --out");
+  }
+  if (restart && restart->run_key != run_key) {
+    throw InputError(fmt::format(
+        "{}: the checkpoint was written by another run (another scene, option, backend or "
+        "concal build); restart with the command that wrote it",
+        restart->source));
+  }
   if (files) fs::create_directories(settings.out_dir);
-  double initial_height = kConeHeight_m;
   const PasteBase base = paste_base(scene);
   solver::StepTotals totals;
-  // The slump is counted from the height measured at t = 0 (the lattice rounds the cone's 300 mm
-  // by up to dp/2).
-  solver::Sampler sampler(scene.output_interval_s, [&](solver::Simulation& s) {
-    SlumpMeasure forces;
-    measure_slump_forces(s, &forces);
-    SlumpMeasure m = measure_slump(s.snapshot(), r.dp_m, s.time_s(), s.max_fluid_speed_ms(),
-                                   initial_height, base);
-    if (r.series.empty()) {
-      initial_height -= 1e-3 * m.slump_mm;
-      m.slump_mm = 0;
-    }
-    m.plate_load_N = forces.plate_load_N;
-    m.cone_force_z_N = forces.cone_force_z_N;
-    m.cone_face_normal_N = forces.cone_face_normal_N;
-    m.cone_face_drag_N = forces.cone_face_drag_N;
-    m.steps = s.steps();
-    m.picard_iterations = totals.picard_iterations;
-    m.cg_iterations = totals.cg_iterations;
-    r.series.push_back(m);
-  });
-  auto cone_clear = solver::OnEachStep::watching([&](solver::Simulation& s, const auto&) {
-    if (r.cone_clear_s < 0 && !s.walls_pending_removal() && !s.wall_events().empty()) {
-      r.cone_clear_s = s.time_s();
-    }
-  });
-  // At rest only once the cone has left: inside it the material is held, not at rest.
+  SlumpRecorder record(scene.output_interval_s, base, totals, r);
   solver::RestRule rest(settings.rest_speed_ms, settings.rest_hold_s,
                         [](solver::Simulation& s) { return !s.walls_pending_removal(); });
   solver::WallTimeLimit wall_limit(settings.max_wall_s);
@@ -248,7 +307,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
     return fmt::format("t = {:.3f} s  step {}  dt {:.2g} s ({})  slump {:.0f} mm  spread {:.0f} mm",
                        s.time_s(), s.steps(), info.dt_s, info.limit, last.slump_mm, last.spread_mm);
   });
-  std::vector<solver::Observer*> observers{&totals, &cone_clear, &sampler};
+  std::vector<solver::Observer*> observers{&totals, &record};
   std::optional<solver::FrameWriter> frames;
   if (files && settings.vtk_every_s > 0) {
     frames.emplace(settings.out_dir, settings.vtk_every_s, "slump.pvd");
@@ -258,7 +317,16 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
        std::initializer_list<solver::Observer*>{&rest, &wall_limit, &progress}) {
     observers.push_back(o);
   }
-  const solver::RunLoopResult loop = solver::run_loop(sim, observers);
+  // Last: it saves what the others made of the step (run_loop.hpp). A restarted run keeps
+  // writing checkpoints, at the interval it continues when given none.
+  std::optional<solver::CheckpointWriter> checkpoints;
+  if (checkpointed) {
+    checkpoints.emplace(slump_checkpoint_path(settings), settings.checkpoint_every_s, run_key,
+                        &observers);
+    observers.push_back(&*checkpoints);
+  }
+  const solver::RunLoopResult loop = solver::run_loop(sim, observers, restart);
+  r.started_at_s = restart ? restart->time_s : 0.0;
   r.picard_iterations = totals.picard_iterations;
   r.cg_iterations = totals.cg_iterations;
   switch (loop.stop.kind) {
@@ -278,6 +346,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
       break;
     case solver::StopKind::wall_time:
       r.stop_reason = loop.stop.message + " (not at rest)";
+      r.wall_time_limited = true;
       break;
     default:
       r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
@@ -325,7 +394,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   // 15 mm on, and leaves the default alone.
   constexpr double kWarnCreepOverRun_m = 0.010;
   const double creep_rate_s = analytic::creep_shear_rate_at_yield_s(scene.material.law);
-  const double creep_speed_ms = creep_rate_s * initial_height;
+  const double creep_speed_ms = creep_rate_s * record.initial_height_m();
   if (creep_speed_ms * scene.end_time_s > kWarnCreepOverRun_m) {
     r.events.push_back(fmt::format(
         "WARNING: the {} law holds tau_y = {:.4g} Pa only as a viscosity of {:.3g} Pa·s at rest: "

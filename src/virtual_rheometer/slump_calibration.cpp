@@ -4,9 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "concal/analytic/errors.hpp"
@@ -78,23 +76,6 @@ fit::SimulatedMeasures calibration_measures(const SlumpResult& r) {
   return m;
 }
 
-namespace {
-
-// The scene file's contents (a changed file is another fidelity), or the built-in scene's.
-std::string scene_text(const SlumpSpec& spec) {
-  if (spec.scene_file.empty()) return slump_scene_toml();
-  std::ifstream in(spec.scene_file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::string optional_text(const std::optional<double>& v) {
-  return v ? fmt::format("{}", *v) : std::string("-");
-}
-
-}  // namespace
-
 fit::Fidelity slump_fidelity(const SlumpSpec& base, const std::vector<std::string>& tuned,
                              double dp_m, solver::Backend backend, int jobs,
                              const std::function<void(const SlumpResult&)>& on_run) {
@@ -106,24 +87,7 @@ fit::Fidelity slump_fidelity(const SlumpSpec& base, const std::vector<std::strin
   for (const auto& key : tuned) law_input(spec.inputs, key, "--params").reset();
   // Everything but the tuned inputs, so that a cached point is reused only for the same runs.
   std::string key =
-      fmt::format("slump v1; scene {:x}; backend {}", std::hash<std::string>{}(scene_text(spec)),
-                  solver::to_string(backend));
-  if (spec.law) {
-    int count = 0;
-    const auto params = analytic::named_parameters(*spec.law, &count);
-    key += fmt::format("; law {}", analytic::to_string(spec.law->kind));
-    for (int k = 0; k < count; ++k) key += fmt::format(" {}={}", params[k].key, params[k].value);
-  }
-  const auto& in = spec.inputs;
-  key += fmt::format(
-      "; model {}; tau_y {} mu_p {} K {} n {} m {} mu_max {}; density {}; dp {}; smoothing {}; "
-      "cfl {}; t_end {}; lift {}; plate {}",
-      spec.model.empty() ? "-" : spec.model, optional_text(in.tau_y_Pa), optional_text(in.mu_p_Pas),
-      optional_text(in.K_Pasn), optional_text(in.n), optional_text(in.m_s),
-      optional_text(in.mu_max_Pas), optional_text(spec.density_kgm3), dp_m,
-      optional_text(spec.smoothing_factor), optional_text(spec.cfl), optional_text(spec.end_time_s),
-      optional_text(spec.lift_speed_ms),
-      spec.plate_slip ? (*spec.plate_slip ? "slip" : "no-slip") : "-");
+      fmt::format("slump v2; backend {}; {}", solver::to_string(backend), slump_spec_key(spec));
   for (const auto& t : tuned) key += " tuned " + t;
   fit::Fidelity f;
   f.name = fmt::format("dp {:.4g} m", dp_m);

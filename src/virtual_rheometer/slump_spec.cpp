@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/files.hpp"
 #include "concal/solver/scene.hpp"
 
 namespace concal::virtual_rheometer {
@@ -142,6 +143,42 @@ void hold_yield_stress(analytic::RheologyLaw<double>* law, const LawInputs& in, 
 }
 
 }  // namespace
+
+namespace {
+
+// The scene file's contents (a changed file is another run), or the built-in scene's.
+std::string scene_text(const SlumpSpec& spec) {
+  return spec.scene_file.empty() ? std::string(slump_scene_toml())
+                                 : read_file(spec.scene_file, "the scene file");
+}
+
+std::string optional_text(const std::optional<double>& v) {
+  return v ? fmt::format("{}", *v) : std::string("-");
+}
+
+}  // namespace
+
+std::string slump_spec_key(const SlumpSpec& spec) {
+  std::string key = fmt::format("scene {:x}", std::hash<std::string>{}(scene_text(spec)));
+  if (spec.law) {
+    int count = 0;
+    const auto params = analytic::named_parameters(*spec.law, &count);
+    key += fmt::format("; law {}", analytic::to_string(spec.law->kind));
+    for (int k = 0; k < count; ++k) key += fmt::format(" {}={}", params[k].key, params[k].value);
+  }
+  const auto& in = spec.inputs;
+  key += fmt::format(
+      "; model {}; tau_y {} mu_p {} K {} n {} m {} mu_max {}; density {}; dp {}; smoothing {}; "
+      "cfl {}; t_end {}; lift {}; plate {}; to_arrest {}; rest {} m/s for {} s",
+      spec.model.empty() ? "-" : spec.model, optional_text(in.tau_y_Pa), optional_text(in.mu_p_Pas),
+      optional_text(in.K_Pasn), optional_text(in.n), optional_text(in.m_s),
+      optional_text(in.mu_max_Pas), optional_text(spec.density_kgm3), optional_text(spec.dp_m),
+      optional_text(spec.smoothing_factor), optional_text(spec.cfl), optional_text(spec.end_time_s),
+      optional_text(spec.lift_speed_ms),
+      spec.plate_slip ? (*spec.plate_slip ? "slip" : "no-slip") : "-", spec.to_arrest,
+      spec.run.rest_speed_ms, spec.run.rest_hold_s);
+  return key;
+}
 
 PreparedSlump prepare_slump(const SlumpSpec& spec) {
   PreparedSlump out;

@@ -27,6 +27,10 @@ std::atomic<int> stop_signal{0};
 static_assert(std::atomic<int>::is_always_lock_free);
 }  // namespace
 
+bool resumable(const StopReason& stop) {
+  return stop.kind == StopKind::interrupted || stop.kind == StopKind::wall_time;
+}
+
 void request_stop(int signal) {
   stop_signal.store(signal, std::memory_order_relaxed);
 }
@@ -57,6 +61,13 @@ RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers,
     sim.restore(*resume);
     for (std::size_t i = 0; i < observers.size(); ++i) {
       observers[i]->restore(sim, resume->observers[i]);
+    }
+    for (const Observer* o : observers) {
+      if (std::optional<StopReason> stop = o->stop_on_restore(sim)) {
+        result.stop = *stop;
+        for (Observer* each : observers) each->on_stop(sim, result.stop);
+        return result;
+      }
     }
   } else {
     for (Observer* o : observers) o->on_start(sim);
@@ -111,8 +122,11 @@ std::optional<StopReason> Sampler::on_step(Simulation& sim, const StepInfo&) {
   return std::nullopt;
 }
 
-void Sampler::on_stop(Simulation& sim, const StopReason&) {
-  before_stop_ = saved_state();
+void Sampler::on_stop(Simulation& sim, const StopReason& stop) {
+  // A run that may go on (interrupted, out of wall time) saves the schedule without the stop's
+  // sample, which the samples it goes on to take replace; a finished run's checkpoint keeps it,
+  // and restarting it gives the result again without a step.
+  if (resumable(stop)) before_stop_ = saved_state();
   if (last_s_ < sim.time_s()) call(sim);
 }
 
@@ -169,6 +183,14 @@ std::optional<StopReason> RestRule::on_step(Simulation& sim, const StepInfo&) {
     return std::nullopt;
   }
   if (since_s_ < 0) since_s_ = t;
+  return held(t);
+}
+
+std::optional<StopReason> RestRule::stop_on_restore(Simulation& sim) const {
+  return since_s_ < 0 ? std::nullopt : held(sim.time_s());
+}
+
+std::optional<StopReason> RestRule::held(double t) const {
   if (t - since_s_ < hold_s_) return std::nullopt;
   return StopReason{StopKind::at_rest,
                     fmt::format("at rest: fastest particle below {:.3g} m/s for {:.3g} s (since t "

@@ -310,9 +310,10 @@ std::vector<LoadFrame> Simulation::body_frames() const {
 std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame>& frames) {
   sync_to_engine();
   if (!loads_current_) {
-    if (!forces_current_) {
-      // No neighbour data for the present state yet (before the first step, after an upload or a
-      // removal): the force evaluation the next step would start with, done now instead.
+    if (!forces_current_ || !neighbours_built_) {
+      // No neighbour data for the present state yet (before the first step, after an upload, a
+      // removal or a restore): a force evaluation of the present state, as the next step would
+      // start with (after a restore, the forces it carried to rounding).
       interact();
       forces_current_ = true;
     }
@@ -351,7 +352,7 @@ void Simulation::restore(const Checkpoint& c) {
   particles_ = c.particles;
   engine_->resume(particles_, c.engine);
   host_dirty_ = host_stale_ = false;
-  state_valid_ = loads_current_ = false;
+  state_valid_ = loads_current_ = neighbours_built_ = false;
   forces_current_ = c.forces_current;
   time_s_ = c.time_s;
   steps_ = c.steps;
@@ -575,6 +576,7 @@ void Simulation::timed(const char* phase, Fn&& fn) {
 void Simulation::interact() {
   for (const Stage& s : stages_) timed(s.name.c_str(), s.run);
   ++force_evaluations_;
+  neighbours_built_ = true;
 }
 
 void Simulation::remove_clear_walls() {

@@ -36,6 +36,10 @@ struct StopReason {
   std::string message;
 };
 
+// A run stopped by an interrupt or its wall-time limit may go on from its checkpoint; the other
+// stops finish it (a restart of a finished run ends at once with its result).
+bool resumable(const StopReason& stop);
+
 class Observer {
  public:
   virtual ~Observer() = default;
@@ -51,6 +55,9 @@ class Observer {
   // An observer that cannot continue a run says so: the default refuses.
   virtual std::string saved_state() const { return {}; }
   virtual void restore(Simulation&, const std::string& state);
+  // A stop rule whose restored state has already fired (the checkpoint a finished run wrote at
+  // its stop) says why: the restarted run then ends at once with the result it had.
+  virtual std::optional<StopReason> stop_on_restore(Simulation&) const { return std::nullopt; }
 };
 
 struct RunLoopResult {
@@ -70,22 +77,23 @@ RunLoopResult run_loop(Simulation& sim, const std::vector<Observer*>& observers,
 
 // Calls fn(sim) every interval_s of simulated time: at the start, then at the first step at or
 // past each multiple of the interval, and at the stop when the state is newer than the last call
-// (a sample a restarted run replaces: saved_state() is the schedule's before it).
+// (a sample a restarted run replaces when the run is resumable: saved_state() is then the
+// schedule's before it).
 class Sampler : public Observer {
  public:
   Sampler(double interval_s, std::function<void(Simulation&)> fn)
       : interval_s_(interval_s), fn_(std::move(fn)) {}
   void on_start(Simulation& sim) override;
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
-  void on_stop(Simulation& sim, const StopReason&) override;
+  void on_stop(Simulation& sim, const StopReason& stop) override;
   std::string saved_state() const override;
   void restore(Simulation&, const std::string& state) override;
 
  protected:
   void save_schedule(StateWriter& w) const;
   void restore_schedule(StateReader& r);
-  // The saved state as it was before the stop's sample: a restart continues the schedule, and the
-  // stop's extra sample is overwritten by the samples the run goes on to take.
+  // The saved state as it was before a resumable stop's sample: a restart continues the schedule,
+  // and the stop's extra sample is overwritten by the samples the run goes on to take.
   std::string before_stop_;
 
  private:
@@ -119,9 +127,11 @@ class RestRule : public Observer {
   std::optional<StopReason> on_step(Simulation& sim, const StepInfo&) override;
   std::string saved_state() const override;
   void restore(Simulation&, const std::string& state) override;
+  std::optional<StopReason> stop_on_restore(Simulation& sim) const override;
   double rest_since_s() const { return since_s_; }  // −1: not at rest
 
  private:
+  std::optional<StopReason> held(double time_s) const;  // at rest long enough by time_s
   double speed_ms_, hold_s_;
   std::function<bool(Simulation&)> armed_;
   double since_s_ = -1;

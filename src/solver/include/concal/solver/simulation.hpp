@@ -174,6 +174,9 @@ class Simulation {
   // The boundary particles hold the wall-force pass's forces of the present state
   // (measure_body_loads).
   bool loads_current_ = false;
+  // The engine holds neighbour data for the particles' present order (none after a restore,
+  // whose forces may still be current for the next predictor).
+  bool neighbours_built_ = false;
   long force_evaluations_ = 0;
   bool profiling_ = false;
   std::map<std::string, double> phase_s_;

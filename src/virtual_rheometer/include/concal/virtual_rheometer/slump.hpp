@@ -9,6 +9,7 @@
 
 #include "concal/analytic/arrest.hpp"
 #include "concal/analytic/rheology.hpp"
+#include "concal/solver/checkpoint.hpp"
 #include "concal/solver/particles.hpp"
 #include "concal/solver/scene.hpp"
 #include "concal/solver/simulation.hpp"
@@ -127,6 +128,11 @@ struct SlumpSettings {
   bool progress = false;
   bool profile = false;   // time each phase of the step (synchronising the GPU after each)
   double max_wall_s = 0;  // > 0: end the run after this much wall time (the result says so)
+  // A checkpoint (solver/checkpoint.hpp) every this much simulated time and at the stop, as
+  // out_dir/checkpoint.bin; 0: none. run_key says what the run is (its command and spec, for a
+  // restart to match); the backend's description is added to it.
+  double checkpoint_every_s = 0;
+  std::string run_key;
 };
 
 struct SlumpResult {
@@ -178,11 +184,19 @@ struct SlumpResult {
   double max_mach = 0;
   bool failed = false;
   std::string failure;
-  bool interrupted = false;  // stopped by SIGINT/SIGTERM: a partial run, not a measurement
+  bool interrupted = false;        // stopped by SIGINT/SIGTERM: a partial run, not a measurement
+  bool wall_time_limited = false;  // SlumpSettings::max_wall_s ended it: partial too
+  double started_at_s = 0;  // 0, or the checkpoint's time for a restarted run (wall_s is since)
 };
 
+// Runs the slump; with `restart`, continues the run that checkpoint holds (written by a run of the
+// same scene, settings and backend: its run key must match) and returns the whole run's result,
+// its series from t = 0, its frames and time series continued in out_dir.
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
-                      const SlumpSettings& settings);
+                      const SlumpSettings& settings, const solver::Checkpoint* restart = nullptr);
+
+// The checkpoint file a run with `settings` writes.
+std::string slump_checkpoint_path(const SlumpSettings& settings);
 
 // The spread the slump-flow test reads its time at (EN 12350-8) [mm].
 inline constexpr double kT500Spread_mm = 500;

@@ -54,6 +54,11 @@ struct PreparedSlump {
 // (an input the model has no parameter for lists the ones it has).
 PreparedSlump prepare_slump(const SlumpSpec& spec);
 
+// What decides the runs a spec makes, as text (the scene file's contents by hash, the law, every
+// input, the resolution, the end, the lift, the plate, the judging and the rest rule), without its
+// output: a calibration cache's key and a restart's run key are built on it.
+std::string slump_spec_key(const SlumpSpec& spec);
+
 // What slump theory says beside a run (analytic/slump.hpp): the Hu–de Larrard and Roussel 2006
 // correlations and their band (the Abrams cone only) and the Roussel–Coussot pancake spread of the
 // paste's volume.
