@@ -4,6 +4,7 @@
 // parameters is calibrated back at the same spacing.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <cstdio>
 
 #include <cmath>
 #include <filesystem>
@@ -356,6 +357,11 @@ TEST(SlumpCalibration, TwinExperimentRecoversYieldStressAndViscosityFromASlumpFl
   CalibrationOptions options;
   options.batch = 5;
   const auto r = concal::fit::calibrate(plan.problem, {level}, options);
+  std::printf(
+      "truth: spread %.1f mm, T500 %.3f s; found tau_y %.2f Pa [%.2f, %.2f], mu_p %.1f Pa·s "
+      "[%.1f, %.1f] in %d simulations\n",
+      *request.target.spread_mm, *request.target.t500_s, r.params[0], r.ci95[0][0], r.ci95[0][1],
+      r.params[1], r.ci95[1][0], r.ci95[1][1], r.simulations);
   ASSERT_TRUE(r.converged) << r.message;
   EXPECT_NEAR(r.params[0], 40, 0.08 * 40);
   EXPECT_LE(r.simulations, 30);

@@ -549,7 +549,7 @@ TEST_F(Cli, ASlumpCutShortAndRestartedIsTheSlumpLeftAlone) {
   std::string text(std::istreambuf_iterator<char>(in), {});
   ASSERT_NE(text.find("[solver]"), std::string::npos);
   text.replace(text.find("[solver]"), 8, "[solver]\nneighbour_skin = 0.0");
-  // dp 40 mm, the cone lifted at 2 m/s: clear at 0.16 s, at rest at 0.56 s (~1 s on 2 cores).
+  // dp 40 mm, the cone lifted at 2 m/s: clear at 0.16 s, at rest at 0.61 s (~1 s on 2 cores).
   const std::string common = "simulate-slump --scene " + write("slump.toml", text) +
                              " --dp-m 0.04 --lift-speed-ms 2 --backend cpu -q --vtk-every-s 0.1";
   ASSERT_EQ(run(common + " --out " + path("alone") + " --json " + path("alone.json")).exit_code, 0);
@@ -564,8 +564,8 @@ TEST_F(Cli, ASlumpCutShortAndRestartedIsTheSlumpLeftAlone) {
   const auto resumed = run(common + " --out " + path("cut") + " --restart " +
                            path("cut/checkpoint.bin") + " --json " + path("resumed.json"));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(expect_same_files(path("alone"), path("cut")),
-            9);  // 7 frames (0 to 0.56 s every 0.1 s and the stop), slump.pvd, the CSV
+  // 8 frames (0 to 0.6 s every 0.1 s and the stop), slump.pvd, the CSV
+  EXPECT_EQ(expect_same_files(path("alone"), path("cut")), 10);
   auto alone = json_of("alone.json");
   EXPECT_TRUE(alone["stopped"].get<bool>());
   EXPECT_GT(alone["cone_clear_s"].get<double>(), 0);

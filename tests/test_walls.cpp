@@ -151,17 +151,20 @@ TEST(Walls, OnDynamicBoundaryParticlesTheSameLayerFloats) {
 
 TEST(Walls, TheSlumpsPasteRestsOnTheExtrapolatedPlateIn3D) {
   // The built-in slump at dp 30 mm, to rest (1.7–1.8 s): beyond the cone's footprint (r > 0.12 m)
-  // the paste's lowest particles per 90 mm ring, on each kind of wall. In 3-D a bottom row resting
-  // in the hollows of the plate's cubic lattice sits at 1/√2 − 1/2 = 0.21 dp; pressed into a hollow
-  // it reaches the surface, whose four wall particles are still 0.87 dp away (measured: 0.00–0.16
-  // dp). The dynamic plate's cushion: 1.71 dp.
-  for (const WallPressure walls : {WallPressure::extrapolated, WallPressure::dynamic}) {
-    const bool extrapolated = walls == WallPressure::extrapolated;
-    SCOPED_TRACE(extrapolated ? "extrapolated" : "dynamic");
+  // the paste's lowest particles per 90 mm ring, on the scene's walls (the plate extrapolated) and
+  // on all-dynamic ones. In 3-D a bottom row resting in the hollows of the plate's cubic lattice
+  // sits at 1/√2 − 1/2 = 0.21 dp; pressed into a hollow it reaches the surface, whose four wall
+  // particles are still 0.87 dp away (measured: 0.00–0.16 dp). The dynamic plate's cushion: 1.71
+  // dp.
+  for (const bool extrapolated : {true, false}) {
+    SCOPED_TRACE(extrapolated ? "the scene's extrapolated plate" : "dynamic");
     Scene s = load_scene(std::string(CONCAL_SOURCE_DIR) + "/data/scenes/slump.toml");
     s.particle_spacing_m = 0.03;
     s.end_time_s = 1.8;
-    s.wall_pressure = walls;
+    ASSERT_EQ(s.pressure_of(s.walls[0]), WallPressure::extrapolated) << s.walls[0].name;
+    if (!extrapolated) {
+      for (Wall& w : s.walls) w.pressure = WallPressure::dynamic;
+    }
     Simulation sim(s);
     const auto summary = sim.run();
     ASSERT_FALSE(summary.failed) << summary.failure;

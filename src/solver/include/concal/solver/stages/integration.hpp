@@ -81,6 +81,12 @@ CONCAL_HD void predictor_kernel(int i, const ParticleView<Real>& p, Real half_dt
 template <class Real>
 CONCAL_HD void corrector_kernel(int i, const ParticleView<Real>& p, StepStartView<Real> s,
                                 Real dt) {
+  // A wall without a density rate (no fluid in reach, or one whose density the fluid's pressure
+  // sets: stages/wall_pressure.hpp) keeps the density it has. For an extrapolated wall that is
+  // the mid-step state's, which the implicit viscosity's pairs then see; taken back to the start
+  // value it stayed the density of the run's start, and a measurement between steps (which
+  // extrapolates the end state's) changed the run.
+  if (!p.is_fluid(i) && p.drho[i] == Real(0)) return;
   const Real eps = -p.drho[i] / p.rho[i] * dt;
   p.rho[i] = s.rho[i] * (Real(2) - eps) / (Real(2) + eps);
   if (!p.is_fluid(i)) return;
