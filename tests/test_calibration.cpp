@@ -290,8 +290,8 @@ TEST(SlumpCalibration, ContradictoryOrImpossibleMeasuresAreRefused) {
 
 // Twin experiment: the slump of a Bingham paste of τy = 300 Pa at dp 40 mm (1 748 particles, ~7
 // s on one core per run to 8 s), calibrated back from theory's start at the same spacing. The
-// search stops within 0.25 sd = 1.25 mm of the slump; there the slump moves ~28 mm per unit ln τy
-// (2.6 mm between 298 and 327 Pa), so 1.25 mm is ~4.5 % of τy: the run-to-run resolution, runs
+// search stops within 0.25 sd = 1.25 mm of the slump; there the slump moves ~39 mm per unit ln τy
+// (242.3 mm at 300 Pa, 238.6 at 330), so 1.25 mm is ~3.2 % of τy: the run-to-run resolution, runs
 // being deterministic. The tolerance is 5 %.
 TEST(SlumpCalibration, TwinExperimentRecoversTheYieldStressFromASlump) {
   vr::SlumpSpec spec;
