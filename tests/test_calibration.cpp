@@ -329,7 +329,8 @@ TEST(SlumpCalibration, TwinExperimentRecoversTheYieldStressFromASlump) {
 // (Roussel–Coussot), ~130 mm per unit ln τy at 650 mm, so 3.75 mm is ~3 % of τy; τy within 8 %
 // leaves room for its coupling with μp through the spread. T500 moved 0.26 s per unit ln μp at
 // μp 30 Pa·s (docs/calibration.md), so 0.125 s is up to ~±50 % of μp: μp is judged by its 95 %
-// interval only, and both intervals must hold the truth. Not yet run on a card.
+// interval only, and both intervals must hold the truth (docs/calibration.md has what a card
+// gives).
 TEST(SlumpCalibration, TwinExperimentRecoversYieldStressAndViscosityFromASlumpFlowOnTheGpu) {
   std::string why;
   if (concal::solver::cuda_devices(&why).empty()) GTEST_SKIP() << "no GPU visible: " << why;

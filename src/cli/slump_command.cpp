@@ -156,9 +156,6 @@ void add_study_command(CLI::App& app, StudyArgs& a, std::function<int()>& run) {
 int run_slump(const SlumpArgs& a) {
   const virtual_rheometer::SlumpSpec spec = slump_spec(a);
   virtual_rheometer::PreparedSlump prepared = virtual_rheometer::prepare_slump(spec);
-  if (spec.run.checkpoint_every_s > 0 && spec.run.out_dir.empty()) {
-    throw InputError("--checkpoint-every-s writes OUT/checkpoint.bin: give --out");
-  }
   // What the run is, for a restart to match (the backend's description is added by run_slump).
   prepared.run.run_key =
       fmt::format("concal {} simulate-slump\nvtk_every_s {:a}\n{}", CONCAL_VERSION,

@@ -252,11 +252,12 @@ class SlumpRecorder : public solver::Sampler {
   double initial_height_m_ = kConeHeight_m;
 };
 
-}  // namespace
-
+// The checkpoint file a run with `settings` writes.
 std::string slump_checkpoint_path(const SlumpSettings& settings) {
   return (std::filesystem::path(settings.out_dir) / "checkpoint.bin").string();
 }
+
+}  // namespace
 
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                       const SlumpSettings& settings, const solver::Checkpoint* restart) {
@@ -288,12 +289,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
   if (checkpointed && !files) {
     throw InputError("--checkpoint-every-s and --restart keep OUT/checkpoint.bin: give --out");
   }
-  if (restart && restart->run_key != run_key) {
-    throw InputError(fmt::format(
-        "{}: the checkpoint was written by another run (another scene, option, backend or "
-        "concal build); restart with the command that wrote it",
-        restart->source));
-  }
+  if (restart) solver::require_run(*restart, run_key);
   if (files) fs::create_directories(settings.out_dir);
   const PasteBase base = paste_base(scene);
   solver::StepTotals totals;

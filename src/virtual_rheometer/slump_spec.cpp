@@ -142,10 +142,6 @@ void hold_yield_stress(analytic::RheologyLaw<double>* law, const LawInputs& in, 
   }
 }
 
-}  // namespace
-
-namespace {
-
 // The scene file's contents (a changed file is another run), or the built-in scene's.
 std::string scene_text(const SlumpSpec& spec) {
   return spec.scene_file.empty() ? std::string(slump_scene_toml())

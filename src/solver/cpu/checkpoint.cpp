@@ -86,6 +86,14 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
   write_file_atomically(path, std::string(kMagic) + w.bytes());
 }
 
+void require_run(const Checkpoint& c, const std::string& run_key) {
+  if (c.run_key == run_key) return;
+  throw InputError(fmt::format(
+      "{}: the checkpoint was written by another run (another scene, option, backend or concal "
+      "build); restart with the command that wrote it",
+      c.source));
+}
+
 Checkpoint read_checkpoint(const std::string& path) {
   return parse_checkpoint(read_file(path, "the checkpoint"), path);
 }

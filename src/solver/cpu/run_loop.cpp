@@ -479,12 +479,7 @@ RunSummary Simulation::run(const RunOptions& options, const std::vector<Observer
                         &observers);
     observers.push_back(&*checkpoints);
   }
-  if (options.restart && options.restart->run_key != options.run_key) {
-    throw InputError(fmt::format(
-        "{}: the checkpoint was written by another run (another scene, option, backend or "
-        "concal build); restart a run with the command and scene that wrote it",
-        options.restart->source));
-  }
+  if (options.restart) require_run(*options.restart, options.run_key);
   const double started_at_s = options.restart ? options.restart->time_s : 0.0;
   const RunLoopResult loop = run_loop(*this, observers, options.restart);
   RunSummary summary;

@@ -87,6 +87,9 @@ class StateReader {
 
 // Atomically (files.hpp); throws InputError when the file cannot be written.
 void write_checkpoint(const std::string& path, const Checkpoint& checkpoint);
+// Throws InputError naming the file unless `checkpoint` was written by the run `run_key` names
+// (its command, settings, scene, backend and build).
+void require_run(const Checkpoint& checkpoint, const std::string& run_key);
 // Throws InputError naming the file when it is not a concal checkpoint of this version.
 Checkpoint read_checkpoint(const std::string& path);
 // The same from the file's bytes; `source` names it in errors.

@@ -195,9 +195,6 @@ struct SlumpResult {
 SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
                       const SlumpSettings& settings, const solver::Checkpoint* restart = nullptr);
 
-// The checkpoint file a run with `settings` writes.
-std::string slump_checkpoint_path(const SlumpSettings& settings);
-
 // The spread the slump-flow test reads its time at (EN 12350-8) [mm].
 inline constexpr double kT500Spread_mm = 500;
 
