@@ -17,7 +17,7 @@ endfunction()
 
 concal_add_test(test_analytic unit
   test_rheology.cpp test_vane.cpp test_reiner_riwlin.cpp test_slump_theory.cpp test_arrest.cpp
-  test_thin_layer.cpp
+  test_thin_layer.cpp test_hertz.cpp
   LIBS concal_analytic Ceres::ceres)
 
 concal_add_test(test_fit validation
@@ -32,6 +32,8 @@ concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)
 
 concal_add_test(test_bodies unit test_bodies.cpp test_scene_schema.cpp test_run_loop.cpp test_walls.cpp
   LIBS concal_solver)
+
+concal_add_test(test_dem validation test_dem.cpp LIBS concal_solver)
 
 concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)
 

@@ -672,7 +672,8 @@ INSTANTIATE_TEST_SUITE_P(
     Cases, Verification,
     testing::Combine(testing::Values("kernel", "hydrostatic", "poiseuille-newtonian", "couette",
                                      "poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity",
-                                     "vane-couette"),
+                                     "vane-couette", "dem-normal-impact", "dem-restitution",
+                                     "dem-oblique-impact"),
                      testing::Values("cpu")),
     [](const auto& param_info) {
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
@@ -691,16 +692,16 @@ INSTANTIATE_TEST_SUITE_P(CasesInFloat, Verification,
                                             std::get<1>(param_info.param));
                          });
 // The kernel case runs no solver, so it has no CUDA variant.
-INSTANTIATE_TEST_SUITE_P(CasesOnTheGpu, Verification,
-                         testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian",
-                                                          "couette", "poiseuille-bingham-hbp",
-                                                          "poiseuille-bingham-biviscosity",
-                                                          "poiseuille-startup", "vane-couette"),
-                                          testing::Values("cuda")),
-                         [](const auto& param_info) {
-                           return case_name(std::get<0>(param_info.param),
-                                            std::get<1>(param_info.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    CasesOnTheGpu, Verification,
+    testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian", "couette",
+                                     "poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity",
+                                     "poiseuille-startup", "vane-couette", "dem-normal-impact",
+                                     "dem-restitution", "dem-oblique-impact"),
+                     testing::Values("cuda")),
+    [](const auto& param_info) {
+      return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
+    });
 
 // The state after a whole verification run (thousands of steps) on both backends: CUDA in float
 // against the CPU in double. The linear cases converge to a steady state that attracts nearby

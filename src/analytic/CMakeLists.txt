@@ -5,6 +5,7 @@ add_library(concal_analytic
   slump.cpp
   arrest.cpp
   thin_layer.cpp
-  files.cpp)
+  files.cpp
+  hertz.cpp)
 target_include_directories(concal_analytic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_analytic PUBLIC fmt::fmt PRIVATE concal_warnings)

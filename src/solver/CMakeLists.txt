@@ -10,14 +10,16 @@ add_library(concal_solver STATIC
   cpu/simulation.cpp
   cpu/run_loop.cpp
   cpu/checkpoint.cpp
-  cpu/engine.cpp)
+  cpu/engine.cpp
+  cpu/dem.cpp)
 target_include_directories(concal_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_solver
   PUBLIC concal_analytic
   PRIVATE OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP concal_warnings)
 
 if(CONCAL_HAVE_CUDA)
-  add_library(concal_solver_cuda STATIC cuda/device_query.cu cuda/rheology_check.cu cuda/engine.cu)
+  add_library(concal_solver_cuda STATIC cuda/device_query.cu cuda/rheology_check.cu cuda/engine.cu
+    cuda/dem.cu)
   target_include_directories(concal_solver_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(concal_solver_cuda PUBLIC concal_analytic)
   # The stage lambdas run on the device (exec.hpp's CONCAL_LAMBDA); the resource report goes to the

@@ -1,8 +1,15 @@
 #include "concal/analytic/errors.hpp"
+#include "concal/solver/dem.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/engine.hpp"
 
 namespace concal::solver {
+
+namespace {
+constexpr const char* kNoCudaBackend =
+    "--backend cuda: this build has no CUDA backend (configure with CONCAL_CUDA=AUTO or ON where "
+    "nvcc is installed); use --backend cpu or auto";
+}  // namespace
 
 bool built_with_cuda() {
   return false;
@@ -24,9 +31,11 @@ double gpu_memory_used_bytes() {
 }
 
 std::unique_ptr<Engine> make_cuda_engine(const EngineSetup&) {
-  throw InputError(
-      "--backend cuda: this build has no CUDA backend (configure with CONCAL_CUDA=AUTO or ON where "
-      "nvcc is installed); use --backend cpu or auto");
+  throw InputError(kNoCudaBackend);
+}
+
+std::unique_ptr<DemEngine> make_cuda_dem_engine(const DemSetup&) {
+  throw InputError(kNoCudaBackend);
 }
 
 }  // namespace concal::solver

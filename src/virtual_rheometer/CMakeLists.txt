@@ -11,7 +11,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/data/scenes/vane.toml)
 
 add_library(concal_virtual_rheometer STATIC verification.cpp law_choice.cpp slump.cpp slump_spec.cpp
-            slump_validation.cpp slump_calibration.cpp vane.cpp)
+            slump_validation.cpp slump_calibration.cpp vane.cpp dem_cases.cpp)
 target_include_directories(concal_virtual_rheometer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)

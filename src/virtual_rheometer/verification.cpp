@@ -17,6 +17,7 @@
 #include "concal/solver/kernel.hpp"
 #include "concal/solver/run_loop.hpp"
 #include "concal/virtual_rheometer/vane.hpp"
+#include "dem_cases.hpp"
 #include "embedded_scenes.hpp"
 
 namespace concal::virtual_rheometer {
@@ -835,7 +836,10 @@ std::vector<std::string> verification_case_names() {
           "poiseuille-startup",
           "stopped-block",
           "column-collapse",
-          "vane-couette"};
+          "vane-couette",
+          "dem-normal-impact",
+          "dem-restitution",
+          "dem-oblique-impact"};
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
@@ -845,7 +849,15 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   // 0.1 tolerance; at 30 rows 0.081 perturbed, 0.062 / 0.077 in float (docs/validation.md).
   const bool bingham = name == "poiseuille-bingham-hbp" || name == "poiseuille-bingham-biviscosity";
   // The vane's radius in spacings: 5 runs in ~10 s on 2 cores (a 3-D case).
-  const int default_resolution = name == "vane-couette" ? 5 : bingham ? 30 : 20;
+  // The DEM cases: sub-steps per Rayleigh time, 5 (the engine's default fraction, 0.2); the
+  // restitution 20: a heavily damped contact's rebound depends on where in a sub-step the contact
+  // begins (the δ^{1/4} damping switches on steeply), e = 0.2 giving 0.190 at 5 and 0.198 at 20
+  // (docs/dem.md).
+  const bool dem = name.starts_with("dem-");
+  const int default_resolution = name == "dem-restitution"       ? 20
+                                 : name == "vane-couette" || dem ? 5
+                                 : bingham                       ? 30
+                                                                 : 20;
   CaseSettings c{options.resolution > 0 ? options.resolution : default_resolution,
                  std::nullopt,
                  options.plateau_ratio,
@@ -884,6 +896,9 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   if (name == "stopped-block") return stopped_block(c);
   if (name == "column-collapse") return column_collapse(c);
   if (name == "vane-couette") return vane_couette(c);
+  if (name == "dem-normal-impact") return dem_cases::normal_impact(c.backend, c.resolution);
+  if (name == "dem-restitution") return dem_cases::restitution(c.backend, c.resolution);
+  if (name == "dem-oblique-impact") return dem_cases::oblique_impact(c.backend, c.resolution);
   if (name == "poiseuille-bingham-biviscosity") {
     return poiseuille_bingham(c, analytic::ModelKind::bi_viscosity);
   }

@@ -1,0 +1,393 @@
+// The DEM engine, written once over the exec seam (exec.hpp) like the SPH engine: CpuExec in
+// cpu/dem.cpp, CudaExec in cuda/dem.cu. A sub-step: the spheres placed from their bodies' poses,
+// sorted into a grid of their own (cells of the largest diameter, a 3×3×3 stencil), every contact
+// of a sphere computed by that sphere (each pair twice, once from each side: no atomics, and the
+// two halves are equal and opposite to round-off), each body's loads summed over its spheres, and
+// the bodies moved.
+#pragma once
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/dem.hpp"
+#include "concal/solver/exec.hpp"
+#include "concal/solver/stages/dem_contact.hpp"
+#include "concal/solver/stages/rigid_motion.hpp"
+
+namespace concal::solver {
+
+// The search grid: cells of at least the largest sphere's diameter over the setup's box.
+struct DemGrid {
+  double origin[3];
+  double cell_m;
+  int cells[3];
+
+  CONCAL_HD int coordinate(double v, int a) const {
+    int c = static_cast<int>((v - origin[a]) / cell_m);
+    return c < 0 ? 0 : (c >= cells[a] ? cells[a] - 1 : c);
+  }
+  CONCAL_HD int index(int cx, int cy, int cz) const { return (cz * cells[1] + cy) * cells[0] + cx; }
+};
+
+// The contact history of one sphere: partner (a sphere index, or sphere count + plane index; −1
+// empty) and the tangential spring.
+struct DemSlot {
+  int partner;
+  double spring_m[3];
+};
+
+template <class Exec>
+class DemImpl final : public DemEngine {
+ public:
+  explicit DemImpl(const DemSetup& setup) {
+    n_spheres_ = static_cast<int>(setup.spheres.size());
+    n_bodies_ = static_cast<int>(setup.bodies.size());
+    n_planes_ = static_cast<int>(setup.planes.size());
+    n_materials_ = static_cast<int>(setup.materials.size());
+    std::vector<DemPairLaw> laws(static_cast<std::size_t>(n_materials_ * n_materials_));
+    for (int a = 0; a < n_materials_; ++a) {
+      for (int b = 0; b < n_materials_; ++b) {
+        const DemMaterial& ma = setup.materials[a];
+        const DemMaterial& mb = setup.materials[b];
+        DemPairLaw& law = laws[static_cast<std::size_t>(a * n_materials_ + b)];
+        law.effective_modulus_Pa = analytic::effective_modulus_Pa(ma.solid, mb.solid);
+        // Two materials meet with the mean of their restitutions and frictions (seed Eq. 11's
+        // "average elastic collision coefficient of the two materials").
+        law.damping_factor =
+            analytic::hertz_damping_for_restitution(0.5 * (ma.restitution + mb.restitution));
+        law.friction = 0.5 * (ma.friction + mb.friction);
+      }
+    }
+    double r_max = 0, dt = INFINITY;
+    for (const DemSphere& s : setup.spheres) {
+      r_max = std::max(r_max, s.radius_m);
+      const DemMaterial& m = setup.materials[static_cast<std::size_t>(s.material)];
+      dt = std::min(dt, setup.rayleigh_fraction *
+                            analytic::rayleigh_time_s(s.radius_m, m.density_kgm3, m.solid));
+    }
+    dt_ = dt;
+    // Cells of the largest diameter, fewer (larger) where the box would need more than 2^24.
+    grid_.cell_m = 2 * r_max * (1 + 1e-9);
+    for (;;) {
+      long total = 1;
+      for (int a = 0; a < 3; ++a) {
+        grid_.origin[a] = setup.domain_min_m[a];
+        const double length = setup.domain_max_m[a] - setup.domain_min_m[a];
+        grid_.cells[a] = std::max(1, static_cast<int>(std::ceil(length / grid_.cell_m)));
+        total *= grid_.cells[a];
+      }
+      if (total <= (1L << 24)) break;
+      grid_.cell_m *= 1.5;
+    }
+    n_cells_ = grid_.cells[0] * grid_.cells[1] * grid_.cells[2];
+    for (int a = 0; a < 3; ++a) gravity_[a] = setup.gravity_ms2[a];
+    exec_.upload(laws_, laws);
+    exec_.upload(bodies_, setup.bodies);
+    exec_.upload(spheres_, setup.spheres);
+    exec_.upload(planes_, setup.planes);
+    const auto n = static_cast<std::size_t>(n_spheres_);
+    positions_.resize(3 * n);
+    keys_.resize(n);
+    sorted_keys_.resize(n);
+    order_.resize(n);
+    cell_start_.resize(static_cast<std::size_t>(n_cells_));
+    cell_end_.resize(static_cast<std::size_t>(n_cells_));
+    sphere_loads_.resize(6 * n);
+    counts_.resize(n);
+    const std::vector<DemSlot> empty(n * kDemContactSlots, DemSlot{-1, {0, 0, 0}});
+    exec_.upload(slots_, empty);
+    exec_.upload(next_slots_, empty);
+    exec_.fill(counts_, 0);
+    exec_.fill(sphere_loads_, 0.0);
+    body_loads_.resize(6 * static_cast<std::size_t>(std::max(1, n_bodies_)));
+    extra_loads_.resize(6 * static_cast<std::size_t>(std::max(1, n_bodies_)));
+    exec_.fill(body_loads_, 0.0);
+    overflow_.resize(1);
+  }
+
+  double sub_step_s() const override { return dt_; }
+  double time_s() const override { return time_s_; }
+  Backend backend() const override { return Exec::kBackend; }
+
+  void advance(int steps, const std::vector<double>& body_loads) override {
+    if (!body_loads.empty() && body_loads.size() != 6 * static_cast<std::size_t>(n_bodies_)) {
+      throw InvalidParameter(
+          fmt::format("DEM loads: {} values for {} bodies (6 each)", body_loads.size(), n_bodies_));
+    }
+    if (body_loads.empty()) {
+      exec_.fill(extra_loads_, 0.0);
+    } else {
+      exec_.upload(extra_loads_, body_loads);
+    }
+    exec_.fill(overflow_, 0);
+    for (int k = 0; k < steps; ++k) sub_step();
+    std::vector<int> overflow;
+    exec_.download(overflow_, 1, &overflow);
+    if (overflow[0] != 0) {
+      throw InputError(fmt::format(
+          "DEM: a sphere touched more than {} others at once near t = {:.6g} s (spheres packed "
+          "far inside each other: check the aggregate placement, or use fewer, larger spheres "
+          "per clump)",
+          kDemContactSlots, time_s_));
+    }
+  }
+
+  std::vector<double> contact_loads() const override {
+    std::vector<double> out;
+    exec_.download(body_loads_, 6 * n_bodies_, &out);
+    return out;
+  }
+  std::vector<DemBody> bodies() const override {
+    std::vector<DemBody> out;
+    exec_.download(bodies_, n_bodies_, &out);
+    return out;
+  }
+  DemStepStats stats() const override {
+    DemStepStats s;
+    const DemSlot* slots = slots_.data();
+    const int* counts = counts_.data();
+    const int n = n_spheres_;
+    // A sphere pair is held by both spheres (½ each), a plane contact by its sphere.
+    const double pairs = exec_.sum(
+        n, CONCAL_LAMBDA(int i) {
+          double c = 0;
+          for (int k = 0; k < counts[i]; ++k) {
+            c += slots[i * kDemContactSlots + k].partner < n ? 0.5 : 1.0;
+          }
+          return c;
+        });
+    // (float: the GPU's maxima are float; a count of at most kDemContactSlots is exact in it)
+    const auto most = exec_.template maxima<1, float>(
+        n, CONCAL_LAMBDA(int i, float* out) { out[0] = static_cast<float>(counts[i]); });
+    s.contacts = static_cast<int>(std::lround(pairs));
+    s.most_per_sphere = static_cast<int>(most[0]);
+    return s;
+  }
+
+  // Public for nvcc: an extended lambda's enclosing function may not be private.
+  void sub_step() {
+    const int n = n_spheres_, nb = n_bodies_, np = n_planes_, nm = n_materials_;
+    const double dt = dt_;
+    const DemGrid grid = grid_;
+    DemBody* bodies = bodies_.data();
+    const DemSphere* spheres = spheres_.data();
+    const DemPlane* planes = planes_.data();
+    const DemPairLaw* laws = laws_.data();
+    double* x = positions_.data();
+    std::uint32_t* keys = keys_.data();
+    const std::uint32_t* sorted_keys = sorted_keys_.data();
+    const std::int32_t* order = order_.data();
+    std::int32_t* cell_start = cell_start_.data();
+    std::int32_t* cell_end = cell_end_.data();
+    double* loads = sphere_loads_.data();
+    int* counts = counts_.data();
+    const DemSlot* old_slots = slots_.data();
+    DemSlot* new_slots = next_slots_.data();
+    int* overflow = overflow_.data();
+    // Spheres from their bodies' poses (seed Eq. 19's x = c + R·x_body), and their cells.
+    exec_.label("dem place");
+    exec_.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          const DemSphere& s = spheres[i];
+          const DemBody& b = bodies[s.body];
+          double r[3];
+          quaternion_rotate(b.orientation, s.offset_m, r);
+          for (int a = 0; a < 3; ++a) x[3 * i + a] = b.position_m[a] + r[a];
+          keys[i] = static_cast<std::uint32_t>(grid.index(grid.coordinate(x[3 * i], 0),
+                                                          grid.coordinate(x[3 * i + 1], 1),
+                                                          grid.coordinate(x[3 * i + 2], 2)));
+        });
+    int key_bits = 1;
+    while ((1L << key_bits) < n_cells_) ++key_bits;
+    exec_.sort_pairs(n, keys_.data(), sorted_keys_.data(), order_.data(), key_bits);
+    exec_.fill(cell_start_, 0);
+    exec_.fill(cell_end_, 0);
+    exec_.label("dem cells");
+    exec_.for_each(
+        n, CONCAL_LAMBDA(int k) {
+          const std::uint32_t c = sorted_keys[k];
+          if (k == 0 || sorted_keys[k - 1] != c) cell_start[c] = k;
+          if (k == n - 1 || sorted_keys[k + 1] != c) cell_end[c] = k + 1;
+        });
+    // Every contact of sphere i: its force and torque about its body's centre, and the history.
+    exec_.label("dem contacts");
+    exec_.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          const DemSphere& si = spheres[i];
+          const DemBody& bi = bodies[si.body];
+          const double* xi = x + 3 * i;
+          double force[3] = {0, 0, 0}, torque[3] = {0, 0, 0};
+          int count = 0;
+          // The pair's force on i at the contact point xc, from the surface point velocities.
+          auto add = [&](int partner, const double normal[3], double overlap, double radius,
+                         double mass, const double other_velocity[3], int other_material) {
+            double xc[3], arm[3];
+            for (int a = 0; a < 3; ++a) {
+              xc[a] = xi[a] + (si.radius_m - 0.5 * overlap) * normal[a];
+              arm[a] = xc[a] - bi.position_m[a];
+            }
+            const double* w = bi.angular_velocity_rads;
+            DemPair pair;
+            for (int a = 0; a < 3; ++a) pair.normal[a] = normal[a];
+            pair.relative_velocity[0] = bi.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
+            pair.relative_velocity[1] = bi.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
+            pair.relative_velocity[2] = bi.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
+            for (int a = 0; a < 3; ++a) pair.relative_velocity[a] -= other_velocity[a];
+            pair.overlap_m = overlap;
+            pair.effective_radius_m = radius;
+            pair.effective_mass_kg = mass;
+            pair.law = laws[si.material * nm + other_material];
+            double spring[3] = {0, 0, 0};
+            for (int k = 0; k < kDemContactSlots; ++k) {
+              const DemSlot& old = old_slots[i * kDemContactSlots + k];
+              if (old.partner < 0) break;
+              if (old.partner == partner) {
+                for (int a = 0; a < 3; ++a) spring[a] = old.spring_m[a];
+                break;
+              }
+            }
+            double f[3];
+            dem_contact_force(pair, dt, spring, f);
+            for (int a = 0; a < 3; ++a) force[a] += f[a];
+            torque[0] += arm[1] * f[2] - arm[2] * f[1];
+            torque[1] += arm[2] * f[0] - arm[0] * f[2];
+            torque[2] += arm[0] * f[1] - arm[1] * f[0];
+            if (count < kDemContactSlots) {
+              DemSlot& slot = new_slots[i * kDemContactSlots + count];
+              slot.partner = partner;
+              for (int a = 0; a < 3; ++a) slot.spring_m[a] = spring[a];
+            } else {
+              overflow[0] = 1;
+            }
+            ++count;
+          };
+          const double inv_mi = bi.free ? 1.0 / bi.mass_kg : 0.0;
+          const int c[3] = {grid.coordinate(xi[0], 0), grid.coordinate(xi[1], 1),
+                            grid.coordinate(xi[2], 2)};
+          for (int oz = -1; oz <= 1; ++oz) {
+            for (int oy = -1; oy <= 1; ++oy) {
+              for (int ox = -1; ox <= 1; ++ox) {
+                const int cx = c[0] + ox, cy = c[1] + oy, cz = c[2] + oz;
+                if (cx < 0 || cy < 0 || cz < 0 || cx >= grid.cells[0] || cy >= grid.cells[1] ||
+                    cz >= grid.cells[2]) {
+                  continue;
+                }
+                const int cell = grid.index(cx, cy, cz);
+                for (int k = cell_start[cell]; k < cell_end[cell]; ++k) {
+                  const int j = order[k];
+                  const DemSphere& sj = spheres[j];
+                  if (sj.body == si.body) continue;
+                  const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1],
+                                       x[3 * j + 2] - xi[2]};
+                  const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                  const double reach = si.radius_m + sj.radius_m;
+                  if (dist2 >= reach * reach || dist2 == 0) continue;
+                  using std::sqrt;
+                  const double dist = sqrt(dist2);
+                  const double normal[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+                  const DemBody& bj = bodies[sj.body];
+                  // j's surface velocity at the contact point.
+                  double arm[3], vj[3];
+                  for (int a = 0; a < 3; ++a) {
+                    arm[a] =
+                        xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
+                  }
+                  const double* w = bj.angular_velocity_rads;
+                  vj[0] = bj.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
+                  vj[1] = bj.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
+                  vj[2] = bj.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
+                  const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
+                  const double mass = 1.0 / (inv_mi + inv_mj);
+                  add(j, normal, reach - dist,
+                      analytic::effective_radius_m(si.radius_m, sj.radius_m), mass, vj,
+                      sj.material);
+                }
+              }
+            }
+          }
+          for (int k = 0; k < np; ++k) {
+            const DemPlane& p = planes[k];
+            const double height = (xi[0] - p.point_m[0]) * p.normal[0] +
+                                  (xi[1] - p.point_m[1]) * p.normal[1] +
+                                  (xi[2] - p.point_m[2]) * p.normal[2];
+            if (height >= si.radius_m) continue;
+            const double normal[3] = {-p.normal[0], -p.normal[1], -p.normal[2]};
+            add(n + k, normal, si.radius_m - height, si.radius_m, 1.0 / inv_mi, p.velocity_ms,
+                p.material);
+          }
+          for (int k = count; k < kDemContactSlots; ++k) {
+            new_slots[i * kDemContactSlots + k].partner = -1;
+          }
+          counts[i] = count < kDemContactSlots ? count : kDemContactSlots;
+          for (int a = 0; a < 3; ++a) {
+            loads[6 * i + a] = force[a];
+            loads[6 * i + 3 + a] = torque[a];
+          }
+        });
+    // Each body: its spheres' loads, the caller's, gravity; then Newton–Euler.
+    const double g[3] = {gravity_[0], gravity_[1], gravity_[2]};
+    double* body_loads = body_loads_.data();
+    const double* extra = extra_loads_.data();
+    exec_.label("dem bodies");
+    exec_.for_each(
+        nb, CONCAL_LAMBDA(int b) {
+          DemBody& body = bodies[b];
+          double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+          for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
+            for (int a = 0; a < 3; ++a) {
+              f[a] += loads[6 * s + a];
+              t[a] += loads[6 * s + 3 + a];
+            }
+          }
+          for (int a = 0; a < 3; ++a) {
+            body_loads[6 * b + a] = f[a];
+            body_loads[6 * b + 3 + a] = t[a];
+          }
+          if (!body.free) return;
+          for (int a = 0; a < 3; ++a) {
+            f[a] += extra[6 * b + a] + body.mass_kg * g[a];
+            t[a] += extra[6 * b + 3 + a];
+          }
+          RigidState state;
+          for (int a = 0; a < 3; ++a) {
+            state.position_m[a] = body.position_m[a];
+            state.velocity_ms[a] = body.velocity_ms[a];
+            state.angular_velocity_rads[a] = body.angular_velocity_rads[a];
+          }
+          for (int a = 0; a < 4; ++a) state.orientation[a] = body.orientation[a];
+          rigid_body_step(state, body.mass_kg, body.inertia_kgm2, f, t, dt);
+          for (int a = 0; a < 3; ++a) {
+            body.position_m[a] = state.position_m[a];
+            body.velocity_ms[a] = state.velocity_ms[a];
+            body.angular_velocity_rads[a] = state.angular_velocity_rads[a];
+          }
+          for (int a = 0; a < 4; ++a) body.orientation[a] = state.orientation[a];
+        });
+    std::swap(slots_, next_slots_);
+    time_s_ += dt;
+  }
+
+ private:
+  mutable Exec exec_;
+  int n_spheres_ = 0, n_bodies_ = 0, n_planes_ = 0, n_materials_ = 0, n_cells_ = 0;
+  double dt_ = 0, time_s_ = 0;
+  double gravity_[3] = {0, 0, 0};
+  DemGrid grid_{};
+  typename Exec::template Buffer<DemPairLaw> laws_;
+  typename Exec::template Buffer<DemBody> bodies_;
+  typename Exec::template Buffer<DemSphere> spheres_;
+  typename Exec::template Buffer<DemPlane> planes_;
+  typename Exec::template Buffer<double> positions_;
+  typename Exec::template Buffer<std::uint32_t> keys_, sorted_keys_;
+  typename Exec::template Buffer<std::int32_t> order_, cell_start_, cell_end_;
+  typename Exec::template Buffer<double> sphere_loads_, body_loads_, extra_loads_;
+  typename Exec::template Buffer<int> counts_, overflow_;
+  typename Exec::template Buffer<DemSlot> slots_, next_slots_;
+};
+
+}  // namespace concal::solver

@@ -1,0 +1,286 @@
+#include "dem_cases.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "concal/analytic/hertz.hpp"
+#include "concal/solver/dem.hpp"
+#include "concal/solver/device.hpp"
+
+namespace concal::virtual_rheometer::dem_cases {
+
+using solver::DemBody;
+using solver::DemSetup;
+
+namespace {
+
+// Chung & Ooi 2011, test 1's glass.
+solver::DemMaterial glass(double restitution, double friction) {
+  solver::DemMaterial m;
+  m.name = "glass";
+  m.solid = {4.8e10, 0.20};
+  m.density_kgm3 = 2800;
+  m.restitution = restitution;
+  m.friction = friction;
+  return m;
+}
+constexpr double kRadius_m = 0.01;
+
+// One sphere of radius kRadius_m, material 0, at `position` moving at `velocity`.
+void add_sphere(DemSetup& s, const double position[3], const double velocity[3]) {
+  DemBody b = solver::solid_sphere_body(kRadius_m, s.materials.at(0).density_kgm3, position);
+  for (int a = 0; a < 3; ++a) b.velocity_ms[a] = velocity[a];
+  b.sphere_begin = static_cast<int>(s.spheres.size());
+  b.sphere_count = 1;
+  solver::DemSphere sphere;
+  sphere.body = static_cast<int>(s.bodies.size());
+  sphere.radius_m = kRadius_m;
+  s.bodies.push_back(b);
+  s.spheres.push_back(sphere);
+}
+
+// The peak of three samples around a sampled maximum (a parabola through them).
+double parabola_peak(double y0, double y1, double y2) {
+  const double curvature = y0 - 2 * y1 + y2;
+  if (curvature >= 0) return y1;
+  const double offset = 0.5 * (y0 - y2) / curvature;
+  return y1 - 0.25 * (y0 - y2) * offset;
+}
+
+struct Impact {
+  double max_overlap_m = 0, max_force_N = 0, contact_time_s = 0;
+  std::vector<DemBody> after;
+  long sub_steps = 0;
+  double sub_step_s = 0, wall_s = 0;
+  bool separated = false;
+  std::string backend;
+};
+
+// Steps the setup one sub-step at a time from before the contact until the overlap (a function of
+// the bodies) has returned to zero: the contact's start and end interpolated linearly between
+// sub-steps, the peaks of overlap and of body 0's contact force by a parabola through the three
+// samples around each.
+Impact run_impact(const DemSetup& setup, solver::Backend backend,
+                  const std::function<double(const std::vector<DemBody>&)>& overlap_of) {
+  const auto started = std::chrono::steady_clock::now();
+  auto dem = solver::make_dem_engine(setup, backend);
+  Impact out;
+  out.sub_step_s = dem->sub_step_s();
+  out.backend = solver::to_string(dem->backend());
+  std::vector<double> overlap = {overlap_of(dem->bodies())}, force = {0.0}, time = {dem->time_s()};
+  double start_s = NAN;
+  for (long k = 0; k < 2'000'000 && !out.separated; ++k) {
+    dem->advance(1);
+    const auto bodies = dem->bodies();
+    const auto loads = dem->contact_loads();
+    overlap.push_back(overlap_of(bodies));
+    force.push_back(std::hypot(loads[0], loads[1], loads[2]));
+    time.push_back(dem->time_s());
+    const std::size_t i = overlap.size() - 1;
+    const double d0 = overlap[i - 1], d1 = overlap[i];
+    const double crossing = time[i - 1] + (time[i] - time[i - 1]) * d0 / (d0 - d1);
+    if (std::isnan(start_s) && d0 <= 0 && d1 > 0) start_s = crossing;
+    if (!std::isnan(start_s) && d0 > 0 && d1 <= 0) {
+      out.contact_time_s = crossing - start_s;
+      out.separated = true;
+      out.after = bodies;
+    }
+    ++out.sub_steps;
+  }
+  auto peak = [](const std::vector<double>& y) {
+    const auto top = std::max_element(y.begin(), y.end()) - y.begin();
+    if (top == 0 || top + 1 >= static_cast<long>(y.size())) return y[std::size_t(top)];
+    return parabola_peak(y[std::size_t(top - 1)], y[std::size_t(top)], y[std::size_t(top + 1)]);
+  };
+  out.max_overlap_m = peak(overlap);
+  // The force at sub-step k acts from the positions before it: its samples are peaked on their own.
+  out.max_force_N = peak(force);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return out;
+}
+
+VerificationResult base(const char* name, const char* description, int resolution) {
+  VerificationResult r;
+  r.name = name;
+  r.description = description;
+  r.model = "dem";
+  r.resolution = resolution;
+  r.particles = 0;
+  r.stages = {"dem contact", "rigid motion"};
+  r.viscosity_integration = "none (no fluid)";
+  return r;
+}
+
+// A sphere falling on the plane z = 0 from just above it (no gravity: the impact alone).
+DemSetup sphere_on_plane(double restitution, double friction, double normal_speed_ms,
+                         double tangential_speed_ms, int resolution) {
+  DemSetup s;
+  s.materials = {glass(restitution, friction)};
+  s.rayleigh_fraction = 1.0 / resolution;
+  const double position[3] = {0, 0, kRadius_m * 1.001};
+  const double velocity[3] = {tangential_speed_ms, 0, -normal_speed_ms};
+  add_sphere(s, position, velocity);
+  s.planes.push_back({});
+  for (int a = 0; a < 3; ++a) {
+    s.domain_min_m[a] = -0.1;
+    s.domain_max_m[a] = 0.1;
+  }
+  return s;
+}
+
+double sphere_plane_overlap(const std::vector<DemBody>& b) {
+  return kRadius_m - b[0].position_m[2];
+}
+
+}  // namespace
+
+VerificationResult normal_impact(solver::Backend backend, int resolution) {
+  VerificationResult r = base(
+      "dem-normal-impact",
+      "two glass spheres (R 10 mm) head-on at 10 m/s each (Chung & Ooi 2011 test 1): peak overlap, "
+      "peak force and contact time against Hertz theory",
+      resolution);
+  DemSetup s;
+  s.materials = {glass(1.0, 0.0)};
+  s.rayleigh_fraction = 1.0 / resolution;
+  const double gap = 1e-5;
+  const double left[3] = {-kRadius_m - gap, 0, 0}, right[3] = {kRadius_m + gap, 0, 0};
+  const double towards[3] = {10, 0, 0}, back[3] = {-10, 0, 0};
+  add_sphere(s, left, towards);
+  add_sphere(s, right, back);
+  for (int a = 0; a < 3; ++a) {
+    s.domain_min_m[a] = -0.1;
+    s.domain_max_m[a] = 0.1;
+  }
+  const Impact run = run_impact(s, backend, [](const std::vector<DemBody>& b) {
+    return 2 * kRadius_m - std::abs(b[1].position_m[0] - b[0].position_m[0]);
+  });
+  const double m = s.bodies[0].mass_kg;
+  const auto theory = analytic::hertz_elastic_impact(
+      analytic::effective_mass_kg(m, m), analytic::effective_radius_m(kRadius_m, kRadius_m),
+      analytic::effective_modulus_Pa(s.materials[0].solid, s.materials[0].solid), 20.0);
+  const double e_overlap = run.max_overlap_m / theory.max_overlap_m - 1;
+  const double e_force = run.max_force_N / theory.max_force_N - 1;
+  const double e_time = run.contact_time_s / theory.contact_time_s - 1;
+  const double rebound = run.separated ? std::abs(run.after[0].velocity_ms[0]) / 10.0 : 0.0;
+  r.params = {{"radius_m", kRadius_m},
+              {"youngs_modulus_Pa", 4.8e10},
+              {"poisson_ratio", 0.2},
+              {"density_kgm3", 2800},
+              {"impact_speed_ms", 20},
+              {"max_overlap_m", run.max_overlap_m},
+              {"theory_max_overlap_m", theory.max_overlap_m},
+              {"max_force_N", run.max_force_N},
+              {"theory_max_force_N", theory.max_force_N},
+              {"contact_time_s", run.contact_time_s},
+              {"theory_contact_time_s", theory.contact_time_s},
+              {"rebound_over_impact_speed", rebound},
+              {"sub_step_s", run.sub_step_s},
+              {"sub_steps_per_contact", theory.contact_time_s / run.sub_step_s}};
+  r.error = std::max({std::abs(e_overlap), std::abs(e_force), std::abs(e_time)});
+  r.error_measure = "max relative error of δ_max, F_max and the contact time";
+  // Chung & Ooi's tabled values agree with the closed form to 4 digits; 1 % is the bar.
+  r.tolerance = 0.01;
+  r.steps = run.sub_steps;
+  r.wall_s = run.wall_s;
+  r.backend = run.backend;
+  r.passed = run.separated && r.error <= r.tolerance;
+  r.notes = fmt::format(
+      "δ_max {:.4e} m ({:+.2f} %), F_max {:.4e} N ({:+.2f} %), contact {:.4e} s ({:+.2f} %), "
+      "{:.1f} sub-steps per contact; rebound speed {:.5f} of the impact's (elastic)",
+      run.max_overlap_m, 100 * e_overlap, run.max_force_N, 100 * e_force, run.contact_time_s,
+      100 * e_time, theory.contact_time_s / run.sub_step_s, rebound);
+  return r;
+}
+
+VerificationResult restitution(solver::Backend backend, int resolution) {
+  VerificationResult r =
+      base("dem-restitution",
+           "a glass sphere (R 10 mm) on a glass plane at 1 m/s with e = 0.2, 0.5, 0.9: the rebound "
+           "speed over the impact speed",
+           resolution);
+  double worst = 0, wall = 0;
+  long steps = 0;
+  bool separated = true;
+  for (const double e : {0.2, 0.5, 0.9}) {
+    const Impact run =
+        run_impact(sphere_on_plane(e, 0.0, 1.0, 0.0, resolution), backend, sphere_plane_overlap);
+    const double rebound = run.separated ? run.after[0].velocity_ms[2] / 1.0 : 0.0;
+    separated = separated && run.separated;
+    r.params[fmt::format("restitution_{:g}_simulated", e)] = rebound;
+    worst = std::max(worst, std::abs(rebound / e - 1));
+    wall += run.wall_s;
+    steps += run.sub_steps;
+    r.backend = run.backend;
+    r.notes += fmt::format("{}e {:g}: {:.4f}", r.notes.empty() ? "" : "; ", e, rebound);
+  }
+  r.error = worst;
+  r.error_measure = "max over e of |rebound / (e · impact speed) − 1|";
+  r.tolerance = 0.02;  // the bar
+  r.steps = steps;
+  r.wall_s = wall;
+  r.passed = separated && r.error <= r.tolerance;
+  return r;
+}
+
+VerificationResult oblique_impact(solver::Backend backend, int resolution) {
+  VerificationResult r = base(
+      "dem-oblique-impact",
+      "a glass sphere (R 10 mm, μ 0.3, e 0.5) on a plane at 1 m/s normal speed and tangential "
+      "speeds across the sliding–rolling transition: rebound against rigid-body impulse theory",
+      resolution);
+  const double mu = 0.3, e = 0.5, vn = 1.0;
+  const double threshold = 3.5 * mu * (1 + e);  // v_t / v_n above which the contact slides
+  double worst_sliding = 0, worst_bound = 0, wall = 0;
+  long steps = 0;
+  bool separated = true;
+  for (const double ratio : {0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0}) {
+    const double vt = ratio * vn;
+    const Impact run =
+        run_impact(sphere_on_plane(e, mu, vn, vt, resolution), backend, sphere_plane_overlap);
+    separated = separated && run.separated;
+    if (!run.separated) continue;
+    const DemBody& b = run.after[0];
+    const double e_sim = b.velocity_ms[2] / vn;
+    const double vt_after = b.velocity_ms[0];
+    const double spin = b.angular_velocity_rads[1] * kRadius_m;  // ωR, rolling sense
+    // The Coulomb bound: friction takes at most μ of the normal impulse, whatever the regime.
+    const double least_vt = vt - mu * (1 + e_sim) * vn;
+    worst_bound = std::max(worst_bound, (least_vt - vt_after) / vt);
+    const auto rigid = analytic::rigid_oblique_rebound(vn, vt, mu, e_sim);
+    const std::string key = fmt::format("ratio_{:g}", ratio);
+    r.params[key + "_tangential_over_incident"] = vt_after / vt;
+    r.params[key + "_spin_radius_over_incident"] = spin / vt;
+    r.params[key + "_rigid_tangential_over_incident"] = rigid.tangential_speed_ms / vt;
+    r.params[key + "_rigid_spin_radius_over_incident"] = rigid.spin_times_radius_ms / vt;
+    if (ratio > 1.2 * threshold) {  // clearly sliding throughout: theory is exact there
+      worst_sliding = std::max({worst_sliding, std::abs(vt_after - rigid.tangential_speed_ms) / vt,
+                                std::abs(spin - rigid.spin_times_radius_ms) / vt});
+    }
+    r.notes +=
+        fmt::format("{}v_t/v_n {:g}: v_t' {:.4f} v_t (rigid {:.4f}), ωR {:.4f} v_t (rigid {:.4f})",
+                    r.notes.empty() ? "" : "; ", ratio, vt_after / vt,
+                    rigid.tangential_speed_ms / vt, spin / vt, rigid.spin_times_radius_ms / vt);
+    wall += run.wall_s;
+    steps += run.sub_steps;
+    r.backend = run.backend;
+  }
+  r.params["sliding_threshold_ratio"] = threshold;
+  r.params["coulomb_bound_excess"] = worst_bound;
+  r.error = std::max(worst_sliding, worst_bound);
+  r.error_measure =
+      "max of |v_t' − rigid|/v_t and |ωR − rigid|/v_t where the contact slides throughout "
+      "(v_t/v_n > 1.2 × (7/2)μ(1+e)), and of the excess over the Coulomb bound everywhere";
+  r.tolerance = 0.01;
+  r.steps = steps;
+  r.wall_s = wall;
+  r.passed = separated && r.error <= r.tolerance;
+  return r;
+}
+
+}  // namespace concal::virtual_rheometer::dem_cases

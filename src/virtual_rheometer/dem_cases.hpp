@@ -1,0 +1,20 @@
+// The DEM verification cases (docs/validation.md, "DEM contacts"): single impacts with a known
+// answer, run through the DEM engine on either backend. Resolution: sub-steps per Rayleigh time
+// (5, the engine's default fraction 0.2, unless asked).
+#pragma once
+
+#include "concal/solver/engine.hpp"
+#include "concal/virtual_rheometer/verification.hpp"
+
+namespace concal::virtual_rheometer::dem_cases {
+
+// Chung & Ooi 2011 test 1: two glass spheres head-on at 10 m/s each; δ_max, F_max and the contact
+// time against Hertz theory.
+VerificationResult normal_impact(solver::Backend backend, int resolution);
+// A sphere on a plane with e = 0.2, 0.5, 0.9: the rebound speed over the impact speed.
+VerificationResult restitution(solver::Backend backend, int resolution);
+// A sphere on a plane at one normal speed and tangential speeds across the sliding–rolling
+// transition (Chung & Ooi's test 7 set-up): the rebound against rigid-body impulse theory.
+VerificationResult oblique_impact(solver::Backend backend, int resolution);
+
+}  // namespace concal::virtual_rheometer::dem_cases

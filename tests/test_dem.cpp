@@ -1,0 +1,209 @@
+// The DEM engine (solver/dem.hpp): conservation, a clump coming to rest, bad setups, CPU–GPU
+// parity. The single-impact verification cases (dem-normal-impact, dem-restitution,
+// dem-oblique-impact) run in test_solver's Verification suite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "concal/analytic/errors.hpp"
+#include "concal/solver/dem.hpp"
+#include "concal/solver/device.hpp"
+#include "concal/solver/stages/rigid_motion.hpp"
+
+using namespace concal::solver;
+
+namespace {
+
+DemMaterial gravel() {
+  DemMaterial m;
+  m.solid = {5e10, 0.25};
+  m.restitution = 0.3;
+  m.friction = 0.5;
+  m.density_kgm3 = 2600;
+  return m;
+}
+
+void add_body(DemSetup& s, DemBody body, const std::vector<DemSphere>& spheres) {
+  body.sphere_begin = static_cast<int>(s.spheres.size());
+  body.sphere_count = static_cast<int>(spheres.size());
+  for (DemSphere sphere : spheres) {
+    sphere.body = static_cast<int>(s.bodies.size());
+    s.spheres.push_back(sphere);
+  }
+  s.bodies.push_back(body);
+}
+
+// 125 spheres of 4–10 mm on a jittered lattice, all moving towards the centre: many collisions,
+// no walls, no gravity.
+DemSetup converging_cloud() {
+  DemSetup s;
+  s.materials = {gravel()};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> radius(0.004, 0.010), jitter(-0.002, 0.002);
+  for (int k = 0; k < 125; ++k) {
+    const double r = radius(rng);
+    const double c[3] = {0.022 * (k % 5 - 2) + jitter(rng), 0.022 * ((k / 5) % 5 - 2) + jitter(rng),
+                         0.022 * (k / 25 - 2) + jitter(rng)};
+    DemBody b = solid_sphere_body(r, 2600, c);
+    for (int a = 0; a < 3; ++a) b.velocity_ms[a] = -2.0 * c[a] / 0.044 + jitter(rng) * 100;
+    b.angular_velocity_rads[2] = 50 * jitter(rng) / 0.002;
+    DemSphere sphere;
+    sphere.radius_m = r;
+    add_body(s, b, {sphere});
+  }
+  for (int a = 0; a < 3; ++a) {
+    s.domain_min_m[a] = -0.1;
+    s.domain_max_m[a] = 0.1;
+  }
+  return s;
+}
+
+struct Momenta {
+  double linear[3] = {0, 0, 0}, angular[3] = {0, 0, 0}, scale = 0;
+};
+
+// Σ m v and Σ (m c × v + R I Rᵀ ω) about the origin.
+Momenta momenta(const std::vector<DemBody>& bodies) {
+  Momenta out;
+  for (const DemBody& b : bodies) {
+    const double* c = b.position_m;
+    const double* v = b.velocity_ms;
+    double w_body[3], spin[3];
+    quaternion_rotate(b.orientation, b.angular_velocity_rads, w_body, true);
+    for (int a = 0; a < 3; ++a) w_body[a] *= b.inertia_kgm2[a];
+    quaternion_rotate(b.orientation, w_body, spin);
+    const double orbital[3] = {c[1] * v[2] - c[2] * v[1], c[2] * v[0] - c[0] * v[2],
+                               c[0] * v[1] - c[1] * v[0]};
+    for (int a = 0; a < 3; ++a) {
+      out.linear[a] += b.mass_kg * v[a];
+      out.angular[a] += b.mass_kg * orbital[a] + spin[a];
+    }
+    out.scale += b.mass_kg * std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  }
+  return out;
+}
+
+bool gpu_here(std::string* why) {
+  if (!built_with_cuda()) {
+    *why = "this build has no CUDA backend";
+    return false;
+  }
+  return !cuda_devices(why).empty();
+}
+
+}  // namespace
+
+// Contacts are equal and opposite at one point: Σ m v and the total angular momentum stay as they
+// were to round-off (1e-12 of Σ m|v|, and of it times the cloud's size for the angular part)
+// through a few thousand collisions with friction and damping.
+TEST(Dem, ConservesMomentumThroughCollisions) {
+  const DemSetup s = converging_cloud();
+  auto dem = make_dem_engine(s, Backend::cpu);
+  const Momenta before = momenta(dem->bodies());
+  int most_contacts = 0;
+  for (int k = 0; k < 40; ++k) {  // 20 ms: the spheres close the gaps and pile up
+    dem->advance(500);
+    most_contacts = std::max(most_contacts, dem->stats().contacts);
+  }
+  const Momenta after = momenta(dem->bodies());
+  EXPECT_GT(most_contacts, 20) << "the cloud should collide";
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(after.linear[a], before.linear[a], 1e-12 * before.scale) << a;
+    EXPECT_NEAR(after.angular[a], before.angular[a], 1e-12 * before.scale * 0.1) << a;
+  }
+}
+
+// A dumbbell (two 8 mm spheres 20 mm apart) dropped tilted on a plane under gravity comes to rest
+// lying on both spheres: the centre at the spheres' radius above the plane (less the static Hertz
+// overlap, under a micrometre here), the axis horizontal.
+TEST(Dem, ClumpComesToRestLyingOnThePlane) {
+  DemSetup s;
+  s.materials = {gravel()};
+  s.gravity_ms2[2] = -9.81;
+  const double r = 0.008, half = 0.01, rho = 2600;
+  const double m_sphere = rho * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  DemBody b;
+  b.mass_kg = 2 * m_sphere;
+  // Principal inertia of two solid spheres at ±half along the body x axis.
+  const double own = 0.4 * m_sphere * r * r;
+  b.inertia_kgm2[0] = 2 * own;
+  b.inertia_kgm2[1] = b.inertia_kgm2[2] = 2 * (own + m_sphere * half * half);
+  const double tilt = 0.4;  // rad about y
+  b.orientation[0] = std::cos(tilt / 2);
+  b.orientation[2] = std::sin(tilt / 2);
+  b.position_m[2] = 0.03;
+  DemSphere a, c;
+  a.radius_m = c.radius_m = r;
+  a.offset_m[0] = -half;
+  c.offset_m[0] = half;
+  add_body(s, b, {a, c});
+  s.planes.push_back({});
+  for (int k = 0; k < 3; ++k) {
+    s.domain_min_m[k] = -0.1;
+    s.domain_max_m[k] = 0.1;
+  }
+  auto dem = make_dem_engine(s, Backend::cpu);
+  const int per_ms = static_cast<int>(std::ceil(1e-3 / dem->sub_step_s()));
+  for (int k = 0; k < 600; ++k) dem->advance(per_ms);  // 0.6 s
+  const DemBody end = dem->bodies()[0];
+  double axis[3];
+  const double x_axis[3] = {1, 0, 0};
+  quaternion_rotate(end.orientation, x_axis, axis);
+  EXPECT_NEAR(end.position_m[2], r, 1e-6);
+  EXPECT_NEAR(axis[2], 0.0, 1e-3);
+  EXPECT_LT(std::hypot(end.velocity_ms[0], end.velocity_ms[1], end.velocity_ms[2]), 1e-3);
+  EXPECT_EQ(dem->stats().contacts, 2);
+}
+
+TEST(Dem, RejectsASetupWhoseBodiesDoNotHoldTheirSpheres) {
+  DemSetup s = converging_cloud();
+  s.bodies[3].sphere_count = 2;
+  try {
+    make_dem_engine(s, Backend::cpu);
+    FAIL() << "accepted";
+  } catch (const concal::InvalidParameter& e) {
+    EXPECT_NE(std::string(e.what()).find("body 4"), std::string::npos) << e.what();
+  }
+  s = converging_cloud();
+  s.materials[0].restitution = 0;
+  EXPECT_THROW(make_dem_engine(s, Backend::cpu), concal::InvalidParameter);
+}
+
+// More contacts on one sphere than it has history slots for is an error, never a dropped pair.
+TEST(Dem, TooManyContactsOnOneSphereIsAnError) {
+  DemSetup s;
+  s.materials = {gravel()};
+  for (int k = 0; k < kDemContactSlots + 3; ++k) {
+    const double c[3] = {1e-4 * k, 0, 0};
+    DemSphere sphere;
+    sphere.radius_m = 0.005;
+    add_body(s, solid_sphere_body(0.005, 2600, c), {sphere});
+  }
+  auto dem = make_dem_engine(s, Backend::cpu);
+  try {
+    dem->advance(1);
+    FAIL() << "accepted";
+  } catch (const concal::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than"), std::string::npos) << e.what();
+  }
+}
+
+// Both backends run the same kernels in double: after 300 sub-steps of the colliding cloud the
+// poses agree to 1e-9 m (round-off and the GPU's fused multiply-adds, not a different scheme).
+TEST(Dem, CpuAndGpuAgree) {
+  std::string why;
+  if (!gpu_here(&why)) GTEST_SKIP() << why;
+  const DemSetup s = converging_cloud();
+  auto cpu = make_dem_engine(s, Backend::cpu);
+  auto gpu = make_dem_engine(s, Backend::cuda);
+  cpu->advance(300);
+  gpu->advance(300);
+  const auto a = cpu->bodies(), b = gpu->bodies();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[i].position_m[k], b[i].position_m[k], 1e-9) << i;
+  }
+  EXPECT_EQ(cpu->stats().contacts, gpu->stats().contacts);
+}
