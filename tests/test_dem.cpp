@@ -3,13 +3,19 @@
 // dem-oblique-impact) run in test_solver's Verification suite.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <string>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/dem.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/run_loop.hpp"
+#include "concal/solver/scene.hpp"
+#include "concal/solver/simulation.hpp"
 #include "concal/solver/stages/rigid_motion.hpp"
 
 using namespace concal::solver;
@@ -104,7 +110,7 @@ TEST(Dem, ConservesMomentumThroughCollisions) {
   const Momenta before = momenta(dem->bodies());
   int most_contacts = 0;
   for (int k = 0; k < 40; ++k) {  // 20 ms: the spheres close the gaps and pile up
-    dem->advance(500);
+    dem->advance(500 * dem->sub_step_s());
     most_contacts = std::max(most_contacts, dem->stats().contacts);
   }
   const Momenta after = momenta(dem->bodies());
@@ -145,8 +151,7 @@ TEST(Dem, ClumpComesToRestLyingOnThePlane) {
     s.domain_max_m[k] = 0.1;
   }
   auto dem = make_dem_engine(s, Backend::cpu);
-  const int per_ms = static_cast<int>(std::ceil(1e-3 / dem->sub_step_s()));
-  for (int k = 0; k < 600; ++k) dem->advance(per_ms);  // 0.6 s
+  for (int k = 0; k < 600; ++k) dem->advance(1e-3);  // 0.6 s
   const DemBody end = dem->bodies()[0];
   double axis[3];
   const double x_axis[3] = {1, 0, 0};
@@ -183,7 +188,7 @@ TEST(Dem, TooManyContactsOnOneSphereIsAnError) {
   }
   auto dem = make_dem_engine(s, Backend::cpu);
   try {
-    dem->advance(1);
+    dem->advance(dem->sub_step_s());
     FAIL() << "accepted";
   } catch (const concal::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("more than"), std::string::npos) << e.what();
@@ -198,12 +203,135 @@ TEST(Dem, CpuAndGpuAgree) {
   const DemSetup s = converging_cloud();
   auto cpu = make_dem_engine(s, Backend::cpu);
   auto gpu = make_dem_engine(s, Backend::cuda);
-  cpu->advance(300);
-  gpu->advance(300);
+  cpu->advance(300 * cpu->sub_step_s());
+  gpu->advance(300 * gpu->sub_step_s());
   const auto a = cpu->bodies(), b = gpu->bodies();
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[i].position_m[k], b[i].position_m[k], 1e-9) << i;
   }
   EXPECT_EQ(cpu->stats().contacts, gpu->stats().contacts);
+}
+
+// ---- Aggregate in paste: the DEM bodies coupled to the SPH paste (Simulation). ----
+
+namespace {
+
+// A box of Newtonian liquid (ρ 1000 kg/m³, μ 20 Pa·s: a paste's viscosity damps the column's
+// acoustic ringing within a few periods) with one sphere of R = 15 mm = 3 spacings in it.
+Scene sphere_in_liquid(const std::string& extra_sim, const std::string& walls,
+                       const std::string& sphere, double end_time_s) {
+  Scene s = parse_scene(R"(
+[simulation]
+dimension = 3
+particle_spacing_m = 0.005
+smoothing_factor = 1.0
+end_time_s = 1.0
+cfl = 0.3
+wall_pressure = "extrapolated"
+)" + extra_sim + R"(
+[solver]
+viscosity_integration = "explicit"
+[domain]
+min_m = [0.0, 0.0, -0.02]
+max_m = [0.08, 0.08, 0.1]
+[material]
+density_kgm3 = 1000.0
+sound_speed_ms = 10.0
+model = "newtonian"
+mu_Pas = 20.0
+[[fluid]]
+shape = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [0.08, 0.08, 0.08]
+)" + walls + "\n[[aggregate]]\n" +
+                            sphere,
+                        "sphere_in_liquid.toml");
+  s.end_time_s = end_time_s;
+  return s;
+}
+
+const char* kBase = R"(
+[[wall]]
+name = "base"
+shape = "plane"
+point_m = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+)";
+
+double sphere_volume(double r) {
+  return 4.0 / 3.0 * std::numbers::pi * r * r * r;
+}
+
+}  // namespace
+
+// A fully periodic box without gravity: a sphere (2.5× the liquid's density) thrown at 0.1 m/s
+// gives its momentum to the liquid through the pair terms, whose reaction is its load, so the
+// total stays to round-off (1e-10 of it), while the sphere loses most of its speed.
+TEST(Aggregate, ExchangesMomentumWithThePasteWithoutLoss) {
+  Scene s = sphere_in_liquid("gravity_ms2 = [0.0, 0.0, 0.0]", "",
+                             "center_m = [0.04, 0.04, 0.04]\nradius_m = 0.015\n"
+                             "density_kgm3 = 2500.0\nvelocity_ms = [0.1, 0.05, 0.0]\n",
+                             0.02);
+  s.domain_min_m = {0, 0, 0};
+  s.domain_max_m = {0.08, 0.08, 0.08};
+  s.periodic = {true, true, true};
+  Simulation sim(s, Backend::cpu);
+  const double mass = 2500 * sphere_volume(0.015);
+  auto total = [&] {
+    const auto& p = sim.snapshot();
+    std::array<double, 3> sum{};
+    for (int i = 0; i < p.size(); ++i) {
+      if (p.kind[i] != std::uint8_t(ParticleKind::fluid)) continue;
+      sum[0] += p.mass[i] * p.vx[i];
+      sum[1] += p.mass[i] * p.vy[i];
+      sum[2] += p.mass[i] * p.vz[i];
+    }
+    const auto& v = sim.aggregates().at(0).velocity_ms;
+    for (int a = 0; a < 3; ++a) sum[std::size_t(a)] += mass * v[a];
+    return sum;
+  };
+  const auto before = total();
+  const auto summary = sim.run({});
+  ASSERT_FALSE(summary.failed) << summary.failure;
+  const auto after = total();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(after[std::size_t(a)], before[std::size_t(a)], 1e-10 * std::abs(before[0])) << a;
+  }
+  EXPECT_LT(sim.aggregates()[0].velocity_ms[0], 0.05) << "the liquid should slow the sphere";
+  // The DEM stage is in the run's stage list only because the scene has aggregate.
+  const auto& stages = summary.stages;
+  EXPECT_TRUE(std::any_of(stages.begin(), stages.end(),
+                          [](const std::string& n) { return n.rfind("aggregate", 0) == 0; }));
+}
+
+// A sphere of the liquid's density, free in it under gravity, carries the liquid's hydrostatic
+// pressure and stays where it is. Its vertical load over the second half of 0.2 s is Archimedes'
+// ρ g V (measured −0.23 % at 3 spacings per radius; 2 % allows for the column's decaying
+// ringing, ±2 % at that time), and it moves less than 5 % of its radius (a sphere without
+// buoyancy would fall 5 mm, a third of R, at its Stokes speed in this liquid; the start's ringing
+// moves it about 0.3 mm). A held sphere reads less: the column settles past it and drags it down.
+TEST(Aggregate, NeutrallyBuoyantSphereCarriesItsBuoyancyAndStays) {
+  Scene s = sphere_in_liquid("gravity_ms2 = [0.0, 0.0, -9.81]", kBase,
+                             "center_m = [0.04, 0.04, 0.04]\nradius_m = 0.015\n"
+                             "density_kgm3 = 1000.0\n",
+                             0.2);
+  s.periodic = {true, true, false};
+  Simulation sim(s, Backend::cpu);
+  double sum = 0;
+  int samples = 0;
+  auto watch = OnEachStep::watching([&](Simulation& run, const StepInfo&) {
+    if (run.time_s() < 0.1) return;
+    sum += run.measure_body_loads()[std::size_t(run.aggregate_body(0))].force_N[2];
+    ++samples;
+  });
+  const auto summary = sim.run({}, {&watch});
+  ASSERT_FALSE(summary.failed) << summary.failure;
+  const double archimedes = 1000 * 9.81 * sphere_volume(0.015);
+  EXPECT_NEAR(sum / samples, archimedes, 0.02 * archimedes);
+  const DemBody& b = sim.aggregates()[0];
+  const double moved =
+      std::hypot(b.position_m[0] - 0.04, b.position_m[1] - 0.04, b.position_m[2] - 0.04);
+  EXPECT_LT(moved, 0.05 * 0.015);
+  EXPECT_LT(std::hypot(b.velocity_ms[0], b.velocity_ms[1], b.velocity_ms[2]), 0.01);
 }

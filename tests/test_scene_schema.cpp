@@ -32,6 +32,7 @@ struct SceneText {
   };
   std::map<std::string, std::string> wall;    // a [[wall]] when not empty
   std::map<std::string, std::string> motion;  // its motion = { ... } when not empty
+  std::map<std::string, std::string> aggregate;  // an [[aggregate]] when not empty
 
   std::string toml() const {
     std::string out;
@@ -51,6 +52,10 @@ struct SceneText {
         }
         out += " }\n";
       }
+    }
+    if (!aggregate.empty()) {
+      out += "[[aggregate]]\n";
+      for (const auto& [k, v] : aggregate) out += k + " = " + v + "\n";
     }
     return out;
   }
@@ -78,6 +83,7 @@ const void* object_of(const std::string& section, const Scene& s) {
   if (section == "fluid") return &s.fluid.at(0);
   if (section == "wall") return &s.walls.at(0);
   if (section == "wall.motion") return &s.walls.at(0).motion;
+  if (section == "aggregate") return &s.aggregates.at(0);
   return &s;
 }
 
@@ -102,6 +108,7 @@ TEST(SceneSchema, EveryKeyParsesWithItsExampleAndLandsInTheScene) {
   Scene defaults;
   defaults.fluid.emplace_back();
   defaults.walls.emplace_back();
+  defaults.aggregates.emplace_back();
   int checked = 0;
   for (const SectionSpec& section : scene_schema()) {
     const std::string primary = choice_key(section);
@@ -144,6 +151,12 @@ TEST(SceneSchema, EveryKeyParsesWithItsExampleAndLandsInTheScene) {
           text.tables["fluid"]["max_m"] = "[0.15, 0.15, 0.15]";
         }
         if (k.key == "motion") text.wall.erase("motion"), text.motion = {{"type", "\"fixed\""}};
+      } else if (section.name == "aggregate") {  // a 3-D scene fine enough for its radius
+        text.aggregate = keys;
+        text.tables["simulation"]["dimension"] = "3";
+        text.tables["simulation"]["particle_spacing_m"] = "0.005";
+        text.tables["domain"]["max_m"] = "[0.2, 0.2, 0.2]";
+        text.tables["fluid"]["max_m"] = "[0.15, 0.15, 0.15]";
       } else if (section.name == "wall.motion") {
         text.wall = {
             {"shape", "\"plane\""}, {"point_m", "[0.0, 0.0, 0.0]"}, {"normal", "[0.0, 0.0, 1.0]"}};

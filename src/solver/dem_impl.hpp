@@ -34,6 +34,28 @@ struct DemGrid {
   CONCAL_HD int index(int cx, int cy, int cz) const { return (cz * cells[1] + cy) * cells[0] + cx; }
 };
 
+// fn(j) for every sphere j in the 3×3×3 cells around position xi (sorted order, so j itself too).
+template <class Fn>
+CONCAL_HD void for_each_nearby(const DemGrid& grid, const std::int32_t* cell_start,
+                               const std::int32_t* cell_end, const std::int32_t* order,
+                               const double* xi, Fn&& fn) {
+  const int c[3] = {grid.coordinate(xi[0], 0), grid.coordinate(xi[1], 1),
+                    grid.coordinate(xi[2], 2)};
+  for (int oz = -1; oz <= 1; ++oz) {
+    for (int oy = -1; oy <= 1; ++oy) {
+      for (int ox = -1; ox <= 1; ++ox) {
+        const int cx = c[0] + ox, cy = c[1] + oy, cz = c[2] + oz;
+        if (cx < 0 || cy < 0 || cz < 0 || cx >= grid.cells[0] || cy >= grid.cells[1] ||
+            cz >= grid.cells[2]) {
+          continue;
+        }
+        const int cell = grid.index(cx, cy, cz);
+        for (int k = cell_start[cell]; k < cell_end[cell]; ++k) fn(order[k]);
+      }
+    }
+  }
+}
+
 // The contact history of one sphere: partner (a sphere index, or sphere count + plane index; −1
 // empty) and the tangential spring.
 struct DemSlot {
@@ -71,8 +93,10 @@ class DemImpl final : public DemEngine {
                             analytic::rayleigh_time_s(s.radius_m, m.density_kgm3, m.solid));
     }
     dt_ = dt;
-    // Cells of the largest diameter, fewer (larger) where the box would need more than 2^24.
-    grid_.cell_m = 2 * r_max * (1 + 1e-9);
+    // Cells of 1.5 largest diameters, fewer (larger) where the box would need more than 2^24: a
+    // sphere outside a sphere's 27 cells is then at least r_max away (the contact-free test).
+    grid_.cell_m = 3 * r_max;
+    r_max_ = r_max;
     for (;;) {
       long total = 1;
       for (int a = 0; a < 3; ++a) {
@@ -86,6 +110,10 @@ class DemImpl final : public DemEngine {
     }
     n_cells_ = grid_.cells[0] * grid_.cells[1] * grid_.cells[2];
     for (int a = 0; a < 3; ++a) gravity_[a] = setup.gravity_ms2[a];
+    for (const DemPlane& p : setup.planes) {
+      plane_speed_ms_ = std::max(plane_speed_ms_,
+                                 std::hypot(p.velocity_ms[0], p.velocity_ms[1], p.velocity_ms[2]));
+    }
     exec_.upload(laws_, laws);
     exec_.upload(bodies_, setup.bodies);
     exec_.upload(spheres_, setup.spheres);
@@ -114,7 +142,10 @@ class DemImpl final : public DemEngine {
   double time_s() const override { return time_s_; }
   Backend backend() const override { return Exec::kBackend; }
 
-  void advance(int steps, const std::vector<double>& body_loads) override {
+  int advance(double duration_s, const std::vector<double>& body_loads) override {
+    if (!(duration_s > 0)) return 0;
+    int steps = static_cast<int>(std::ceil(duration_s / dt_ * (1 - 1e-12)));
+    const double dt = duration_s / steps;
     if (!body_loads.empty() && body_loads.size() != 6 * static_cast<std::size_t>(n_bodies_)) {
       throw InvalidParameter(
           fmt::format("DEM loads: {} values for {} bodies (6 each)", body_loads.size(), n_bodies_));
@@ -125,7 +156,14 @@ class DemImpl final : public DemEngine {
       exec_.upload(extra_loads_, body_loads);
     }
     exec_.fill(overflow_, 0);
-    for (int k = 0; k < steps; ++k) sub_step();
+    // Where no contact can begin within the duration, one sub-step of all of it: the bodies fly
+    // under their loads and gravity alone (in paste, most SPH steps of most pieces).
+    if (steps > 1 && contact_free(duration_s)) {
+      sub_step(duration_s, true);
+      steps = 1;
+    } else {
+      for (int k = 0; k < steps; ++k) sub_step(dt);
+    }
     std::vector<int> overflow;
     exec_.download(overflow_, 1, &overflow);
     if (overflow[0] != 0) {
@@ -135,6 +173,18 @@ class DemImpl final : public DemEngine {
           "per clump)",
           kDemContactSlots, time_s_));
     }
+    return steps;
+  }
+
+  void save_state() override {
+    copy(bodies_, saved_bodies_, n_bodies_);
+    copy(slots_, saved_slots_, n_spheres_ * kDemContactSlots);
+    saved_time_s_ = time_s_;
+  }
+  void restore_state() override {
+    copy(saved_bodies_, bodies_, n_bodies_);
+    copy(saved_slots_, slots_, n_spheres_ * kDemContactSlots);
+    time_s_ = saved_time_s_;
   }
 
   std::vector<double> contact_loads() const override {
@@ -169,27 +219,19 @@ class DemImpl final : public DemEngine {
     return s;
   }
 
-  // Public for nvcc: an extended lambda's enclosing function may not be private.
-  void sub_step() {
-    const int n = n_spheres_, nb = n_bodies_, np = n_planes_, nm = n_materials_;
-    const double dt = dt_;
+  // The spheres from their bodies' poses (seed Eq. 19's x = c + R·x_body), sorted into cells.
+  // (Public for nvcc, as every function here with a device lambda: an extended lambda's enclosing
+  // function may not be private.)
+  void place_and_sort() {
+    const int n = n_spheres_;
     const DemGrid grid = grid_;
-    DemBody* bodies = bodies_.data();
+    const DemBody* bodies = bodies_.data();
     const DemSphere* spheres = spheres_.data();
-    const DemPlane* planes = planes_.data();
-    const DemPairLaw* laws = laws_.data();
     double* x = positions_.data();
     std::uint32_t* keys = keys_.data();
     const std::uint32_t* sorted_keys = sorted_keys_.data();
-    const std::int32_t* order = order_.data();
     std::int32_t* cell_start = cell_start_.data();
     std::int32_t* cell_end = cell_end_.data();
-    double* loads = sphere_loads_.data();
-    int* counts = counts_.data();
-    const DemSlot* old_slots = slots_.data();
-    DemSlot* new_slots = next_slots_.data();
-    int* overflow = overflow_.data();
-    // Spheres from their bodies' poses (seed Eq. 19's x = c + R·x_body), and their cells.
     exec_.label("dem place");
     exec_.for_each(
         n, CONCAL_LAMBDA(int i) {
@@ -214,6 +256,95 @@ class DemImpl final : public DemEngine {
           if (k == 0 || sorted_keys[k - 1] != c) cell_start[c] = k;
           if (k == n - 1 || sorted_keys[k + 1] != c) cell_end[c] = k + 1;
         });
+  }
+
+  // Whether no two spheres of different bodies, nor a sphere and a plane, can meet within the
+  // duration: the smallest gap against twice the fastest surface's travel under its loads, with a
+  // margin of 1.5. Leaves the spheres placed and sorted.
+  bool contact_free(double duration_s) {
+    place_and_sort();
+    const int n = n_spheres_, np = n_planes_;
+    const DemGrid grid = grid_;
+    const DemBody* bodies = bodies_.data();
+    const DemSphere* spheres = spheres_.data();
+    const DemPlane* planes = planes_.data();
+    const double* x = positions_.data();
+    const std::int32_t* order = order_.data();
+    const std::int32_t* cell_start = cell_start_.data();
+    const std::int32_t* cell_end = cell_end_.data();
+    const double* extra = extra_loads_.data();
+    const double g[3] = {gravity_[0], gravity_[1], gravity_[2]};
+    const double far = r_max_;  // the gap to anything outside the 27 cells is at least this
+    const double D = duration_s;
+    exec_.label("dem clearance");
+    // Per sphere: how far its gap falls below `far` (2 far when touching), and its surface's
+    // fastest speed over the duration.
+    const auto m = exec_.template maxima<2, float>(
+        n, CONCAL_LAMBDA(int i, float* out) {
+          using std::sqrt;
+          const DemSphere& si = spheres[i];
+          const double* xi = x + 3 * i;
+          double gap = far;
+          for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
+            if (spheres[j].body == si.body) return;
+            const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
+            const double between =
+                sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - si.radius_m - spheres[j].radius_m;
+            if (between < gap) gap = between;
+          });
+          for (int k = 0; k < np; ++k) {
+            const DemPlane& p = planes[k];
+            const double height = (xi[0] - p.point_m[0]) * p.normal[0] +
+                                  (xi[1] - p.point_m[1]) * p.normal[1] +
+                                  (xi[2] - p.point_m[2]) * p.normal[2] - si.radius_m;
+            if (height < gap) gap = height;
+          }
+          const int b = si.body;
+          const DemBody& body = bodies[b];
+          const double arm =
+              sqrt(si.offset_m[0] * si.offset_m[0] + si.offset_m[1] * si.offset_m[1] +
+                   si.offset_m[2] * si.offset_m[2]) +
+              si.radius_m;
+          const double* v = body.velocity_ms;
+          const double* w = body.angular_velocity_rads;
+          double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
+                         sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * arm;
+          if (body.free) {
+            double a[3];
+            for (int c = 0; c < 3; ++c) a[c] = extra[6 * b + c] / body.mass_kg + g[c];
+            const double* t = extra + 6 * b + 3;
+            double least = body.inertia_kgm2[0];
+            if (body.inertia_kgm2[1] < least) least = body.inertia_kgm2[1];
+            if (body.inertia_kgm2[2] < least) least = body.inertia_kgm2[2];
+            const double accel = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) +
+                                 sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / least * arm;
+            speed += accel * D;  // the speed it may reach by the end
+          }
+          out[0] = static_cast<float>(gap <= 0 ? 2 * far : far - gap);
+          out[1] = static_cast<float>(speed);
+        });
+    const double smallest_gap = far - m[0];
+    const double travel = 2 * (m[1] + plane_speed_ms_) * D;
+    return smallest_gap > 1.5 * travel;
+  }
+
+  void sub_step(double dt, bool placed = false) {
+    if (!placed) place_and_sort();
+    const int n = n_spheres_, nb = n_bodies_, np = n_planes_, nm = n_materials_;
+    const DemGrid grid = grid_;
+    DemBody* bodies = bodies_.data();
+    const DemSphere* spheres = spheres_.data();
+    const DemPlane* planes = planes_.data();
+    const DemPairLaw* laws = laws_.data();
+    const double* x = positions_.data();
+    const std::int32_t* order = order_.data();
+    const std::int32_t* cell_start = cell_start_.data();
+    const std::int32_t* cell_end = cell_end_.data();
+    double* loads = sphere_loads_.data();
+    int* counts = counts_.data();
+    const DemSlot* old_slots = slots_.data();
+    DemSlot* new_slots = next_slots_.data();
+    int* overflow = overflow_.data();
     // Every contact of sphere i: its force and torque about its body's centre, and the history.
     exec_.label("dem contacts");
     exec_.for_each(
@@ -267,49 +398,31 @@ class DemImpl final : public DemEngine {
             ++count;
           };
           const double inv_mi = bi.free ? 1.0 / bi.mass_kg : 0.0;
-          const int c[3] = {grid.coordinate(xi[0], 0), grid.coordinate(xi[1], 1),
-                            grid.coordinate(xi[2], 2)};
-          for (int oz = -1; oz <= 1; ++oz) {
-            for (int oy = -1; oy <= 1; ++oy) {
-              for (int ox = -1; ox <= 1; ++ox) {
-                const int cx = c[0] + ox, cy = c[1] + oy, cz = c[2] + oz;
-                if (cx < 0 || cy < 0 || cz < 0 || cx >= grid.cells[0] || cy >= grid.cells[1] ||
-                    cz >= grid.cells[2]) {
-                  continue;
-                }
-                const int cell = grid.index(cx, cy, cz);
-                for (int k = cell_start[cell]; k < cell_end[cell]; ++k) {
-                  const int j = order[k];
-                  const DemSphere& sj = spheres[j];
-                  if (sj.body == si.body) continue;
-                  const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1],
-                                       x[3 * j + 2] - xi[2]};
-                  const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                  const double reach = si.radius_m + sj.radius_m;
-                  if (dist2 >= reach * reach || dist2 == 0) continue;
-                  using std::sqrt;
-                  const double dist = sqrt(dist2);
-                  const double normal[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
-                  const DemBody& bj = bodies[sj.body];
-                  // j's surface velocity at the contact point.
-                  double arm[3], vj[3];
-                  for (int a = 0; a < 3; ++a) {
-                    arm[a] =
-                        xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
-                  }
-                  const double* w = bj.angular_velocity_rads;
-                  vj[0] = bj.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
-                  vj[1] = bj.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
-                  vj[2] = bj.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
-                  const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
-                  const double mass = 1.0 / (inv_mi + inv_mj);
-                  add(j, normal, reach - dist,
-                      analytic::effective_radius_m(si.radius_m, sj.radius_m), mass, vj,
-                      sj.material);
-                }
-              }
+          for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
+            const DemSphere& sj = spheres[j];
+            if (sj.body == si.body) return;
+            const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
+            const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            const double reach = si.radius_m + sj.radius_m;
+            if (dist2 >= reach * reach || dist2 == 0) return;
+            using std::sqrt;
+            const double dist = sqrt(dist2);
+            const double normal[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+            const DemBody& bj = bodies[sj.body];
+            // j's surface velocity at the contact point.
+            double arm[3], vj[3];
+            for (int a = 0; a < 3; ++a) {
+              arm[a] = xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
             }
-          }
+            const double* w = bj.angular_velocity_rads;
+            vj[0] = bj.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
+            vj[1] = bj.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
+            vj[2] = bj.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
+            const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
+            const double mass = 1.0 / (inv_mi + inv_mj);
+            add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m),
+                mass, vj, sj.material);
+          });
           for (int k = 0; k < np; ++k) {
             const DemPlane& p = planes[k];
             const double height = (xi[0] - p.point_m[0]) * p.normal[0] +
@@ -372,10 +485,21 @@ class DemImpl final : public DemEngine {
     time_s_ += dt;
   }
 
+  template <class T>
+  void copy(const typename Exec::template Buffer<T>& from, typename Exec::template Buffer<T>& to,
+            int n) {
+    if (to.size() < static_cast<std::size_t>(n)) to.resize(static_cast<std::size_t>(n));
+    const T* src = from.data();
+    T* dst = to.data();
+    exec_.for_each(
+        n, CONCAL_LAMBDA(int i) { dst[i] = src[i]; });
+  }
+
  private:
   mutable Exec exec_;
   int n_spheres_ = 0, n_bodies_ = 0, n_planes_ = 0, n_materials_ = 0, n_cells_ = 0;
-  double dt_ = 0, time_s_ = 0;
+  double dt_ = 0, time_s_ = 0, saved_time_s_ = 0, r_max_ = 0;
+  double plane_speed_ms_ = 0;  // the fastest plane's
   double gravity_[3] = {0, 0, 0};
   DemGrid grid_{};
   typename Exec::template Buffer<DemPairLaw> laws_;
@@ -387,7 +511,8 @@ class DemImpl final : public DemEngine {
   typename Exec::template Buffer<std::int32_t> order_, cell_start_, cell_end_;
   typename Exec::template Buffer<double> sphere_loads_, body_loads_, extra_loads_;
   typename Exec::template Buffer<int> counts_, overflow_;
-  typename Exec::template Buffer<DemSlot> slots_, next_slots_;
+  typename Exec::template Buffer<DemSlot> slots_, next_slots_, saved_slots_;
+  typename Exec::template Buffer<DemBody> saved_bodies_;
 };
 
 }  // namespace concal::solver

@@ -130,6 +130,8 @@ struct EngineImpl : Engine {
   Buf<BodyStep> body_steps;
   Buf<BodyPose> body_pose;
   Buf<LoadFrame> load_frames;
+  Buf<int> free_ids;  // move_free_bodies' rows
+  Buf<BodyStep> free_steps;
   // Sorting.
   Buf<Real> scratch;
   Buf<std::uint8_t> scratch_u8;
@@ -200,7 +202,8 @@ struct EngineImpl : Engine {
       flags.push_back(b.flags);
       motions.push_back(b.motion);
       poses.push_back(b.pose);
-      any_moving_body = any_moving_body || b.motion.kind != MotionKind::fixed;
+      any_moving_body = any_moving_body || b.motion.kind == MotionKind::translate ||
+                        b.motion.kind == MotionKind::rotate;
     }
     exec.upload(body_flags, flags);
     exec.upload(body_motion, motions);
@@ -727,7 +730,29 @@ struct EngineImpl : Engine {
         });
     const auto p = view();
     exec.for_each(
-        n, CONCAL_LAMBDA(int i) { move_body_particle_kernel(i, p, steps); });
+        n, CONCAL_LAMBDA(int i) {
+          // A free body's last step stays in the table for the wall-pressure stage.
+          if (!p.is_fluid(i) && p.body[i] >= 0 && steps[p.body[i]].kind == MotionKind::free) return;
+          move_body_particle_kernel(i, p, steps);
+        });
+  }
+  void move_free_bodies(const std::vector<int>& ids, const std::vector<BodyStep>& rows) override {
+    if (ids.empty()) return;
+    exec.label("move-free-bodies");
+    list_valid = false;  // positions change
+    exec.upload(free_ids, ids);
+    exec.upload(free_steps, rows);
+    const int* id = free_ids.data();
+    const BodyStep* row = free_steps.data();
+    BodyStep* steps = body_steps.data();
+    exec.for_each(
+        static_cast<int>(ids.size()), CONCAL_LAMBDA(int k) { steps[id[k]] = row[k]; });
+    const auto p = view();
+    exec.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          if (p.is_fluid(i) || p.body[i] < 0 || steps[p.body[i]].kind != MotionKind::free) return;
+          move_body_particle_kernel(i, p, steps);
+        });
   }
   std::vector<BodyPose> body_poses() const override {
     std::vector<BodyPose> poses;

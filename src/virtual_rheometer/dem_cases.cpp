@@ -75,7 +75,7 @@ Impact run_impact(const DemSetup& setup, solver::Backend backend,
   std::vector<double> overlap = {overlap_of(dem->bodies())}, force = {0.0}, time = {dem->time_s()};
   double start_s = NAN;
   for (long k = 0; k < 2'000'000 && !out.separated; ++k) {
-    dem->advance(1);
+    dem->advance(dem->sub_step_s());
     const auto bodies = dem->bodies();
     const auto loads = dem->contact_loads();
     overlap.push_back(overlap_of(bodies));

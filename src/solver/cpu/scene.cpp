@@ -442,6 +442,12 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     check_vane(reader, wall, scene.dimension);
     scene.walls.push_back(wall);
   });
+  each("aggregate", [&](SectionReader& reader, int index) {
+    Aggregate piece;
+    piece.name = fmt::format("aggregate{}", index);
+    reader.read(&piece);
+    scene.aggregates.push_back(piece);
+  });
   try {
     validate(scene);
   } catch (const InputError& e) {
@@ -457,6 +463,17 @@ Scene load_scene(const std::string& path) {
 void validate(const Scene& s) {
   auto fail = [](const std::string& problem) { throw InputError(problem); };
   if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
+  for (std::size_t k = 0; k < s.aggregates.size(); ++k) {
+    // Below 1.5 spacings a sphere is a handful of particles: the paste sees a lump, not a sphere.
+    const double r = s.aggregates[k].radius_m;
+    if (r < 1.5 * s.particle_spacing_m) {
+      fail(
+          fmt::format("aggregate[{}]: radius_m {} m is under 1.5 particle spacings ({} m); use a "
+                      "finer particle spacing",
+                      k, r, 1.5 * s.particle_spacing_m));
+    }
+    if (s.dimension != 3) fail(fmt::format("aggregate[{}]: aggregate needs a 3-D scene", k));
+  }
   // The values a command line may override after load are checked here again.
   if (!(std::isfinite(s.particle_spacing_m) && s.particle_spacing_m > 0)) {
     fail(fmt::format("simulation: particle_spacing_m {} must be > 0", s.particle_spacing_m));

@@ -444,6 +444,13 @@ std::vector<SectionSpec> build_schema() {
                      solv([](auto& o) -> auto& { return o.store_viscous_coefficients; }))
           .help("each Picard iteration stores its pair coefficients for its CG (the same numbers)")
           .example("false"),
+      number<Scene>("dem_rayleigh_fraction",
+                    solv([](auto& o) -> auto& { return o.dem_rayleigh_fraction; }))
+          .range(between(0, 0.5))
+          .help("the DEM sub-step, as a fraction of the smallest aggregate's Rayleigh time (0.2: "
+                "contacts within 0.2 %; strongly damped ones lose up to 5 % of their rebound, "
+                "docs/dem.md)")
+          .example("0.05"),
   };
   schema.push_back(std::move(solver));
 
@@ -635,6 +642,71 @@ std::vector<SectionSpec> build_schema() {
   wall.keys.push_back(std::move(motion_key));
   schema.push_back(std::move(wall));
 
+  SectionSpec aggregate{"aggregate",
+                        true,
+                        false,
+                        "a piece of coarse aggregate: a rigid sphere the paste carries, in contact "
+                        "with the others and the plane walls (Hertz; docs/dem.md) ([[aggregate]], "
+                        "3-D)",
+                        {}};
+  aggregate.keys = {
+      key<Aggregate>(
+          "name", KeyType::text, [](Aggregate& a, const KeyValue& v) { a.name = v.text; },
+          [](const Aggregate&) { return std::string("aggregate<index>"); })
+          .help("the name results use")
+          .example("\"stone\""),
+      vec3<Aggregate>(
+          "center_m", [](auto& a) -> auto& { return a.center_m; })
+          .unit("m")
+          .required()
+          .help("the sphere's centre at the start")
+          .example("[0.1, 0.1, 0.1]"),
+      number<Aggregate>(
+          "radius_m", [](auto& a) -> auto& { return a.radius_m; })
+          .unit("m")
+          .range(above(0))
+          .help("its radius (at least 1.5 particle spacings)")
+          .example("0.012"),
+      vec3<Aggregate>(
+          "velocity_ms", [](auto& a) -> auto& { return a.velocity_ms; })
+          .unit("m/s")
+          .help("its velocity at the start")
+          .example("[0.0, 0.0, -0.1]"),
+      boolean<Aggregate>(
+          "held", [](auto& a) -> auto& { return a.held; })
+          .help("held where it is: the paste flows round it, its loads are measured")
+          .example("true"),
+      number<Aggregate>(
+          "density_kgm3", [](auto& a) -> auto& { return a.density_kgm3; })
+          .unit("kg/m³")
+          .range(above(0))
+          .help("its density (coarse aggregate ≈ 2600)")
+          .example("2650.0"),
+      number<Aggregate>(
+          "youngs_modulus_Pa", [](auto& a) -> auto& { return a.youngs_modulus_Pa; })
+          .unit("Pa")
+          .range(above(0))
+          .help("Young's modulus for its contacts (seed Eq. 12); a softer value lengthens the DEM "
+                "sub-step")
+          .example("3e10"),
+      number<Aggregate>(
+          "poisson_ratio", [](auto& a) -> auto& { return a.poisson_ratio; })
+          .range(between(-1, 0.5, true))
+          .help("Poisson's ratio for its contacts (seed Eq. 12)")
+          .example("0.2"),
+      number<Aggregate>(
+          "restitution", [](auto& a) -> auto& { return a.restitution; })
+          .range(between(0.05, 1))
+          .help("coefficient of restitution of its contacts (two pieces meet with the mean)")
+          .example("0.3"),
+      number<Aggregate>(
+          "friction", [](auto& a) -> auto& { return a.friction; })
+          .range(at_least(0))
+          .help("Coulomb friction coefficient of its contacts (two pieces meet with the mean)")
+          .example("0.6"),
+  };
+  schema.push_back(std::move(aggregate));
+
   SectionSpec motion{"wall.motion",
                      false,
                      false,
@@ -778,9 +850,11 @@ std::string scene_reference_markdown() {
     Shape shape;
     Wall wall;
     Motion motion;
+    Aggregate aggregate;
     const void* object = section.name == "fluid"         ? static_cast<const void*>(&shape)
                          : section.name == "wall"        ? static_cast<const void*>(&wall)
                          : section.name == "wall.motion" ? static_cast<const void*>(&motion)
+                         : section.name == "aggregate"   ? static_cast<const void*>(&aggregate)
                                                          : static_cast<const void*>(&scene);
     for (const auto& k : section.keys) {
       std::string fallback = !k.default_text.empty()                         ? k.default_text

@@ -13,6 +13,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/stages/momentum.hpp"
+#include "concal/solver/stages/rigid_motion.hpp"
 
 namespace concal::solver {
 
@@ -304,7 +305,10 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     physics_.extrapolated_wall_pressure =
         physics_.extrapolated_wall_pressure || scene_.pressure_of(w) == WallPressure::extrapolated;
   }
-  if (!scene_.walls.empty() && scene_.wall_contact) {
+  if (!scene_.aggregates.empty() && scene_.wall_pressure == WallPressure::extrapolated) {
+    physics_.extrapolated_wall_pressure = true;
+  }
+  if (has_bodies() && scene_.wall_contact) {
     // stages/momentum.hpp: the range and strength of the fluid–wall contact force.
     const double dp = scene_.particle_spacing_m;
     physics_.wall_contact_radius = kWallContactRangeDp * dp;
@@ -318,6 +322,19 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     if (wall.remove_when_clear) removable_walls_.push_back(static_cast<int>(w));
     setup.bodies.push_back(body_of(wall, scene_.pressure_of(wall), &setup.motion_table));
   }
+  // Each piece of aggregate is a free body after them, moved by the DEM engine (build_dem).
+  for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
+    BodySetup b;
+    b.flags = static_cast<std::uint8_t>(
+        kBodyMoving | kBodyFree |
+        (scene_.wall_pressure == WallPressure::extrapolated ? kBodyExtrapolatedPressure : 0));
+    b.motion.kind = MotionKind::free;
+    for (int a = 0; a < 3; ++a) {
+      b.pose.position_m[a] = scene_.aggregates[k].center_m[static_cast<std::size_t>(a)];
+    }
+    setup.bodies.push_back(b);
+    aggregate_bodies_.push_back(aggregate_body(static_cast<int>(k)));
+  }
   check_scene_fits_memory(scene_, backend);
   build_particles();
   choose_viscosity_integration();
@@ -330,7 +347,7 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
     setup.domain.active[a] = !(scene_.dimension == 2 && a == 1);
   }
   if (scene_.dimension == 2) setup.domain.lo[1] = setup.domain.hi[1] = 0;
-  setup.has_walls = !scene_.walls.empty();
+  setup.has_walls = has_bodies();
   setup.planar = scene_.dimension == 2;
   setup.cells_per_support = scene_.solver.cells_per_support > 0
                                 ? scene_.solver.cells_per_support
@@ -343,7 +360,126 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
+  if (!scene_.aggregates.empty()) build_dem(backend);
   build_stages();
+}
+
+namespace {
+
+// What a wall is made of for the DEM contacts of aggregate with it: steel (the slump plate and
+// cone, a rheometer's cup); its restitution and friction are the aggregate's.
+constexpr analytic::ElasticSolid kWallSolid{2e11, 0.3};
+
+}  // namespace
+
+void Simulation::build_dem(Backend backend) {
+  DemSetup d;
+  // One material per distinct piece material, and its wall counterpart.
+  auto material_of = [&](const Aggregate& a, bool wall) {
+    DemMaterial m;
+    m.name = wall ? "wall" : "aggregate";
+    m.solid = wall ? kWallSolid : analytic::ElasticSolid{a.youngs_modulus_Pa, a.poisson_ratio};
+    m.restitution = a.restitution;
+    m.friction = a.friction;
+    m.density_kgm3 = a.density_kgm3;
+    for (std::size_t k = 0; k < d.materials.size(); ++k) {
+      const DemMaterial& o = d.materials[k];
+      if (o.name == m.name && o.solid.youngs_modulus_Pa == m.solid.youngs_modulus_Pa &&
+          o.solid.poisson_ratio == m.solid.poisson_ratio && o.restitution == m.restitution &&
+          o.friction == m.friction && o.density_kgm3 == m.density_kgm3) {
+        return static_cast<int>(k);
+      }
+    }
+    d.materials.push_back(m);
+    return static_cast<int>(d.materials.size() - 1);
+  };
+  for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
+    const Aggregate& a = scene_.aggregates[k];
+    const double c[3] = {a.center_m[0], a.center_m[1], a.center_m[2]};
+    DemBody b = solid_sphere_body(a.radius_m, a.density_kgm3, c);
+    for (int i = 0; i < 3; ++i) b.velocity_ms[i] = a.held ? 0.0 : a.velocity_ms[std::size_t(i)];
+    b.free = !a.held;
+    b.sphere_begin = static_cast<int>(k);
+    b.sphere_count = 1;
+    DemSphere sphere;
+    sphere.body = static_cast<int>(k);
+    sphere.radius_m = a.radius_m;
+    sphere.material = material_of(a, false);
+    d.bodies.push_back(b);
+    d.spheres.push_back(sphere);
+  }
+  // Plane walls are the pieces' DEM walls; other wall shapes meet them through the paste only.
+  const int wall_material = material_of(scene_.aggregates.front(), true);
+  for (const Wall& w : scene_.walls) {
+    if (w.shape.kind != ShapeKind::plane) continue;
+    DemPlane plane;
+    for (int a = 0; a < 3; ++a) {
+      plane.point_m[a] = w.shape.point_m[std::size_t(a)];
+      plane.normal[a] = w.shape.normal[std::size_t(a)];
+      plane.velocity_ms[a] =
+          w.motion.kind == MotionKind::translate ? w.motion.velocity_ms[std::size_t(a)] : 0.0;
+    }
+    plane.material = wall_material;
+    d.planes.push_back(plane);
+  }
+  for (int a = 0; a < 3; ++a) {
+    d.gravity_ms2[a] = scene_.gravity_ms2[std::size_t(a)];
+    d.domain_min_m[a] = scene_.domain_min_m[std::size_t(a)];
+    d.domain_max_m[a] = scene_.domain_max_m[std::size_t(a)];
+  }
+  d.rayleigh_fraction = scene_.solver.dem_rayleigh_fraction;
+  dem_ = make_dem_engine(d, backend == Backend::cuda ? Backend::cuda : Backend::cpu);
+  aggregate_poses_ = dem_->bodies();
+  aggregate_loads_.assign(6 * aggregate_poses_.size(), 0.0);
+}
+
+void Simulation::update_aggregate_loads() {
+  // The forces pass left the paste's accelerations; the wall-force pass turns them into each body
+  // particle's load (the exact reaction for free bodies, stages/wall_force.hpp).
+  engine_->wall_forces();
+  const auto loads = engine_->body_loads(body_frames());
+  for (std::size_t k = 0; k < aggregate_bodies_.size(); ++k) {
+    const BodyLoad& l = loads[static_cast<std::size_t>(aggregate_bodies_[k])];
+    for (int a = 0; a < 3; ++a) {
+      aggregate_loads_[6 * k + std::size_t(a)] = l.force_N[a];
+      aggregate_loads_[6 * k + 3 + std::size_t(a)] = l.torque_Nm[a];
+    }
+  }
+  host_stale_ = true;
+}
+
+void Simulation::move_aggregates(double duration_s) {
+  dem_sub_steps_ += dem_->advance(duration_s, aggregate_loads_);
+  const std::vector<DemBody> after = dem_->bodies();
+  std::vector<BodyStep> steps(after.size());
+  for (std::size_t k = 0; k < after.size(); ++k) {
+    const DemBody& from = aggregate_poses_[k];
+    const DemBody& to = after[k];
+    BodyStep& st = steps[k];
+    st.kind = MotionKind::free;
+    // The turn from the pose the particles have to the new one: q_to q_from⁻¹ as an axis and angle.
+    const double inverse[4] = {from.orientation[0], -from.orientation[1], -from.orientation[2],
+                               -from.orientation[3]};
+    double turn[4];
+    quaternion_multiply(to.orientation, inverse, turn);
+    if (turn[0] < 0) {
+      for (double& c : turn) c = -c;
+    }
+    const double sine = std::sqrt(turn[1] * turn[1] + turn[2] * turn[2] + turn[3] * turn[3]);
+    st.angle_rad = 2 * std::atan2(sine, turn[0]);
+    for (int a = 0; a < 3; ++a) {
+      st.axis[a] = sine > 0 ? turn[a + 1] / sine : (a == 2 ? 1.0 : 0.0);
+      st.axis_point_m[a] = from.position_m[a];
+      st.displacement_m[a] = to.position_m[a] - from.position_m[a];
+      st.velocity_ms[a] = to.velocity_ms[a];
+      st.spin_rads[a] = to.angular_velocity_rads[a];
+      st.acceleration_ms2[a] = (to.velocity_ms[a] - from.velocity_ms[a]) / duration_s;
+      st.spin_acceleration_rads2[a] =
+          (to.angular_velocity_rads[a] - from.angular_velocity_rads[a]) / duration_s;
+    }
+  }
+  engine_->move_free_bodies(aggregate_bodies_, steps);
+  aggregate_poses_ = after;
 }
 
 ParticleArrays<Real>& Simulation::particles() {
@@ -366,8 +502,14 @@ const ParticleArrays<Real>& Simulation::snapshot() {
 }
 
 std::vector<LoadFrame> Simulation::body_frames() const {
-  std::vector<LoadFrame> frames(scene_.walls.size());
-  for (std::size_t w = 0; w < frames.size(); ++w) {
+  std::vector<LoadFrame> frames(scene_.walls.size() + scene_.aggregates.size());
+  // A piece of aggregate's loads are about its centre of mass where its particles are.
+  for (std::size_t k = 0; k < aggregate_poses_.size(); ++k) {
+    for (int a = 0; a < 3; ++a) {
+      frames[scene_.walls.size() + k].point_m[a] = aggregate_poses_[k].position_m[a];
+    }
+  }
+  for (std::size_t w = 0; w < scene_.walls.size(); ++w) {
     const Vec point = reference_point(scene_.walls[w]);
     const Motion& m = scene_.walls[w].motion;
     for (int a = 0; a < 3; ++a) {
@@ -401,6 +543,11 @@ std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame
 }
 
 Checkpoint Simulation::checkpoint() {
+  if (dem_) {
+    throw InputError(
+        "checkpoints of scenes with aggregate are not supported yet (the DEM state is not in "
+        "them); run without --checkpoint-every-s");
+  }
   Checkpoint c;
   c.time_s = time_s_;
   c.steps = steps_;
@@ -416,10 +563,10 @@ Checkpoint Simulation::checkpoint() {
 }
 
 void Simulation::restore(const Checkpoint& c) {
-  if (c.engine.body_poses.size() != scene_.walls.size() ||
-      c.engine.body_steps.size() != scene_.walls.size()) {
+  const std::size_t bodies = scene_.walls.size() + scene_.aggregates.size();
+  if (c.engine.body_poses.size() != bodies || c.engine.body_steps.size() != bodies) {
     throw InputError(fmt::format("the checkpoint holds {} bodies, the scene {}",
-                                 c.engine.body_poses.size(), scene_.walls.size()));
+                                 c.engine.body_poses.size(), bodies));
   }
   particles_ = c.particles;
   engine_->resume(particles_, c.engine);
@@ -529,6 +676,35 @@ void Simulation::build_particles() {
       }
     });
   }
+  // Each piece of aggregate: the points of a lattice centred on it within half a spacing of its
+  // surface (its boundary particles), and no paste within half a spacing outside it.
+  const int first_piece = static_cast<int>(wall_points.size());
+  for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
+    const Aggregate& a = scene_.aggregates[k];
+    const int reach = static_cast<int>(std::ceil(a.radius_m / dp));
+    const double inside = a.radius_m - 0.5 * dp;
+    for (int i = -reach; i <= reach; ++i) {
+      for (int j = -reach; j <= reach; ++j) {
+        for (int l = -reach; l <= reach; ++l) {
+          const Vec off{i * dp, j * dp, l * dp};
+          if (std::sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]) >
+              inside + 1e-12 * dp) {
+            continue;
+          }
+          wall_points.push_back(
+              {a.center_m[0] + off[0], a.center_m[1] + off[1], a.center_m[2] + off[2]});
+          wall_of.push_back(aggregate_body(static_cast<int>(k)));
+        }
+      }
+    }
+  }
+  auto inside_aggregate = [&](const Vec& p) {
+    for (const Aggregate& a : scene_.aggregates) {
+      const double d = std::hypot(p[0] - a.center_m[0], p[1] - a.center_m[1], p[2] - a.center_m[2]);
+      if (d < a.radius_m + 0.5 * dp) return true;
+    }
+    return false;
+  };
   std::vector<Vec> fluid_points;
   double fluid_top = -std::numeric_limits<double>::infinity();
   for (const Shape& s : scene_.fluid) {
@@ -539,6 +715,7 @@ void Simulation::build_particles() {
       for (const Wall& w : scene_.walls) {
         if (inside_wall(p, w.shape, scene_.dimension, dp)) return;
       }
+      if (inside_aggregate(p)) return;
       fluid_points.push_back(p);
       fluid_top = std::max(fluid_top, p[2] + 0.5 * dp);
     });
@@ -555,6 +732,13 @@ void Simulation::build_particles() {
     const Vec& p = wall_points[k];
     particles_.add(ParticleKind::boundary, {p[0], p[1], p[2]}, density_at(p[2]), rho0 * volume,
                    wall_of[k]);
+    if (static_cast<int>(k) >= first_piece) {  // a piece starts at its own velocity
+      const auto& v = scene_.aggregates[std::size_t(wall_of[k] - aggregate_body(0))].velocity_ms;
+      const int i = particles_.size() - 1;
+      particles_.vx[i] = v[0];
+      particles_.vy[i] = v[1];
+      particles_.vz[i] = v[2];
+    }
   }
   // Optional jitter: a fixed-seed SplitMix64 stream, so a run is reproducible.
   std::uint64_t state = 0x9E3779B97F4A7C15ull;
@@ -595,7 +779,7 @@ void Simulation::build_stages() {
   }
   // Explicit viscosity: ghost velocities and η before the forces. Implicit: inside the solve.
   if (physics_.laminar_viscosity && !physics_.implicit_viscosity) {
-    if (!scene_.walls.empty()) {
+    if (has_bodies()) {
       stages_.push_back({"no-slip walls (Adami 2012 ghost velocity)", [e] { e->no_slip(); }});
     }
     // A Newtonian η is the constant set with the particles: no strain-rate pass in the step
@@ -622,12 +806,21 @@ void Simulation::build_stages() {
   if (physics_.implicit_viscosity) {
     stage_names_.push_back(
         fmt::format("implicit viscosity ({}{}Picard + Jacobi-PCG, Weiler 2018)",
-                    scene_.walls.empty() ? "" : "no-slip walls, ",
+                    has_bodies() ? "no-slip walls, " : "",
                     law_is_newtonian()
                         ? ""
                         : fmt::format("rheology ({}), ", analytic::to_string(physics_.law.kind))));
   }
   if (any_moving_wall_) stage_names_.push_back("wall-motion (prescribed)");
+  if (dem_) {
+    stage_names_.push_back(fmt::format(
+        "aggregate ({} rigid spheres: the paste's loads, Hertz contacts with each other and {} "
+        "plane walls, Newton–Euler in DEM sub-steps of at most {:.3g} s)",
+        scene_.aggregates.size(),
+        std::count_if(scene_.walls.begin(), scene_.walls.end(),
+                      [](const Wall& w) { return w.shape.kind == ShapeKind::plane; }),
+        dem_->sub_step_s()));
+  }
   if (!removable_walls_.empty()) stage_names_.push_back("wall-removal (once clear of the fluid)");
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
     stage_names_.push_back("periodic-wrap");
@@ -726,7 +919,10 @@ StepInfo Simulation::step() {
   // the predictor takes the last step's mid-step forces instead (F^{n−½} for F^n: the half-step
   // velocity is off by O(dt²), which the corrector's F^{n+½} sees only through v^{n+½}, so the
   // step stays second order; DualSPHysics' symplectic scheme evaluates twice).
-  if (scene_.solver.force_evaluations_per_step != 1 || !forces_current_) interact();
+  if (scene_.solver.force_evaluations_per_step != 1 || !forces_current_) {
+    interact();
+    if (dem_) timed("aggregate", [&] { update_aggregate_loads(); });
+  }
   forces_current_ = false;
   const double h = physics_.kernel.h;
   StepMaxima maxima;
@@ -758,10 +954,20 @@ StepInfo Simulation::step() {
     E.save_step_start();
     E.predictor(half);
     engine_->move_bodies(time_s_, half);
-    wrap_and_remove();
   });
+  if (dem_) {
+    // The pieces to mid-step with the start-of-step loads (the paste's predictor), from a state
+    // the corrector returns to.
+    timed("aggregate", [&] {
+      dem_->save_state();
+      aggregate_start_poses_ = aggregate_poses_;
+      move_aggregates(half);
+    });
+  }
+  timed("integration", [&] { wrap_and_remove(); });
   interact();  // re-sorts; the start-of-step state travels with its particles
   forces_current_ = true;
+  if (dem_) timed("aggregate", [&] { update_aggregate_loads(); });
   timed("integration", [&] { E.corrector(dt); });
   // Implicit viscosity acts on v* at the half-step positions the neighbour lists were built for
   // (first-order splitting: pressure and body force explicit, viscosity backward Euler).
@@ -769,8 +975,15 @@ StepInfo Simulation::step() {
   if (physics_.implicit_viscosity) {
     timed("implicit viscosity", [&] { solved = solve_implicit_viscosity(dt, &info); });
   }
+  // A failed step returns the pieces to its start with the particles.
+  auto restore_aggregates = [&] {
+    if (!dem_) return;
+    dem_->restore_state();
+    aggregate_poses_ = aggregate_start_poses_;
+  };
   if (!solved) {
     E.restore_step_start();
+    restore_aggregates();
     forces_current_ = false;
     info.limit = "failed";
     return info;
@@ -778,8 +991,15 @@ StepInfo Simulation::step() {
   timed("integration", [&] {
     E.drift(half);
     engine_->move_bodies(time_s_ + half, half);
-    wrap_and_remove();
   });
+  if (dem_) {
+    // The whole step again from its start with the mid-step loads (the paste's corrector).
+    timed("aggregate", [&] {
+      dem_->restore_state();
+      move_aggregates(dt);
+    });
+  }
+  timed("integration", [&] { wrap_and_remove(); });
   time_s_ += dt;
   ++steps_;
   if (!removable_walls_.empty()) remove_clear_walls();
@@ -788,6 +1008,7 @@ StepInfo Simulation::step() {
   if (!good) {
     // Back to the state at the start of this step, the last good one, for the final frame.
     E.restore_step_start();
+    restore_aggregates();
     state_valid_ = false;
     forces_current_ = false;
     time_s_ -= dt;

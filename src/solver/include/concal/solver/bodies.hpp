@@ -16,7 +16,7 @@
 namespace concal::solver {
 
 // How a body moves: fixed; prescribed (a translation or a rotation with start and stop times, or
-// a time table); free bodies follow their loads (rigid aggregates; not built yet).
+// a time table); free bodies follow their loads (coarse aggregate, moved by the DEM engine).
 enum class BodyKind : std::uint8_t { fixed = 0, prescribed = 1, free = 2 };
 
 // One byte per body for the pair terms: free slip (stages/no_slip.hpp), moving (the receding-wall
@@ -25,6 +25,9 @@ enum class BodyKind : std::uint8_t { fixed = 0, prescribed = 1, free = 2 };
 inline constexpr std::uint8_t kBodySlip = 1;
 inline constexpr std::uint8_t kBodyMoving = 2;
 inline constexpr std::uint8_t kBodyExtrapolatedPressure = 4;
+// A free body (coarse aggregate): its load is the exact reaction of the momentum stage's pair terms
+// (stages/wall_force.hpp), so that the paste and the bodies exchange momentum without loss.
+inline constexpr std::uint8_t kBodyFree = 8;
 
 // One row of a motion table: from time_s on, the value (a translation's velocity [m/s], or a
 // rotation's angular speed [rad/s] in value[0]) is interpolated linearly to the next row's, and
@@ -34,7 +37,9 @@ struct MotionSample {
   double value[3] = {0, 0, 0};
 };
 
-enum class MotionKind : std::uint8_t { fixed = 0, translate = 1, rotate = 2 };
+// `free`: the body's steps come from the DEM engine (dem.hpp) through Engine::move_free_bodies,
+// never from a motion of its own.
+enum class MotionKind : std::uint8_t { fixed = 0, translate = 1, rotate = 2, free = 3 };
 
 // A prescribed motion. A table, when there is one, replaces the constant velocity or angular
 // speed; its rows live in one table shared by every body (the engine's motion table), from
@@ -111,7 +116,10 @@ CONCAL_HD inline void motion_integral(const BodyMotion& m, const MotionSample* t
 // move_body_particle: a translation by displacement_m ending at velocity_ms, or a rotation by
 // angle_rad about the axis ending at angular speed omega_rads (0 once the motion has stopped);
 // and the change of velocity (or angular speed) over the sub-step per second, the body's
-// acceleration the wall-pressure stage takes into account.
+// acceleration the wall-pressure stage takes into account. A free body's step is a rotation by
+// angle_rad about the axis through its old centre of mass (axis_point_m), then the displacement,
+// ending at velocity_ms and the angular velocity spin_rads (a vector: it need not lie along a
+// fixed axis), with accelerations acceleration_ms2 and spin_acceleration_rads2.
 struct BodyStep {
   MotionKind kind = MotionKind::fixed;
   double displacement_m[3] = {0, 0, 0};
@@ -122,6 +130,8 @@ struct BodyStep {
   double angle_rad = 0;
   double omega_rads = 0;
   double angular_acceleration_rads2 = 0;
+  double spin_rads[3] = {0, 0, 0};
+  double spin_acceleration_rads2[3] = {0, 0, 0};
 };
 
 // Where a body is and how it moves: its reference point (a rotating body's axis point; the point
@@ -137,6 +147,7 @@ struct BodyPose {
 // Body b's step over [from, from + dt] from its motion, and its pose after it.
 CONCAL_HD inline void advance_body(const BodyMotion& m, const MotionSample* table, double from,
                                    double dt, BodyStep* step, BodyPose* pose) {
+  if (m.kind == MotionKind::free) return;  // its step is the DEM engine's
   BodyStep s;
   s.kind = m.kind;
   if (m.kind == MotionKind::translate) {

@@ -84,11 +84,17 @@ inline constexpr int kDemContactSlots = 24;
 class DemEngine {
  public:
   virtual ~DemEngine() = default;
-  // The sub-step the materials and radii call for.
+  // The longest sub-step the materials and radii allow.
   virtual double sub_step_s() const = 0;
-  // Advances by `steps` sub-steps with the given extra loads per body (force [N] and torque [N·m]
-  // about the centre of mass, world frame, 6 per body; empty: none) held over them.
-  virtual void advance(int steps, const std::vector<double>& body_loads = {}) = 0;
+  // Advances by duration_s in equal sub-steps no longer than sub_step_s(), with the given extra
+  // loads per body (force [N] and torque [N·m] about the centre of mass, world frame, 6 per body;
+  // empty: none) held over them. Returns the sub-steps taken.
+  virtual int advance(double duration_s, const std::vector<double>& body_loads = {}) = 0;
+  // Keeps the bodies and contact histories (on the device), and returns to what was kept: the
+  // SPH step's corrector runs the bodies again from the start of the step with the mid-step
+  // loads, as the paste's own corrector does.
+  virtual void save_state() = 0;
+  virtual void restore_state() = 0;
   // The contacts' force [N] and torque about the centre of mass [N·m] on each body in the last
   // sub-step, 6 per body (world frame).
   virtual std::vector<double> contact_loads() const = 0;

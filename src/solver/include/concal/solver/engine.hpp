@@ -164,6 +164,10 @@ class Engine {
   // Every body with a prescribed motion over [from, from + dt], on the device (bodies.hpp), and
   // its particles with it.
   virtual void move_bodies(double from_s, double dt_s) = 0;
+  // Free bodies (coarse aggregate): body ids[k] takes steps[k] (a pose change the DEM engine
+  // computed, MotionKind::free), and its particles move with it.
+  virtual void move_free_bodies(const std::vector<int>& ids,
+                                const std::vector<BodyStep>& steps) = 0;
   virtual std::vector<BodyPose> body_poses() const = 0;  // the table's poses, for the host
   virtual int wrap_and_remove() = 0;      // returns the number of fluid particles removed
   virtual StateCheck check_state() = 0;   // every step: one reduction

@@ -77,6 +77,22 @@ struct Wall {
   std::optional<WallPressure> pressure;
 };
 
+// A piece of coarse aggregate: a rigid sphere carried by the paste and in contact with the other
+// pieces and the plane walls (docs/dem.md). Its particles are boundary particles of a body of its
+// own; its motion comes from the DEM engine under the paste's loads, gravity and its contacts.
+struct Aggregate {
+  std::string name;
+  Vec center_m{0, 0, 0};
+  double radius_m = 0.01;
+  Vec velocity_ms{0, 0, 0};
+  bool held = false;  // kept where it is (its loads are measured; a fixed sphere's drag)
+  double density_kgm3 = 2600;
+  double youngs_modulus_Pa = 5e10;  // natural gravel, 30–70 GPa
+  double poisson_ratio = 0.25;
+  double restitution = 0.5;
+  double friction = 0.5;
+};
+
 struct Material {
   double density_kgm3 = 1000;
   // c0 [m/s]: given, or sound_speed_factor × reference_speed_ms (the fastest speed expected), which
@@ -133,6 +149,8 @@ struct SolverSettings {
   int packed_neighbours = -1;
   // The implicit solve's CG reads its pair coefficients stored per list entry (engine.hpp).
   bool store_viscous_coefficients = true;
+  // The DEM sub-step as a fraction of the smallest aggregate's Rayleigh time (dem.hpp).
+  double dem_rayleigh_fraction = 0.2;
 };
 
 struct Scene {
@@ -161,6 +179,7 @@ struct Scene {
   Material material;
   std::vector<Shape> fluid;
   std::vector<Wall> walls;
+  std::vector<Aggregate> aggregates;  // body ids follow the walls'
 
   double smoothing_length_m() const {
     return smoothing_factor * std::sqrt(static_cast<double>(dimension)) * particle_spacing_m;

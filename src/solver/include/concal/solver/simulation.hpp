@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "concal/solver/checkpoint.hpp"
+#include "concal/solver/dem.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/particles.hpp"
 #include "concal/solver/physics.hpp"
@@ -138,6 +139,13 @@ class Simulation {
   double max_fluid_speed_ms();
   double kinetic_energy_J();
 
+  // Coarse aggregate (docs/dem.md): each piece's pose and velocity now, in scene().aggregates'
+  // order (empty without aggregates), the DEM sub-steps taken so far, and each piece's body id in
+  // the body table (after the walls').
+  const std::vector<DemBody>& aggregates() const { return aggregate_poses_; }
+  long dem_sub_steps() const { return dem_sub_steps_; }
+  int aggregate_body(int piece) const { return static_cast<int>(scene_.walls.size()) + piece; }
+
  private:
   struct Stage {
     std::string name;
@@ -158,6 +166,13 @@ class Simulation {
   template <class Fn>
   void timed(const char* phase, Fn&& fn);
   const StateCheck& current_state();
+  bool has_bodies() const { return !scene_.walls.empty() || !scene_.aggregates.empty(); }
+  // Coarse aggregate: the DEM engine from the scene, the paste's loads on the pieces after a force
+  // evaluation, and the pieces moved on by the DEM over a duration with them (their particles
+  // follow).
+  void build_dem(Backend backend);
+  void update_aggregate_loads();
+  void move_aggregates(double duration_s);
 
   Scene scene_;
   PhysicsParams<Real> physics_;
@@ -191,6 +206,11 @@ class Simulation {
   std::vector<std::string> wall_events_;
   bool any_moving_wall_ = false;
   std::string failure_;
+  std::unique_ptr<DemEngine> dem_;
+  std::vector<int> aggregate_bodies_;
+  std::vector<double> aggregate_loads_;  // 6 per piece: force [N], torque about its centre [N·m]
+  std::vector<DemBody> aggregate_poses_, aggregate_start_poses_;  // where their particles are
+  long dem_sub_steps_ = 0;
 };
 
 }  // namespace concal::solver

@@ -136,6 +136,19 @@ CONCAL_HD void move_body_particle_kernel(int i, const ParticleView<Real>& p,
     p.vx[i] = Real(w_now * (k[1] * r[2] - k[2] * r[1]));
     p.vy[i] = Real(w_now * (k[2] * r[0] - k[0] * r[2]));
     p.vz[i] = Real(w_now * (k[0] * r[1] - k[1] * r[0]));
+  } else if (m.kind == MotionKind::free) {
+    // x' = c1 + ΔR (x − c0), v = V + ω × (x' − c1) (seed Eq. 19).
+    const double v[3] = {double(p.x[i]) - m.axis_point_m[0], double(p.y[i]) - m.axis_point_m[1],
+                         double(p.z[i]) - m.axis_point_m[2]};
+    double r[3];
+    rotate_about(m.axis, m.angle_rad, v, r);
+    p.x[i] = Real(m.axis_point_m[0] + m.displacement_m[0] + r[0]);
+    p.y[i] = Real(m.axis_point_m[1] + m.displacement_m[1] + r[1]);
+    p.z[i] = Real(m.axis_point_m[2] + m.displacement_m[2] + r[2]);
+    const double* w = m.spin_rads;
+    p.vx[i] = Real(m.velocity_ms[0] + w[1] * r[2] - w[2] * r[1]);
+    p.vy[i] = Real(m.velocity_ms[1] + w[2] * r[0] - w[0] * r[2]);
+    p.vz[i] = Real(m.velocity_ms[2] + w[0] * r[1] - w[1] * r[0]);
   }
 }
 

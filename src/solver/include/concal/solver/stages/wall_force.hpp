@@ -18,7 +18,7 @@
 // Eq. 6.9 with (d + 2) (v_ab·x_ab) x_ab/r² for v_ab): its pair forces lie along x_ab, so they carry
 // no spurious couple, and it is the symmetric stress's traction. The same velocities as the
 // fluid's: with implicit viscosity the end-of-step ones (stages/implicit_viscosity.hpp), which the
-// state holds when this pass runs.
+// state holds when this pass runs. Free bodies (coarse aggregate) keep the exact reaction.
 #pragma once
 
 #include "concal/solver/neighbour_data.hpp"
@@ -37,7 +37,10 @@ CONCAL_HD void wall_force_kernel(int i, const ParticleView<Real>& p, const GridV
     // The momentum stage's pair term for pressure, Monaghan α and contact; for a no-slip wall the
     // viscosity below. A free-slip wall shows the fluid its own Shepard-averaged velocity (no
     // shear to carry), and keeps the momentum stage's viscous term, always explicit (see above).
-    const bool central_viscosity = phys.laminar_viscosity && !is_slip_body(phys, p, i);
+    // A free body (an aggregate) takes the exact reaction instead: the paste's momentum loss is
+    // its gain to round-off, at the cost of the spin torque's rotation part (docs/dem.md).
+    const bool central_viscosity =
+        phys.laminar_viscosity && !is_slip_body(phys, p, i) && !is_free_body(phys, p, i);
     PhysicsParams<Real> inviscid = phys;
     inviscid.implicit_viscosity = false;
     if (central_viscosity) inviscid.laminar_viscosity = false;

@@ -48,6 +48,23 @@ CONCAL_HD void wall_acceleration(int i, const ParticleView<Real>& p, const BodyS
     const double k_cross_r[3] = {k[1] * r[2] - k[2] * r[1], k[2] * r[0] - k[0] * r[2],
                                  k[0] * r[1] - k[1] * r[0]};
     for (int c = 0; c < 3; ++c) a[c] = alpha * k_cross_r[c] - w2 * (r[c] - along * k[c]);
+  } else if (s.kind == MotionKind::free) {
+    // a = a_c + α × r + ω × (ω × r), r from the centre of mass at the step's end.
+    double r[3];
+    for (int c = 0; c < 3; ++c) r[c] = -(s.axis_point_m[c] + s.displacement_m[c]);
+    r[0] += double(p.x[i]);
+    r[1] += double(p.y[i]);
+    r[2] += double(p.z[i]);
+    const double* w = s.spin_rads;
+    const double* al = s.spin_acceleration_rads2;
+    const double w_cross_r[3] = {w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2],
+                                 w[0] * r[1] - w[1] * r[0]};
+    a[0] = s.acceleration_ms2[0] + al[1] * r[2] - al[2] * r[1] + w[1] * w_cross_r[2] -
+           w[2] * w_cross_r[1];
+    a[1] = s.acceleration_ms2[1] + al[2] * r[0] - al[0] * r[2] + w[2] * w_cross_r[0] -
+           w[0] * w_cross_r[2];
+    a[2] = s.acceleration_ms2[2] + al[0] * r[1] - al[1] * r[0] + w[0] * w_cross_r[1] -
+           w[1] * w_cross_r[0];
   }
 }
 
