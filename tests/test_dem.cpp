@@ -307,7 +307,7 @@ TEST(Aggregate, ExchangesMomentumWithThePasteWithoutLoss) {
 
 // A sphere of the liquid's density, free in it under gravity, carries the liquid's hydrostatic
 // pressure and stays where it is. Its vertical load over the second half of 0.2 s is Archimedes'
-// ρ g V (measured −0.23 % at 3 spacings per radius; 2 % allows for the column's decaying
+// ρ g V (measured −0.12 % at 3 spacings per radius; 2 % allows for the column's decaying
 // ringing, ±2 % at that time), and it moves less than 5 % of its radius (a sphere without
 // buoyancy would fall 5 mm, a third of R, at its Stokes speed in this liquid; the start's ringing
 // moves it about 0.3 mm). A held sphere reads less: the column settles past it and drags it down.

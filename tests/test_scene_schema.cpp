@@ -30,8 +30,8 @@ struct SceneText {
       {"fluid",
        {{"shape", "\"box\""}, {"min_m", "[0.05, 0.0, 0.05]"}, {"max_m", "[0.15, 0.0, 0.15]"}}},
   };
-  std::map<std::string, std::string> wall;    // a [[wall]] when not empty
-  std::map<std::string, std::string> motion;  // its motion = { ... } when not empty
+  std::map<std::string, std::string> wall;       // a [[wall]] when not empty
+  std::map<std::string, std::string> motion;     // its motion = { ... } when not empty
   std::map<std::string, std::string> aggregate;  // an [[aggregate]] when not empty
 
   std::string toml() const {

@@ -6,11 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <numbers>
 #include <vector>
 
 #include "concal/analytic/hertz.hpp"
 #include "concal/solver/dem.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/run_loop.hpp"
+#include "concal/solver/simulation.hpp"
 
 namespace concal::virtual_rheometer::dem_cases {
 
@@ -280,6 +283,130 @@ VerificationResult oblique_impact(solver::Backend backend, int resolution) {
   r.steps = steps;
   r.wall_s = wall;
   r.passed = separated && r.error <= r.tolerance;
+  return r;
+}
+
+namespace {
+
+// Hasimoto (1959): the drag on each sphere of a simple cubic array at volume fraction c in Stokes
+// flow, F = 6πμ a U K, with 1/K = 1 − 1.7601 c^{1/3} + c − 1.5593 c² (+ O(c^{8/3})) and U the
+// mean (superficial) velocity of the liquid past the array.
+double hasimoto_drag_factor(double volume_fraction) {
+  const double c = volume_fraction;
+  return 1 / (1 - 1.7601 * std::cbrt(c) + c - 1.5593 * c * c);
+}
+
+}  // namespace
+
+VerificationResult sphere_array_drag(solver::Backend backend, int resolution) {
+  VerificationResult r;
+  r.name = "sphere-array-drag";
+  r.description =
+      "a held sphere (R 15 mm) in a periodic 80 mm box of Newtonian liquid (μ 20 Pa·s) driven by "
+      "a body force: its drag against Hasimoto's law for a simple cubic array";
+  r.model = "newtonian";
+  r.resolution = resolution;
+  const double R = 0.015, L = 0.08, rho = 1000, mu = 20, g = 1.0;
+  const double dp = R / resolution;
+  // The viscous time L²ρ/μ is 0.32 s: the flow is steady (to 0.5 %) from 0.6 s on.
+  const double end_s = 0.8, average_from_s = 0.6;
+  solver::Scene s =
+      solver::parse_scene(fmt::format(R"(
+[simulation]
+dimension = 3
+particle_spacing_m = {dp}
+smoothing_factor = 1.0
+end_time_s = {end}
+cfl = 0.3
+gravity_ms2 = [{g}, 0.0, 0.0]
+wall_pressure = "extrapolated"
+[solver]
+viscosity_integration = "explicit"
+[domain]
+min_m = [0.0, 0.0, 0.0]
+max_m = [{L}, {L}, {L}]
+periodic = ["x", "y", "z"]
+[material]
+density_kgm3 = {rho}
+sound_speed_ms = 10.0
+model = "newtonian"
+mu_Pas = {mu}
+[[fluid]]
+shape = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [{L}, {L}, {L}]
+[[aggregate]]
+center_m = [{c}, {c}, {c}]
+radius_m = {R}
+held = true
+)",
+                                      fmt::arg("dp", dp), fmt::arg("end", end_s), fmt::arg("g", g),
+                                      fmt::arg("L", L), fmt::arg("rho", rho), fmt::arg("mu", mu),
+                                      fmt::arg("c", 0.5 * L), fmt::arg("R", R)),
+                          "sphere-array-drag");
+  solver::Simulation sim(s, backend);
+  // The superficial velocity Σ m v_x / (ρ L³) and the sphere's load, every 10 ms over the average.
+  double u_sum = 0, f_sum = 0, next_s = average_from_s;
+  int samples = 0;
+  auto watch = solver::OnEachStep::watching([&](solver::Simulation& run, const solver::StepInfo&) {
+    if (run.time_s() < next_s) return;
+    next_s += 0.01;
+    const auto& p = run.snapshot();
+    double momentum = 0;
+    for (int i = 0; i < p.size(); ++i) {
+      if (p.kind[i] == std::uint8_t(solver::ParticleKind::fluid)) momentum += p.mass[i] * p.vx[i];
+    }
+    u_sum += momentum / (rho * L * L * L);
+    f_sum += run.measure_body_loads()[std::size_t(run.aggregate_body(0))].force_N[0];
+    ++samples;
+  });
+  const auto summary = sim.run({}, {&watch});
+  const double u = samples ? u_sum / samples : 0.0, drag = samples ? f_sum / samples : 0.0;
+  const double cell = L * L * L;
+  auto fraction = [&](double a) { return 4.0 / 3.0 * std::numbers::pi * a * a * a / cell; };
+  const double u_theory =
+      drag / (6 * std::numbers::pi * mu * R * hasimoto_drag_factor(fraction(R)));
+  // The radius whose array drag the simulated flow gives: F = 6πμ a U K(c(a)), increasing in a.
+  double lo = 0.2 * R, hi = 2 * R;
+  for (int k = 0; k < 100 && u > 0; ++k) {
+    const double a = 0.5 * (lo + hi);
+    const double f = 6 * std::numbers::pi * mu * a * u * hasimoto_drag_factor(fraction(a));
+    (f < drag ? lo : hi) = a;
+  }
+  const double effective = 0.5 * (lo + hi);
+  const double weight = rho * g * (cell - fraction(R) * cell);
+  r.params = {{"rho_kgm3", rho},
+              {"mu_Pas", mu},
+              {"radius_m", R},
+              {"box_m", L},
+              {"volume_fraction", fraction(R)},
+              {"hasimoto_K", hasimoto_drag_factor(fraction(R))},
+              {"drag_N", drag},
+              {"liquid_weight_N", weight},
+              {"superficial_velocity_ms", u},
+              {"hasimoto_velocity_ms", u_theory},
+              {"reynolds", rho * u * 2 * R / mu},
+              {"effective_radius_over_R", effective / R},
+              {"effective_radius_deficit_dp", (R - effective) / dp}};
+  r.error = std::abs(R - effective) / dp;
+  r.error_measure =
+      "|R − R_eff| / dp, R_eff the radius of the Hasimoto array drag the simulated flow gives";
+  // SPH puts a wall's no-slip surface within about half a spacing of where its particles end;
+  // a sphere's within one spacing at 3 spacings per radius (docs/dem.md has the resolutions).
+  r.tolerance = 1.0;
+  r.steps = summary.steps;
+  r.wall_s = summary.wall_s;
+  r.particles = summary.particles;
+  r.stages = summary.stages;
+  r.viscosity_integration = summary.viscosity_integration;
+  r.backend = summary.backend;
+  r.passed = !summary.failed && samples > 0 && r.error <= r.tolerance;
+  if (summary.failed) r.notes = summary.failure + "; ";
+  r.notes += fmt::format(
+      "U {:.4g} m/s against Hasimoto's {:.4g} ({:+.1f} %); drag {:.4g} N (the liquid's weight "
+      "{:.4g}); R_eff {:.4g} R = R − {:.2f} dp; Re {:.2g}",
+      u, u_theory, 100 * (u / u_theory - 1), drag, weight, effective / R, (R - effective) / dp,
+      rho * u * 2 * R / mu);
   return r;
 }
 

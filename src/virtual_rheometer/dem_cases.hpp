@@ -16,5 +16,9 @@ VerificationResult restitution(solver::Backend backend, int resolution);
 // A sphere on a plane at one normal speed and tangential speeds across the sliding–rolling
 // transition (Chung & Ooi's test 7 set-up): the rebound against rigid-body impulse theory.
 VerificationResult oblique_impact(solver::Backend backend, int resolution);
+// A held sphere in a fully periodic box of Newtonian liquid driven by a body force (a simple
+// cubic array of spheres in Stokes flow): its drag against the mean flow, read as the radius of
+// the sphere Hasimoto's (1959) drag law needs. Resolution: the radius in particle spacings.
+VerificationResult sphere_array_drag(solver::Backend backend, int resolution);
 
 }  // namespace concal::virtual_rheometer::dem_cases

@@ -839,7 +839,8 @@ std::vector<std::string> verification_case_names() {
           "vane-couette",
           "dem-normal-impact",
           "dem-restitution",
-          "dem-oblique-impact"};
+          "dem-oblique-impact",
+          "sphere-array-drag"};
 }
 
 VerificationResult run_verification(const std::string& name, const VerificationOptions& options) {
@@ -854,7 +855,9 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   // begins (the δ^{1/4} damping switches on steeply), e = 0.2 giving 0.190 at 5 and 0.198 at 20
   // (docs/dem.md).
   const bool dem = name.starts_with("dem-");
+  // The sphere's drag: its radius in spacings, 3 (about a minute on 2 cores).
   const int default_resolution = name == "dem-restitution"       ? 20
+                                 : name == "sphere-array-drag"   ? 3
                                  : name == "vane-couette" || dem ? 5
                                  : bingham                       ? 30
                                                                  : 20;
@@ -899,6 +902,7 @@ VerificationResult run_verification(const std::string& name, const VerificationO
   if (name == "dem-normal-impact") return dem_cases::normal_impact(c.backend, c.resolution);
   if (name == "dem-restitution") return dem_cases::restitution(c.backend, c.resolution);
   if (name == "dem-oblique-impact") return dem_cases::oblique_impact(c.backend, c.resolution);
+  if (name == "sphere-array-drag") return dem_cases::sphere_array_drag(c.backend, c.resolution);
   if (name == "poiseuille-bingham-biviscosity") {
     return poiseuille_bingham(c, analytic::ModelKind::bi_viscosity);
   }

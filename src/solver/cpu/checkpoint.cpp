@@ -11,7 +11,7 @@ namespace concal::solver {
 namespace {
 
 // The file's first bytes; the version changes with whatever a checkpoint holds.
-constexpr char kMagic[] = "concal checkpoint 1\n";
+constexpr char kMagic[] = "concal checkpoint 2\n";  // 2: free bodies in the body table
 
 }  // namespace
 

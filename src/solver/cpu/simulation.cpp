@@ -207,6 +207,30 @@ BodySetup body_of(const Wall& w, WallPressure pressure, std::vector<MotionSample
   return b;
 }
 
+// A sphere's boundary particles: shells at R − (k + ½) dp, each with round(4π r²/dp²) points
+// spread by the golden-angle spiral, and one at the centre when the innermost shell leaves room.
+// Shells give every outer particle the same depth below the surface; a lattice inside R − dp/2
+// leaves a staircase whose holes let the paste in and make the sphere hydrodynamically smaller.
+std::vector<Vec> sphere_points(const Vec& c, double radius_m, double dp) {
+  std::vector<Vec> out;
+  const double golden_angle = std::numbers::pi * (3 - std::sqrt(5.0));
+  double innermost = radius_m;
+  for (double r = radius_m - 0.5 * dp; r > 0.25 * dp; r -= dp) {
+    const int n =
+        std::max(1, static_cast<int>(std::lround(4 * std::numbers::pi * r * r / (dp * dp))));
+    for (int k = 0; k < n; ++k) {
+      const double z = 1 - (2 * k + 1.0) / n;
+      const double across = std::sqrt(std::max(0.0, 1 - z * z));
+      const double phi = golden_angle * k;
+      out.push_back(
+          {c[0] + r * across * std::cos(phi), c[1] + r * across * std::sin(phi), c[2] + r * z});
+    }
+    innermost = r;
+  }
+  if (innermost >= 0.75 * dp) out.push_back(c);
+  return out;
+}
+
 // The lattice points of a box at spacing dp (an upper bound of the particles a shape inside it
 // gives), as a double: a scene at dp 1e-6 m would overflow any integer count.
 double lattice_points(const Vec& lo, const Vec& hi, double dp, int dimension) {
@@ -676,26 +700,14 @@ void Simulation::build_particles() {
       }
     });
   }
-  // Each piece of aggregate: the points of a lattice centred on it within half a spacing of its
-  // surface (its boundary particles), and no paste within half a spacing outside it.
+  // Each piece of aggregate: its boundary particles on shells (sphere_points), and no paste
+  // within half a spacing outside it.
   const int first_piece = static_cast<int>(wall_points.size());
   for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
     const Aggregate& a = scene_.aggregates[k];
-    const int reach = static_cast<int>(std::ceil(a.radius_m / dp));
-    const double inside = a.radius_m - 0.5 * dp;
-    for (int i = -reach; i <= reach; ++i) {
-      for (int j = -reach; j <= reach; ++j) {
-        for (int l = -reach; l <= reach; ++l) {
-          const Vec off{i * dp, j * dp, l * dp};
-          if (std::sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]) >
-              inside + 1e-12 * dp) {
-            continue;
-          }
-          wall_points.push_back(
-              {a.center_m[0] + off[0], a.center_m[1] + off[1], a.center_m[2] + off[2]});
-          wall_of.push_back(aggregate_body(static_cast<int>(k)));
-        }
-      }
+    for (const Vec& p : sphere_points(a.center_m, a.radius_m, dp)) {
+      wall_points.push_back(p);
+      wall_of.push_back(aggregate_body(static_cast<int>(k)));
     }
   }
   auto inside_aggregate = [&](const Vec& p) {
