@@ -697,7 +697,7 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Combine(testing::Values("hydrostatic", "poiseuille-newtonian", "couette",
                                      "poiseuille-bingham-hbp", "poiseuille-bingham-biviscosity",
                                      "poiseuille-startup", "vane-couette", "dem-normal-impact",
-                                     "dem-restitution", "dem-oblique-impact"),
+                                     "dem-restitution", "dem-oblique-impact", "sphere-array-drag"),
                      testing::Values("cuda")),
     [](const auto& param_info) {
       return case_name(std::get<0>(param_info.param), std::get<1>(param_info.param));
