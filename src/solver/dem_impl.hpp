@@ -362,12 +362,10 @@ class DemImpl final : public DemEngine {
               xc[a] = xi[a] + (si.radius_m - 0.5 * overlap) * normal[a];
               arm[a] = xc[a] - bi.position_m[a];
             }
-            const double* w = bi.angular_velocity_rads;
             DemPair pair;
             for (int a = 0; a < 3; ++a) pair.normal[a] = normal[a];
-            pair.relative_velocity[0] = bi.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
-            pair.relative_velocity[1] = bi.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
-            pair.relative_velocity[2] = bi.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
+            rigid_point_velocity(bi.velocity_ms, bi.angular_velocity_rads, arm,
+                                 pair.relative_velocity);
             for (int a = 0; a < 3; ++a) pair.relative_velocity[a] -= other_velocity[a];
             pair.overlap_m = overlap;
             pair.effective_radius_m = radius;
@@ -414,10 +412,7 @@ class DemImpl final : public DemEngine {
             for (int a = 0; a < 3; ++a) {
               arm[a] = xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
             }
-            const double* w = bj.angular_velocity_rads;
-            vj[0] = bj.velocity_ms[0] + w[1] * arm[2] - w[2] * arm[1];
-            vj[1] = bj.velocity_ms[1] + w[2] * arm[0] - w[0] * arm[2];
-            vj[2] = bj.velocity_ms[2] + w[0] * arm[1] - w[1] * arm[0];
+            rigid_point_velocity(bj.velocity_ms, bj.angular_velocity_rads, arm, vj);
             const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
             const double mass = 1.0 / (inv_mi + inv_mj);
             add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m),

@@ -34,6 +34,14 @@ CONCAL_HD inline void quaternion_rotate(const double q[4], const double v[3], do
   out[2] = v[2] + w * t[2] + (x * t[1] - y * t[0]);
 }
 
+// The velocity V + ω × r of a rigid body's point at `arm` from its centre (seed Eq. 19).
+CONCAL_HD inline void rigid_point_velocity(const double velocity[3], const double omega[3],
+                                           const double arm[3], double out[3]) {
+  out[0] = velocity[0] + omega[1] * arm[2] - omega[2] * arm[1];
+  out[1] = velocity[1] + omega[2] * arm[0] - omega[0] * arm[2];
+  out[2] = velocity[2] + omega[0] * arm[1] - omega[1] * arm[0];
+}
+
 // A free body's state and what it needs to move.
 struct RigidState {
   double position_m[3];   // centre of mass
