@@ -145,7 +145,7 @@ TEST(Dem, ClumpComesToRestLyingOnThePlane) {
   a.offset_m[0] = -half;
   c.offset_m[0] = half;
   add_body(s, b, {a, c});
-  s.planes.push_back({});
+  s.walls.push_back({});
   for (int k = 0; k < 3; ++k) {
     s.domain_min_m[k] = -0.1;
     s.domain_max_m[k] = 0.1;
@@ -211,6 +211,71 @@ TEST(Dem, CpuAndGpuAgree) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[i].position_m[k], b[i].position_m[k], 1e-9) << i;
   }
   EXPECT_EQ(cpu->stats().contacts, gpu->stats().contacts);
+}
+
+// The wall shapes' overlaps and normals against geometry worked by hand.
+TEST(DemWalls, OverlapAndNormalOfEachShape) {
+  double n[3];
+  DemWall cylinder;
+  cylinder.kind = DemWallKind::revolution;
+  cylinder.z_max_m = 0.3;
+  cylinder.radius_bottom_m = cylinder.radius_top_m = 0.1;
+  const double inside[3] = {0.095, 0, 0.1};
+  EXPECT_NEAR(dem_wall_overlap(cylinder, inside, 0.01, n), 0.005, 1e-12);
+  EXPECT_NEAR(n[0], 1.0, 1e-12);  // towards the wall: outwards
+  // A cone's frustum (0.1 m at the base, 0.05 m at 0.3 m): from outside, the distance across its
+  // slanted side, (ρ − r(z)) cos α with tan α = 0.05 / 0.3.
+  DemWall cone = cylinder;
+  cone.radius_top_m = 0.05;
+  const double outside[3] = {0, 0.08, 0.15};
+  const double alpha = std::atan(0.05 / 0.3);
+  EXPECT_NEAR(dem_wall_overlap(cone, outside, 0.01, n), 0.01 - 0.005 * std::cos(alpha), 1e-12);
+  EXPECT_NEAR(n[1], -std::cos(alpha), 1e-12);
+  EXPECT_NEAR(n[2], -std::sin(alpha), 1e-12);
+  // Lifted 0.1 m by its offset, the cone's radius at the sphere's height is 0.0917 m: the sphere
+  // is inside it now, 11.5 mm from its side.
+  cone.offset_m[2] = 0.1;
+  EXPECT_NEAR(dem_wall_overlap(cone, outside, 0.01, n),
+              0.01 - ((0.1 - 0.05 * 0.05 / 0.3) - 0.08) * std::cos(alpha), 1e-12);
+  EXPECT_NEAR(n[1], std::cos(alpha), 1e-12);
+  DemWall box;
+  box.kind = DemWallKind::box;
+  box.max_m[0] = box.max_m[1] = box.max_m[2] = 1;
+  const double above[3] = {0.5, 0.5, 1.004};
+  EXPECT_NEAR(dem_wall_overlap(box, above, 0.01, n), 0.006, 1e-12);
+  EXPECT_NEAR(n[2], -1.0, 1e-12);
+  const double corner[3] = {1.003, 1.004, 0.5};
+  EXPECT_NEAR(dem_wall_overlap(box, corner, 0.01, n), 0.005, 1e-12);
+}
+
+// A sphere thrown at a container's wall from inside rebounds from it with its restitution, and
+// stays inside.
+TEST(DemWalls, SphereReboundsFromTheInsideOfACylinder) {
+  DemSetup s;
+  s.materials = {gravel()};
+  s.materials[0].restitution = 0.5;
+  DemWall cylinder;
+  cylinder.kind = DemWallKind::revolution;
+  cylinder.z_min_m = -0.1;
+  cylinder.z_max_m = 0.1;
+  cylinder.radius_bottom_m = cylinder.radius_top_m = 0.05;
+  s.walls = {cylinder};
+  const double c[3] = {0.035, 0, 0};
+  DemBody b = solid_sphere_body(0.01, 2600, c);
+  b.velocity_ms[0] = 1.0;
+  DemSphere sphere;
+  sphere.radius_m = 0.01;
+  add_body(s, b, {sphere});
+  for (int a = 0; a < 3; ++a) {
+    s.domain_min_m[a] = -0.1;
+    s.domain_max_m[a] = 0.1;
+  }
+  s.rayleigh_fraction = 0.05;  // 20 sub-steps per Rayleigh time: e within 1 % (docs/dem.md)
+  auto dem = make_dem_engine(s, Backend::cpu);
+  for (int k = 0; k < 100; ++k) dem->advance(1e-4);  // 10 ms: one bounce, back towards the axis
+  const DemBody end = dem->bodies()[0];
+  EXPECT_NEAR(end.velocity_ms[0], -0.5, 0.01);
+  EXPECT_LT(end.position_m[0], 0.04);
 }
 
 // ---- Aggregate in paste: the DEM bodies coupled to the SPH paste (Simulation). ----

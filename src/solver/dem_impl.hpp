@@ -69,7 +69,7 @@ class DemImpl final : public DemEngine {
   explicit DemImpl(const DemSetup& setup) {
     n_spheres_ = static_cast<int>(setup.spheres.size());
     n_bodies_ = static_cast<int>(setup.bodies.size());
-    n_planes_ = static_cast<int>(setup.planes.size());
+    n_walls_ = static_cast<int>(setup.walls.size());
     n_materials_ = static_cast<int>(setup.materials.size());
     std::vector<DemPairLaw> laws(static_cast<std::size_t>(n_materials_ * n_materials_));
     for (int a = 0; a < n_materials_; ++a) {
@@ -110,14 +110,11 @@ class DemImpl final : public DemEngine {
     }
     n_cells_ = grid_.cells[0] * grid_.cells[1] * grid_.cells[2];
     for (int a = 0; a < 3; ++a) gravity_[a] = setup.gravity_ms2[a];
-    for (const DemPlane& p : setup.planes) {
-      plane_speed_ms_ = std::max(plane_speed_ms_,
-                                 std::hypot(p.velocity_ms[0], p.velocity_ms[1], p.velocity_ms[2]));
-    }
+    wall_speed_ms_ = fastest(setup.walls);
     exec_.upload(laws_, laws);
     exec_.upload(bodies_, setup.bodies);
     exec_.upload(spheres_, setup.spheres);
-    exec_.upload(planes_, setup.planes);
+    exec_.upload(walls_, setup.walls);
     const auto n = static_cast<std::size_t>(n_spheres_);
     positions_.resize(3 * n);
     keys_.resize(n);
@@ -174,6 +171,15 @@ class DemImpl final : public DemEngine {
           kDemContactSlots, time_s_));
     }
     return steps;
+  }
+
+  void set_walls(const std::vector<DemWall>& walls) override {
+    if (static_cast<int>(walls.size()) != n_walls_) {
+      throw InvalidParameter(
+          fmt::format("DEM walls: {} given for the setup's {}", walls.size(), n_walls_));
+    }
+    exec_.upload(walls_, walls);
+    wall_speed_ms_ = fastest(walls);
   }
 
   void save_state() override {
@@ -263,11 +269,11 @@ class DemImpl final : public DemEngine {
   // margin of 1.5. Leaves the spheres placed and sorted.
   bool contact_free(double duration_s) {
     place_and_sort();
-    const int n = n_spheres_, np = n_planes_;
+    const int n = n_spheres_, nw = n_walls_;
     const DemGrid grid = grid_;
     const DemBody* bodies = bodies_.data();
     const DemSphere* spheres = spheres_.data();
-    const DemPlane* planes = planes_.data();
+    const DemWall* walls = walls_.data();
     const double* x = positions_.data();
     const std::int32_t* order = order_.data();
     const std::int32_t* cell_start = cell_start_.data();
@@ -292,11 +298,10 @@ class DemImpl final : public DemEngine {
                 sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - si.radius_m - spheres[j].radius_m;
             if (between < gap) gap = between;
           });
-          for (int k = 0; k < np; ++k) {
-            const DemPlane& p = planes[k];
-            const double height = (xi[0] - p.point_m[0]) * p.normal[0] +
-                                  (xi[1] - p.point_m[1]) * p.normal[1] +
-                                  (xi[2] - p.point_m[2]) * p.normal[2] - si.radius_m;
+          for (int k = 0; k < nw; ++k) {
+            if (!walls[k].active) continue;
+            double normal[3];
+            const double height = -dem_wall_overlap(walls[k], xi, si.radius_m, normal);
             if (height < gap) gap = height;
           }
           const int b = si.body;
@@ -324,17 +329,17 @@ class DemImpl final : public DemEngine {
           out[1] = static_cast<float>(speed);
         });
     const double smallest_gap = far - m[0];
-    const double travel = 2 * (m[1] + plane_speed_ms_) * D;
+    const double travel = 2 * (m[1] + wall_speed_ms_) * D;
     return smallest_gap > 1.5 * travel;
   }
 
   void sub_step(double dt, bool placed = false) {
     if (!placed) place_and_sort();
-    const int n = n_spheres_, nb = n_bodies_, np = n_planes_, nm = n_materials_;
+    const int n = n_spheres_, nb = n_bodies_, nw = n_walls_, nm = n_materials_;
     const DemGrid grid = grid_;
     DemBody* bodies = bodies_.data();
     const DemSphere* spheres = spheres_.data();
-    const DemPlane* planes = planes_.data();
+    const DemWall* walls = walls_.data();
     const DemPairLaw* laws = laws_.data();
     const double* x = positions_.data();
     const std::int32_t* order = order_.data();
@@ -418,15 +423,14 @@ class DemImpl final : public DemEngine {
             add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m),
                 mass, vj, sj.material);
           });
-          for (int k = 0; k < np; ++k) {
-            const DemPlane& p = planes[k];
-            const double height = (xi[0] - p.point_m[0]) * p.normal[0] +
-                                  (xi[1] - p.point_m[1]) * p.normal[1] +
-                                  (xi[2] - p.point_m[2]) * p.normal[2];
-            if (height >= si.radius_m) continue;
-            const double normal[3] = {-p.normal[0], -p.normal[1], -p.normal[2]};
-            add(n + k, normal, si.radius_m - height, si.radius_m, 1.0 / inv_mi, p.velocity_ms,
-                p.material);
+          for (int k = 0; k < nw; ++k) {
+            const DemWall& w = walls[k];
+            if (!w.active) continue;
+            double normal[3];
+            const double overlap = dem_wall_overlap(w, xi, si.radius_m, normal);
+            if (overlap <= 0) continue;
+            // A wall is flat or curves more gently than the sphere: R* is the sphere's.
+            add(n + k, normal, overlap, si.radius_m, 1.0 / inv_mi, w.velocity_ms, w.material);
           }
           for (int k = count; k < kDemContactSlots; ++k) {
             new_slots[i * kDemContactSlots + k].partner = -1;
@@ -491,16 +495,26 @@ class DemImpl final : public DemEngine {
   }
 
  private:
+  static double fastest(const std::vector<DemWall>& walls) {
+    double most = 0;
+    for (const DemWall& w : walls) {
+      if (w.active) {
+        most = std::max(most, std::hypot(w.velocity_ms[0], w.velocity_ms[1], w.velocity_ms[2]));
+      }
+    }
+    return most;
+  }
+
   mutable Exec exec_;
-  int n_spheres_ = 0, n_bodies_ = 0, n_planes_ = 0, n_materials_ = 0, n_cells_ = 0;
+  int n_spheres_ = 0, n_bodies_ = 0, n_walls_ = 0, n_materials_ = 0, n_cells_ = 0;
   double dt_ = 0, time_s_ = 0, saved_time_s_ = 0, r_max_ = 0;
-  double plane_speed_ms_ = 0;  // the fastest plane's
+  double wall_speed_ms_ = 0;  // the fastest wall's
   double gravity_[3] = {0, 0, 0};
   DemGrid grid_{};
   typename Exec::template Buffer<DemPairLaw> laws_;
   typename Exec::template Buffer<DemBody> bodies_;
   typename Exec::template Buffer<DemSphere> spheres_;
-  typename Exec::template Buffer<DemPlane> planes_;
+  typename Exec::template Buffer<DemWall> walls_;
   typename Exec::template Buffer<double> positions_;
   typename Exec::template Buffer<std::uint32_t> keys_, sorted_keys_;
   typename Exec::template Buffer<std::int32_t> order_, cell_start_, cell_end_;

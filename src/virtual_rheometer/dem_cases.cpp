@@ -128,7 +128,7 @@ DemSetup sphere_on_plane(double restitution, double friction, double normal_spee
   const double position[3] = {0, 0, kRadius_m * 1.001};
   const double velocity[3] = {tangential_speed_ms, 0, -normal_speed_ms};
   add_sphere(s, position, velocity);
-  s.planes.push_back({});
+  s.walls.push_back({});
   for (int a = 0; a < 3; ++a) {
     s.domain_min_m[a] = -0.1;
     s.domain_max_m[a] = 0.1;

@@ -68,12 +68,20 @@ void validate(const DemSetup& s) {
               static_cast<int>(i) < s.bodies[sp.body].sphere_begin + s.bodies[sp.body].sphere_count,
           fmt::format("sphere {}: body {} does not hold it", i, sp.body));
   }
-  for (std::size_t k = 0; k < s.planes.size(); ++k) {
-    const double* n = s.planes[k].normal;
-    check(std::abs(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] - 1) < 1e-9,
-          fmt::format("plane {}: normal is not a unit vector", k));
-    check(s.planes[k].material >= 0 && s.planes[k].material < static_cast<int>(s.materials.size()),
-          fmt::format("plane {}: material {} does not exist", k, s.planes[k].material));
+  for (std::size_t k = 0; k < s.walls.size(); ++k) {
+    const DemWall& w = s.walls[k];
+    if (w.kind == DemWallKind::plane) {
+      const double* n = w.normal;
+      check(std::abs(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] - 1) < 1e-9,
+            fmt::format("wall {}: normal is not a unit vector", k));
+    }
+    if (w.kind == DemWallKind::revolution) {
+      check(w.z_max_m > w.z_min_m && w.radius_bottom_m >= 0 && w.radius_top_m >= 0,
+            fmt::format("wall {}: a surface of revolution needs z_max_m > z_min_m and radii >= 0",
+                        k));
+    }
+    check(w.material >= 0 && w.material < static_cast<int>(s.materials.size()),
+          fmt::format("wall {}: material {} does not exist", k, w.material));
   }
   for (int a = 0; a < 3; ++a) {
     check(s.domain_max_m[a] > s.domain_min_m[a], "the search box is empty");

@@ -646,7 +646,7 @@ std::vector<SectionSpec> build_schema() {
                         true,
                         false,
                         "a piece of coarse aggregate: a rigid sphere the paste carries, in contact "
-                        "with the others and the plane walls (Hertz; docs/dem.md) ([[aggregate]], "
+                        "with the others and the walls (Hertz; docs/dem.md) ([[aggregate]], "
                         "3-D)",
                         {}};
   aggregate.keys = {

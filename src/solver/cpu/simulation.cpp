@@ -432,20 +432,34 @@ void Simulation::build_dem(Backend backend) {
     d.bodies.push_back(b);
     d.spheres.push_back(sphere);
   }
-  // Plane walls are the pieces' DEM walls; other wall shapes meet them through the paste only.
+  // Every wall but a turning one (the vane's blades meet the pieces through the paste) is a DEM
+  // wall at its shape's nominal surface, moved with its body (update_dem_walls).
   const int wall_material = material_of(scene_.aggregates.front(), true);
-  for (const Wall& w : scene_.walls) {
-    if (w.shape.kind != ShapeKind::plane) continue;
-    DemPlane plane;
+  for (std::size_t k = 0; k < scene_.walls.size(); ++k) {
+    const Wall& w = scene_.walls[k];
+    if (w.motion.kind == MotionKind::rotate || w.shape.kind == ShapeKind::vane) continue;
+    const Shape& sh = w.shape;
+    DemWall dw;
+    dw.material = wall_material;
     for (int a = 0; a < 3; ++a) {
-      plane.point_m[a] = w.shape.point_m[std::size_t(a)];
-      plane.normal[a] = w.shape.normal[std::size_t(a)];
-      plane.velocity_ms[a] =
-          w.motion.kind == MotionKind::translate ? w.motion.velocity_ms[std::size_t(a)] : 0.0;
+      const auto i = std::size_t(a);
+      dw.point_m[a] = sh.kind == ShapeKind::plane ? sh.point_m[i] : sh.center_m[i];
+      dw.normal[a] = sh.normal[i];
+      dw.min_m[a] = sh.min_m[i];
+      dw.max_m[a] = sh.max_m[i];
     }
-    plane.material = wall_material;
-    d.planes.push_back(plane);
+    dw.kind = sh.kind == ShapeKind::plane ? DemWallKind::plane
+              : sh.kind == ShapeKind::box ? DemWallKind::box
+                                          : DemWallKind::revolution;
+    dw.z_min_m = sh.z_min_m;
+    dw.z_max_m = sh.z_max_m;
+    dw.radius_bottom_m = sh.radius_bottom_m;
+    dw.radius_top_m = sh.radius_top_m;
+    d.walls.push_back(dw);
+    dem_wall_of_.push_back(static_cast<int>(k));
+    dem_walls_move_ = dem_walls_move_ || w.motion.moves() || w.remove_when_clear;
   }
+  dem_walls_ = d.walls;
   for (int a = 0; a < 3; ++a) {
     d.gravity_ms2[a] = scene_.gravity_ms2[std::size_t(a)];
     d.domain_min_m[a] = scene_.domain_min_m[std::size_t(a)];
@@ -453,6 +467,7 @@ void Simulation::build_dem(Backend backend) {
   }
   d.rayleigh_fraction = scene_.solver.dem_rayleigh_fraction;
   dem_ = make_dem_engine(d, backend == Backend::cuda ? Backend::cuda : Backend::cpu);
+  body_frames_at_start_ = body_frames();
   aggregate_poses_ = dem_->bodies();
   aggregate_loads_.assign(6 * aggregate_poses_.size(), 0.0);
 }
@@ -472,7 +487,24 @@ void Simulation::update_aggregate_loads() {
   host_stale_ = true;
 }
 
+void Simulation::update_dem_walls() {
+  if (!dem_walls_move_) return;
+  const std::vector<BodyPose> poses = engine_->body_poses();
+  const std::vector<LoadFrame> start = body_frames_at_start_;
+  for (std::size_t k = 0; k < dem_walls_.size(); ++k) {
+    const auto w = static_cast<std::size_t>(dem_wall_of_[k]);
+    for (int a = 0; a < 3; ++a) {
+      dem_walls_[k].offset_m[a] = poses[w].position_m[a] - start[w].point_m[a];
+      dem_walls_[k].velocity_ms[a] = poses[w].velocity_ms[a];
+    }
+    dem_walls_[k].active =
+        std::find(removed_walls_.begin(), removed_walls_.end(), int(w)) == removed_walls_.end();
+  }
+  dem_->set_walls(dem_walls_);
+}
+
 void Simulation::move_aggregates(double duration_s) {
+  update_dem_walls();
   dem_sub_steps_ += dem_->advance(duration_s, aggregate_loads_);
   const std::vector<DemBody> after = dem_->bodies();
   std::vector<BodyStep> steps(after.size());
@@ -827,11 +859,8 @@ void Simulation::build_stages() {
   if (dem_) {
     stage_names_.push_back(fmt::format(
         "aggregate ({} rigid spheres: the paste's loads, Hertz contacts with each other and {} "
-        "plane walls, Newton–Euler in DEM sub-steps of at most {:.3g} s)",
-        scene_.aggregates.size(),
-        std::count_if(scene_.walls.begin(), scene_.walls.end(),
-                      [](const Wall& w) { return w.shape.kind == ShapeKind::plane; }),
-        dem_->sub_step_s()));
+        "walls, Newton–Euler in DEM sub-steps of at most {:.3g} s)",
+        scene_.aggregates.size(), dem_walls_.size(), dem_->sub_step_s()));
   }
   if (!removable_walls_.empty()) stage_names_.push_back("wall-removal (once clear of the fluid)");
   if (scene_.periodic[0] || scene_.periodic[1] || scene_.periodic[2]) {
@@ -868,6 +897,7 @@ void Simulation::remove_clear_walls() {
   for (auto it = removable_walls_.begin(); it != removable_walls_.end();) {
     if (engine_->body_bottom_m(*it) > top + physics_.kernel.support()) {
       const int count = engine_->remove_body(*it);
+      removed_walls_.push_back(*it);
       forces_current_ = false;  // the removal re-sorted the particles
       wall_events_.push_back(
           fmt::format("t = {:.4g} s: wall '{}' ({} particles) is clear of the "

@@ -1,10 +1,10 @@
 // Rigid bodies in contact (DEM): coarse aggregate as clumps of spheres (seed Methodology, Fig. 2),
-// wall planes, the Hertz–Mindlin-type contact of seed Eqs. 10–14 (stages/dem_contact.hpp) and
-// Newton–Euler motion (stages/rigid_motion.hpp). The engine keeps everything on its backend's
-// device and steps it in its own sub-steps (a fraction of the smallest sphere's Rayleigh time,
-// far below an SPH step); a caller adds loads per body (the paste's, from the SPH body
-// reduction) and reads poses back. The same kernels run on the CPU (OpenMP, double) and the GPU
-// (double: overlaps are 1e-5 of a sphere's radius).
+// walls (stages/dem_walls.hpp), the Hertz–Mindlin-type contact of seed Eqs. 10–14
+// (stages/dem_contact.hpp) and Newton–Euler motion (stages/rigid_motion.hpp). The engine keeps
+// everything on its backend's device and steps it in its own sub-steps (a fraction of the smallest
+// sphere's Rayleigh time, far below an SPH step); a caller adds loads per body (the paste's, from
+// the SPH body reduction) and reads poses back. The same kernels run on the CPU (OpenMP, double)
+// and the GPU (double: overlaps are 1e-5 of a sphere's radius).
 #pragma once
 
 #include <memory>
@@ -14,6 +14,7 @@
 #include "concal/analytic/hertz.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/stages/dem_contact.hpp"
+#include "concal/solver/stages/dem_walls.hpp"
 
 namespace concal::solver {
 
@@ -46,19 +47,11 @@ struct DemSphere {
   double offset_m[3] = {0, 0, 0};  // centre in the body frame, from the centre of mass
 };
 
-// A wall plane: the half-space behind `normal` (unit, pointing into the domain) is solid.
-struct DemPlane {
-  double point_m[3] = {0, 0, 0};
-  double normal[3] = {0, 0, 1};
-  double velocity_ms[3] = {0, 0, 0};
-  int material = 0;
-};
-
 struct DemSetup {
   std::vector<DemMaterial> materials;
   std::vector<DemBody> bodies;
   std::vector<DemSphere> spheres;
-  std::vector<DemPlane> planes;
+  std::vector<DemWall> walls;
   double gravity_ms2[3] = {0, 0, 0};
   // The contact search's box (spheres outside it are searched in its border cells: correct, and
   // slower where many gather there).
@@ -90,6 +83,8 @@ class DemEngine {
   // loads per body (force [N] and torque [N·m] about the centre of mass, world frame, 6 per body;
   // empty: none) held over them. Returns the sub-steps taken.
   virtual int advance(double duration_s, const std::vector<double>& body_loads = {}) = 0;
+  // The walls' current state (offsets, velocities, which are still there), as many as the setup's.
+  virtual void set_walls(const std::vector<DemWall>& walls) = 0;
   // Keeps the bodies and contact histories (on the device), and returns to what was kept: the
   // SPH step's corrector runs the bodies again from the start of the step with the mid-step
   // loads, as the paste's own corrector does.

@@ -78,7 +78,7 @@ struct Wall {
 };
 
 // A piece of coarse aggregate: a rigid sphere carried by the paste and in contact with the other
-// pieces and the plane walls (docs/dem.md). Its particles are boundary particles of a body of its
+// pieces and the walls (docs/dem.md). Its particles are boundary particles of a body of its
 // own; its motion comes from the DEM engine under the paste's loads, gravity and its contacts.
 struct Aggregate {
   std::string name;

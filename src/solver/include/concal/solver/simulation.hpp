@@ -173,6 +173,7 @@ class Simulation {
   void build_dem(Backend backend);
   void update_aggregate_loads();
   void move_aggregates(double duration_s);
+  void update_dem_walls();  // the walls' offsets and velocities from their bodies' poses
 
   Scene scene_;
   PhysicsParams<Real> physics_;
@@ -211,6 +212,11 @@ class Simulation {
   std::vector<double> aggregate_loads_;  // 6 per piece: force [N], torque about its centre [N·m]
   std::vector<DemBody> aggregate_poses_, aggregate_start_poses_;  // where their particles are
   long dem_sub_steps_ = 0;
+  std::vector<DemWall> dem_walls_;
+  std::vector<int> dem_wall_of_;                 // each DEM wall's index in scene().walls
+  std::vector<LoadFrame> body_frames_at_start_;  // where the walls' poses started
+  std::vector<int> removed_walls_;
+  bool dem_walls_move_ = false;
 };
 
 }  // namespace concal::solver
