@@ -38,6 +38,7 @@ concal_add_test(test_dem validation test_dem.cpp LIBS concal_solver)
 concal_add_test(test_solver validation test_solver.cpp LIBS concal_virtual_rheometer concal_solver)
 
 concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp test_slump_spec.cpp
+  test_grading.cpp
   LIBS concal_virtual_rheometer concal_solver concal_fit)
 
 concal_add_test(test_virtual_vane validation test_virtual_vane.cpp

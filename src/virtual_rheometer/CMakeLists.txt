@@ -11,10 +11,10 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/data/scenes/vane.toml)
 
 add_library(concal_virtual_rheometer STATIC verification.cpp law_choice.cpp slump.cpp slump_spec.cpp
-            slump_validation.cpp slump_calibration.cpp vane.cpp dem_cases.cpp)
+            slump_validation.cpp slump_calibration.cpp vane.cpp dem_cases.cpp aggregate_grading.cpp)
 target_include_directories(concal_virtual_rheometer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 find_package(Threads REQUIRED)
 target_link_libraries(concal_virtual_rheometer
   PUBLIC concal_solver concal_fit concal_analytic
-  PRIVATE fmt::fmt concal_warnings Threads::Threads)
+  PRIVATE fmt::fmt concal_warnings Threads::Threads PkgConfig::TOMLPP)

@@ -10,7 +10,8 @@ set(concal_fuzz_targets
     "fit_result:concal_fit:"
     "calibration_cache:concal_fit:"
     "scene:concal_solver:data/scenes"
-    "checkpoint:concal_solver:")
+    "checkpoint:concal_solver:"
+    "grading:concal_virtual_rheometer:data/aggregates")
 foreach(entry IN LISTS concal_fuzz_targets)
   string(REPLACE ":" ";" fields "${entry}")
   list(GET fields 0 target)

@@ -464,13 +464,13 @@ void validate(const Scene& s) {
   auto fail = [](const std::string& problem) { throw InputError(problem); };
   if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
   for (std::size_t k = 0; k < s.aggregates.size(); ++k) {
-    // Below 1.5 spacings a sphere is a handful of particles: the paste sees a lump, not a sphere.
     const double r = s.aggregates[k].radius_m;
-    if (r < 1.5 * s.particle_spacing_m) {
+    const double smallest = kSmallestAggregateRadiusDp * s.particle_spacing_m;
+    if (r < smallest) {
       fail(
-          fmt::format("aggregate[{}]: radius_m {} m is under 1.5 particle spacings ({} m); use a "
+          fmt::format("aggregate[{}]: radius_m {} m is under {} particle spacings ({} m); use a "
                       "finer particle spacing",
-                      k, r, 1.5 * s.particle_spacing_m));
+                      k, r, kSmallestAggregateRadiusDp, smallest));
     }
     if (s.dimension != 3) fail(fmt::format("aggregate[{}]: aggregate needs a 3-D scene", k));
   }

@@ -384,7 +384,10 @@ Simulation::Simulation(const Scene& scene, Backend backend) : scene_(scene) {
   engine_ = backend == Backend::cuda ? make_cuda_engine(setup)
                                      : make_cpu_engine(setup, backend == Backend::cpu_float);
   engine_->upload(particles_);
-  if (!scene_.aggregates.empty()) build_dem(backend);
+  if (!scene_.aggregates.empty()) {
+    check_aggregate_coupling();
+    build_dem(backend);
+  }
   build_stages();
 }
 
@@ -470,6 +473,32 @@ void Simulation::build_dem(Backend backend) {
   body_frames_at_start_ = body_frames();
   aggregate_poses_ = dem_->bodies();
   aggregate_loads_.assign(6 * aggregate_poses_.size(), 0.0);
+}
+
+void Simulation::check_aggregate_coupling() const {
+  // A piece moves with the paste's load of the step before (explicitly), so the paste's viscous
+  // grip on it, ~6πηR (Stokes) against its mass, must not turn it round within a step:
+  // 6πηR·dt/m < 1, with η the paste's at rest (a yield-stress paste's plateau) and dt the
+  // acoustic step. A stiffer grip needs the piece in the implicit viscosity solve (not built).
+  if (!physics_.laminar_viscosity) return;
+  const double eta_Pas = analytic::apparent_viscosity(physics_.law, 0.0);
+  const double dt_s = scene_.cfl * physics_.kernel.h / physics_.c0;
+  for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
+    const Aggregate& a = scene_.aggregates[k];
+    if (a.held) continue;
+    const double mass_kg =
+        a.density_kgm3 * 4.0 / 3.0 * std::numbers::pi * a.radius_m * a.radius_m * a.radius_m;
+    const double grip = 6 * std::numbers::pi * eta_Pas * a.radius_m * dt_s / mass_kg;
+    if (grip > 1) {
+      throw InputError(fmt::format(
+          "aggregate[{}] ('{}'): the paste's viscosity at rest ({:.3g} Pa·s) grips it over a "
+          "step {:.3g} times harder than its inertia can follow explicitly (6πηR·dt/m, stable "
+          "below 1). Pieces in a stiff or yield-stress paste need the implicit coupling, which "
+          "is not built yet (docs/dem.md); lower the paste's plateau viscosity, or use larger or "
+          "denser pieces",
+          k, a.name, eta_Pas, grip));
+    }
+  }
 }
 
 void Simulation::update_aggregate_loads() {

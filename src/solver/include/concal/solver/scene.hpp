@@ -80,6 +80,11 @@ struct Wall {
 // A piece of coarse aggregate: a rigid sphere carried by the paste and in contact with the other
 // pieces and the walls (docs/dem.md). Its particles are boundary particles of a body of its
 // own; its motion comes from the DEM engine under the paste's loads, gravity and its contacts.
+// The smallest piece, in particle spacings of radius: its particles lie on shells a spacing apart
+// inside its surface (Simulation::build_particles), at 1.5 spacings one shell of 15 and a centre;
+// below that the paste would see a lump rather than a sphere.
+inline constexpr double kSmallestAggregateRadiusDp = 1.5;
+
 struct Aggregate {
   std::string name;
   Vec center_m{0, 0, 0};

@@ -171,6 +171,7 @@ class Simulation {
   // evaluation, and the pieces moved on by the DEM over a duration with them (their particles
   // follow).
   void build_dem(Backend backend);
+  void check_aggregate_coupling() const;  // InputError where the explicit coupling is unstable
   void update_aggregate_loads();
   void move_aggregates(double duration_s);
   void update_dem_walls();  // the walls' offsets and velocities from their bodies' poses

@@ -6,6 +6,7 @@
 // `concal study slump` map their options onto a SlumpSpec; calibration evaluates many.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -15,6 +16,7 @@
 #include "concal/analytic/slump.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/scene.hpp"
+#include "concal/virtual_rheometer/aggregate_grading.hpp"
 #include "concal/virtual_rheometer/law_choice.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
 
@@ -34,12 +36,19 @@ struct SlumpSpec {
   // without the rest rule (the run's result extrapolates to arrest).
   bool to_arrest = false;
   SlumpSettings run;  // output, the rest rule, the wall-time limit
+  // Coarse aggregate from a grading curve placed in the mould to a volume fraction (seeded;
+  // aggregate_grading.hpp, docs/dem.md); none: paste only.
+  std::optional<Grading> grading;
+  std::string grading_file;  // for the output and the run key
+  double aggregate_fraction = 0.4;
+  std::uint64_t aggregate_seed = 1;
 };
 
 struct PreparedSlump {
   solver::Scene scene;
-  std::string law_note;  // where the law came from and how it is regularised
-  SlumpSettings run;     // the rest rule off when judged at arrest
+  std::string law_note;                // where the law came from and how it is regularised
+  SlumpSettings run;                   // the rest rule off when judged at arrest
+  std::optional<Placement> aggregate;  // the placed stones, with a grading
 };
 
 // The spec's scene and settings, validated. Throws concal::InputError naming the input at fault
