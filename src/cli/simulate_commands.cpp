@@ -1,5 +1,7 @@
 // `concal simulate` and `concal verify`: the SPH solver from the command line.
 #include <fmt/format.h>
+
+#include <algorithm>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
@@ -25,6 +27,7 @@ json summary_json(const solver::RunSummary& s) {
           {"wall_particles", s.wall_particles},
           {"removed_particles", s.removed_particles},
           {"stages", s.stages},
+          {"dem_sub_steps", s.dem_sub_steps},
           {"failed", s.failed},
           {"failure", s.failure},
           {"interrupted", s.interrupted},
@@ -112,6 +115,10 @@ int run_simulate(const SimulateArgs& args) {
       s.wall_s, s.particle_steps_per_s, s.wall_s_per_physical_s, s.particles, s.fluid_particles,
       s.wall_particles, s.removed_particles, s.limited_by_force, s.limited_by_acoustic,
       s.limited_by_viscous);
+  if (s.dem_sub_steps > 0) {
+    fmt::print("  aggregate: {} DEM sub-steps ({:.1f} per step)\n", s.dem_sub_steps,
+               double(s.dem_sub_steps) / double(std::max(1L, s.steps)));
+  }
   if (!args.out_dir.empty()) fmt::print("  frames: {}/run.pvd (ParaView)\n", args.out_dir);
   if (!args.json_out.empty()) {
     json out = summary_json(s);

@@ -499,6 +499,7 @@ RunSummary Simulation::run(const RunOptions& options, const std::vector<Observer
   summary.picard_iterations = totals.picard_iterations;
   summary.cg_iterations = totals.cg_iterations;
   summary.max_cg_residual = totals.max_cg_residual;
+  summary.dem_sub_steps = dem_sub_steps_;
   summary.bytes_per_particle = engine_->bytes_per_particle();
   const auto& P = snapshot();  // also leaves the host mirror current for the caller
   summary.particles = P.size();

@@ -63,6 +63,7 @@ struct RunSummary {
   double bytes_per_particle = 0;
   long picard_iterations = 0, cg_iterations = 0;
   double max_cg_residual = 0;
+  long dem_sub_steps = 0;  // with aggregate: the DEM's sub-steps (docs/dem.md)
 };
 
 // A run's memory per particle, at most: 3.3 kB measured on the CPU (double, with the neighbour
