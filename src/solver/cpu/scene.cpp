@@ -473,6 +473,39 @@ void validate(const Scene& s) {
                       k, r, kSmallestAggregateRadiusDp, smallest));
     }
     if (s.dimension != 3) fail(fmt::format("aggregate[{}]: aggregate needs a 3-D scene", k));
+    const Vec& c = s.aggregates[k].center_m;
+    for (int d = 0; d < 3; ++d) {
+      const auto i = std::size_t(d);
+      if (c[i] - r < s.domain_min_m[i] || c[i] + r > s.domain_max_m[i]) {
+        fail(
+            fmt::format("aggregate[{}]: the sphere (centre [{}, {}, {}], radius {} m) reaches "
+                        "out of the domain",
+                        k, c[0], c[1], c[2], r));
+      }
+    }
+  }
+  // Pieces that start inside each other would meet with the whole overlap's Hertz force at once.
+  // Sorted along x, each is compared with those that can reach it.
+  std::vector<std::size_t> by_x(s.aggregates.size());
+  for (std::size_t k = 0; k < by_x.size(); ++k) by_x[k] = k;
+  std::sort(by_x.begin(), by_x.end(), [&](std::size_t a, std::size_t b) {
+    return s.aggregates[a].center_m[0] - s.aggregates[a].radius_m <
+           s.aggregates[b].center_m[0] - s.aggregates[b].radius_m;
+  });
+  for (std::size_t u = 0; u < by_x.size(); ++u) {
+    const Aggregate& a = s.aggregates[by_x[u]];
+    for (std::size_t v = u + 1; v < by_x.size(); ++v) {
+      const Aggregate& b = s.aggregates[by_x[v]];
+      if (b.center_m[0] - b.radius_m > a.center_m[0] + a.radius_m) break;
+      const double d = std::hypot(a.center_m[0] - b.center_m[0], a.center_m[1] - b.center_m[1],
+                                  a.center_m[2] - b.center_m[2]);
+      if (d < a.radius_m + b.radius_m) {
+        fail(fmt::format(
+            "aggregate[{}] and aggregate[{}] overlap by {:.3g} m at the start; move "
+            "them apart",
+            std::min(by_x[u], by_x[v]), std::max(by_x[u], by_x[v]), a.radius_m + b.radius_m - d));
+      }
+    }
   }
   // The values a command line may override after load are checked here again.
   if (!(std::isfinite(s.particle_spacing_m) && s.particle_spacing_m > 0)) {
