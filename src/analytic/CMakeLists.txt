@@ -6,6 +6,7 @@ add_library(concal_analytic
   arrest.cpp
   thin_layer.cpp
   files.cpp
-  hertz.cpp)
+  hertz.cpp
+  toml_text.cpp)
 target_include_directories(concal_analytic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(concal_analytic PUBLIC fmt::fmt PRIVATE concal_warnings)
+target_link_libraries(concal_analytic PUBLIC fmt::fmt PkgConfig::TOMLPP PRIVATE concal_warnings)

@@ -1,7 +1,7 @@
 #include "concal/fit/vane_geometry_file.hpp"
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
+#include "concal/analytic/toml_text.hpp"
 
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
@@ -9,13 +9,7 @@
 namespace concal::fit {
 
 analytic::VaneGeometry parse_vane_geometry(const std::string& text, const std::string& source) {
-  toml::table table;
-  try {
-    table = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table table = parse_toml(text, source);
   analytic::VaneGeometry g;
   struct Key {
     const char* name;

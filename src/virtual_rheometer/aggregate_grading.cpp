@@ -1,7 +1,6 @@
 #include "concal/virtual_rheometer/aggregate_grading.hpp"
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +10,7 @@
 
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
+#include "concal/analytic/toml_text.hpp"
 #include "concal/solver/stages/dem_walls.hpp"
 
 namespace concal::virtual_rheometer {
@@ -37,13 +37,7 @@ std::vector<double> numbers(const toml::node& node, const std::string& source, c
 }  // namespace
 
 Grading parse_grading(const std::string& text, const std::string& source) {
-  toml::table table;
-  try {
-    table = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table table = parse_toml(text, source);
   Grading g;
   struct Number {
     const char* key;

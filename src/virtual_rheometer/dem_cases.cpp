@@ -34,6 +34,14 @@ solver::DemMaterial glass(double restitution, double friction) {
 }
 constexpr double kRadius_m = 0.01;
 
+// The contact grid's box: ±0.1 m about the origin holds every impact here in a few cells.
+void small_search_box(DemSetup& s) {
+  for (int a = 0; a < 3; ++a) {
+    s.domain_min_m[a] = -0.1;
+    s.domain_max_m[a] = 0.1;
+  }
+}
+
 // One sphere of radius kRadius_m, material 0, at `position` moving at `velocity`.
 void add_sphere(DemSetup& s, const double position[3], const double velocity[3]) {
   DemBody b = solver::solid_sphere_body(kRadius_m, s.materials.at(0).density_kgm3, position);
@@ -129,10 +137,7 @@ DemSetup sphere_on_plane(double restitution, double friction, double normal_spee
   const double velocity[3] = {tangential_speed_ms, 0, -normal_speed_ms};
   add_sphere(s, position, velocity);
   s.walls.push_back({});
-  for (int a = 0; a < 3; ++a) {
-    s.domain_min_m[a] = -0.1;
-    s.domain_max_m[a] = 0.1;
-  }
+  small_search_box(s);
   return s;
 }
 
@@ -156,10 +161,7 @@ VerificationResult normal_impact(solver::Backend backend, int resolution) {
   const double towards[3] = {10, 0, 0}, back[3] = {-10, 0, 0};
   add_sphere(s, left, towards);
   add_sphere(s, right, back);
-  for (int a = 0; a < 3; ++a) {
-    s.domain_min_m[a] = -0.1;
-    s.domain_max_m[a] = 0.1;
-  }
+  small_search_box(s);
   const Impact run = run_impact(s, backend, [](const std::vector<DemBody>& b) {
     return 2 * kRadius_m - std::abs(b[1].position_m[0] - b[0].position_m[0]);
   });
@@ -394,14 +396,9 @@ held = true
   // SPH puts a wall's no-slip surface within about half a spacing of where its particles end;
   // a sphere's within one spacing at 3 spacings per radius (docs/dem.md has the resolutions).
   r.tolerance = 1.0;
-  r.steps = summary.steps;
-  r.wall_s = summary.wall_s;
-  r.particles = summary.particles;
-  r.stages = summary.stages;
-  r.viscosity_integration = summary.viscosity_integration;
-  r.backend = summary.backend;
-  r.passed = !summary.failed && samples > 0 && r.error <= r.tolerance;
-  if (summary.failed) r.notes = summary.failure + "; ";
+  finish_case(&r, summary);
+  r.passed = r.passed && samples > 0;
+  if (summary.failed) r.notes += "; ";
   r.notes += fmt::format(
       "U {:.4g} m/s against Hasimoto's {:.4g} ({:+.1f} %); drag {:.4g} N (the liquid's weight "
       "{:.4g}); R_eff {:.4g} R = R − {:.2f} dp; Re {:.2g}",

@@ -4,7 +4,16 @@
 #pragma once
 
 #include "concal/solver/engine.hpp"
+#include "concal/solver/simulation.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
+
+namespace concal::virtual_rheometer {
+
+// A case's run totals into its result, and its verdict: failed when the run failed or the error
+// exceeds the tolerance (verification.cpp; every case that runs a Simulation ends with it).
+void finish_case(VerificationResult* r, const solver::RunSummary& summary);
+
+}  // namespace concal::virtual_rheometer
 
 namespace concal::virtual_rheometer::dem_cases {
 

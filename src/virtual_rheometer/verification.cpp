@@ -28,6 +28,22 @@ using solver::ShapeKind;
 using solver::Simulation;
 using solver::Wall;
 
+void finish_case(VerificationResult* r, const solver::RunSummary& summary) {
+  r->steps = summary.steps;
+  r->wall_s = summary.wall_s;
+  r->particles = summary.particles;
+  r->stages = summary.stages;
+  r->viscosity_integration = summary.viscosity_integration;
+  r->backend = summary.backend;
+  r->params["cg_iterations"] = static_cast<double>(summary.cg_iterations);
+  r->params["picard_iterations"] = static_cast<double>(summary.picard_iterations);
+  if (summary.failed) {
+    r->notes = summary.failure;
+    r->error = std::numeric_limits<double>::infinity();
+  }
+  r->passed = !summary.failed && r->error <= r->tolerance;
+}
+
 namespace {
 
 // A four-blade vane in a Newtonian liquid acts as a cylinder of a radius a few % below its blades'
@@ -178,21 +194,8 @@ void measure_profile(Simulation& sim, Exact&& exact, VerificationResult* r, doub
   r->error_measure = "max over rows |u − u_exact| / u_max";
 }
 
-void finish(VerificationResult* r, Simulation& sim, const solver::RunSummary& summary) {
-  r->steps = summary.steps;
-  r->wall_s = summary.wall_s;
-  r->particles = summary.particles;
-  r->stages = summary.stages;
-  r->viscosity_integration = summary.viscosity_integration;
-  r->backend = summary.backend;
-  r->params["cg_iterations"] = static_cast<double>(summary.cg_iterations);
-  r->params["picard_iterations"] = static_cast<double>(summary.picard_iterations);
-  if (summary.failed) {
-    r->notes = summary.failure;
-    r->error = std::numeric_limits<double>::infinity();
-  }
-  (void)sim;
-  r->passed = !summary.failed && r->error <= r->tolerance;
+void finish(VerificationResult* r, Simulation&, const solver::RunSummary& summary) {
+  finish_case(r, summary);
 }
 
 // Plane Poiseuille, Newtonian (Morris, Fox & Zhu 1997 parameters:

@@ -11,6 +11,7 @@
 
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
+#include "concal/analytic/toml_text.hpp"
 #include "concal/solver/scene_schema.hpp"
 
 namespace concal::solver {
@@ -348,13 +349,7 @@ void check_material(const SectionReader& t, Material& m) {
 }  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table root = parse_toml(text, source);
   Scene scene;
   scene.source = source;
   // The tables of the file against the schema's sections.

@@ -144,6 +144,28 @@ struct BodyPose {
   double angular_velocity_rads[3] = {0, 0, 0};
 };
 
+// Hamilton product a ⊗ b, quaternions as (w, x, y, z).
+CONCAL_HD inline void quaternion_multiply(const double a[4], const double b[4], double out[4]) {
+  const double r[4] = {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+                       a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+                       a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+                       a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
+  for (int k = 0; k < 4; ++k) out[k] = r[k];
+}
+
+// v rotated by the unit quaternion q (body frame → world); with `inverse`, world → body.
+CONCAL_HD inline void quaternion_rotate(const double q[4], const double v[3], double out[3],
+                                        bool inverse = false) {
+  const double s = inverse ? -1.0 : 1.0;
+  const double w = q[0], x = s * q[1], y = s * q[2], z = s * q[3];
+  // v + 2w (u × v) + 2 u × (u × v), u = (x, y, z).
+  const double t[3] = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]),
+                       2 * (x * v[1] - y * v[0])};
+  out[0] = v[0] + w * t[0] + (y * t[2] - z * t[1]);
+  out[1] = v[1] + w * t[1] + (z * t[0] - x * t[2]);
+  out[2] = v[2] + w * t[2] + (x * t[1] - y * t[0]);
+}
+
 // Body b's step over [from, from + dt] from its motion, and its pose after it.
 CONCAL_HD inline void advance_body(const BodyMotion& m, const MotionSample* table, double from,
                                    double dt, BodyStep* step, BodyPose* pose) {
@@ -193,12 +215,7 @@ CONCAL_HD inline void advance_body(const BodyMotion& m, const MotionSample* tabl
     using std::sin;
     const double c = cos(0.5 * s.angle_rad), sn = sin(0.5 * s.angle_rad);
     const double r[4] = {c, sn * m.axis[0], sn * m.axis[1], sn * m.axis[2]};
-    const double* q = pose->orientation;
-    const double turned[4] = {r[0] * q[0] - r[1] * q[1] - r[2] * q[2] - r[3] * q[3],
-                              r[0] * q[1] + r[1] * q[0] + r[2] * q[3] - r[3] * q[2],
-                              r[0] * q[2] - r[1] * q[3] + r[2] * q[0] + r[3] * q[1],
-                              r[0] * q[3] + r[1] * q[2] - r[2] * q[1] + r[3] * q[0]};
-    for (int a = 0; a < 4; ++a) pose->orientation[a] = turned[a];
+    quaternion_multiply(r, pose->orientation, pose->orientation);
     for (int a = 0; a < 3; ++a) pose->angular_velocity_rads[a] = s.omega_rads * m.axis[a];
   }
   *step = s;

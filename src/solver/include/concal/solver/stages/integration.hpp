@@ -9,6 +9,7 @@
 #include "concal/solver/bodies.hpp"
 #include "concal/solver/neighbours.hpp"
 #include "concal/solver/particles.hpp"
+#include "concal/solver/stages/rigid_motion.hpp"
 
 namespace concal::solver {
 
@@ -145,10 +146,11 @@ CONCAL_HD void move_body_particle_kernel(int i, const ParticleView<Real>& p,
     p.x[i] = Real(m.axis_point_m[0] + m.displacement_m[0] + r[0]);
     p.y[i] = Real(m.axis_point_m[1] + m.displacement_m[1] + r[1]);
     p.z[i] = Real(m.axis_point_m[2] + m.displacement_m[2] + r[2]);
-    const double* w = m.spin_rads;
-    p.vx[i] = Real(m.velocity_ms[0] + w[1] * r[2] - w[2] * r[1]);
-    p.vy[i] = Real(m.velocity_ms[1] + w[2] * r[0] - w[0] * r[2]);
-    p.vz[i] = Real(m.velocity_ms[2] + w[0] * r[1] - w[1] * r[0]);
+    double v_new[3];
+    rigid_point_velocity(m.velocity_ms, m.spin_rads, r, v_new);
+    p.vx[i] = Real(v_new[0]);
+    p.vy[i] = Real(v_new[1]);
+    p.vz[i] = Real(v_new[2]);
   }
 }
 

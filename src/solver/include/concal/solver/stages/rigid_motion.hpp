@@ -9,30 +9,11 @@
 #include <cmath>
 
 #include "concal/analytic/hd.hpp"
+#include "concal/solver/bodies.hpp"
 
 namespace concal::solver {
 
-// Hamilton product a ⊗ b, quaternions as (w, x, y, z).
-CONCAL_HD inline void quaternion_multiply(const double a[4], const double b[4], double out[4]) {
-  const double r[4] = {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-                       a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-                       a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-                       a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
-  for (int k = 0; k < 4; ++k) out[k] = r[k];
-}
-
-// v rotated by the unit quaternion q (body frame → world); with `inverse`, world → body.
-CONCAL_HD inline void quaternion_rotate(const double q[4], const double v[3], double out[3],
-                                        bool inverse = false) {
-  const double s = inverse ? -1.0 : 1.0;
-  const double w = q[0], x = s * q[1], y = s * q[2], z = s * q[3];
-  // v + 2w (u × v) + 2 u × (u × v), u = (x, y, z).
-  const double t[3] = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]),
-                       2 * (x * v[1] - y * v[0])};
-  out[0] = v[0] + w * t[0] + (y * t[2] - z * t[1]);
-  out[1] = v[1] + w * t[1] + (z * t[0] - x * t[2]);
-  out[2] = v[2] + w * t[2] + (x * t[1] - y * t[0]);
-}
+// (quaternion_multiply and quaternion_rotate: bodies.hpp, the pose math of every body.)
 
 // The velocity V + ω × r of a rigid body's point at `arm` from its centre (seed Eq. 19).
 CONCAL_HD inline void rigid_point_velocity(const double velocity[3], const double omega[3],
