@@ -49,6 +49,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# Plots: PLplot's C++ binding (Debian's libplplot-dev; the cairo drivers for PNG and PDF).
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 
 # Warnings at zero for our own code; applied per target so third-party headers stay quiet.
 add_library(concal_warnings INTERFACE)
@@ -75,6 +77,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_subdirectory(src/analytic)
 add_subdirectory(src/fit)
+add_subdirectory(src/plot)
 add_subdirectory(src/solver)
 add_subdirectory(src/virtual_rheometer)
 add_subdirectory(src/cli)

@@ -6,7 +6,11 @@ cd "$(dirname "$0")/.."
 
 packages=(cmake g++ make pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libcli11-dev libfmt-dev
-          libgtest-dev libgmock-dev nlohmann-json3-dev libtomlplusplus-dev libboost-dev)
+          libgtest-dev libgmock-dev nlohmann-json3-dev libtomlplusplus-dev libboost-dev
+          libplplot-dev plplot-driver-cairo libpugixml-dev)
+# The test command also wants a headless browser, for the report's test (it skips without one).
+read -r -a extra <<< "${CONCAL_EXTRA_PACKAGES:-}"
+packages+=("${extra[@]}")
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -24,8 +24,13 @@ concal_add_test(test_fit validation
   test_raw_log.cpp test_plateaus.cpp test_fit.cpp
   LIBS concal_fit Boost::headers nlohmann_json::nlohmann_json)
 
+find_package(pugixml REQUIRED)
+concal_add_test(test_plot unit test_plot.cpp LIBS concal_cli_output pugixml::pugixml)
+
 concal_add_test(test_cli cli test_cli.cpp test_bad_inputs.cpp
-  LIBS nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
+  LIBS nlohmann_json::nlohmann_json PkgConfig::TOMLPP pugixml::pugixml)
+# The report's screenshot from the headless browser is kept here after a test run.
+target_compile_definitions(test_cli PRIVATE CONCAL_ARTEFACT_DIR="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(test_cli concal)
 
 concal_add_test(test_device gpu test_device.cpp LIBS concal_solver)

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <pugixml.hpp>
 #include <sstream>
 #include <string>
 
@@ -608,8 +609,11 @@ TEST_F(Cli, ASlumpCutShortAndRestartedIsTheSlumpLeftAlone) {
 // the result back as a law.
 TEST_F(Cli, CalibrateWritesAResultSimulateSlumpReadsBack) {
   const auto r = run("calibrate --slump-mm 150 --backend cpu --dp-m 0.05 --t-end-s 3 -q --json " +
-                     path("cal.json") + " --out " + path("cal") + " --cache " + path("cache.json"));
+                     path("cal.json") + " --out " + path("cal") + " --cache " + path("cache.json") +
+                     " --plot " + path("cal.svg"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  pugi::xml_document plot;
+  EXPECT_TRUE(plot.load_file(path("cal.svg").c_str()));
   std::ifstream in(path("cal.json"));
   const auto j = nlohmann::json::parse(in);
   for (const char* key : {"params", "ci95", "fixed", "measured", "simulated", "evaluations",
@@ -664,3 +668,113 @@ TEST_F(Cli, HelpInfoAndVersion) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// A PNG's width and height from its IHDR chunk (bytes 16–23, big-endian; PNG spec. 11.2.2).
+std::array<long, 2> png_size(const std::string& path) {
+  const std::string png = file_bytes(path);
+  if (png.size() < 24 || png.substr(1, 3) != "PNG") return {0, 0};
+  auto be32 = [&](std::size_t at) {
+    long v = 0;
+    for (std::size_t k = 0; k < 4; ++k) v = (v << 8) | static_cast<unsigned char>(png[at + k]);
+    return v;
+  };
+  return {be32(16), be32(20)};
+}
+
+long count_of(const std::string& text, const std::string& what) {
+  long n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+// --plot draws in the format the extension names: an SVG that parses, a PNG of the figure's size
+// (960 px wide; a title band of 34 px over two rows of 420), a PDF.
+TEST_F(Cli, FitDrawsItsPlotInTheFormatOfTheExtension) {
+  for (const char* name : {"fit.svg", "fit.png", "fit.pdf"}) {
+    const RunResult r = run("fit -q " + sample("E1.csv") + " --plot " + path(name));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  pugi::xml_document svg;
+  ASSERT_TRUE(svg.load_file(path("fit.svg").c_str()));
+  EXPECT_EQ(std::string(svg.child("svg").attribute("viewBox").value()), "0 0 960 874");
+  EXPECT_GT(svg.select_nodes("//polyline").size(), 100u);
+  EXPECT_EQ(png_size(path("fit.png")), (std::array<long, 2>{960, 874}));
+  EXPECT_EQ(file_bytes(path("fit.pdf")).substr(0, 5), "%PDF-");
+  // `concal plot` draws the same figure from the result file: it is built from the JSON either way.
+  ASSERT_EQ(run("fit -q " + sample("E1.csv") + " --json " + path("fit.json")).exit_code, 0);
+  const RunResult again = run("plot " + path("fit.json") + " -o " + path("again.svg"));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(file_bytes(path("again.svg")), file_bytes(path("fit.svg")));
+  // With --points there is no log to draw: the flow curves alone, one row.
+  ASSERT_EQ(run("filter " + sample("E1.csv") + " -o " + path("points.csv")).exit_code, 0);
+  ASSERT_EQ(
+      run("fit -q --points " + path("points.csv") + " --plot " + path("points.png")).exit_code, 0);
+  EXPECT_EQ(png_size(path("points.png")), (std::array<long, 2>{960, 454}));
+}
+
+// The report: one page from a fit and a slump (a mix file naming them), its figures inline, no
+// resource fetched from anywhere, every plateau in its table, and each result's command.
+TEST_F(Cli, ReportMakesOneSelfContainedPageFromTheResults) {
+  ASSERT_EQ(run("fit -q " + sample("E1.csv") + " --json " + path("fit.json")).exit_code, 0);
+  const auto slump = short_slump("--plot " + path("slump.png"), "slump.json");
+  ASSERT_FALSE(slump.is_null());
+  EXPECT_EQ(png_size(path("slump.png")), (std::array<long, 2>{1380, 474}));
+  write("mix.toml",
+        "name = \"Batch 12 <C30/37>\"\nnotes = \"vane ICAR, 20 °C\"\n"
+        "fit = \"fit.json\"\nslump = \"slump.json\"\n");
+  const RunResult r = run("report " + path("mix.toml") + " -o " + path("report.html"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string html = file_bytes(path("report.html"));
+  EXPECT_EQ(count_of(html, "<svg"), 2);  // the fit's figure and the slump's
+  EXPECT_NE(html.find("<h1>Batch 12 &lt;C30/37&gt;</h1>"), std::string::npos);
+  EXPECT_NE(html.find("vane ICAR, 20 °C"), std::string::npos);
+  for (const char* fetch : {"src=", "<link", "<script", "@import"}) {
+    EXPECT_EQ(html.find(fetch), std::string::npos) << fetch;
+  }
+  // The SVGs' clip paths refer to their own elements (url(#...)), never to a file.
+  EXPECT_EQ(count_of(html, "url("), count_of(html, "url(#"));
+  const auto fit = nlohmann::json::parse(std::ifstream(path("fit.json")));
+  const auto plateaus = html.substr(html.find("<table class=\"plateaus\">"));
+  EXPECT_EQ(count_of(plateaus.substr(0, plateaus.find("</table>")), "<tr>"),
+            static_cast<long>(fit["points"].size()) + 1);
+  EXPECT_NE(html.find(fit["command"].get<std::string>()), std::string::npos);
+  EXPECT_NE(html.find("Recommended: bingham."), std::string::npos);
+}
+
+// The page in a real browser (Debian's chromium, headless): it parses both figures as SVG
+// elements of the page, and a screenshot is kept beside the test binary as the run's artefact.
+TEST_F(Cli, TheReportRendersInAHeadlessBrowser) {
+  const std::string browser = std::system("command -v chromium > /dev/null 2>&1") == 0 ? "chromium"
+                              : std::system("command -v chromium-browser > /dev/null 2>&1") == 0
+                                  ? "chromium-browser"
+                                  : "";
+  if (browser.empty()) GTEST_SKIP() << "no chromium installed (apt-get install chromium)";
+  ASSERT_EQ(run("fit -q " + sample("E1.csv") + " --json " + path("fit.json")).exit_code, 0);
+  ASSERT_EQ(run("report --fit " + path("fit.json") + " -o " + path("report.html")).exit_code, 0);
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1400,2200 ";
+  const std::string url = "file://" + path("report.html");
+  const std::string dom = path("dom.html");
+  ASSERT_EQ(
+      std::system((browser + flags + "--dump-dom " + url + " > " + dom + " 2>/dev/null").c_str()),
+      0);
+  const std::string parsed = file_bytes(dom);
+  EXPECT_EQ(count_of(parsed, "<svg class=\"figure\""), 1);
+  EXPECT_NE(parsed.find("Recommended: bingham."), std::string::npos);
+  const std::string shot = std::string(CONCAL_ARTEFACT_DIR) + "/report.png";
+  fs::create_directories(CONCAL_ARTEFACT_DIR);
+  ASSERT_EQ(
+      std::system(
+          (browser + flags + "--screenshot=" + shot + " " + url + " > /dev/null 2>&1").c_str()),
+      0);
+  EXPECT_EQ(png_size(shot), (std::array<long, 2>{1400, 2200}));
+}

@@ -48,6 +48,27 @@ TEST(Slump, MeasuresAKnownCylinder) {
   EXPECT_NEAR(m.spread_area_mm, 300.0, 1e3 * dp);
 }
 
+TEST(Slump, TheHeightProfileOfACylinderIsItsHeightOutToItsRadius) {
+  // A lattice cylinder of radius 150 mm and height 200 mm (top row's centres at 195 mm): every
+  // ring of width dp out to the radius reads 200 mm (the top particle's centre + dp/2), and there
+  // is no ring beyond the lattice's last column; the wall particle above does not count.
+  const double dp = 0.01;
+  const auto profile = virtual_rheometer::height_profile(lattice_cylinder(0.15, 0.2, dp), dp);
+  ASSERT_EQ(profile.size(), 15u);  // rings 0–10 mm, ..., 140–150 mm
+  for (std::size_t k = 0; k < profile.size(); ++k) {
+    EXPECT_NEAR(profile[k].radius_mm, 5.0 + 10.0 * static_cast<double>(k), 1e-9);
+    EXPECT_NEAR(profile[k].height_mm, 200.0, 1e-9);
+  }
+  // A cone: the column at x = 55 mm is lower; its ring reads its own top, measured from the base.
+  auto cone = lattice_cylinder(0.03, 0.1, dp);
+  cone.add(solver::ParticleKind::fluid, {0.055, 0.0, 0.025}, 1000, 1);
+  const auto shifted = virtual_rheometer::height_profile(cone, dp, {0.0, 0.0, -0.1});
+  ASSERT_EQ(shifted.size(), 4u);  // rings 0, 1, 2 of the cylinder, 5 of the lone particle
+  EXPECT_NEAR(shifted[0].height_mm, 200.0, 1e-9);
+  EXPECT_NEAR(shifted[3].radius_mm, 55.0, 1e-9);
+  EXPECT_NEAR(shifted[3].height_mm, 130.0, 1e-9);
+}
+
 TEST(Slump, ARimParticleMissingOnAnAxisDoesNotMoveTheDiameter) {
   // A spread's rim is one or two particles thick: which particle sits on an axis is chance, not
   // the material's extent. Taking out the outermost columns on the +x axis (x = 145 mm, y = ±5

@@ -11,8 +11,11 @@
 #include "concal/analytic/files.hpp"
 #include "concal/fit/calibration.hpp"
 #include "concal/fit/fit_result.hpp"
+#include "concal/plot/render.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/slump_calibration.hpp"
+#include "plots.hpp"
+#include "report.hpp"
 
 namespace concal::cli {
 
@@ -159,6 +162,8 @@ void add_calibrate_command(CLI::App& app, CalibrateArgs& a, std::function<int()>
   cmd->add_option("--json", a.json_out,
                   "Write the result as JSON (atomically); simulate-slump --rheology reads it");
   cmd->add_option("--out", a.out_dir, "Folder for calibration.json and evaluations.csv");
+  cmd->add_option("--plot", a.plot_out,
+                  "Draw the misfit and the measures of each simulation (.svg, .png or .pdf)");
   cmd->add_flag("-q,--quiet", a.quiet, "Only the result");
   cmd->callback([&run, &a] { run = [&a] { return run_calibrate(a); }; });
 }
@@ -173,8 +178,10 @@ int run_calibrate(const CalibrateArgs& a) {
               {{"--json", a.json_out},
                {"--cache", a.options.cache_file},
                {"--out's calibration.json", in_out("calibration.json")},
-               {"--out's evaluations.csv", in_out("evaluations.csv")}},
+               {"--out's evaluations.csv", in_out("evaluations.csv")},
+               {"--plot", a.plot_out}},
               {{"--out", a.out_dir}});
+  if (!a.plot_out.empty()) plot::check_plot_path("--plot", a.plot_out);
   virtual_rheometer::SlumpCalibrationRequest request = a.request;
   auto& spec = request.base;
   spec.inputs.name = option_name;
@@ -359,6 +366,8 @@ int run_calibrate(const CalibrateArgs& a) {
   json law_params = fixed;
   law_params.update(params);
   json out = {
+      {"command", command_line()},
+      {"concal_version", CONCAL_VERSION},
       {"params", params},
       {"ci95", ci95},
       {"fixed", fixed},
@@ -391,6 +400,12 @@ int run_calibrate(const CalibrateArgs& a) {
   if (!a.out_dir.empty()) {
     write_file_atomically((std::filesystem::path(a.out_dir) / "calibration.json").string(), text);
     write_file_atomically((std::filesystem::path(a.out_dir) / "evaluations.csv").string(), csv);
+  }
+  if (!a.plot_out.empty()) {
+    plot::render(calibration_figure(fmt::format("concal calibrate: {} ({})", plan.model,
+                                                result.converged ? "converged" : "not converged"),
+                                    out),
+                 a.plot_out);
   }
   return result.converged ? 0 : 2;
 }

@@ -6,8 +6,10 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
 #include "concal/fit/raw_log.hpp"
+#include "concal/plot/render.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/scene_schema.hpp"
+#include "plots.hpp"
 #include "report.hpp"
 
 namespace concal::cli {
@@ -26,6 +28,8 @@ struct Points {
   std::optional<fit::PlateauPoint> breakdown;
   int transient_samples = 0;
   std::vector<std::string> warnings;
+  std::optional<fit::RawLog> log;  // the raw log and what the filter made of it (not --points)
+  std::optional<fit::FilterResult> filtered;
 };
 
 Points load_points(const std::string& path, bool already_points, const fit::FilterOptions& filter) {
@@ -43,13 +47,14 @@ Points load_points(const std::string& path, bool already_points, const fit::Filt
     }
     return out;
   }
-  const fit::RawLog log = fit::read_raw_log(path);
-  fit::FilterResult filtered = fit::filter_plateaus(log, filter);
-  out.points = std::move(filtered.points);
-  out.breakdown = filtered.breakdown;
-  out.transient_samples = filtered.transient_samples;
-  out.warnings = log.warnings;
-  out.warnings.insert(out.warnings.end(), filtered.warnings.begin(), filtered.warnings.end());
+  out.log = fit::read_raw_log(path);
+  out.filtered = fit::filter_plateaus(*out.log, filter);
+  out.points = out.filtered->points;
+  out.breakdown = out.filtered->breakdown;
+  out.transient_samples = out.filtered->transient_samples;
+  out.warnings = out.log->warnings;
+  out.warnings.insert(out.warnings.end(), out.filtered->warnings.begin(),
+                      out.filtered->warnings.end());
   if (out.points.empty()) {
     throw InputError(fmt::format(
         "{}: no speed plateau found (a plateau is at least {} s at a constant speed above {} "
@@ -107,6 +112,8 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
       ->check(positive_number());
   cmd->add_option("--json", args.json_out, "Write the full result as JSON (atomically)");
   cmd->add_option("--csv", args.csv_out, "Write the points and model predictions as CSV");
+  cmd->add_option("--plot", args.plot_out,
+                  "Draw the log, its plateaus and the fits (.svg, .png or .pdf by the extension)");
   cmd->add_flag("-q,--quiet", args.quiet, "Print nothing but warnings and errors");
   add_geometry_options(*cmd, args.geometry);
   add_filter_options(*cmd, args.filter);
@@ -115,7 +122,8 @@ void add_fit_command(CLI::App& app, FitArgs& args, std::function<int()>& run) {
 
 int run_fit(const FitArgs& args) {
   check_paths({{"the log", args.log}, {"--geometry", args.geometry.file}},
-              {{"--json", args.json_out}, {"--csv", args.csv_out}});
+              {{"--json", args.json_out}, {"--csv", args.csv_out}, {"--plot", args.plot_out}});
+  if (!args.plot_out.empty()) plot::check_plot_path("--plot", args.plot_out);
   const fit::FitSetup setup = make_setup(args);
   const fit::FilterOptions filter = resolve_filter(args.filter);
   Points loaded = load_points(args.log, args.points_only, filter);
@@ -140,42 +148,22 @@ int run_fit(const FitArgs& args) {
   }
   print_warnings(warnings);
 
-  if (!args.json_out.empty()) {
-    json out;
-    out["concal_version"] = CONCAL_VERSION;
-    out["input"] = args.log;
-    out["conversion"] = conversion_json(setup);
-    out["filter"] = {{"window_s", filter.window_s},
-                     {"min_plateau_s", filter.min_plateau_s},
-                     {"spike_threshold", filter.spike_threshold},
-                     {"breakdown_s", filter.breakdown_s ? json(*filter.breakdown_s) : json("auto")},
-                     {"transient_samples", loaded.transient_samples}};
-    out["points"] = points_json(loaded.points, setup);
-    out["breakdown"] =
-        loaded.breakdown ? points_json({*loaded.breakdown}, setup)[0] : json(nullptr);
-    out["fits"] = json::array();
-    for (const auto& f : report.fits) out["fits"].push_back(fit_json(f));
-    out["recommended_model"] =
-        report.recommended ? json(analytic::to_string(*report.recommended)) : json(nullptr);
-    out["recommendation_reason"] = report.recommendation_reason;
-    if (report.apparent) {
-      const auto& a = *report.apparent;
-      out["apparent"] = {{"paper_constants", a.paper_constants},
-                         {"stress_per_torque_Pa_per_Nm", a.stress_per_torque_Pa_per_Nm},
-                         {"tau0_Pa", a.tau0_Pa},
-                         {"K_app_Pa_per_rpsn", a.K_app_Pa_per_rpsn},
-                         {"n", a.n},
-                         {"bingham_rate_per_speed_s", a.bingham_rate_per_speed_s},
-                         {"bingham_tau0_Pa", a.bingham_tau0_Pa},
-                         {"bingham_mu_Pas", a.bingham_mu_Pas},
-                         {"valid", a.valid}};
-    }
-    out["warnings"] = warnings;
-    write_file_atomically(args.json_out, out.dump(2) + "\n");
-  }
+  FitOutputs outputs;
+  outputs.input = args.log;
+  outputs.filter = &filter;
+  outputs.points = &loaded.points;
+  outputs.breakdown = loaded.breakdown;
+  outputs.transient_samples = loaded.transient_samples;
+  outputs.log = loaded.log ? &*loaded.log : nullptr;
+  outputs.filtered = loaded.filtered ? &*loaded.filtered : nullptr;
+  outputs.report = &report;
+  outputs.warnings = warnings;
+  const json out = fit_result_json(outputs, setup);
+  if (!args.json_out.empty()) write_file_atomically(args.json_out, out.dump(2) + "\n");
   if (!args.csv_out.empty()) {
     write_file_atomically(args.csv_out, points_csv(loaded.points, setup, report.fits));
   }
+  if (!args.plot_out.empty()) plot::render(fit_figure(out, outputs.log), args.plot_out);
   return 0;
 }
 

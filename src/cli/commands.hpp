@@ -27,7 +27,7 @@ struct FitArgs {
   bool robust = false;
   double hbp_m_s = 0;
   double critical_rate_s = 0;
-  std::string json_out, csv_out;
+  std::string json_out, csv_out, plot_out;
   bool quiet = false;
   GeometryArgs geometry;
   FilterArgs filter;
@@ -67,8 +67,8 @@ struct VerifyArgs {
 struct SlumpArgs {
   virtual_rheometer::SlumpSpec spec;
   LawArgs law;  // onto spec's law, model, inputs and density
-  std::string plate, backend = "auto", json_out;
-  std::string restart;  // simulate-slump: a checkpoint to continue
+  std::string plate, backend = "auto", json_out, plot_out;
+  std::string restart;     // simulate-slump: a checkpoint to continue
   std::string aggregates;  // a grading file: coarse aggregate in the mould
   bool quiet = false;
   bool uncertainty = false;  // simulate-slump: the corners of the fit's 95 % intervals
@@ -117,7 +117,7 @@ struct CalibrateArgs {
   virtual_rheometer::SlumpCalibrationRequest request;
   fit::CalibrationOptions options;
   std::vector<std::string> fix, bounds;
-  std::string rheology_json, fit_model, plate, backend = "auto", json_out, out_dir;
+  std::string rheology_json, fit_model, plate, backend = "auto", json_out, out_dir, plot_out;
   double dp_m = 0.015;
   std::optional<double> coarse_dp_m;
   // Each run's end: the measures are extrapolated to arrest from it (docs/calibration.md).
@@ -132,11 +132,25 @@ struct VaneArgs {
   virtual_rheometer::VaneSpec spec;
   GeometryArgs geometry;
   LawArgs law;
-  std::string backend = "auto", log_out, json_out;
+  std::string backend = "auto", log_out, json_out, plot_out;
   bool quiet = false;
 };
 void add_vane_command(CLI::App& app, VaneArgs& args, std::function<int()>& run);
 int run_vane(const VaneArgs& args);
+
+// report: one HTML page from the results (cli/html_report.hpp).
+struct ReportArgs {
+  std::string mix_file, fit_json, slump_json, calibration_json, title, output;
+};
+void add_report_command(CLI::App& app, ReportArgs& args, std::function<int()>& run);
+int run_report(const ReportArgs& args);
+
+// plot: a result file drawn again.
+struct PlotArgs {
+  std::string result_json, output;
+};
+void add_plot_command(CLI::App& app, PlotArgs& args, std::function<int()>& run);
+int run_plot(const PlotArgs& args);
 
 void add_validate_slump_command(CLI::App& app, ValidateSlumpArgs& args, std::function<int()>& run);
 int run_validate_slump(const ValidateSlumpArgs& args);

@@ -14,6 +14,7 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/run_loop.hpp"
 #include "concal/solver/simulation.hpp"
+#include "report.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"concal: fresh-concrete rheology from vane logs, virtual tests and calibration"};
@@ -48,9 +49,14 @@ int main(int argc, char** argv) {
   concal::cli::add_vane_command(app, vane_args, run);
   concal::cli::CalibrateArgs calibrate_args;
   concal::cli::add_calibrate_command(app, calibrate_args, run);
+  concal::cli::ReportArgs report_args;
+  concal::cli::add_report_command(app, report_args, run);
+  concal::cli::PlotArgs plot_args;
+  concal::cli::add_plot_command(app, plot_args, run);
   concal::cli::add_scene_keys_command(app, run);
   concal::cli::add_info_command(app, run);
 
+  concal::cli::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,6 +1,7 @@
 #include "report.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -57,6 +58,147 @@ json conversion_json(const fit::FitSetup& setup) {
     out["shear_stress"] = "shear_stress_Pa = torque / (2 pi H R1^2), the stress at the vane";
     out["shear_rate"] = "shear_rate_s = 2 omega R2^2 / (R2^2 - R1^2), Newtonian rate at R1";
   }
+  return out;
+}
+
+namespace {
+
+std::string& command_line_storage() {
+  static std::string line;
+  return line;
+}
+
+// Speeds at which the fitted curves are drawn: from a twentieth of the slowest plateau to 10 %
+// past the fastest.
+std::vector<double> curve_speeds(const std::vector<fit::PlateauPoint>& points) {
+  double lo = points.front().speed_rps, hi = lo;
+  for (const auto& p : points) {
+    lo = std::min(lo, p.speed_rps);
+    hi = std::max(hi, p.speed_rps);
+  }
+  const double start = 0.05 * lo, end = 1.1 * hi;
+  std::vector<double> speeds;
+  constexpr int kSamples = 120;
+  for (int i = 0; i <= kSamples; ++i) speeds.push_back(start + (end - start) * i / kSamples);
+  return speeds;
+}
+
+}  // namespace
+
+void set_command_line(int argc, const char* const* argv) {
+  std::string line;
+  for (int i = 0; i < argc; ++i) {
+    std::string word = argv[i];
+    const bool plain = !word.empty() && word.find_first_not_of(
+                                            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                            "0123456789-_./=:,+%@") == std::string::npos;
+    if (!plain) {
+      std::string quoted = "'";
+      for (char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      word = quoted + "'";
+    }
+    line += (i ? " " : "") + word;
+  }
+  command_line_storage() = line;
+}
+
+const std::string& command_line() {
+  return command_line_storage();
+}
+
+json curves_json(const std::vector<fit::PlateauPoint>& points, const fit::FitReport& report,
+                 const fit::FitSetup& setup) {
+  json out = json::array();
+  if (points.empty()) return out;
+  const std::vector<double> speeds = curve_speeds(points);
+  for (const auto& f : report.fits) {
+    if (!f.converged) continue;
+    const bool recommended = report.recommended && *report.recommended == f.model;
+    json curve = {{"model", analytic::to_string(f.model)},
+                  {"recommended", recommended},
+                  {"speed_rps", json::array()},
+                  {"torque_Nm", json::array()},
+                  {"shear_rate_s", json::array()},
+                  {"shear_stress_Pa", json::array()}};
+    json band = {{"speed_rps", json::array()}, {"low_Nm", json::array()},
+                 {"high_Nm", json::array()},   {"shear_rate_s", json::array()},
+                 {"low_Pa", json::array()},    {"high_Pa", json::array()}};
+    for (double n : speeds) {
+      const double t = fit::predicted_torque_Nm(setup, f.law, n);
+      const ConvertedPoint c = convert_point(setup, n, t);
+      curve["speed_rps"].push_back(n);
+      curve["torque_Nm"].push_back(t);
+      curve["shear_rate_s"].push_back(c.shear_rate_s);
+      curve["shear_stress_Pa"].push_back(c.shear_stress_Pa);
+      if (!recommended) continue;
+      const auto b = fit::torque_band95_Nm(setup, f, n);
+      if (!b) continue;
+      band["speed_rps"].push_back(n);
+      band["low_Nm"].push_back((*b)[0]);
+      band["high_Nm"].push_back((*b)[1]);
+      band["shear_rate_s"].push_back(c.shear_rate_s);
+      band["low_Pa"].push_back(convert_point(setup, n, (*b)[0]).shear_stress_Pa);
+      band["high_Pa"].push_back(convert_point(setup, n, (*b)[1]).shear_stress_Pa);
+    }
+    curve["band95"] = band["speed_rps"].empty() ? json(nullptr) : band;
+    out.push_back(curve);
+  }
+  return out;
+}
+
+json fit_result_json(const FitOutputs& o, const fit::FitSetup& setup) {
+  const fit::FilterOptions& filter = *o.filter;
+  const fit::FitReport& report = *o.report;
+  json out;
+  out["concal_version"] = CONCAL_VERSION;
+  out["command"] = command_line();
+  out["input"] = o.input;
+  out["conversion"] = conversion_json(setup);
+  out["filter"] = {{"window_s", filter.window_s},
+                   {"min_plateau_s", filter.min_plateau_s},
+                   {"settle_s", filter.settle_s},
+                   {"speed_tolerance_rps", filter.speed_tolerance_rps},
+                   {"speed_tolerance_rel", filter.speed_tolerance_rel},
+                   {"min_speed_rps", filter.min_speed_rps},
+                   {"spike_threshold", filter.spike_threshold},
+                   {"drift_t_limit", filter.drift_t_limit},
+                   {"drift_rel_limit", filter.drift_rel_limit},
+                   {"breakdown_s", filter.breakdown_s ? json(*filter.breakdown_s) : json("auto")},
+                   {"transient_samples", o.transient_samples}};
+  out["points"] = points_json(*o.points, setup);
+  out["breakdown"] = o.breakdown ? points_json({*o.breakdown}, setup)[0] : json(nullptr);
+  json rejected = {{"time_s", json::array()},
+                   {"speed_rps", json::array()},
+                   {"torque_Nm", json::array()},
+                   {"line", json::array()}};
+  if (o.log && o.filtered) {
+    for (std::size_t i : o.filtered->rejected_samples) {
+      rejected["time_s"].push_back(o.log->time_s[i]);
+      rejected["speed_rps"].push_back(o.log->speed_rps[i]);
+      rejected["torque_Nm"].push_back(o.log->torque_Nm[i]);
+      rejected["line"].push_back(o.log->line[i]);
+    }
+  }
+  out["rejected_samples"] = rejected;
+  out["fits"] = json::array();
+  for (const auto& f : report.fits) out["fits"].push_back(fit_json(f));
+  out["curves"] = curves_json(*o.points, report, setup);
+  out["recommended_model"] =
+      report.recommended ? json(analytic::to_string(*report.recommended)) : json(nullptr);
+  out["recommendation_reason"] = report.recommendation_reason;
+  if (report.apparent) {
+    const auto& a = *report.apparent;
+    out["apparent"] = {{"paper_constants", a.paper_constants},
+                       {"stress_per_torque_Pa_per_Nm", a.stress_per_torque_Pa_per_Nm},
+                       {"tau0_Pa", a.tau0_Pa},
+                       {"K_app_Pa_per_rpsn", a.K_app_Pa_per_rpsn},
+                       {"n", a.n},
+                       {"bingham_rate_per_speed_s", a.bingham_rate_per_speed_s},
+                       {"bingham_tau0_Pa", a.bingham_tau0_Pa},
+                       {"bingham_mu_Pas", a.bingham_mu_Pas},
+                       {"valid", a.valid}};
+  }
+  out["warnings"] = o.warnings;
   return out;
 }
 

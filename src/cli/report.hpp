@@ -2,11 +2,13 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "concal/fit/model_fit.hpp"
 #include "concal/fit/plateaus.hpp"
+#include "concal/fit/raw_log.hpp"
 
 namespace concal::cli {
 
@@ -25,6 +27,32 @@ nlohmann::json conversion_json(const fit::FitSetup& setup);
 nlohmann::json points_json(const std::vector<fit::PlateauPoint>& points,
                            const fit::FitSetup& setup);
 nlohmann::json fit_json(const fit::ModelFit& fit);
+
+// The fitted curves as drawn and reported: for each converged model, the torque (and converted
+// stress) at 121 speeds from a twentieth of the slowest plateau to 10 % past the fastest; for the
+// recommended one its 95 % band (fit::torque_band95_Nm) as well.
+nlohmann::json curves_json(const std::vector<fit::PlateauPoint>& points,
+                           const fit::FitReport& report, const fit::FitSetup& setup);
+
+// The whole result of `concal fit` as its --json writes it (and as --plot and `concal report`
+// draw it): inputs, conversion, filter, points, fits, curves, the rejected samples, warnings.
+struct FitOutputs {
+  std::string input;
+  const fit::FilterOptions* filter = nullptr;
+  const std::vector<fit::PlateauPoint>* points = nullptr;
+  std::optional<fit::PlateauPoint> breakdown;
+  int transient_samples = 0;
+  const fit::RawLog* log = nullptr;             // with the filter's result, for the rejected
+  const fit::FilterResult* filtered = nullptr;  // samples (none with --points)
+  const fit::FitReport* report = nullptr;
+  std::vector<std::string> warnings;
+};
+nlohmann::json fit_result_json(const FitOutputs& outputs, const fit::FitSetup& setup);
+
+// The command line that made a result (set once by main), shell-quoted where a word needs it:
+// every result file says how to make it again.
+void set_command_line(int argc, const char* const* argv);
+const std::string& command_line();
 
 std::string points_csv(const std::vector<fit::PlateauPoint>& points, const fit::FitSetup& setup,
                        const std::vector<fit::ModelFit>& fits);

@@ -11,9 +11,12 @@
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
 #include "concal/fit/fit_result.hpp"
+#include "concal/plot/render.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/slump_calibration.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
+#include "plots.hpp"
+#include "report.hpp"
 #include "slump_json.hpp"
 
 namespace concal::cli {
@@ -70,6 +73,8 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
   cmd->add_option("--vtk-every-s", spec.run.vtk_every_s, "Seconds between VTK frames (with --out)")
       ->check(positive_number());
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
+  cmd->add_option("--plot", a.plot_out,
+                  "Draw the result (.svg, .png or .pdf by the extension; docs/plots.md)");
   cmd->add_flag("-q,--quiet", a.quiet, "Only the summary");
   cmd->add_flag("--profile", spec.run.profile,
                 "Time each phase of the step and print the breakdown (synchronises the GPU)");
@@ -116,7 +121,8 @@ json placement_json(const virtual_rheometer::Placement& p, const virtual_rheomet
 // the options (--tau-y-Pa for tau_y_Pa).
 virtual_rheometer::SlumpSpec slump_spec(const SlumpArgs& a) {
   check_paths({{"--scene", a.spec.scene_file}, {"--rheology", a.law.rheology_json}},
-              {{"--json", a.json_out}}, {{"--out", a.spec.run.out_dir}});
+              {{"--json", a.json_out}, {"--plot", a.plot_out}}, {{"--out", a.spec.run.out_dir}});
+  if (!a.plot_out.empty()) plot::check_plot_path("--plot", a.plot_out);
   virtual_rheometer::SlumpSpec spec = a.spec;
   set_law(a.law, &spec);
   if (!a.plate.empty()) spec.plate_slip = a.plate == "slip";
@@ -288,49 +294,30 @@ int run_slump(const SlumpArgs& a) {
     for (const auto& [phase, seconds] : r.phase_seconds) fmt::print(" | {} {:.3g}", phase, seconds);
     fmt::print("\n");
   }
-  if (!a.json_out.empty()) {
-    json series = json::array();
-    for (const auto& s : r.series) {
-      series.push_back({{"time_s", s.time_s},
-                        {"slump_mm", s.slump_mm},
-                        {"spread_mm", s.spread_mm},
-                        {"spread_x_mm", s.spread_x_mm},
-                        {"spread_y_mm", s.spread_y_mm},
-                        {"spread_area_mm", s.spread_area_mm},
-                        {"max_speed_ms", s.max_speed_ms},
-                        {"steps", s.steps},
-                        {"picard_iterations", s.picard_iterations},
-                        {"cg_iterations", s.cg_iterations},
-                        {"plate_load_N", s.plate_load_N},
-                        {"cone_force_z_N", s.cone_force_z_N},
-                        {"cone_face_normal_N", s.cone_face_normal_N},
-                        {"cone_face_drag_N", s.cone_face_drag_N}});
-    }
-    json out = slump_result_json(r);
-    out.update({{"density_kgm3", scene.material.density_kgm3},
-                {"model", analytic::to_string(law.kind)},
-                {"model_source", note},
-                {"params", params_json},
-                {"viscosity_integration", r.viscosity_integration},
-                {"plate", virtual_rheometer::plate_condition(scene)},
-                {"aggregate",
-                 prepared.aggregate ? placement_json(*prepared.aggregate, spec) : json(nullptr)},
-                {"to_arrest", spec.to_arrest},
-                {"rest_speed_ms", spec.run.rest_speed_ms},
-                {"rest_hold_s", spec.to_arrest ? json() : json(spec.run.rest_hold_s)},
-                {"theory",
-                 {{"abrams_cone", abrams},
-                  {"paste_volume_m3", theory.paste_volume_m3},
-                  {"hu_de_larrard_slump_mm", abrams ? json(theory.hu_de_larrard_slump_mm) : json()},
-                  {"roussel_2006_slump_mm", abrams ? json(theory.roussel_2006_slump_mm) : json()},
-                  {"band_low_mm", abrams ? json(band.low_mm) : json()},
-                  {"band_high_mm", abrams ? json(band.high_mm) : json()},
-                  {"correlations_in_range", abrams && band.in_range},
-                  {"roussel_coussot_spread_mm", theory.roussel_coussot_spread_mm}}},
-                {"stages", r.stages},
-                {"events", r.events},
-                {"timeseries", series}});
-    write_file_atomically(a.json_out, out.dump(2) + "\n");
+  json out = slump_result_json(r);
+  out.update({{"command", command_line()},
+              {"concal_version", CONCAL_VERSION},
+              {"density_kgm3", scene.material.density_kgm3},
+              {"model", analytic::to_string(law.kind)},
+              {"model_source", note},
+              {"params", params_json},
+              {"viscosity_integration", r.viscosity_integration},
+              {"plate", virtual_rheometer::plate_condition(scene)},
+              {"aggregate",
+               prepared.aggregate ? placement_json(*prepared.aggregate, spec) : json(nullptr)},
+              {"to_arrest", spec.to_arrest},
+              {"rest_speed_ms", spec.run.rest_speed_ms},
+              {"rest_hold_s", spec.to_arrest ? json() : json(spec.run.rest_hold_s)},
+              {"theory", slump_theory_json(theory, mould_outline(scene))},
+              {"stages", r.stages},
+              {"events", r.events},
+              {"timeseries", timeseries_json(r)}});
+  if (!a.json_out.empty()) write_file_atomically(a.json_out, out.dump(2) + "\n");
+  if (!a.plot_out.empty()) {
+    plot::render(slump_figure(fmt::format("concal simulate-slump: {}{}",
+                                          analytic::to_string(law.kind), params_text),
+                              out),
+                 a.plot_out);
   }
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", r.failure);
@@ -400,6 +387,16 @@ int run_slump_uncertainty(const SlumpArgs& a) {
                                               .dump(2) +
                                           "\n");
   }
+  if (!a.plot_out.empty()) {
+    json drawn = slump_result_json(centre);
+    drawn["theory"] = slump_theory_json(virtual_rheometer::slump_theory(prepared.scene),
+                                        mould_outline(prepared.scene));
+    drawn["timeseries"] = timeseries_json(centre);
+    plot::render(slump_figure(fmt::format("concal simulate-slump --uncertainty: the centre of {}",
+                                          fitted.source),
+                              drawn),
+                 a.plot_out);
+  }
   return failed ? 2 : 0;
 }
 
@@ -448,26 +445,40 @@ int run_study_slump(const StudyArgs& args) {
       "(spread: mean of two orthogonal diameters; area: the area-equivalent diameter, which a "
       "lopsided or fingered spread does not inflate; d: difference from the finest resolution at "
       "the default plateau and smoothing; F: h = F·√3·dp)\n");
+  json runs = json::array();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    const char* sweep = i < spacings                                ? "resolution"
+                        : i < spacings + args.plateau_ratios.size() ? "plateau"
+                                                                    : "smoothing";
+    runs.push_back({{"sweep", sweep},
+                    {"dp_m", row.dp_m},
+                    {"plateau_over_mu_p", row.plateau_over_mu_p},
+                    {"smoothing_factor", row.smoothing_factor},
+                    {"smoothing_length_m", row.smoothing_length_m},
+                    {"particles", row.result.particles},
+                    {"steps", row.result.steps},
+                    {"wall_s", row.result.wall_s},
+                    {"slump_mm", row.result.final.slump_mm},
+                    {"spread_mm", row.result.final.spread_mm},
+                    {"spread_area_mm", row.result.final.spread_area_mm},
+                    {"t500_s", row.result.t500_s ? json(*row.result.t500_s) : json()},
+                    {"stopped", row.result.stopped},
+                    {"final_time_s", row.result.final_time_s},
+                    {"backend", row.result.backend}});
+  }
+  const json out = {{"command", command_line()},
+                    {"concal_version", CONCAL_VERSION},
+                    {"model_source", note},
+                    {"runs", runs}};
   if (!args.slump.json_out.empty()) {
-    json out = json::array();
-    for (const auto& row : rows) {
-      out.push_back({{"dp_m", row.dp_m},
-                     {"plateau_over_mu_p", row.plateau_over_mu_p},
-                     {"smoothing_factor", row.smoothing_factor},
-                     {"smoothing_length_m", row.smoothing_length_m},
-                     {"particles", row.result.particles},
-                     {"steps", row.result.steps},
-                     {"wall_s", row.result.wall_s},
-                     {"slump_mm", row.result.final.slump_mm},
-                     {"spread_mm", row.result.final.spread_mm},
-                     {"spread_area_mm", row.result.final.spread_area_mm},
-                     {"t500_s", row.result.t500_s ? json(*row.result.t500_s) : json()},
-                     {"stopped", row.result.stopped},
-                     {"final_time_s", row.result.final_time_s},
-                     {"backend", row.result.backend}});
-    }
-    write_file_atomically(args.slump.json_out,
-                          json{{"model_source", note}, {"runs", out}}.dump(2) + "\n");
+    write_file_atomically(args.slump.json_out, out.dump(2) + "\n");
+  }
+  if (!args.slump.plot_out.empty()) {
+    plot::render(
+        study_figure(fmt::format("concal study slump: {} on {}", note, rows.front().result.backend),
+                     out),
+        args.slump.plot_out);
   }
   return 0;
 }

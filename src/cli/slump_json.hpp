@@ -8,11 +8,39 @@
 
 namespace concal::cli {
 
+// The run's samples, one object per sample, units in the keys.
+inline nlohmann::json timeseries_json(const virtual_rheometer::SlumpResult& r) {
+  nlohmann::json series = nlohmann::json::array();
+  for (const auto& s : r.series) {
+    series.push_back({{"time_s", s.time_s},
+                      {"slump_mm", s.slump_mm},
+                      {"spread_mm", s.spread_mm},
+                      {"spread_x_mm", s.spread_x_mm},
+                      {"spread_y_mm", s.spread_y_mm},
+                      {"spread_area_mm", s.spread_area_mm},
+                      {"max_speed_ms", s.max_speed_ms},
+                      {"steps", s.steps},
+                      {"picard_iterations", s.picard_iterations},
+                      {"cg_iterations", s.cg_iterations},
+                      {"plate_load_N", s.plate_load_N},
+                      {"cone_force_z_N", s.cone_force_z_N},
+                      {"cone_face_normal_N", s.cone_face_normal_N},
+                      {"cone_face_drag_N", s.cone_face_drag_N}});
+  }
+  return series;
+}
+
 inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r) {
   const auto at_rest = [&](double value) { return r.stopped ? nlohmann::json(value) : nullptr; };
   const auto arrested = [](const analytic::ArrestExtrapolation& e) {
     return e.valid ? nlohmann::json(e.arrested) : nullptr;
   };
+  nlohmann::json profile = {{"radius_mm", nlohmann::json::array()},
+                            {"height_mm", nlohmann::json::array()}};
+  for (const auto& p : r.final_profile) {
+    profile["radius_mm"].push_back(p.radius_mm);
+    profile["height_mm"].push_back(p.height_mm);
+  }
   return {{"slump_mm", r.final.slump_mm},
           {"spread_mm", r.final.spread_mm},
           {"spread_x_mm", r.final.spread_x_mm},
@@ -36,6 +64,8 @@ inline nlohmann::json slump_result_json(const virtual_rheometer::SlumpResult& r)
           {"spread_arrest_estimate_mm", arrested(r.arrest_spread_mm)},
           {"arrest_window_start_s",
            r.arrest_slump_mm.valid ? nlohmann::json(r.arrest_slump_mm.window_start_s) : nullptr},
+          // the last state's heap: per ring of width dp, the highest paste's top
+          {"final_profile", profile},
           {"steps", r.steps},
           {"wall_s", r.wall_s},
           {"picard_iterations", r.picard_iterations},

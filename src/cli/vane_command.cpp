@@ -5,8 +5,10 @@
 
 #include "commands.hpp"
 #include "concal/analytic/files.hpp"
+#include "concal/plot/render.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/vane.hpp"
+#include "plots.hpp"
 
 namespace concal::cli {
 
@@ -44,6 +46,9 @@ void add_vane_command(CLI::App& app, VaneArgs& a, std::function<int()>& run) {
       ->capture_default_str();
   cmd->add_option("--log", a.log_out, "Write the simulated instrument log (CSV, atomically)");
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
+  cmd->add_option("--plot", a.plot_out,
+                  "Draw the log, the steps against the models and the turning profiles "
+                  "(.svg, .png or .pdf)");
   cmd->add_option("--out", a.spec.out_dir, "Folder for VTK frames (with --vtk-every-s)");
   cmd->add_option("--vtk-every-s", a.spec.vtk_every_s, "Seconds between VTK frames (with --out)")
       ->check(positive_number());
@@ -130,7 +135,9 @@ json vane_json(const virtual_rheometer::VaneResult& r) {
 
 int run_vane(const VaneArgs& a) {
   check_paths({{"--rheology", a.law.rheology_json}, {"--geometry", a.geometry.file}},
-              {{"--log", a.log_out}, {"--json", a.json_out}}, {{"--out", a.spec.out_dir}});
+              {{"--log", a.log_out}, {"--json", a.json_out}, {"--plot", a.plot_out}},
+              {{"--out", a.spec.out_dir}});
+  if (!a.plot_out.empty()) plot::check_plot_path("--plot", a.plot_out);
   virtual_rheometer::VaneSpec spec = a.spec;
   spec.geometry = resolve_geometry(a.geometry);
   set_law(a.law, &spec);
@@ -177,6 +184,12 @@ int run_vane(const VaneArgs& a) {
   for (const auto& e : r.events) fmt::print("  {}\n", e);
   if (!a.log_out.empty()) write_file_atomically(a.log_out, virtual_rheometer::vane_log_csv(r));
   if (!a.json_out.empty()) write_file_atomically(a.json_out, vane_json(r).dump(2) + "\n");
+  if (!a.plot_out.empty()) {
+    plot::render(vane_figure(fmt::format("concal simulate-vane: {} ({}), dp {:.3g} mm",
+                                         analytic::to_string(r.law.kind), r.law_note, 1e3 * r.dp_m),
+                             r),
+                 a.plot_out);
+  }
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
     return 2;

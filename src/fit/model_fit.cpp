@@ -523,6 +523,11 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
     if (!param.identifiable) fit.unidentifiable.push_back(param.key);
     fit.params.push_back(param);
   }
+  if (have_covariance && dof > 0 && fit.unidentifiable.empty()) {
+    for (int i = 0; i < fit.free_params; ++i) {
+      for (int j = 0; j < fit.free_params; ++j) fit.covariance.push_back(s2 * C(i, j));
+    }
+  }
   if (dof <= 0) {
     fit.notes.push_back(fmt::format(
         "{} points for {} parameters: no degrees of freedom left, so no confidence intervals",
@@ -734,6 +739,43 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
   if (setup.conversion == Conversion::six_region)
     report.apparent = apparent_parameters(points, setup);
   return report;
+}
+
+std::optional<std::array<double, 2>> torque_band95_Nm(const FitSetup& setup, const ModelFit& fit,
+                                                      double speed_rps) {
+  const int p = fit.free_params;
+  const int dof = fit.points - p;
+  if (fit.covariance.size() != static_cast<std::size_t>(p * p) || p < 2 || dof <= 0) {
+    return std::nullopt;
+  }
+  FixedChoices fixed;
+  fixed.m_s = fit.law.m_s;
+  for (const auto& param : fit.params) {
+    if (param.key == "critical_shear_rate_s") fixed.critical_rate_s = param.value;
+  }
+  std::vector<double> theta;
+  for (int i = 0; i < p; ++i) theta.push_back(fit.params[i].value);
+  auto torque = [&](const std::vector<double>& q) {
+    const auto law =
+        p == 2 ? law_from<2>(fit.model, q.data(), fixed) : law_from<3>(fit.model, q.data(), fixed);
+    return predicted_torque_Nm(setup, law, speed_rps);
+  };
+  const double centre = torque(theta);
+  // Central differences with a step of 1e-5 of each parameter's standard error: well inside the
+  // curve's curvature and far above the forward model's round-off.
+  Eigen::VectorXd g(p);
+  for (int i = 0; i < p; ++i) {
+    const double h = 1e-5 * std::max(std::sqrt(fit.covariance[i * p + i]), 1e-12);
+    std::vector<double> up = theta, down = theta;
+    up[i] += h;
+    down[i] = std::max(down[i] - h, 0.0);
+    g(i) = (torque(up) - torque(down)) / (up[i] - down[i]);
+  }
+  const Eigen::Map<const Eigen::MatrixXd> C(fit.covariance.data(), p, p);
+  const double variance = g.dot(C * g);
+  if (!(variance >= 0)) return std::nullopt;
+  const double half = student_t_975(dof) * std::sqrt(variance);
+  return std::array<double, 2>{centre - half, centre + half};
 }
 
 }  // namespace concal::fit

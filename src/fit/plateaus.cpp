@@ -207,6 +207,7 @@ FilterResult filter_plateaus(const RawLog& log, const FilterOptions& o) {
       const bool off_speed = std::abs(sample_speed - run.speed_rps) > tolerance(o, run.speed_rps);
       if (spike || off_speed) {
         ++p.samples_rejected;
+        result.rejected_samples.push_back(idx[k]);
         continue;
       }
       kept_t.push_back(t[idx[k]]);

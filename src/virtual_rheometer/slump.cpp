@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <type_traits>
 #include <utility>
@@ -137,6 +138,24 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& P, double dp, d
   m.spread_area_mm = 1e3 * std::sqrt(4 * area / 3.14159265358979323846);
   m.lowest_mm = m.paste_particles > 0 ? 1e3 * lowest : 0.0;
   return m;
+}
+
+std::vector<ProfilePoint> height_profile(const solver::ParticleArrays<double>& P, double dp,
+                                         PasteBase base) {
+  std::map<long, double> top;  // ring index → highest centre
+  for (int i = 0; i < P.size(); ++i) {
+    if (P.kind[i] != std::uint8_t(solver::ParticleKind::fluid)) continue;
+    const double r = std::hypot(P.x[i] - base.x_m, P.y[i] - base.y_m);
+    const long ring = std::lround(std::floor(r / dp));
+    const double z = P.z[i] - base.z_m;
+    auto [it, fresh] = top.emplace(ring, z);
+    if (!fresh) it->second = std::max(it->second, z);
+  }
+  std::vector<ProfilePoint> profile;
+  for (const auto& [ring, z] : top) {
+    profile.push_back({1e3 * (static_cast<double>(ring) + 0.5) * dp, 1e3 * (z + 0.5 * dp)});
+  }
+  return profile;
 }
 
 void measure_slump_forces(solver::Simulation& sim, SlumpMeasure* m) {
@@ -349,6 +368,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
       r.stop_reason = fmt::format("end time {:.3g} s reached (not yet at rest)", scene.end_time_s);
   }
   r.final = r.series.back();
+  r.final_profile = height_profile(sim.snapshot(), r.dp_m, base);
   r.paste_lost = r.series.front().paste_particles - r.final.paste_particles;
   for (const auto& m : r.series) {
     r.leaked_through_plate = r.leaked_through_plate || m.lowest_mm < -500 * r.dp_m;

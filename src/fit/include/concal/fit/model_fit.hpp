@@ -61,6 +61,9 @@ struct ModelFit {
   std::string message;                      // Ceres' summary message, or why no fit
   std::vector<std::string> notes;           // fixed choices and their consequences
   std::vector<std::string> unidentifiable;  // parameter keys
+  // Covariance of the free parameters (the first free_params of params), row-major, scaled by
+  // the residual variance; empty when the fit has no interval (rank deficient, no dof).
+  std::vector<double> covariance;
 };
 
 // Seed Eq. 42 on the converted points: τ = τ0 + K(n)·Nⁿ (K(n) absorbs C(n)/A and (2π)ⁿ, so it is an
@@ -99,6 +102,12 @@ FitReport fit_models(const std::vector<PlateauPoint>& points,
 // Forward model of the setup's conversion: torque at a speed for a law.
 double predicted_torque_Nm(const FitSetup& setup, const analytic::RheologyLaw<double>& law,
                            double speed_rps);
+
+// The 95 % confidence band of the fitted torque curve at a speed (the delta method on the
+// parameters' covariance: T ± t(0.975, n − p)·√(gᵀ C g), g = ∂T/∂θ by central differences);
+// none when the fit has no covariance.
+std::optional<std::array<double, 2>> torque_band95_Nm(const FitSetup& setup, const ModelFit& fit,
+                                                      double speed_rps);
 
 // Nominal shear rate of a plateau under the conversion: V/e (six-region) or the Newtonian rate at
 // the inner cylinder (Reiner–Riwlin) [1/s].

@@ -69,9 +69,10 @@ struct PlateauPoint {
 };
 
 struct FilterResult {
-  std::vector<PlateauPoint> points;       // in time order
-  std::optional<PlateauPoint> breakdown;  // the excluded pre-shear plateau, if one was found
-  int transient_samples = 0;              // samples in ramps/transients (not on a plateau)
+  std::vector<PlateauPoint> points;           // in time order
+  std::optional<PlateauPoint> breakdown;      // the excluded pre-shear plateau, if one was found
+  int transient_samples = 0;                  // samples in ramps/transients (not on a plateau)
+  std::vector<std::size_t> rejected_samples;  // log indices of the windows' rejected samples
   std::vector<std::string> warnings;
 };
 

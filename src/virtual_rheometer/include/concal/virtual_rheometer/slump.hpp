@@ -114,6 +114,15 @@ SlumpMeasure measure_slump(const solver::ParticleArrays<double>& particles, doub
                            double time_s, double max_speed_ms,
                            double initial_height_m = kConeHeight_m, PasteBase base = {});
 
+// The heap's height against the radius from the paste's axis: for each ring of width dp (from
+// r = 0) holding paste, the highest particle's top (its centre + dp/2) above the base.
+struct ProfilePoint {
+  double radius_mm = 0;  // the ring's middle
+  double height_mm = 0;
+};
+std::vector<ProfilePoint> height_profile(const solver::ParticleArrays<double>& particles,
+                                         double dp_m, PasteBase base = {});
+
 // The wall-force fields of `m`, from per-body reductions on the device (Simulation::
 // measure_body_loads): the plate is the scene's plane wall, the cone its cone wall (all zero once
 // it has been taken out). The face is the cone's particles higher than 1.5 dp above its lowest
@@ -183,6 +192,7 @@ struct SlumpResult {
   // it the run warns (`events`).
   double max_speed_ms = 0;
   double max_mach = 0;
+  std::vector<ProfilePoint> final_profile;  // the last state's height_profile
   bool failed = false;
   std::string failure;
   bool interrupted = false;        // stopped by SIGINT/SIGTERM: a partial run, not a measurement
