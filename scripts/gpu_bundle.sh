@@ -29,6 +29,12 @@ for b in "${bins[@]}"; do
   ldd build-gpu/"$b" | awk '/=> \// {print $3}' |
     grep -v -E '/(libc|libm|libpthread|libdl|librt|ld-linux[^/]*)\.so' || true
 done | sort -u | while read -r lib; do cp -L "$lib" .gpu.tmp/lib/; done
+# PLplot loads its drivers and font files at run time: the svg driver and the fonts travel too
+# (scripts/gpu_session.sh points PLPLOT_LIB and PLPLOT_DRV_DIR at them).
+plplot_drivers=$(pkg-config --variable=drvdir plplot 2>/dev/null || echo /usr/lib/x86_64-linux-gnu/plplot5.15.0/drivers)
+mkdir -p .gpu.tmp/plplot/drivers
+cp "$plplot_drivers"/svg.so "$plplot_drivers"/svg.driver_info .gpu.tmp/plplot/drivers/
+cp /usr/share/plplot5.15.0/{plstnd5.fnt,plxtnd5.fnt,cmap0_default.pal,cmap1_default.pal} .gpu.tmp/plplot/
 # bench_variant NAME SRC [CMAKE_OPTION ...]: sph_bench from source tree SRC, built in
 # build-gpu-NAME with the options, as .gpu/sph_bench_NAME.
 bench_variant() {

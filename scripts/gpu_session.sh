@@ -5,6 +5,10 @@
 set -u
 cd "$(dirname "$0")/.."
 export LD_LIBRARY_PATH=$PWD/.gpu/lib
+# PLplot's svg driver and font files, bundled by gpu_bundle.sh (the device machine has no PLplot).
+if [ -d "$PWD/.gpu/plplot" ]; then
+  export PLPLOT_LIB=$PWD/.gpu/plplot PLPLOT_DRV_DIR=$PWD/.gpu/plplot/drivers
+fi
 # Logs go to a scratch folder, packed into $OUT/results.tgz after every part: $OUT brings back 8
 # files at most, and a call killed at its time limit still returns what finished.
 RESULTS=${OUT:-/tmp/out}
@@ -218,6 +222,24 @@ for part in $PARTS; do
       $G/concal study slump --backend cuda --dp-list-m ${STUDY_DPS:-0.02,0.015,0.0125} \
         --max-wall-s ${STUDY_WALL:-150} --json "$OUT/study_slump.json" ${STUDY_ARGS:-} 2>&1 |
         tee "$OUT/study_slump.log" ;;
+    pictures)
+      # The figures of the README and docs/plots.md: a slump to rest at 7.5 mm, the resolution
+      # study, the seed's vane programme (weightless, 10 mm) and a slump calibration, each with
+      # its JSON (redrawn as PNG off the card with `concal plot`) and an SVG drawn here; packed
+      # after each, so a call cut short keeps what finished.
+      $G/concal simulate-slump --backend cuda --dp-m ${PICTURE_DP:-0.0075} -q \
+        --json "$OUT/slump.json" --plot "$OUT/slump.svg" 2>&1 | tee "$OUT/pictures.log"
+      pack
+      $G/concal study slump --backend cuda --dp-list-m ${PICTURE_STUDY_DPS:-0.025,0.02,0.015,0.01} \
+        -q --json "$OUT/study.json" --plot "$OUT/study.svg" 2>&1 | tee -a "$OUT/pictures.log"
+      pack
+      timeout ${PICTURE_CALIBRATE_TIMEOUT:-200} $G/concal calibrate --slump-mm 230 --backend cuda \
+        --dp-m 0.015 -q --json "$OUT/calibration.json" --plot "$OUT/calibration.svg" 2>&1 |
+        tee -a "$OUT/pictures.log"
+      pack
+      timeout ${PICTURE_VANE_TIMEOUT:-200} $G/concal simulate-vane --backend cuda --dp-m 0.01 \
+        --weightless -q --json "$OUT/vane.json" --log "$OUT/vane_log.csv" \
+        --plot "$OUT/vane.svg" 2>&1 | tee -a "$OUT/pictures.log" ;;
     *) echo "unknown part $part" ;;
   esac
   pack

@@ -595,7 +595,9 @@ TEST_F(Cli, ASlumpCutShortAndRestartedIsTheSlumpLeftAlone) {
     }
     auto j = json_of(name);
     EXPECT_GT(j["restarted_at_s"].get<double>(), 0) << name;
-    for (auto* r : {&alone, &j}) r->erase("wall_s"), r->erase("restarted_at_s");
+    // The wall time, the restart's time and the command line (other --out and --json) differ.
+    for (auto* r : {&alone, &j})
+      r->erase("wall_s"), r->erase("restarted_at_s"), r->erase("command");
     EXPECT_EQ(alone, j) << name;
   }
   // A checkpoint of other options is refused before any work.

@@ -114,4 +114,50 @@ TEST(ReinerRiwlin, FullyShearedInversionOfPlugFlowIsBiased) {
   EXPECT_NEAR(mu_fit / mu - 1, 0.65, 0.06);
 }
 
+// The torque's derivative by the implicit function theorem against central differences of the
+// root search itself, for parameters whose ∂τ/∂θ is written out by hand: Bingham's τy (1) and μp
+// (γ̇) in a partly and a fully sheared gap, Herschel–Bulkley's n (K γ̇ⁿ ln γ̇), bi-viscosity's τy
+// across its kink (μ_max held: γ̇ > γ̇c only). The root is converged to 1e-13 in ω and the step is
+// 1e-4 of the parameter, so the differences are good to ~1e-8 relative (rounding 1e-13/1e-4,
+// truncation 1e-8): 1e-6.
+TEST(ReinerRiwlin, TheTorquesImplicitDerivativeIsTheRootSearchsSlope) {
+  auto central = [](RheologyLaw<double> law, double RheologyLaw<double>::*field, double omega) {
+    const double h = 1e-4 * law.*field;
+    RheologyLaw<double> up = law, down = law;
+    up.*field += h;
+    down.*field -= h;
+    return (rr_torque_Nm(kIcar, up, omega) - rr_torque_Nm(kIcar, down, omega)) / (2 * h);
+  };
+  for (double omega : {0.3, 5.0}) {  // a plug inside the gap, and the gap fully sheared
+    const RheologyLaw<double> b = bingham(300, 20);
+    const double torque = rr_torque_Nm(kIcar, b, omega);
+    const double d_tau = rr_torque_derivative(kIcar, b, torque, [](double) { return 1.0; });
+    const double d_mu = rr_torque_derivative(kIcar, b, torque, [](double rate) { return rate; });
+    EXPECT_NEAR(d_tau, central(b, &RheologyLaw<double>::tau_y_Pa, omega), 1e-6 * std::abs(d_tau));
+    EXPECT_NEAR(d_mu, central(b, &RheologyLaw<double>::mu, omega), 1e-6 * std::abs(d_mu));
+  }
+  RheologyLaw<double> hb = bingham(200, 30);
+  hb.kind = ModelKind::herschel_bulkley;
+  hb.n = 0.6;
+  const double omega = 2.0;
+  const double hb_torque = rr_torque_Nm(kIcar, hb, omega);
+  const double d_n = rr_torque_derivative(kIcar, hb, hb_torque, [&](double rate) {
+    return hb.mu * std::pow(rate, hb.n) * std::log(rate);
+  });
+  EXPECT_NEAR(d_n, central(hb, &RheologyLaw<double>::n, omega), 1e-6 * std::abs(d_n));
+  RheologyLaw<double> bv = bingham(300, 20);
+  bv.kind = ModelKind::bi_viscosity;
+  bv.mu_max_Pas = 20 + 300 / 0.05;  // critical rate 0.05 1/s, inside the gap at this speed
+  const double bv_torque = rr_torque_Nm(kIcar, bv, omega);
+  const double critical = 300 / (bv.mu_max_Pas - bv.mu);
+  const double d_bv = rr_torque_derivative(
+      kIcar, bv, bv_torque, [&](double rate) { return rate > critical ? 1.0 : 0.0; });
+  EXPECT_NEAR(d_bv, central(bv, &RheologyLaw<double>::tau_y_Pa, omega), 1e-6 * std::abs(d_bv));
+  // Below the yield torque nothing is sheared and the torque does not follow the law: NaN.
+  const double below_yield =
+      0.5 * 2 * kPi * kIcar.height_m * std::pow(kIcar.inner_radius_m, 2) * 300;
+  EXPECT_TRUE(std::isnan(
+      rr_torque_derivative(kIcar, bingham(300, 20), below_yield, [](double) { return 1.0; })));
+}
+
 }  // namespace

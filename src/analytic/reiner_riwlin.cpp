@@ -88,12 +88,6 @@ double inverse_flow_curve(const Model& model, double tau) {
   }
 }
 
-// Shear rate at which τ(γ̇) is not smooth inside the gap (bi-viscosity's γ̇_c), or −1.
-double kink_rate_s(const RheologyLaw<double>& law) {
-  if (law.kind != ModelKind::bi_viscosity) return -1.0;
-  return BiViscosity<double>{law.tau_y_Pa, law.mu, law.mu_max_Pas}.critical_shear_rate_s();
-}
-
 // The law in dual numbers, so one evaluation of its stress template gives τ and dτ/dγ̇.
 RheologyLaw<Dual> to_dual(const RheologyLaw<double>& law) {
   RheologyLaw<Dual> out;
@@ -110,43 +104,44 @@ RheologyLaw<Dual> to_dual(const RheologyLaw<double>& law) {
 
 }  // namespace
 
+double kink_shear_rate_s(const RheologyLaw<double>& law) {
+  if (law.kind != ModelKind::bi_viscosity) return -1.0;
+  return BiViscosity<double>{law.tau_y_Pa, law.mu, law.mu_max_Pas}.critical_shear_rate_s();
+}
+
+std::array<double, 2> rr_wall_shear_rates_s(const CoaxialGeometry& g,
+                                            const RheologyLaw<double>& law, double torque_Nm) {
+  return visit(law, [&](const auto& model) {
+    return std::array<double, 2>{
+        inverse_flow_curve(model, rr_stress_Pa(g, torque_Nm, g.inner_radius_m)),
+        inverse_flow_curve(model, rr_stress_Pa(g, torque_Nm, g.outer_radius_m))};
+  });
+}
+
 // ω = ∫_{τ2}^{τ1} γ̇(τ)/(2τ) dτ, integrated over the shear rate instead (τ = τ(γ̇), dτ = τ'dγ̇):
 // ω = ∫_{γ̇(τ2)}^{γ̇(τ1)} γ̇·τ'(γ̇)/(2τ(γ̇)) dγ̇. Only the two end rates need the inverse flow curve
 // (a Newton solve for Papanastasiou), and the plug (γ̇ = 0 where τ ≤ τy) is the lower limit 0.
 double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, double torque_Nm) {
   if (!(torque_Nm > 0)) return 0.0;
-  const double tau1 = rr_stress_Pa(g, torque_Nm, g.inner_radius_m);
-  const double tau2 = rr_stress_Pa(g, torque_Nm, g.outer_radius_m);
-  return visit(law, [&](const auto& model) {
-    const double rate1 = inverse_flow_curve(model, tau1);
-    const double rate2 = inverse_flow_curve(model, tau2);
-    if (!(rate1 > rate2)) return 0.0;
-    const RheologyLaw<Dual> dual_law = to_dual(law);
-    auto integrand = [&](double rate) {
-      const Dual tau = stress(dual_law, Dual(rate, 1.0));
-      return rate * tau.d / (2.0 * tau.v);
-    };
-    const double kink = kink_rate_s(law);
-    if (kink > rate2 && kink < rate1) {
-      return integrate(integrand, rate2, kink) + integrate(integrand, kink, rate1);
-    }
-    return integrate(integrand, rate2, rate1);
-  });
+  const auto [rate1, rate2] = rr_wall_shear_rates_s(g, law, torque_Nm);
+  if (!(rate1 > rate2)) return 0.0;
+  const RheologyLaw<Dual> dual_law = to_dual(law);
+  auto integrand = [&](double rate) {
+    const Dual tau = stress(dual_law, Dual(rate, 1.0));
+    return rate * tau.d / (2.0 * tau.v);
+  };
+  const double kink = kink_shear_rate_s(law);
+  if (kink > rate2 && kink < rate1) {
+    return integrate(integrand, rate2, kink) + integrate(integrand, kink, rate1);
+  }
+  return integrate(integrand, rate2, rate1);
 }
 
 double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s,
                     double guess_Nm) {
   if (!(omega_rad_s > 0)) return 0.0;
   const double lever = 2.0 * std::numbers::pi * g.height_m;
-  const double r1 = g.inner_radius_m, r2 = g.outer_radius_m;
-  // dω/dT = (γ̇(τ1) − γ̇(τ2))/(2T): the Leibniz rule on the τ-form of ω(T).
-  auto rates = [&](double torque, double* rate1, double* rate2) {
-    visit(law, [&](const auto& model) {
-      *rate1 = inverse_flow_curve(model, torque / (lever * r1 * r1));
-      *rate2 = inverse_flow_curve(model, torque / (lever * r2 * r2));
-      return 0;
-    });
-  };
+  const double r1 = g.inner_radius_m;
   // Bracket: ω(lo) ≤ ω target < ω(hi). Yield laws do not turn below T = 2πH R1² τy.
   const bool yield_law = law.kind == ModelKind::bingham ||
                          law.kind == ModelKind::herschel_bulkley ||
@@ -178,8 +173,8 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
       lo = torque;
     else
       hi = torque;
-    double rate1 = 0, rate2 = 0;
-    rates(torque, &rate1, &rate2);
+    // dω/dT = (γ̇(τ1) − γ̇(τ2))/(2T): the Leibniz rule on the τ-form of ω(T).
+    const auto [rate1, rate2] = rr_wall_shear_rates_s(g, law, torque);
     const double slope = (rate1 - rate2) / (2.0 * torque);
     double next = slope > 0 ? torque - f / slope : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);

@@ -139,37 +139,51 @@ struct VaneTorqueResidual {
   const double torque_Nm_;
 };
 
-// One plateau's residual through Reiner–Riwlin: T(ω) is a root search, so derivatives are
-// numeric (central differences on a root converged to 1e-14 relative).
+// One plateau's residual through Reiner–Riwlin. T(ω) is a root search, so its derivatives come
+// from the implicit function theorem (analytic::rr_torque_derivative) rather than through the
+// search, with ∂τ/∂θ from the law's stress template in Jets: one root search and N quadratures
+// per evaluation replace the 2N root searches of central differences.
 template <int N>
-struct CoaxialTorqueResidual {
-  CoaxialTorqueResidual(const analytic::CoaxialGeometry& geometry, ModelKind kind,
-                        FixedChoices fixed, double speed_rps, double torque_Nm)
+class CoaxialTorqueCost : public ceres::SizedCostFunction<1, N> {
+ public:
+  CoaxialTorqueCost(const analytic::CoaxialGeometry& geometry, ModelKind kind, FixedChoices fixed,
+                    double speed_rps, double torque_Nm)
       : geometry_(geometry),
         kind_(kind),
         fixed_(fixed),
-        speed_rps_(speed_rps),
+        omega_rad_s_(2.0 * std::numbers::pi * speed_rps),
         torque_Nm_(torque_Nm) {}
 
   // A trial step can reach parameters for which no torque turns the vane at the speed (the
   // root search gives up): that step is reported as invalid, and LM shortens it.
-  bool operator()(const double* const p, double* residual) const {
-    const auto law = law_from<N>(kind_, p, fixed_);
+  bool Evaluate(double const* const* p, double* residual, double** jacobians) const override {
+    const auto law = law_from<N>(kind_, p[0], fixed_);
+    double torque = 0;
     try {
-      residual[0] =
-          analytic::rr_torque_Nm(geometry_, law, 2.0 * std::numbers::pi * speed_rps_, torque_Nm_) -
-          torque_Nm_;
+      torque = analytic::rr_torque_Nm(geometry_, law, omega_rad_s_, torque_Nm_);
     } catch (const InvalidParameter&) {
       return false;
     }
-    return std::isfinite(residual[0]);
+    residual[0] = torque - torque_Nm_;
+    if (!std::isfinite(residual[0])) return false;
+    if (!jacobians || !jacobians[0]) return true;
+    using J = ceres::Jet<double, N>;
+    std::array<J, N> q;
+    for (int i = 0; i < N; ++i) q[i] = J(p[0][i], i);
+    const auto jet_law = law_from<N>(kind_, q.data(), fixed_);
+    for (int i = 0; i < N; ++i) {
+      jacobians[0][i] = analytic::rr_torque_derivative(
+          geometry_, law, torque, [&](double rate) { return stress(jet_law, J(rate)).v[i]; });
+      if (!std::isfinite(jacobians[0][i])) return false;  // nothing sheared: T does not move
+    }
+    return true;
   }
 
  private:
   const analytic::CoaxialGeometry geometry_;
   const ModelKind kind_;
   const FixedChoices fixed_;
-  const double speed_rps_;
+  const double omega_rad_s_;
   const double torque_Nm_;
 };
 
@@ -180,9 +194,8 @@ ceres::CostFunction* make_cost(const FitSetup& setup, ModelKind kind, const Fixe
     return new ceres::AutoDiffCostFunction<VaneTorqueResidual<N>, 1, N>(
         new VaneTorqueResidual<N>(setup.geometry, kind, fixed, point.speed_rps, point.torque_Nm));
   }
-  return new ceres::NumericDiffCostFunction<CoaxialTorqueResidual<N>, ceres::CENTRAL, 1, N>(
-      new CoaxialTorqueResidual<N>(analytic::coaxial_from_vane(setup.geometry), kind, fixed,
-                                   point.speed_rps, point.torque_Nm));
+  return new CoaxialTorqueCost<N>(analytic::coaxial_from_vane(setup.geometry), kind, fixed,
+                                  point.speed_rps, point.torque_Nm);
 }
 
 struct Attempt {

@@ -7,6 +7,10 @@
 // gap ends at Rp = √(T/(2πHτy)) when Rp < R2.
 #pragma once
 
+#include <array>
+#include <limits>
+
+#include "concal/analytic/quadrature.hpp"
 #include "concal/analytic/rheology.hpp"
 #include "concal/analytic/vane.hpp"
 
@@ -37,6 +41,36 @@ double rr_speed_rad_s(const CoaxialGeometry& g, const RheologyLaw<double>& law, 
 // (converged to 1e-13 in ω). `guess_Nm` > 0 starts the search there.
 double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, double omega_rad_s,
                     double guess_Nm = 0);
+
+// The shear rates at the inner and the outer cylinder for a torque, γ̇(τ(R1)) and γ̇(τ(R2)) (0 in
+// a plug): the limits of ω's integral over the rate, and dω/dT = (γ̇1 − γ̇2)/(2T).
+std::array<double, 2> rr_wall_shear_rates_s(const CoaxialGeometry& g,
+                                            const RheologyLaw<double>& law, double torque_Nm);
+
+// The shear rate at which τ(γ̇) has a kink (bi-viscosity's γ̇_c), where an integral over the rate
+// is split; −1 for a smooth law.
+double kink_shear_rate_s(const RheologyLaw<double>& law);
+
+// ∂T/∂θ at a fixed speed for a parameter θ of the law, where T turns the inner cylinder at that
+// speed, given ∂τ/∂θ(γ̇) at a fixed rate: the implicit function theorem on ω(T; θ) = ω0. With
+// ω = ∫_{γ̇2}^{γ̇1} γ̇ τ'(γ̇)/(2τ) dγ̇, a parameter moves the rate at a fixed stress by −(∂τ/∂θ)/τ',
+// so ∂ω/∂θ = −∫_{γ̇2}^{γ̇1} (∂τ/∂θ)/(2τ) dγ̇, and ∂ω/∂T = (γ̇1 − γ̇2)/(2T):
+//   ∂T/∂θ = ∫_{γ̇2}^{γ̇1} (∂τ/∂θ)/(2τ) dγ̇ / ((γ̇1 − γ̇2)/(2T)).
+// A kink of the law (bi-viscosity's γ̇_c) splits the integral; where nothing is sheared (γ̇1 = γ̇2)
+// the torque does not follow the law and the result is NaN.
+template <class StressDerivative>
+double rr_torque_derivative(const CoaxialGeometry& g, const RheologyLaw<double>& law,
+                            double torque_Nm, StressDerivative&& dstress_dtheta) {
+  const auto [rate1, rate2] = rr_wall_shear_rates_s(g, law, torque_Nm);
+  const double domega_dtorque = (rate1 - rate2) / (2.0 * torque_Nm);
+  if (!(domega_dtorque > 0)) return std::numeric_limits<double>::quiet_NaN();
+  auto integrand = [&](double rate) { return dstress_dtheta(rate) / (2.0 * stress(law, rate)); };
+  const double kink = kink_shear_rate_s(law);
+  const double integral = kink > rate2 && kink < rate1 ? integrate(integrand, rate2, kink) +
+                                                             integrate(integrand, kink, rate1)
+                                                       : integrate(integrand, rate2, rate1);
+  return integral / domega_dtorque;
+}
 
 // The sheared radius for a torque: min(R2, √(T/(2πHτy))).
 double rr_sheared_radius_m(const CoaxialGeometry& g, double tau_y_Pa, double torque_Nm);
