@@ -9,6 +9,7 @@ add_library(concal_analytic
   hertz.cpp
   rigid_body.cpp
   stokes_drag.cpp
+  pipe_flow.cpp
   toml_text.cpp)
 target_include_directories(concal_analytic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(concal_analytic PUBLIC fmt::fmt PkgConfig::TOMLPP PRIVATE Eigen3::Eigen concal_warnings)

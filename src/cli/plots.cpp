@@ -35,6 +35,16 @@ std::vector<double> numbers(const json& j, const char* key) {
   return out;
 }
 
+// A measure's key as an axis label: "slump_mm" is "slump (mm)", "t500_s" "T500 (s)".
+std::string measure_label(const std::string& key) {
+  const auto unit = key.rfind('_');
+  if (unit == std::string::npos) return key;
+  std::string name = key.substr(0, unit);
+  if (name == "t500") name = "T500";
+  std::replace(name.begin(), name.end(), '_', ' ');
+  return fmt::format("{} ({})", name, key.substr(unit + 1));
+}
+
 // One colour per model, the same in every figure.
 Colour model_colour(const std::string& model) {
   const auto kind = analytic::model_kind_from_string(model);
@@ -175,7 +185,7 @@ Panel time_panel(const json& slump, bool spread) {
   if (!spread && theory.value("abrams_cone", false)) {
     Series band =
         plot::series(SeriesStyle::band, Colour::blue,
-                     fmt::format("correlations at tau_y {:.4g} Pa", number(theory, "tau_y_Pa")));
+                     fmt::format("correlations at τy {:.4g} Pa", number(theory, "tau_y_Pa")));
     band.x = {t0, t1};
     band.y_low = {number(theory, "band_low_mm"), number(theory, "band_low_mm")};
     band.y_high = {number(theory, "band_high_mm"), number(theory, "band_high_mm")};
@@ -410,9 +420,9 @@ plot::Figure calibration_figure(const std::string& title, const json& calibratio
     const double measured = value.get<double>();
     const double sd = number(calibration.at("measured"), sd_key.c_str());
     Panel panel;
-    panel.title = fmt::format("({}) {}", letter++, key);
+    panel.title = fmt::format("({}) {}", letter++, measure_label(key));
     panel.x_label = "evaluation";
-    panel.y_label = key;
+    panel.y_label = measure_label(key);
     Series band = plot::series(SeriesStyle::band, Colour::vermillion,
                                fmt::format("measured {:.4g} ± {:.3g}", measured, sd));
     band.x = {1.0, static_cast<double>(std::max<std::size_t>(evaluations.size(), 2))};
