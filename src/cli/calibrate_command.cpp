@@ -402,10 +402,7 @@ int run_calibrate(const CalibrateArgs& a) {
     write_file_atomically((std::filesystem::path(a.out_dir) / "evaluations.csv").string(), csv);
   }
   if (!a.plot_out.empty()) {
-    plot::render(calibration_figure(fmt::format("concal calibrate: {} ({})", plan.model,
-                                                result.converged ? "converged" : "not converged"),
-                                    out),
-                 a.plot_out);
+    plot::render(calibration_figure(result_title(out), out), a.plot_out);
   }
   return result.converged ? 0 : 2;
 }

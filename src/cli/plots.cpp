@@ -209,7 +209,7 @@ Panel time_panel(const json& slump, bool spread) {
 
 plot::Figure fit_figure(const json& fit, const fit::RawLog* log) {
   plot::Figure figure;
-  figure.title = fmt::format("concal fit {}", fit.at("input").get<std::string>());
+  figure.title = result_title(fit);
   figure.columns = 2;
   if (log) {
     figure.panels.push_back(log_panel(fit, *log, false));
@@ -459,15 +459,34 @@ std::string result_kind(const json& result) {
   return "";
 }
 
+std::string result_title(const json& result) {
+  const std::string kind = result_kind(result);
+  if (kind == "fit") return fmt::format("concal fit {}", result.value("input", ""));
+  if (kind == "slump") {
+    std::string params;
+    const json given = result.value("params", json::object());
+    for (const auto& [key, value] : given.items()) {
+      params += fmt::format(" {} = {:.4g}", key, value.get<double>());
+    }
+    return fmt::format("concal simulate-slump: {}{}", result.value("model", "the scene's law"),
+                       params);
+  }
+  if (kind == "calibration") {
+    return fmt::format("concal calibrate: {} ({})", result.value("model", ""),
+                       result.value("converged", false) ? "converged" : "not converged");
+  }
+  const json& runs = result.at("runs");
+  return fmt::format("concal study slump: {}{}", result.value("model_source", ""),
+                     runs.empty() ? "" : " on " + runs.front().value("backend", ""));
+}
+
 plot::Figure result_figure(const json& result, const fit::RawLog* log) {
   const std::string kind = result_kind(result);
-  const std::string made_by = result.value("command", "");
+  const std::string title = result_title(result);
   if (kind == "fit") return fit_figure(result, log);
-  if (kind == "slump") return slump_figure(made_by.empty() ? "simulate-slump" : made_by, result);
-  if (kind == "calibration") {
-    return calibration_figure(made_by.empty() ? "calibrate" : made_by, result);
-  }
-  return study_figure(made_by.empty() ? "study slump" : made_by, result);
+  if (kind == "slump") return slump_figure(title, result);
+  if (kind == "calibration") return calibration_figure(title, result);
+  return study_figure(title, result);
 }
 
 }  // namespace concal::cli

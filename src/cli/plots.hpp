@@ -50,6 +50,9 @@ plot::Figure study_figure(const std::string& title, const nlohmann::json& study)
 // for none of them.
 std::string result_kind(const nlohmann::json& result);
 
+// The title of a result's figure, from the result: the command and what it ran.
+std::string result_title(const nlohmann::json& result);
+
 // The figure of any result above (`concal plot`, `concal report`); `log` for a fit's log panels.
 plot::Figure result_figure(const nlohmann::json& result, const fit::RawLog* log);
 

@@ -314,10 +314,7 @@ int run_slump(const SlumpArgs& a) {
               {"timeseries", timeseries_json(r)}});
   if (!a.json_out.empty()) write_file_atomically(a.json_out, out.dump(2) + "\n");
   if (!a.plot_out.empty()) {
-    plot::render(slump_figure(fmt::format("concal simulate-slump: {}{}",
-                                          analytic::to_string(law.kind), params_text),
-                              out),
-                 a.plot_out);
+    plot::render(slump_figure(result_title(out), out), a.plot_out);
   }
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run stopped: {}\n", r.failure);
@@ -475,10 +472,7 @@ int run_study_slump(const StudyArgs& args) {
     write_file_atomically(args.slump.json_out, out.dump(2) + "\n");
   }
   if (!args.slump.plot_out.empty()) {
-    plot::render(
-        study_figure(fmt::format("concal study slump: {} on {}", note, rows.front().result.backend),
-                     out),
-        args.slump.plot_out);
+    plot::render(study_figure(result_title(out), out), args.slump.plot_out);
   }
   return 0;
 }

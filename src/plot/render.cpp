@@ -106,13 +106,19 @@ std::array<double, 2> data_range(const Panel& panel, bool x_axis) {
     }
   }
   if (!std::isfinite(lo)) return {0, 1};
-  if (!x_axis && panel.y_from_zero && !log_axis) lo = std::min(lo, 0.0);
+  // A log axis spans whole decades: PLplot labels decades only, so a range inside one decade
+  // would carry no label at all.
+  if (log_axis) {
+    const double first = std::floor(lo), last = std::ceil(hi);
+    return {first, last > first ? last : first + 1};
+  }
+  if (!x_axis && panel.y_from_zero) lo = std::min(lo, 0.0);
   if (hi - lo <= 1e-12 * std::max(std::abs(hi), 1.0)) {
     const double half = std::max(std::abs(hi) * 0.05, 0.5);
     return {lo - half, hi + half};
   }
   const double pad = 0.04 * (hi - lo);
-  const bool keep_zero = !x_axis && panel.y_from_zero && !log_axis && lo == 0.0;
+  const bool keep_zero = !x_axis && panel.y_from_zero && lo == 0.0;
   return {keep_zero ? 0.0 : lo - pad, hi + pad};
 }
 
@@ -173,11 +179,15 @@ void draw_series(plstream& pls, const Series& s, const Panel& panel,
         pls.string(static_cast<PLINT>(t.x.size()), t.x.data(), t.y.data(),
                    s.style == SeriesStyle::points ? "●" : "×");
       }
-      // Labels sit a little right of their point: 1.5 % of the panel's width.
+      // Labels sit 1.5 % of the panel's width beside their point: to its right, or to its left
+      // in the panel's right quarter (where they would run past the axes).
       for (std::size_t i = 0; i < s.point_labels.size() && i < s.x.size(); ++i) {
         if (!visible(s.x[i], panel.log_x) || !visible(s.y[i], panel.log_y)) continue;
-        pls.ptex(axis_value(s.x[i], panel.log_x) + 0.015 * (world[1] - world[0]),
-                 axis_value(s.y[i], panel.log_y), 1, 0, 0, s.point_labels[i].c_str());
+        const double x = axis_value(s.x[i], panel.log_x);
+        const bool left = x > world[0] + 0.75 * (world[1] - world[0]);
+        pls.ptex(x + (left ? -0.015 : 0.015) * (world[1] - world[0]),
+                 axis_value(s.y[i], panel.log_y), 1, 0, left ? 1.0 : 0.0,
+                 s.point_labels[i].c_str());
       }
       break;
     }
@@ -253,11 +263,16 @@ struct LegendSize {
   int entries = 0;
 };
 
+// A series is in its panel's legend when it has a label and something to draw.
+bool in_legend(const Series& s) {
+  return !s.label.empty() && !(s.x.empty() && s.x_low.empty());
+}
+
 LegendSize legend_size(const Panel& panel) {
   LegendSize size;
   std::size_t longest = 0;
   for (const auto& s : panel.series) {
-    if (s.label.empty()) continue;
+    if (!in_legend(s)) continue;
     ++size.entries;
     // UTF-8: count the characters, not the bytes.
     std::size_t chars = 0;
@@ -331,7 +346,7 @@ void draw_legend(plstream& pls, const Panel& panel, const std::array<double, 4>&
   std::vector<PLFLT> box_scale, box_width, line_width, symbol_scale;
   std::vector<const char*> text, symbol;
   for (const auto& s : panel.series) {
-    if (s.label.empty()) continue;
+    if (!in_legend(s)) continue;
     const bool boxed = s.style == SeriesStyle::band || s.style == SeriesStyle::spans;
     const bool marked = s.style == SeriesStyle::points || s.style == SeriesStyle::crosses ||
                         s.style == SeriesStyle::error_bars;
