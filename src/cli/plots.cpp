@@ -475,9 +475,13 @@ std::string result_title(const json& result) {
     return fmt::format("concal calibrate: {} ({})", result.value("model", ""),
                        result.value("converged", false) ? "converged" : "not converged");
   }
+  // The backend up to its device, "cuda (float, NVIDIA H100 80GB HBM3)", not its tuning.
   const json& runs = result.at("runs");
+  std::string backend = runs.empty() ? "" : runs.front().value("backend", "");
+  backend = backend.substr(
+      0, backend.find(')') == std::string::npos ? backend.size() : backend.find(')') + 1);
   return fmt::format("concal study slump: {}{}", result.value("model_source", ""),
-                     runs.empty() ? "" : " on " + runs.front().value("backend", ""));
+                     backend.empty() ? "" : " on " + backend);
 }
 
 plot::Figure result_figure(const json& result, const fit::RawLog* log) {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include "concal/analytic/reiner_riwlin.hpp"
@@ -153,6 +154,10 @@ json fit_result_json(const FitOutputs& o, const fit::FitSetup& setup) {
   out["concal_version"] = CONCAL_VERSION;
   out["command"] = command_line();
   out["input"] = o.input;
+  // Where the log was, whatever folder a later reader (concal plot, report) runs in.
+  out["input_absolute"] = o.input.empty()
+                              ? std::string()
+                              : std::filesystem::absolute(o.input).lexically_normal().string();
   out["conversion"] = conversion_json(setup);
   out["filter"] = {{"window_s", filter.window_s},
                    {"min_plateau_s", filter.min_plateau_s},

@@ -44,10 +44,7 @@ MixFile read_mix(const std::string& path) {
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   for (auto&& [key, node] : table) {
     const auto line = node.source().begin.line;
-    const Key* match = nullptr;
-    for (const Key& k : keys) {
-      if (key.str() == k.name) match = &k;
-    }
+    const Key* match = find_key(keys, key.str());
     if (!match) {
       throw InputError(fmt::format(
           "{}:{}: unknown key '{}'; a mix file knows name, notes, fit, slump, calibration", path,
@@ -79,11 +76,13 @@ std::optional<ReportSource> load_source(const std::string& path, const char* kin
 
 // The raw log a fit result names, where it can still be read from here (its log panels).
 std::optional<fit::RawLog> fit_log(const nlohmann::json& fit) {
-  const std::string log = fit.value("input", "");
-  try {
-    if (!log.empty() && std::filesystem::is_regular_file(log)) return fit::read_raw_log(log);
-  } catch (const InputError&) {
-    // A log changed into something unreadable since: drawn without its panels.
+  for (const char* key : {"input", "input_absolute"}) {
+    const std::string log = fit.value(key, "");
+    try {
+      if (!log.empty() && std::filesystem::is_regular_file(log)) return fit::read_raw_log(log);
+    } catch (const InputError&) {
+      // A log changed into something unreadable since: drawn without its panels.
+    }
   }
   return std::nullopt;
 }

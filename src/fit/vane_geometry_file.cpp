@@ -22,10 +22,7 @@ analytic::VaneGeometry parse_vane_geometry(const std::string& text, const std::s
                       {"container_diameter_m", &g.container_diameter_m}};
   for (auto&& [key, node] : table) {
     const auto line = node.source().begin.line;
-    const Key* match = nullptr;
-    for (const Key& k : keys) {
-      if (key.str() == k.name) match = &k;
-    }
+    const Key* match = find_key(keys, key.str());
     if (!match) {
       std::string known;
       for (const Key& k : keys) known += (known.empty() ? "" : ", ") + std::string(k.name);
