@@ -526,6 +526,21 @@ TEST_F(Cli, AnInterruptedRunWritesWhatItDidAndExits130) {
   EXPECT_LT(j["final_time_s"].get<double>(), 600);
 }
 
+// An interrupted verification case is not a pass: its error is measured where the run stopped.
+// The JSON says so, the table prints INTERRUPTED, the cases after it are not started, and the
+// exit status is 130. (Poiseuille at 40 rows runs ~15 s on 2 cores; the signal comes at 2 s.)
+TEST_F(Cli, AnInterruptedVerificationCaseIsNotAPass) {
+  const auto r = run(
+      "verify poiseuille-newtonian couette --resolution 40 --backend cpu --json " + path("v.json"),
+      "timeout --preserve-status -s INT 2 ");
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("INTERRUPTED"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(std::ifstream(path("v.json")));
+  ASSERT_EQ(j["cases"].size(), 1u);  // couette was not started
+  EXPECT_FALSE(j["cases"][0]["passed"].get<bool>());
+  EXPECT_TRUE(j["cases"][0]["interrupted"].get<bool>());
+}
+
 // Interrupted with checkpoints on, then restarted: the frames, their index and the time series
 // are those of the run left alone, byte for byte. The dam break's neighbour list is rebuilt at
 // every step here (skin 0): with a skin, the checkpoint the interrupt writes re-sorts the

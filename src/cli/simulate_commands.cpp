@@ -1,14 +1,15 @@
 // `concal simulate` and `concal verify`: the SPH solver from the command line.
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <fmt/ranges.h>
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
 #include "concal/solver/device.hpp"
+#include "concal/solver/run_loop.hpp"
 #include "concal/solver/simulation.hpp"
 #include "concal/virtual_rheometer/verification.hpp"
 
@@ -183,7 +184,11 @@ int run_verify(const VerifyArgs& args) {
     const auto r = virtual_rheometer::run_verification(name, args.options);
     all_passed = all_passed && r.passed;
     fmt::print("{:<32} {:>11.4g} {:>10.3g} {:>6} {:>8} {:>9.2f} {:>8}\n", r.name, r.error,
-               r.tolerance, r.passed ? "pass" : "FAIL", r.steps, r.wall_s, r.resolution);
+               r.tolerance,
+               r.interrupted ? "INTERRUPTED"
+               : r.passed    ? "pass"
+                             : "FAIL",
+               r.steps, r.wall_s, r.resolution);
     if (!r.notes.empty()) fmt::print("    {}\n", r.notes);
     json profile = json::array();
     for (const auto& p : r.profile) {
@@ -198,6 +203,7 @@ int run_verify(const VerifyArgs& args) {
                      {"error_measure", r.error_measure},
                      {"tolerance", r.tolerance},
                      {"passed", r.passed},
+                     {"interrupted", r.interrupted},
                      {"resolution", r.resolution},
                      {"steps", r.steps},
                      {"wall_s", r.wall_s},
@@ -206,6 +212,8 @@ int run_verify(const VerifyArgs& args) {
                      {"viscosity_integration", r.viscosity_integration},
                      {"backend", r.backend},
                      {"notes", r.notes}});
+    // Ctrl-C or TERM: the cases after the one it stopped are not started.
+    if (solver::stop_requested()) break;
   }
   if (!args.json_out.empty()) {
     write_file_atomically(args.json_out,

@@ -41,7 +41,13 @@ void finish_case(VerificationResult* r, const solver::RunSummary& summary) {
     r->notes = summary.failure;
     r->error = std::numeric_limits<double>::infinity();
   }
-  r->passed = !summary.failed && r->error <= r->tolerance;
+  // A run cut short is measured where it stopped, which says nothing of the case's answer.
+  r->interrupted = summary.interrupted;
+  if (summary.interrupted) {
+    r->notes = fmt::format("interrupted at t = {:.4g} s: a partial run, not a verification",
+                           summary.final_time_s);
+  }
+  r->passed = !summary.failed && !summary.interrupted && r->error <= r->tolerance;
 }
 
 namespace {

@@ -24,6 +24,7 @@ struct VerificationResult {
   std::string error_measure;
   double tolerance = 0;  // what `concal verify` requires at the default resolution
   bool passed = false;
+  bool interrupted = false;  // SIGINT/SIGTERM cut the run short: a partial run, never a pass
   int resolution = 0;  // particles across the channel / column
   long steps = 0;
   double wall_s = 0;
