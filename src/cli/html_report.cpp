@@ -205,15 +205,11 @@ std::string calibration_section(const ReportInputs& in) {
   }
   h += "</tbody></table>\n<table class=\"measures\"><thead><tr><th>measure</th><th>measured"
        "</th><th>sd</th><th>simulated at the optimum</th></tr></thead><tbody>\n";
-  const json& measured = c.at("measured");
-  for (const auto& [key, value] : measured.items()) {
-    const auto unit = key.rfind('_');
-    if (unit == std::string::npos || key.find("_sd_") != std::string::npos) continue;
-    const std::string sd_key = key.substr(0, unit) + "_sd" + key.substr(unit);
+  for (const auto& m : measured_values(c)) {
     h += fmt::format("<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                     html_escape(key), number_text(value),
-                     number_text(measured.value(sd_key, json())),
-                     number_text(c.at("simulated").value(key, json())));
+                     html_escape(m.key), number_text(json(m.value)),
+                     number_text(std::isfinite(m.sd) ? json(m.sd) : json()),
+                     number_text(c.at("simulated").value(m.key, json())));
   }
   h += "</tbody></table>\n";
   for (const auto& line : c.value("identifiability", json::array())) {

@@ -382,6 +382,18 @@ plot::Figure vane_figure(const std::string& title, const virtual_rheometer::Vane
   return figure;
 }
 
+std::vector<MeasuredValue> measured_values(const json& calibration) {
+  std::vector<MeasuredValue> out;
+  const json& measured = calibration.at("measured");
+  for (const auto& [key, value] : measured.items()) {
+    const auto unit = key.rfind('_');
+    if (unit == std::string::npos || key.find("_sd_") != std::string::npos) continue;
+    const std::string sd_key = key.substr(0, unit) + "_sd" + key.substr(unit);
+    out.push_back({key, value.get<double>(), number(measured, sd_key.c_str())});
+  }
+  return out;
+}
+
 plot::Figure calibration_figure(const std::string& title, const json& calibration) {
   plot::Figure figure;
   figure.title = title;
@@ -411,14 +423,9 @@ plot::Figure calibration_figure(const std::string& title, const json& calibratio
     misfit.series.push_back(points);
   }
   figure.panels.push_back(misfit);
-  // The measured values: "slump_mm" beside its "slump_sd_mm".
   char letter = 'b';
-  for (const auto& [key, value] : calibration.at("measured").items()) {
+  for (const auto& [key, measured, sd] : measured_values(calibration)) {
     const auto unit = key.rfind('_');
-    if (unit == std::string::npos || key.find("_sd_") != std::string::npos) continue;
-    const std::string sd_key = key.substr(0, unit) + "_sd" + key.substr(unit);
-    const double measured = value.get<double>();
-    const double sd = number(calibration.at("measured"), sd_key.c_str());
     Panel panel;
     panel.title = fmt::format("({}) {}", letter++, measure_label(key));
     panel.x_label = "evaluation";

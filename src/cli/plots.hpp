@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "concal/fit/calibration.hpp"
 #include "concal/fit/model_fit.hpp"
@@ -65,6 +67,14 @@ plot::Figure vane_figure(const std::string& title, const virtual_rheometer::Vane
 // `concal calibrate --plot`: (a) the misfit of each evaluation in the order run, a series per
 // fidelity; then per measured quantity, what each evaluation simulated against the measured
 // value ± sd.
+// A calibration's measured values with their sd, as calibrate's --json pairs them ("slump_mm"
+// beside "slump_sd_mm"), in the file's key order.
+struct MeasuredValue {
+  std::string key;
+  double value = 0, sd = 0;
+};
+std::vector<MeasuredValue> measured_values(const nlohmann::json& calibration);
+
 // `calibration` is calibrate's --json (its measured values and evaluations).
 plot::Figure calibration_figure(const std::string& title, const nlohmann::json& calibration);
 
