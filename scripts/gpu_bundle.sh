@@ -23,7 +23,9 @@ rm -rf .gpu.tmp && mkdir -p .gpu.tmp/lib
 if [[ -n "${BUNDLE_KEEP_PREVIOUS:-}" ]]; then
   cp .gpu/sph_bench .gpu.tmp/sph_bench_"$BUNDLE_KEEP_PREVIOUS"
 fi
-bins=(concal test_device test_bodies test_dem test_solver test_slump test_calibration sph_bench viscosity_study)
+# BUNDLE_BINS="concal test_calibration ..." bundles only those: all of them with their libraries
+# pass the 64 MiB a call may carry.
+read -r -a bins <<< "${BUNDLE_BINS:-concal test_device test_bodies test_dem test_solver test_slump test_calibration sph_bench viscosity_study}"
 for b in "${bins[@]}"; do cp build-gpu/"$b" .gpu.tmp/; done
 for b in "${bins[@]}"; do
   ldd build-gpu/"$b" | awk '/=> \// {print $3}' |

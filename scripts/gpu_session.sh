@@ -147,6 +147,10 @@ for part in $PARTS; do
         timeout ${SLUMP_TEST_TIMEOUT:-30} $G/test_slump --gtest_filter="*cuda*" 2>&1 |
           tee "$OUT/test_slump_gpu.log" | grep -E "^\[  |error" | grep -v "RUN"
       fi ;;
+    calibration-tests)  # the calibration's GPU twin (tests/test_calibration.cpp, "*OnTheGpu")
+      timeout ${CALIBRATION_TEST_TIMEOUT:-480} $G/test_calibration \
+        --gtest_filter="${CALIBRATION_TEST_FILTER:-*OnTheGpu*}" 2>&1 |
+        tee "$OUT/test_calibration_gpu.log" | grep -v -E "^\[ RUN" ;;
     verify)
       timeout ${VERIFY_TIMEOUT:-120} $G/concal verify --backend cuda --json "$OUT/verify_cuda.json" \
         ${VERIFY_CASES:-hydrostatic poiseuille-newtonian couette poiseuille-bingham-hbp poiseuille-bingham-biviscosity poiseuille-startup} \
@@ -179,6 +183,18 @@ for part in $PARTS; do
         # shellcheck disable=SC2086
         timeout ${SLUMP_TIMEOUT:-150} $G/concal simulate-slump --backend cuda -q $a \
           --json "$OUT/slump_run$k.json" 2>&1 | tee -a "$OUT/slump_runs.log"
+      done ;;
+    pump-runs)  # simulate-pump runs with their own arguments, entries separated by ';', each
+      # under PUMP_TIMEOUT, its JSON and series as pump_run<k>.json / .csv
+      k=0
+      IFS=';' read -ra runs <<< "${PUMP_RUNS:-}"
+      for a in "${runs[@]}"; do
+        k=$((k + 1))
+        echo "== pump run $k: $a" | tee -a "$OUT/pump_runs.log"
+        # shellcheck disable=SC2086
+        timeout ${PUMP_TIMEOUT:-200} $G/concal simulate-pump --backend cuda -q $a \
+          --json "$OUT/pump_run$k.json" --series "$OUT/pump_run$k.csv" 2>&1 |
+          tee -a "$OUT/pump_runs.log"
       done ;;
     calibrate)  # twin experiments: a slump run with known parameters (judged at arrest), then
       # calibrated back. CALIBRATE_TWINS: entries "NAME|simulate-slump args|slump or flow|

@@ -49,6 +49,8 @@ concal_add_test(test_slump validation test_slump.cpp test_slump_validation.cpp t
 concal_add_test(test_virtual_vane validation test_virtual_vane.cpp
   LIBS concal_virtual_rheometer concal_solver concal_fit)
 
+concal_add_test(test_pump validation test_pump.cpp LIBS concal_virtual_rheometer concal_solver)
+
 concal_add_test(test_calibration validation test_calibration.cpp
   LIBS concal_virtual_rheometer concal_fit concal_solver)
 

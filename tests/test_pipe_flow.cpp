@@ -1,5 +1,6 @@
 // Pipe flow: Buckingham–Reiner and the lubricated plug against independent forms: their own
-// velocity profiles integrated numerically, Hagen–Poiseuille, and the thin-layer limit.
+// velocity profiles integrated numerically, Hagen–Poiseuille, and the thin-layer limit; the
+// Rabinowitsch–Mooney flow of any law against those closed forms and Herschel–Bulkley's.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -109,6 +110,73 @@ TEST(PipeFlow, TheGradientForAFlowRateInvertsTheFlow) {
   EXPECT_THROW(pressure_gradient_for_flow_Pa_m(line(), 0.0), concal::InvalidParameter);
   EXPECT_THROW(validate(line(0.07, 1.0)), concal::InvalidParameter);   // thicker than the pipe
   EXPECT_THROW(validate(line(0.001, 0.0)), concal::InvalidParameter);  // a layer, no viscosity
+}
+
+RheologyLaw<double> law(ModelKind kind, double tau_y, double mu, double n = 1, double mu_max = 0) {
+  RheologyLaw<double> l;
+  l.kind = kind;
+  l.tau_y_Pa = tau_y;
+  l.mu = mu;
+  l.n = n;
+  l.mu_max_Pas = mu_max;
+  return l;
+}
+
+// The quadrature is good to ~1e-11 (quadrature.hpp); 1e-9 leaves room for the end points' rounding.
+TEST(PipeFlow, AnyLawsFlowIsHagenPoiseuilleAndBuckinghamReinerForTheirLaws) {
+  const double R = 0.0625;
+  for (double G : {7e3, 1e4, 5e4}) {  // 1.1×, 1.6× and 8× Bingham's yield gradient 2τy/R
+    EXPECT_NEAR(pipe_flow_m3s(law(ModelKind::newtonian, 0, 50), R, G),
+                hagen_poiseuille_flow_m3s(R, 50, G), 1e-9 * hagen_poiseuille_flow_m3s(R, 50, G));
+    const double br = buckingham_reiner_flow_m3s(R, 200, 50, G);
+    EXPECT_NEAR(pipe_flow_m3s(law(ModelKind::bingham, 200, 50), R, G), br, 1e-9 * br);
+  }
+  EXPECT_EQ(pipe_flow_m3s(law(ModelKind::bingham, 200, 50), R, 6e3), 0.0);  // below 2τy/R
+  // The speed profile of any law is Buckingham–Reiner's, plug included, and integrates to its Q.
+  const double G = 1e4;
+  for (double r : {0.0, 0.02, 0.04, 0.06}) {
+    const double u = pipe_speed_ms(line(), G, r);
+    EXPECT_NEAR(pipe_speed_ms(law(ModelKind::bingham, 200, 50), R, G, r), u, 1e-9 * u + 1e-15);
+  }
+  const auto hb = law(ModelKind::herschel_bulkley, 150, 30, 0.5);
+  // Split at the plug's edge 2τy/G, the profile's kink.
+  auto flux = [&](double r) { return 2 * kPi * r * pipe_speed_ms(hb, R, G, r); };
+  const double q = integrate(flux, 0.0, 2 * 150 / G) + integrate(flux, 2 * 150 / G, R);
+  EXPECT_NEAR(q, pipe_flow_m3s(hb, R, G), 1e-7 * q);
+}
+
+// Herschel–Bulkley in a pipe in closed form (e.g. Chhabra & Richardson 2008, Non-Newtonian Flow
+// and Applied Rheology, §3.2): with S = τw − τy,
+// Q = πR³ n S^{(n+1)/n} [S²/(3n+1) + 2τy S/(2n+1) + τy²/(n+1)] / (K^{1/n} τw³).
+TEST(PipeFlow, AnyLawsFlowIsHerschelBulkleysClosedForm) {
+  const double R = 0.0625, tau_y = 150, K = 30;
+  for (double n : {0.4, 1.0, 1.8}) {
+    for (double G : {6e3, 2e4}) {
+      const double tw = 0.5 * G * R, S = tw - tau_y;
+      const double closed =
+          kPi * R * R * R * n * std::pow(S, (n + 1) / n) *
+          (S * S / (3 * n + 1) + 2 * tau_y * S / (2 * n + 1) + tau_y * tau_y / (n + 1)) /
+          (std::pow(K, 1 / n) * tw * tw * tw);
+      EXPECT_NEAR(pipe_flow_m3s(law(ModelKind::herschel_bulkley, tau_y, K, n), R, G), closed,
+                  1e-9 * closed)
+          << "n = " << n << ", G = " << G;
+    }
+  }
+}
+
+// Bi-viscosity is Bingham with the plug creeping at μmax: its flow exceeds Buckingham–Reiner's by
+// the plug's creep, of order μp/μmax of the flow (here 1e-4: within 1e-3).
+TEST(PipeFlow, BiViscosityFlowsAsBuckinghamReinerWithAStiffPlug) {
+  const double R = 0.0625, G = 2e4;
+  const double br = buckingham_reiner_flow_m3s(R, 200, 50, G);
+  const double bv = pipe_flow_m3s(law(ModelKind::bi_viscosity, 200, 50, 1, 5e5), R, G);
+  EXPECT_GT(bv, br);
+  EXPECT_NEAR(bv, br, 1e-3 * br);
+  const double Q = 2e-3;
+  const auto bingham = law(ModelKind::bingham, 200, 50);
+  const double G_br = pressure_gradient_for_flow_Pa_m(bingham, R, Q);
+  EXPECT_NEAR(pipe_flow_m3s(bingham, R, G_br), Q, 1e-9 * Q);
+  EXPECT_NEAR(G_br, pressure_gradient_for_flow_Pa_m(line(), Q), 1e-9 * G_br);
 }
 
 }  // namespace

@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/quadrature.hpp"
 
 namespace concal::analytic {
 
@@ -88,23 +90,81 @@ double pipe_speed_ms(const PipeBingham& p, double G, double r) {
          (G * (Ri * Ri - at * at) / 4.0 - p.tau_y_Pa * (Ri - at)) / p.mu_p_Pas;
 }
 
-double pressure_gradient_for_flow_Pa_m(const PipeBingham& p, double Q) {
-  validate(p);
+namespace {
+
+// The root of Q(G) = Q over G > lo for an increasing Q(G): doubling from `hi` to a bracket, then
+// bisection to 1e-12 relative.
+template <class Flow>
+double gradient_for_flow(Flow&& flow_m3s, double Q, double lo, double hi) {
   if (!(Q > 0)) {
     throw InvalidParameter(fmt::format("pipe: flow_m3s = {} is invalid: it must be > 0", Q));
   }
-  // Below the yield gradient of the core nothing moves but the layer; Q(G) grows without bound.
-  double lo = 0.0, hi = std::max(2.0 * p.tau_y_Pa / core_radius_m(p), 1e-12);
-  while (pipe_flow_m3s(p, hi) < Q) {
+  while (flow_m3s(hi) < Q) {
     lo = hi;
     hi *= 2.0;
     if (hi > 1e300) throw InvalidParameter("pipe: no pressure gradient drives that flow");
   }
   for (int iteration = 0; iteration < 200 && hi - lo > 1e-12 * hi; ++iteration) {
     const double mid = 0.5 * (lo + hi);
-    (pipe_flow_m3s(p, mid) < Q ? lo : hi) = mid;
+    (flow_m3s(mid) < Q ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double pressure_gradient_for_flow_Pa_m(const PipeBingham& p, double Q) {
+  validate(p);
+  // Below the yield gradient of the core nothing moves but the layer; Q(G) grows without bound.
+  return gradient_for_flow([&](double G) { return pipe_flow_m3s(p, G); }, Q, 0.0,
+                           std::max(2.0 * p.tau_y_Pa / core_radius_m(p), 1e-12));
+}
+
+namespace {
+
+// ∫ f(τ) over the stresses [from, to] where the law's inverse flow curve is smooth: a yield law's
+// γ̇(τ) is 0 up to τy (nothing below it contributes), bi-viscosity's has a kink at its critical
+// stress, which splits the integral.
+template <class F>
+double integrate_over_stress(const RheologyLaw<double>& law, F&& f, double from, double to) {
+  const bool yield_law = law.kind == ModelKind::bingham ||
+                         law.kind == ModelKind::herschel_bulkley ||
+                         law.kind == ModelKind::modified_bingham;
+  if (yield_law) from = std::max(from, yield_stress_Pa(law));
+  if (!(to > from)) return 0.0;
+  if (law.kind == ModelKind::bi_viscosity) {
+    const double kink =
+        BiViscosity<double>{law.tau_y_Pa, law.mu, law.mu_max_Pas}.critical_stress_Pa();
+    if (kink > from && kink < to) return integrate(f, from, kink) + integrate(f, kink, to);
+  }
+  return integrate(f, from, to);
+}
+
+}  // namespace
+
+double pipe_flow_m3s(const RheologyLaw<double>& law, double R, double G) {
+  if (!(G > 0)) return 0.0;
+  const double wall_stress = 0.5 * G * R;
+  auto integrand = [&](double tau) { return tau * tau * shear_rate_at_stress_s(law, tau); };
+  return kPi * R * R * R / std::pow(wall_stress, 3) *
+         integrate_over_stress(law, integrand, 0.0, wall_stress);
+}
+
+// With τ = G r'/2 (dr' = 2 dτ/G): u(r) = (2/G) ∫_{G r/2}^{τw} γ̇(τ) dτ.
+double pipe_speed_ms(const RheologyLaw<double>& law, double R, double G, double r) {
+  r = std::abs(r);
+  if (!(G > 0) || r >= R) return 0.0;
+  auto rate = [&](double tau) { return shear_rate_at_stress_s(law, tau); };
+  return 2.0 / G * integrate_over_stress(law, rate, 0.5 * G * r, 0.5 * G * R);
+}
+
+double pressure_gradient_for_flow_Pa_m(const RheologyLaw<double>& law, double R, double Q) {
+  validate(law);
+  if (!(std::isfinite(R) && R > 0)) {
+    throw InvalidParameter(fmt::format("pipe: radius_m = {} is invalid: it must be > 0", R));
+  }
+  return gradient_for_flow([&](double G) { return pipe_flow_m3s(law, R, G); }, Q, 0.0,
+                           std::max(2.0 * yield_stress_Pa(law) / R, 1e-12));
 }
 
 }  // namespace concal::analytic

@@ -54,40 +54,6 @@ double rr_bingham_speed_rad_s(const CoaxialGeometry& g, double tau_y_Pa, double 
 
 namespace {
 
-// γ̇(τ) for Papanastasiou: τ(γ̇) is increasing, so a Newton step safeguarded by bisection finds it.
-double papanastasiou_shear_rate(const Papanastasiou<double>& model, double tau) {
-  if (tau <= 0) return 0.0;
-  // τ(γ̇) ≥ μγ̇ⁿ, so γ̇ ≤ (τ/μ)^{1/n} brackets the root from above.
-  double lo = 0.0, hi = std::pow(tau / model.mu_Pasn, 1.0 / model.n);
-  // Start from the branch that dominates: the power law above τy, the exponential below it.
-  double x = tau > model.tau_y_Pa ? std::pow((tau - model.tau_y_Pa) / model.mu_Pasn, 1.0 / model.n)
-                                  : -std::log1p(-tau / model.tau_y_Pa) / model.m_s;
-  if (!(x > lo && x < hi)) x = 0.5 * hi;
-  for (int iteration = 0; iteration < 200; ++iteration) {
-    const double f = model.stress(x) - tau;
-    if (f > 0)
-      hi = x;
-    else
-      lo = x;
-    const double slope = model.tau_y_Pa * model.m_s * std::exp(-model.m_s * x) +
-                         model.mu_Pasn * model.n * std::pow(x, model.n - 1.0);
-    double next = x - f / slope;
-    if (!(next > lo && next < hi) || !std::isfinite(next)) next = 0.5 * (lo + hi);
-    if (std::abs(next - x) <= 1e-14 * std::max(x, 1e-300) || hi - lo <= 1e-14 * hi) return next;
-    x = next;
-  }
-  return x;
-}
-
-template <class Model>
-double inverse_flow_curve(const Model& model, double tau) {
-  if constexpr (std::is_same_v<Model, Papanastasiou<double>>) {
-    return papanastasiou_shear_rate(model, tau);
-  } else {
-    return model.shear_rate(tau);
-  }
-}
-
 // The law in dual numbers, so one evaluation of its stress template gives τ and dτ/dγ̇.
 RheologyLaw<Dual> to_dual(const RheologyLaw<double>& law) {
   RheologyLaw<Dual> out;
@@ -111,11 +77,9 @@ double kink_shear_rate_s(const RheologyLaw<double>& law) {
 
 std::array<double, 2> rr_wall_shear_rates_s(const CoaxialGeometry& g,
                                             const RheologyLaw<double>& law, double torque_Nm) {
-  return visit(law, [&](const auto& model) {
-    return std::array<double, 2>{
-        inverse_flow_curve(model, rr_stress_Pa(g, torque_Nm, g.inner_radius_m)),
-        inverse_flow_curve(model, rr_stress_Pa(g, torque_Nm, g.outer_radius_m))};
-  });
+  return std::array<double, 2>{
+      shear_rate_at_stress_s(law, rr_stress_Pa(g, torque_Nm, g.inner_radius_m)),
+      shear_rate_at_stress_s(law, rr_stress_Pa(g, torque_Nm, g.outer_radius_m))};
 }
 
 // ω = ∫_{τ2}^{τ1} γ̇(τ)/(2τ) dτ, integrated over the shear rate instead (τ = τ(γ̇), dτ = τ'dγ̇):
@@ -142,31 +106,19 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
   if (!(omega_rad_s > 0)) return 0.0;
   const double lever = 2.0 * std::numbers::pi * g.height_m;
   const double r1 = g.inner_radius_m;
-  // Bracket: ω(lo) ≤ ω target < ω(hi). Yield laws do not turn below T = 2πH R1² τy.
+  // Yield laws do not turn below T = 2πH R1² τy, so ω(floor) = 0 ≤ ω target: the bracket's lower
+  // end from the start. Its upper end is the first torque found to turn the cylinder too fast.
   const bool yield_law = law.kind == ModelKind::bingham ||
                          law.kind == ModelKind::herschel_bulkley ||
                          law.kind == ModelKind::modified_bingham;
   const double floor = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
   double lo = floor;
-  double hi = std::max(2.0 * lo, 1e-6);
-  if (guess_Nm > floor) {
-    // Grow a bracket outwards from the guess: a good guess (the measured torque, in a fit)
-    // leaves Newton two or three steps.
-    hi = guess_Nm * 1.05;
-    lo = std::max(floor, guess_Nm / 1.05);
-    while (lo > floor && rr_speed_rad_s(g, law, lo) > omega_rad_s) {
-      hi = lo;
-      lo = std::max(floor, lo / 2.0);
-    }
-  }
-  while (rr_speed_rad_s(g, law, hi) < omega_rad_s) {
-    lo = hi;
-    hi *= 2.0;
-    if (hi > 1e30) throw InvalidParameter("reiner-riwlin: no torque reaches the requested speed");
-  }
-  // Newton on T, kept inside the bracket (bisection when a step leaves it).
-  double torque = guess_Nm > lo && guess_Nm < hi ? guess_Nm : 0.5 * (lo + hi);
-  for (int iteration = 0; iteration < 100; ++iteration) {
+  double hi = std::numeric_limits<double>::infinity();
+  // Newton on T from the guess (in a fit, the measured torque or the previous evaluation's root:
+  // one to three steps), each evaluation narrowing the bracket; a step that leaves the bracket is
+  // replaced by bisection, or by doubling while no upper end is known.
+  double torque = guess_Nm > floor ? guess_Nm : std::max(2.0 * floor, 1e-6);
+  for (int iteration = 0; iteration < 200; ++iteration) {
     const double f = rr_speed_rad_s(g, law, torque) - omega_rad_s;
     if (std::abs(f) <= 1e-13 * omega_rad_s) return torque;
     if (f < 0)
@@ -176,9 +128,10 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
     // dω/dT = (γ̇(τ1) − γ̇(τ2))/(2T): the Leibniz rule on the τ-form of ω(T).
     const auto [rate1, rate2] = rr_wall_shear_rates_s(g, law, torque);
     const double slope = (rate1 - rate2) / (2.0 * torque);
-    double next = slope > 0 ? torque - f / slope : 0.5 * (lo + hi);
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    if (hi - lo <= 1e-15 * hi) return next;
+    double next = slope > 0 ? torque - f / slope : std::numeric_limits<double>::quiet_NaN();
+    if (!(next > lo && next < hi)) next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * lo;
+    if (std::isfinite(hi) && hi - lo <= 1e-15 * hi) return next;
+    if (next > 1e30) throw InvalidParameter("reiner-riwlin: no torque reaches the requested speed");
     torque = next;
   }
   return torque;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <cmath>
+#include <type_traits>
 
 #include "concal/analytic/errors.hpp"
 
@@ -163,6 +164,48 @@ double yield_stress_Pa(const RheologyLaw<double>& law) {
 double creep_shear_rate_at_yield_s(const RheologyLaw<double>& law) {
   const double tau_y = yield_stress_Pa(law);
   return tau_y > 0 ? tau_y / apparent_viscosity(law, 0.0) : 0.0;
+}
+
+namespace {
+
+// γ̇(τ) for Papanastasiou: τ(γ̇) is increasing, so a Newton step safeguarded by bisection finds it.
+double papanastasiou_shear_rate(const Papanastasiou<double>& model, double tau) {
+  if (tau <= 0) return 0.0;
+  // τ(γ̇) ≥ μγ̇ⁿ, so γ̇ ≤ (τ/μ)^{1/n} brackets the root from above.
+  double lo = 0.0, hi = std::pow(tau / model.mu_Pasn, 1.0 / model.n);
+  // Start from the branch that dominates: the power law above τy, the exponential below it.
+  double x = tau > model.tau_y_Pa ? std::pow((tau - model.tau_y_Pa) / model.mu_Pasn, 1.0 / model.n)
+                                  : -std::log1p(-tau / model.tau_y_Pa) / model.m_s;
+  if (!(x > lo && x < hi)) x = 0.5 * hi;
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const double f = model.stress(x) - tau;
+    if (f > 0)
+      hi = x;
+    else
+      lo = x;
+    const double slope = model.tau_y_Pa * model.m_s * std::exp(-model.m_s * x) +
+                         model.mu_Pasn * model.n * std::pow(x, model.n - 1.0);
+    double next = x - f / slope;
+    if (!(next > lo && next < hi) || !std::isfinite(next)) next = 0.5 * (lo + hi);
+    if (std::abs(next - x) <= 1e-14 * std::max(x, 1e-300) || hi - lo <= 1e-14 * hi) return next;
+    x = next;
+  }
+  return x;
+}
+
+template <class Model>
+double inverse_flow_curve(const Model& model, double tau) {
+  if constexpr (std::is_same_v<Model, Papanastasiou<double>>) {
+    return papanastasiou_shear_rate(model, tau);
+  } else {
+    return model.shear_rate(tau);
+  }
+}
+
+}  // namespace
+
+double shear_rate_at_stress_s(const RheologyLaw<double>& law, double tau_Pa) {
+  return visit(law, [&](const auto& model) { return inverse_flow_curve(model, tau_Pa); });
 }
 
 }  // namespace concal::analytic

@@ -12,7 +12,7 @@ add_executable(concal
   main.cpp
   commands.cpp
   simulate_commands.cpp slump_command.cpp validate_slump_command.cpp calibrate_command.cpp
-  vane_command.cpp report_command.cpp
+  vane_command.cpp pump_command.cpp report_command.cpp
   options.cpp)
 target_link_libraries(concal PRIVATE
   concal_cli_output concal_fit concal_plot concal_virtual_rheometer concal_analytic concal_solver

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "concal/fit/calibration.hpp"
+#include "concal/virtual_rheometer/pump.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
 #include "concal/virtual_rheometer/slump_calibration.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
@@ -137,6 +138,16 @@ struct VaneArgs {
 };
 void add_vane_command(CLI::App& app, VaneArgs& args, std::function<int()>& run);
 int run_vane(const VaneArgs& args);
+
+// simulate-pump: the options map onto a pump spec (virtual_rheometer/pump.hpp).
+struct PumpArgs {
+  virtual_rheometer::PumpSpec spec;
+  LawArgs law;
+  std::string wall = "no-slip", backend = "auto", series_out, json_out;
+  bool quiet = false;
+};
+void add_pump_command(CLI::App& app, PumpArgs& args, std::function<int()>& run);
+int run_pump(const PumpArgs& args);
 
 // report: one HTML page from the results (cli/html_report.hpp).
 struct ReportArgs {

@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
   concal::cli::add_validate_slump_command(app, validate_slump_args, run);
   concal::cli::VaneArgs vane_args;
   concal::cli::add_vane_command(app, vane_args, run);
+  concal::cli::PumpArgs pump_args;
+  concal::cli::add_pump_command(app, pump_args, run);
   concal::cli::CalibrateArgs calibrate_args;
   concal::cli::add_calibrate_command(app, calibrate_args, run);
   concal::cli::ReportArgs report_args;

@@ -331,4 +331,21 @@ void print_fit_table(const fit::FitReport& report, const fit::FitSetup& setup) {
   }
 }
 
+nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& r) {
+  return {{"dp_m", r.dp_m},
+          {"particles", r.particles},
+          {"time_s", r.final_time_s},
+          {"time_steps", r.steps_taken},
+          {"wall_s", r.wall_s},
+          {"backend", r.backend},
+          {"viscosity_integration", r.viscosity_integration},
+          {"stages", r.stages},
+          {"events", r.events},
+          {"stop_reason", r.stop_reason},
+          {"failed", r.failed},
+          {"failure", r.failure},
+          {"interrupted", r.interrupted},
+          {"wall_time_limited", r.wall_time_limited}};
+}
+
 }  // namespace concal::cli

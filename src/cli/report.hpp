@@ -9,6 +9,7 @@
 #include "concal/fit/model_fit.hpp"
 #include "concal/fit/plateaus.hpp"
 #include "concal/fit/raw_log.hpp"
+#include "concal/virtual_rheometer/scene_run.hpp"
 
 namespace concal::cli {
 
@@ -48,6 +49,10 @@ struct FitOutputs {
   std::vector<std::string> warnings;
 };
 nlohmann::json fit_result_json(const FitOutputs& outputs, const fit::FitSetup& setup);
+
+// A virtual test's run as its JSON says it: spacing, particles, time and steps, wall time,
+// backend, stages, events and how it stopped.
+nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& run);
 
 // The command line that made a result (set once by main), shell-quoted where a word needs it:
 // every result file says how to make it again.

@@ -9,6 +9,7 @@
 #include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/vane.hpp"
 #include "plots.hpp"
+#include "report.hpp"
 
 namespace concal::cli {
 
@@ -98,37 +99,25 @@ json vane_json(const virtual_rheometer::VaneResult& r) {
                                                        : json(nullptr)},
                      {"profile", profile}});
   }
-  return {{"concal_version", CONCAL_VERSION},
-          {"law", law},
-          {"density_kgm3", r.density_kgm3},
-          {"geometry",
-           {{"vane_diameter_m", g.vane_diameter_m},
-            {"vane_height_m", g.vane_height_m},
-            {"depth_below_m", g.depth_below_m},
-            {"depth_above_m", g.depth_above_m},
-            {"container_diameter_m", g.container_diameter_m},
-            {"blades", r.blades},
-            {"blade_thickness_m", r.blade_thickness_m},
-            {"periodic", r.periodic}}},
-          // The periodic vane's yield torque is its blades' cylinder's (no ends).
-          {r.periodic ? "cylinder_yield_torque_Nm" : "nguyen_boger_yield_torque_Nm",
-           r.nguyen_boger_yield_torque_Nm},
-          {"six_region_yield_torque_Nm", r.six_region_yield_torque_Nm},
-          {"steps", steps},
-          {"dp_m", r.dp_m},
-          {"particles", r.particles},
-          {"time_s", r.final_time_s},
-          {"time_steps", r.steps_taken},
-          {"wall_s", r.wall_s},
-          {"backend", r.backend},
-          {"viscosity_integration", r.viscosity_integration},
-          {"stages", r.stages},
-          {"events", r.events},
-          {"stop_reason", r.stop_reason},
-          {"failed", r.failed},
-          {"failure", r.failure},
-          {"interrupted", r.interrupted},
-          {"wall_time_limited", r.wall_time_limited}};
+  json out = {{"concal_version", CONCAL_VERSION},
+              {"law", law},
+              {"density_kgm3", r.density_kgm3},
+              {"geometry",
+               {{"vane_diameter_m", g.vane_diameter_m},
+                {"vane_height_m", g.vane_height_m},
+                {"depth_below_m", g.depth_below_m},
+                {"depth_above_m", g.depth_above_m},
+                {"container_diameter_m", g.container_diameter_m},
+                {"blades", r.blades},
+                {"blade_thickness_m", r.blade_thickness_m},
+                {"periodic", r.periodic}}},
+              // The periodic vane's yield torque is its blades' cylinder's (no ends).
+              {r.periodic ? "cylinder_yield_torque_Nm" : "nguyen_boger_yield_torque_Nm",
+               r.nguyen_boger_yield_torque_Nm},
+              {"six_region_yield_torque_Nm", r.six_region_yield_torque_Nm},
+              {"steps", steps}};
+  out.update(scene_run_json(r));
+  return out;
 }
 
 }  // namespace

@@ -141,8 +141,8 @@ struct VaneTorqueResidual {
 
 // One plateau's residual through Reiner–Riwlin. T(ω) is a root search, so its derivatives come
 // from the implicit function theorem (analytic::rr_torque_derivative) rather than through the
-// search, with ∂τ/∂θ from the law's stress template in Jets: one root search and N quadratures
-// per evaluation replace the 2N root searches of central differences.
+// search, with ∂τ/∂θ from the law's stress template in Jets: one root search and one quadrature of
+// all N derivatives per evaluation.
 template <int N>
 class CoaxialTorqueCost : public ceres::SizedCostFunction<1, N> {
  public:
@@ -160,20 +160,25 @@ class CoaxialTorqueCost : public ceres::SizedCostFunction<1, N> {
     const auto law = law_from<N>(kind_, p[0], fixed_);
     double torque = 0;
     try {
-      torque = analytic::rr_torque_Nm(geometry_, law, omega_rad_s_, torque_Nm_);
+      torque = analytic::rr_torque_Nm(geometry_, law, omega_rad_s_, last_root_Nm_);
     } catch (const InvalidParameter&) {
       return false;
     }
     residual[0] = torque - torque_Nm_;
     if (!std::isfinite(residual[0])) return false;
+    last_root_Nm_ = torque;
     if (!jacobians || !jacobians[0]) return true;
+    // All N derivatives in one quadrature: ∂τ/∂θ at a node is one Jet evaluation of the law.
     using J = ceres::Jet<double, N>;
+    using Gradient = Eigen::Matrix<double, N, 1>;
     std::array<J, N> q;
     for (int i = 0; i < N; ++i) q[i] = J(p[0][i], i);
     const auto jet_law = law_from<N>(kind_, q.data(), fixed_);
+    const Gradient gradient = analytic::rr_torque_derivative(
+        geometry_, law, torque,
+        [&](double rate) -> Gradient { return stress(jet_law, J(rate)).v; });
     for (int i = 0; i < N; ++i) {
-      jacobians[0][i] = analytic::rr_torque_derivative(
-          geometry_, law, torque, [&](double rate) { return stress(jet_law, J(rate)).v[i]; });
+      jacobians[0][i] = gradient[i];
       if (!std::isfinite(jacobians[0][i])) return false;  // nothing sheared: T does not move
     }
     return true;
@@ -185,6 +190,10 @@ class CoaxialTorqueCost : public ceres::SizedCostFunction<1, N> {
   const FixedChoices fixed_;
   const double omega_rad_s_;
   const double torque_Nm_;
+  // The root of the last evaluation, where the next root search starts: LM's steps are small,
+  // so Newton needs one or two quadratures instead of four or five from the measured torque.
+  // Ceres evaluates one residual block from one thread at a time.
+  mutable double last_root_Nm_ = torque_Nm_;
 };
 
 template <int N>
@@ -228,12 +237,13 @@ std::unique_ptr<Attempt> solve_from(const std::vector<PlateauPoint>& points, con
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = 500;
-  // Automatic derivatives are exact, so LM may run to 1e-14; Reiner–Riwlin's central differences
-  // are good to ~1e-8, and asking for more only makes LM crawl.
-  const bool numeric = setup.conversion == Conversion::reiner_riwlin;
-  options.function_tolerance = numeric ? 1e-10 : 1e-14;
-  options.parameter_tolerance = numeric ? 1e-10 : 1e-14;
-  options.gradient_tolerance = numeric ? 1e-12 : 1e-16;
+  // Automatic derivatives are exact, so LM may run to 1e-14. Reiner–Riwlin's fits stop at 1e-10:
+  // on the bench log they print the same parameters as at 1e-14, which takes 12 % longer (each
+  // evaluation is a root search).
+  const bool root_search = setup.conversion == Conversion::reiner_riwlin;
+  options.function_tolerance = root_search ? 1e-10 : 1e-14;
+  options.parameter_tolerance = root_search ? 1e-10 : 1e-14;
+  options.gradient_tolerance = root_search ? 1e-12 : 1e-16;
   options.num_threads = 1;
   ceres::Solve(options, attempt->problem.get(), &attempt->summary);
   return attempt;

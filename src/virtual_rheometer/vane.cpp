@@ -237,14 +237,10 @@ VaneResult run_vane(const VaneSpec& spec, solver::Backend backend) {
   r.density_kgm3 = scene.material.density_kgm3;
   const std::size_t vane = wall_index(scene, "vane");
   const solver::Shape& vane_shape = scene.walls[vane].shape;
+  record_setup(sim, &r);
   r.blades = vane_shape.blades;
-  r.dp_m = scene.particle_spacing_m;
   r.blade_thickness_m = vane_shape.layers * r.dp_m;
   r.periodic = spec.periodic;
-  r.particles = sim.engine().size();
-  r.backend = sim.backend_description();
-  r.viscosity_integration = sim.viscosity_choice();
-  r.stages = sim.stage_names();
   const double tau_y = analytic::yield_stress_Pa(r.law);
   // The periodic vane has no ends: its yield torque is the lateral surface's, 2πR²h·τy.
   r.nguyen_boger_yield_torque_Nm = spec.periodic ? 0.5 * std::numbers::pi * g.vane_diameter_m *
@@ -291,10 +287,8 @@ VaneResult run_vane(const VaneSpec& spec, solver::Backend backend) {
   observers.push_back(&wall_limit);
   observers.push_back(&progress);
   const solver::RunLoopResult loop = solver::run_loop(sim, observers);
-  r.final_time_s = sim.time_s();
-  r.steps_taken = sim.steps();
-  r.wall_s = loop.wall_s;
-  r.events = sim.wall_events();
+  record_stop(sim, loop, totals, "the programme is not finished",
+              fmt::format("the programme's end, {:.3g} s", scene.end_time_s), &r);
   // At 5 spacings across the gap a Bingham paste's sheared layer held 3–4 particles: its torque
   // came within 7 % of Reiner–Riwlin's at the fast steps and 20 % above at the slow one, its flow
   // curve less than half as steep (docs/vane.md).
@@ -305,26 +299,6 @@ VaneResult run_vane(const VaneSpec& spec, solver::Backend backend) {
         "particles thick, so the slow steps' torques read up to ~20 % high and the flow curve's "
         "slope is not resolved (docs/vane.md); use --dp-m <= {:.3g} m",
         gap_spacings, g.gap_m() / kResolvedGapSpacings));
-  }
-  r.phase_seconds = sim.phase_seconds();
-  r.picard_iterations = totals.picard_iterations;
-  r.cg_iterations = totals.cg_iterations;
-  switch (loop.stop.kind) {
-    case solver::StopKind::failed:
-      r.failed = true;
-      r.failure = loop.stop.message;
-      r.stop_reason = "failed: " + r.failure;
-      break;
-    case solver::StopKind::interrupted:
-      r.interrupted = true;
-      r.stop_reason = loop.stop.message + " (the programme is not finished)";
-      break;
-    case solver::StopKind::wall_time:
-      r.wall_time_limited = true;
-      r.stop_reason = loop.stop.message + " (the programme is not finished)";
-      break;
-    default:
-      r.stop_reason = fmt::format("the programme's end, {:.3g} s", scene.end_time_s);
   }
   const auto coaxial = analytic::coaxial_from_vane(g);
   for (int k = 0; k < next_profile; ++k) {

@@ -17,7 +17,9 @@
 namespace concal::solver {
 
 double Shape::radius_at(double z) const {
-  if (kind == ShapeKind::cylinder || kind == ShapeKind::vane) return radius_bottom_m;
+  if (kind == ShapeKind::cylinder || kind == ShapeKind::vane || kind == ShapeKind::disc) {
+    return radius_bottom_m;
+  }
   const double span = z_max_m - z_min_m;
   const double t = span > 0 ? std::clamp((z - z_min_m) / span, 0.0, 1.0) : 0.0;
   return radius_bottom_m + t * (radius_top_m - radius_bottom_m);
@@ -458,6 +460,17 @@ Scene load_scene(const std::string& path) {
 void validate(const Scene& s) {
   auto fail = [](const std::string& problem) { throw InputError(problem); };
   if (s.fluid.empty()) fail("the scene has no [[fluid]] region");
+  // The DEM's wall surfaces are planes, boxes and surfaces of revolution seen from inside; a
+  // piston's disc would be met as the shell of its radius.
+  for (const Wall& w : s.walls) {
+    if (w.shape.kind == ShapeKind::disc && !s.aggregates.empty()) {
+      fail(
+          fmt::format("wall '{}': a disc wall and [[aggregate]] pieces together are not "
+                      "supported (the pieces' contacts have no disc surface); leave out the "
+                      "aggregate or the disc",
+                      w.name));
+    }
+  }
   for (std::size_t k = 0; k < s.aggregates.size(); ++k) {
     const double r = s.aggregates[k].radius_m;
     const double smallest = kSmallestAggregateRadiusDp * s.particle_spacing_m;

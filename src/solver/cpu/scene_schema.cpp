@@ -126,6 +126,8 @@ const char* shape_name(ShapeKind k) {
       return "cone";
     case ShapeKind::vane:
       return "vane";
+    case ShapeKind::disc:
+      return "disc";
     default:
       return "plane";
   }
@@ -135,6 +137,7 @@ ShapeKind shape_kind(const std::string& s) {
          : s == "cone"   ? ShapeKind::cone
          : s == "plane"  ? ShapeKind::plane
          : s == "vane"   ? ShapeKind::vane
+         : s == "disc"   ? ShapeKind::disc
                          : ShapeKind::box;
 }
 
@@ -145,11 +148,12 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
   if (wall) {
     kinds.push_back("plane");
     kinds.push_back("vane");
+    kinds.push_back("disc");
   }
   const auto on = [](std::vector<std::string_view> v) { return KeyCondition::when("shape", v); };
   const auto box = on({"box"});
-  const auto round = wall ? on({"cylinder", "cone", "vane"}) : on({"cylinder", "cone"});
-  const auto cylinder = wall ? on({"cylinder", "vane"}) : on({"cylinder"});
+  const auto round = wall ? on({"cylinder", "cone", "vane", "disc"}) : on({"cylinder", "cone"});
+  const auto cylinder = wall ? on({"cylinder", "vane", "disc"}) : on({"cylinder"});
   std::vector<KeySpec> keys = {
       choice<T>(
           "shape", kinds, [shape](auto& o) -> auto& { return shape(o).kind; }, shape_kind,
@@ -157,8 +161,9 @@ std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
           .required()
           .help(wall ? "box (a solid block), cylinder or cone (shells of `layers` particle layers "
                        "outside the radius), plane (`layers` behind the plane, across the "
-                       "domain), or vane (`blades` flat blades from the axis out to radius_m, "
-                       "`layers` thick, the first along +x)"
+                       "domain), vane (`blades` flat blades from the axis out to radius_m, "
+                       "`layers` thick, the first along +x), or disc (a solid cylinder, e.g. a "
+                       "piston, from z_min_m to z_max_m)"
                      : "the region the fluid fills: box, cylinder or cone (vertical axis)")
           .example(wall ? "\"plane\"" : "\"cone\""),
       vec3<T>(

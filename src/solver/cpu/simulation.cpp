@@ -149,6 +149,8 @@ bool inside_wall(const Vec& p, const Shape& s, int dimension, double dp) {
       return inside_plane_layers(p, s, dp);
     case ShapeKind::vane:
       return near_vane(p, s, dp);
+    case ShapeKind::disc:
+      return inside_solid(p, s, dimension);
     default:
       return inside_shell(p, s, dimension, dp);
   }

@@ -12,7 +12,11 @@
 //   Buckingham–Reiner in a pipe of radius Ri whose wall slides at the layer's inner speed
 //   u_s = G (R² − Ri²)/(4 μ_l); for δ ≪ R, u_s ≈ τw δ/μ_l, the plug-sliding model of Kaplan, de
 //   Larrard & Sedran 2005.
+// - Any law (Rabinowitsch 1929; Mooney 1931): Q = π R³/τw³ ∫_0^{τw} τ² γ̇(τ) dτ, the flow curve's
+//   inverse integrated over the stresses the pipe holds (a yield law's plug adds nothing).
 #pragma once
+
+#include "concal/analytic/rheology.hpp"
 
 namespace concal::analytic {
 
@@ -48,5 +52,18 @@ double plug_radius_m(const PipeBingham& pipe, double pressure_gradient_Pa_m);
 // The pressure gradient that drives a flow Q > 0 through the pipe [Pa/m]: Q(G) is increasing from
 // the yield gradient 2τy/Ri on, so a bracketed root search finds it to 1e-12 relative.
 double pressure_gradient_for_flow_Pa_m(const PipeBingham& pipe, double flow_m3s);
+
+// Q of any law in a pipe with no slip (Rabinowitsch–Mooney, by quadrature); Hagen–Poiseuille and
+// Buckingham–Reiner for the Newtonian and Bingham laws.
+double pipe_flow_m3s(const RheologyLaw<double>& law, double radius_m,
+                     double pressure_gradient_Pa_m);
+
+// The axial speed at radius r of any law with no slip: u(r) = ∫_r^R γ̇(G r'/2) dr'.
+double pipe_speed_ms(const RheologyLaw<double>& law, double radius_m, double pressure_gradient_Pa_m,
+                     double r_m);
+
+// The pressure gradient that drives a flow Q > 0 of any law through the pipe with no slip.
+double pressure_gradient_for_flow_Pa_m(const RheologyLaw<double>& law, double radius_m,
+                                       double flow_m3s);
 
 }  // namespace concal::analytic

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "concal/analytic/hd.hpp"
 
@@ -51,12 +52,28 @@ struct TanhSinhRule {
 // agreement to 1e-11 means the accepted (finer) level is good to near machine precision.
 inline constexpr double kQuadratureTolerance = 1e-11;
 
+// Whether two successive levels agree: on the value for a number or a Jet (see above), on every
+// component for a vector of integrals taken together (an Eigen vector, e.g. a law's parameter
+// derivatives, which share the nodes and the law's evaluation there).
+template <class R>
+bool levels_agree(const R& refined, const R& estimate) {
+  if constexpr (requires { refined.cwiseAbs(); }) {
+    return ((refined - estimate).cwiseAbs().array() <=
+            kQuadratureTolerance * refined.cwiseAbs().array())
+        .all();
+  } else {
+    return std::abs(value_of(refined) - value_of(estimate)) <=
+           kQuadratureTolerance * std::abs(value_of(refined));
+  }
+}
+
 template <class F>
-auto integrate(F&& f, double a, double b) -> decltype(f(a)) {
-  using R = decltype(f(a));
+auto integrate(F&& f, double a, double b) -> std::decay_t<decltype(f(a))> {
+  using R = std::decay_t<decltype(f(a))>;
   const TanhSinhRule& rule = TanhSinhRule::get();
   const double length = b - a;
-  auto pair_at = [&](int k) {
+  // Returned as R: an Eigen expression of the two values would outlive them.
+  auto pair_at = [&](int k) -> R {
     const double d = rule.offset[k] * length;
     return rule.weight[k] * (f(a + d) + f(b - d));
   };
@@ -73,9 +90,9 @@ auto integrate(F&& f, double a, double b) -> decltype(f(a)) {
     stride = finer;
     step *= 0.5;
     const R refined = sum * (step * length);
-    const double change = std::abs(value_of(refined) - value_of(estimate));
+    const bool agree = levels_agree(refined, estimate);
     estimate = refined;
-    if (change <= kQuadratureTolerance * std::abs(value_of(refined))) break;
+    if (agree) break;
   }
   return estimate;
 }

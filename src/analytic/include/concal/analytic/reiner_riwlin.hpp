@@ -9,6 +9,7 @@
 
 #include <array>
 #include <limits>
+#include <type_traits>
 
 #include "concal/analytic/quadrature.hpp"
 #include "concal/analytic/rheology.hpp"
@@ -58,18 +59,24 @@ double kink_shear_rate_s(const RheologyLaw<double>& law);
 //   ∂T/∂θ = ∫_{γ̇2}^{γ̇1} (∂τ/∂θ)/(2τ) dγ̇ / ((γ̇1 − γ̇2)/(2T)).
 // A kink of the law (bi-viscosity's γ̇_c) splits the integral; where nothing is sheared (γ̇1 = γ̇2)
 // the torque does not follow the law and the result is NaN.
+// `dstress_dtheta` may return a vector of parameters' derivatives (an Eigen vector): they are then
+// integrated together, each to the quadrature's tolerance.
 template <class StressDerivative>
-double rr_torque_derivative(const CoaxialGeometry& g, const RheologyLaw<double>& law,
-                            double torque_Nm, StressDerivative&& dstress_dtheta) {
+auto rr_torque_derivative(const CoaxialGeometry& g, const RheologyLaw<double>& law,
+                          double torque_Nm, StressDerivative&& dstress_dtheta)
+    -> std::decay_t<decltype(dstress_dtheta(1.0))> {
+  using R = std::decay_t<decltype(dstress_dtheta(1.0))>;
   const auto [rate1, rate2] = rr_wall_shear_rates_s(g, law, torque_Nm);
   const double domega_dtorque = (rate1 - rate2) / (2.0 * torque_Nm);
-  if (!(domega_dtorque > 0)) return std::numeric_limits<double>::quiet_NaN();
-  auto integrand = [&](double rate) { return dstress_dtheta(rate) / (2.0 * stress(law, rate)); };
+  if (!(domega_dtorque > 0))
+    return R(dstress_dtheta(1.0) * std::numeric_limits<double>::quiet_NaN());
+  auto integrand = [&](double rate) -> R {
+    return dstress_dtheta(rate) / (2.0 * stress(law, rate));
+  };
   const double kink = kink_shear_rate_s(law);
-  const double integral = kink > rate2 && kink < rate1 ? integrate(integrand, rate2, kink) +
-                                                             integrate(integrand, kink, rate1)
-                                                       : integrate(integrand, rate2, rate1);
-  return integral / domega_dtorque;
+  R integral = integrate(integrand, rate2, kink > rate2 && kink < rate1 ? kink : rate1);
+  if (kink > rate2 && kink < rate1) integral += integrate(integrand, kink, rate1);
+  return R(integral / domega_dtorque);
 }
 
 // The sheared radius for a torque: min(R2, √(T/(2πHτy))).

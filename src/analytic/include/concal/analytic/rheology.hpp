@@ -284,6 +284,10 @@ double get_parameter(const RheologyLaw<double>& law, std::string_view key);
 // Throws InvalidParameter with a message naming the model, key, value and the accepted range.
 void validate(const RheologyLaw<double>& law);
 
+// γ̇(τ), the inverse flow curve: closed form where the law has one, a safeguarded Newton solve
+// for Papanastasiou; 0 where τ ≤ 0 or the law does not flow (τ ≤ τy of a yield law).
+double shear_rate_at_stress_s(const RheologyLaw<double>& law, double tau_Pa);
+
 // The lowest stress at which the law flows visibly: τy for yield-stress laws, 0 for Newtonian.
 double yield_stress_Pa(const RheologyLaw<double>& law);
 

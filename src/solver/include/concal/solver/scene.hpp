@@ -23,7 +23,8 @@ using Vec = std::array<double, 3>;
 // vertical axis through center_m, from z_min_m to z_max_m, each `layers` particles thick, the
 // first along +x (the rheometer's vane; its particles are placed blade by blade, not on the
 // scene's lattice).
-enum class ShapeKind { box, cylinder, cone, plane, vane };
+// disc: a wall only, a solid cylinder (a piston) where a wall `cylinder` is a shell.
+enum class ShapeKind { box, cylinder, cone, plane, vane, disc };
 
 struct Shape {
   ShapeKind kind = ShapeKind::box;

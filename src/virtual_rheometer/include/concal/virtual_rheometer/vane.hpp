@@ -17,6 +17,7 @@
 #include "concal/solver/engine.hpp"
 #include "concal/solver/scene.hpp"
 #include "concal/virtual_rheometer/law_choice.hpp"
+#include "concal/virtual_rheometer/scene_run.hpp"
 
 namespace concal::virtual_rheometer {
 
@@ -120,7 +121,7 @@ struct VaneStep {
   std::vector<VaneRing> profile;  // at the window's end
 };
 
-struct VaneResult {
+struct VaneResult : SceneRun {
   std::vector<VaneSample> log;
   std::vector<VaneStep> steps;
   analytic::VaneGeometry geometry;
@@ -132,22 +133,6 @@ struct VaneResult {
   bool periodic = false;
   double nguyen_boger_yield_torque_Nm = 0;
   double six_region_yield_torque_Nm = 0;  // A·τy
-  int particles = 0;
-  double dp_m = 0;
-  double final_time_s = 0;
-  long steps_taken = 0;
-  double wall_s = 0;
-  std::string backend;
-  std::string viscosity_integration;
-  std::vector<std::string> stages;
-  std::vector<std::string> events;
-  std::map<std::string, double> phase_seconds;  // with VaneSpec::profile
-  long picard_iterations = 0, cg_iterations = 0;
-  std::string stop_reason;
-  bool failed = false;
-  std::string failure;
-  bool interrupted = false;
-  bool wall_time_limited = false;
 };
 
 VaneResult run_vane(const VaneSpec& spec, solver::Backend backend);

@@ -1,0 +1,203 @@
+// `concal simulate-pump`: the seed's pumping test, a piston pushing paste along a pipe, its
+// pressure beside the steady pipe flow of the same law.
+#include <fmt/format.h>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "concal/analytic/files.hpp"
+#include "concal/solver/device.hpp"
+#include "concal/virtual_rheometer/pump.hpp"
+#include "report.hpp"
+
+namespace concal::cli {
+
+using nlohmann::json;
+
+void add_pump_command(CLI::App& app, PumpArgs& a, std::function<int()>& run) {
+  CLI::App* cmd = app.add_subcommand(
+      "simulate-pump",
+      "The pumping test: a piston pushes the paste along a pipe and out of its open end; the "
+      "pressure on the piston over the stroke against steady pipe flow (Buckingham-Reiner)");
+  add_law_options(cmd, a.law);
+  auto& s = a.spec;
+  cmd->add_option("--piston-speed-ms", s.piston_speed_ms, "The piston's speed [m/s] (the seed's)")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_option("--stroke-m", s.stroke_m, "The piston's stroke [m] (the seed's)")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_option("--ramp-s", s.ramp_s, "The piston from rest to its speed over [s]")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_option("--pipe-diameter-m", s.pipe_diameter_m,
+                  "The pipe's inner diameter [m] (not in the seed: a 125 mm line)")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_option("--pipe-length-m", s.pipe_length_m,
+                  "The pipe's length [m] (default: the stroke + 2 diameters)")
+      ->check(positive_number());
+  cmd->add_option("--wall", a.wall, "The pipe's wall: no-slip or slip (free slip)")
+      ->check(CLI::IsMember({"no-slip", "slip"}))
+      ->capture_default_str();
+  cmd->add_option("--sample-hz", s.sample_hz, "Pressure samples per second")
+      ->check(positive_number())
+      ->capture_default_str();
+  cmd->add_option("--dp-m", s.dp_m, "Particle spacing [m] (default: the scene's, 0.0125)")
+      ->check(positive_number());
+  cmd->add_option("--max-wall-s", s.max_wall_s,
+                  "End the run after this much wall time [s] and report it (0: no limit)")
+      ->check(non_negative_number());
+  cmd->add_option("--backend", a.backend,
+                  "auto, cpu, cuda, or cpu-float (the CPU in the GPU's float)")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda", "cpu-float"}))
+      ->capture_default_str();
+  cmd->add_option("--series", a.series_out,
+                  "Write the pressure over the stroke (CSV, atomically): time_s, piston_travel_m, "
+                  "column_m, pressure_Pa, paste_gradient_Pa_m");
+  cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
+  cmd->add_option("--out", s.out_dir, "Folder for VTK frames (with --vtk-every-s)");
+  cmd->add_option("--vtk-every-s", s.vtk_every_s, "Seconds between VTK frames (with --out)")
+      ->check(positive_number());
+  cmd->add_flag("-q,--quiet", a.quiet, "Only the summary");
+  cmd->add_flag("--profile", s.profile,
+                "Time each phase of the step and print the breakdown (synchronises the GPU)");
+  cmd->callback([&run, &a] { run = [&a] { return run_pump(a); }; });
+}
+
+namespace {
+
+json optional_number(const std::optional<double>& v) {
+  return v ? json(*v) : json(nullptr);
+}
+
+json finite_or_null(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+json pump_json(const virtual_rheometer::PumpResult& r) {
+  int count = 0;
+  const auto params = analytic::named_parameters(r.law, &count);
+  json law = {{"model", analytic::to_string(r.law.kind)}, {"source", r.law_note}};
+  for (int k = 0; k < count; ++k) law[std::string(params[k].key)] = params[k].value;
+  json profile = json::array();
+  for (const auto& ring : r.profile) {
+    if (ring.particles == 0) continue;
+    profile.push_back({{"radius_m", ring.radius_m},
+                       {"speed_over_piston", ring.speed_over_piston},
+                       {"reference_speed_over_piston", ring.reference_speed_over_piston},
+                       {"shear_rate_s", ring.shear_rate_s},
+                       {"particles", ring.particles}});
+  }
+  json series = json::array();
+  for (const auto& s : r.series) {
+    series.push_back({{"time_s", s.time_s},
+                      {"piston_travel_m", s.piston_travel_m},
+                      {"column_m", s.column_m},
+                      {"pressure_Pa", s.pressure_Pa},
+                      {"paste_gradient_Pa_m", finite_or_null(s.paste_gradient_Pa_m)}});
+  }
+  json out = {
+      {"concal_version", CONCAL_VERSION},
+      {"law", law},
+      {"density_kgm3", r.density_kgm3},
+      {"pipe",
+       {{"diameter_m", r.pipe_diameter_m},
+        {"length_m", r.pipe_length_m},
+        {"wall", r.wall == virtual_rheometer::PipeWall::slip ? "slip" : "no-slip"}}},
+      {"piston", {{"speed_ms", r.piston_speed_ms}, {"stroke_m", r.stroke_m}, {"ramp_s", r.ramp_s}}},
+      {"flow_m3s", r.flow_m3s},
+      {"peak_pressure_Pa", r.peak_pressure_Pa},
+      {"peak_time_s", r.peak_time_s},
+      {"final_pressure_Pa", r.final_pressure_Pa},
+      {"steady",
+       {{"from_s", r.steady_from_s},
+        {"samples", r.steady_samples},
+        {"piston_gradient_Pa_m", finite_or_null(r.piston_gradient_Pa_m)},
+        {"piston_end_pressure_Pa", finite_or_null(r.piston_end_pressure_Pa)},
+        {"piston_pressure_over_steady_flow", finite_or_null(r.piston_pressure_over_steady_flow)},
+        {"paste_gradient_Pa_m", finite_or_null(r.paste_gradient_Pa_m)},
+        {"plug_radius_m", r.plug_radius_m}}},
+      {"reference",
+       {{"gradient_Pa_m", r.reference_gradient_Pa_m},
+        {"wall_stress_Pa", r.reference_wall_stress_Pa},
+        {"plug_radius_m", r.reference_plug_radius_m},
+        {"plug_edge_m", r.reference_plug_edge_m},
+        {"buckingham_reiner_gradient_Pa_m", optional_number(r.buckingham_reiner_gradient_Pa_m)}}},
+      {"profile", profile},
+      {"series", series},
+      {"removed_particles", r.removed_particles},
+      {"command", command_line()}};
+  out.update(scene_run_json(r));
+  return out;
+}
+
+// "+3.1 %" of a simulated value against its reference; "-" where either is missing.
+std::string relative(double value, double reference) {
+  if (!std::isfinite(value) || !(reference != 0)) return "-";
+  return fmt::format("{:+.1f} %", 100 * (value / reference - 1));
+}
+
+}  // namespace
+
+int run_pump(const PumpArgs& a) {
+  check_paths({{"--rheology", a.law.rheology_json}},
+              {{"--series", a.series_out}, {"--json", a.json_out}}, {{"--out", a.spec.out_dir}});
+  virtual_rheometer::PumpSpec spec = a.spec;
+  set_law(a.law, &spec);
+  spec.wall =
+      a.wall == "slip" ? virtual_rheometer::PipeWall::slip : virtual_rheometer::PipeWall::no_slip;
+  spec.progress = !a.quiet;
+  const solver::Backend backend = solver::choose_backend(a.backend);
+  const auto prepared = virtual_rheometer::prepare_pump(spec);
+  if (!a.quiet) {
+    fmt::print(
+        "concal simulate-pump: {} ({}); density {:.4g} kg/m³, pipe {:.4g} m × {:.4g} m, piston "
+        "{:.4g} m/s over {:.4g} m, dp = {:.4g} m\n",
+        analytic::to_string(prepared.scene.material.law.kind), prepared.law_note,
+        prepared.scene.material.density_kgm3, spec.pipe_diameter_m, spec.pipe_length_or_default_m(),
+        spec.piston_speed_ms, spec.stroke_m, prepared.scene.particle_spacing_m);
+  }
+  const auto r = virtual_rheometer::run_pump(spec, backend);
+  fmt::print(
+      "{}: {} particles ({} left by the open end), {} steps, {:.1f} s wall on {}; {}\n"
+      "  flow {:.4g} m³/h; piston pressure: peak {:.2f} kPa at {:.2f} s, {:.2f} kPa at the end\n"
+      "  steady from {:.2f} s ({} samples):\n"
+      "    piston's pressure / (G L)            {:9.3f}       (G: the steady flow's, L: the "
+      "column)\n"
+      "    gradient from the piston's pressure  {:9.1f} Pa/m  ({} of the steady flow's)\n"
+      "    gradient of the paste's pressure     {:9.1f} Pa/m  ({})\n"
+      "    steady pipe flow of the law          {:9.1f} Pa/m  (wall stress {:.1f} Pa)\n",
+      r.failed              ? "STOPPED"
+      : r.interrupted       ? "INTERRUPTED"
+      : r.wall_time_limited ? "CUT SHORT"
+                            : "done",
+      r.particles, r.removed_particles, r.steps_taken, r.wall_s, r.backend, r.stop_reason,
+      3600 * r.flow_m3s, 1e-3 * r.peak_pressure_Pa, r.peak_time_s, 1e-3 * r.final_pressure_Pa,
+      r.steady_from_s, r.steady_samples, r.piston_pressure_over_steady_flow, r.piston_gradient_Pa_m,
+      relative(r.piston_gradient_Pa_m, r.reference_gradient_Pa_m), r.paste_gradient_Pa_m,
+      relative(r.paste_gradient_Pa_m, r.reference_gradient_Pa_m), r.reference_gradient_Pa_m,
+      r.reference_wall_stress_Pa);
+  if (r.buckingham_reiner_gradient_Pa_m) {
+    fmt::print("    Buckingham-Reiner (tau_y, mu_p)      {:9.1f} Pa/m\n",
+               *r.buckingham_reiner_gradient_Pa_m);
+  }
+  fmt::print("  plug (within 2 % of the axis' speed): {:.1f} mm, steady flow {:.1f} mm\n",
+             1e3 * r.plug_radius_m, 1e3 * r.reference_plug_edge_m);
+  fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
+             r.cg_iterations);
+  for (const auto& [phase, seconds] : r.phase_seconds) {
+    fmt::print("  {:<24} {:8.2f} s\n", phase, seconds);
+  }
+  for (const auto& e : r.events) fmt::print("  {}\n", e);
+  if (!a.series_out.empty())
+    write_file_atomically(a.series_out, virtual_rheometer::pump_series_csv(r));
+  if (!a.json_out.empty()) write_file_atomically(a.json_out, pump_json(r).dump(2) + "\n");
+  if (r.failed) {
+    fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace concal::cli

@@ -1,0 +1,42 @@
+#include "concal/virtual_rheometer/scene_run.hpp"
+
+namespace concal::virtual_rheometer {
+
+void record_setup(solver::Simulation& sim, SceneRun* run) {
+  run->particles = sim.engine().size();
+  run->dp_m = sim.scene().particle_spacing_m;
+  run->backend = sim.backend_description();
+  run->viscosity_integration = sim.viscosity_choice();
+  run->stages = sim.stage_names();
+}
+
+void record_stop(solver::Simulation& sim, const solver::RunLoopResult& loop,
+                 const solver::StepTotals& totals, const std::string& unfinished,
+                 const std::string& finished, SceneRun* run) {
+  run->final_time_s = sim.time_s();
+  run->steps_taken = sim.steps();
+  run->wall_s = loop.wall_s;
+  run->events = sim.wall_events();
+  run->phase_seconds = sim.phase_seconds();
+  run->picard_iterations = totals.picard_iterations;
+  run->cg_iterations = totals.cg_iterations;
+  switch (loop.stop.kind) {
+    case solver::StopKind::failed:
+      run->failed = true;
+      run->failure = loop.stop.message;
+      run->stop_reason = "failed: " + run->failure;
+      break;
+    case solver::StopKind::interrupted:
+      run->interrupted = true;
+      run->stop_reason = loop.stop.message + " (" + unfinished + ")";
+      break;
+    case solver::StopKind::wall_time:
+      run->wall_time_limited = true;
+      run->stop_reason = loop.stop.message + " (" + unfinished + ")";
+      break;
+    default:
+      run->stop_reason = finished;
+  }
+}
+
+}  // namespace concal::virtual_rheometer
