@@ -143,7 +143,7 @@ int run_vane(const VaneArgs& args);
 struct PumpArgs {
   virtual_rheometer::PumpSpec spec;
   LawArgs law;
-  std::string wall = "no-slip", backend = "auto", series_out, json_out;
+  std::string wall = "no-slip", backend = "auto", series_out, json_out, plot_out;
   bool quiet = false;
 };
 void add_pump_command(CLI::App& app, PumpArgs& args, std::function<int()>& run);

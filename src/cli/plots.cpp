@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "concal/analytic/pipe_flow.hpp"
 #include "concal/analytic/rheology.hpp"
 
 namespace concal::cli {
@@ -379,6 +380,66 @@ plot::Figure vane_figure(const std::string& title, const virtual_rheometer::Vane
   tip.x = {1e3 * 0.5 * r.geometry.vane_diameter_m};
   turning.series.push_back(tip);
   figure.panels = {log, flow, turning};
+  return figure;
+}
+
+plot::Figure pump_figure(const std::string& title, const virtual_rheometer::PumpResult& r) {
+  plot::Figure figure;
+  figure.title = title;
+  figure.columns = 2;
+  figure.width_px = 1100;
+  figure.panel_height_px = 440;
+  Panel pressure;
+  pressure.title = "(a) pressure on the piston";
+  pressure.x_label = "time (s)";
+  pressure.y_label = "pressure (kPa)";
+  pressure.y_from_zero = true;
+  Series steady = plot::series(SeriesStyle::spans, Colour::blue, "steady part");
+  if (!r.series.empty()) {
+    steady.x_low = {r.steady_from_s};
+    steady.x_high = {r.series.back().time_s};
+  }
+  Series simulated = plot::series(SeriesStyle::line, Colour::black, "simulated");
+  Series reference = plot::series(SeriesStyle::line, Colour::vermillion, "steady flow's G·L");
+  reference.dashed = true;
+  for (const auto& s : r.series) {
+    simulated.x.push_back(s.time_s);
+    simulated.y.push_back(1e-3 * s.pressure_Pa);
+    if (s.time_s >= r.ramp_s) {
+      reference.x.push_back(s.time_s);
+      reference.y.push_back(1e-3 * r.reference_gradient_Pa_m * s.column_m);
+    }
+  }
+  pressure.series = {steady, reference, simulated};
+
+  Panel profile;
+  profile.title = "(b) speed across the pipe, half way along";
+  profile.x_label = "radius (mm)";
+  profile.y_label = "u_z / piston speed";
+  profile.y_from_zero = true;
+  Series rings = plot::series(SeriesStyle::points, Colour::black, "simulated");
+  Series flow = plot::series(SeriesStyle::line, Colour::vermillion, "steady flow");
+  flow.dashed = true;
+  for (const auto& ring : r.profile) {
+    if (ring.particles == 0) continue;
+    rings.x.push_back(1e3 * ring.radius_m);
+    rings.y.push_back(ring.speed_over_piston);
+  }
+  constexpr int kCurvePoints = 101;
+  const double R = 0.5 * r.pipe_diameter_m;
+  for (int k = 0; k < kCurvePoints; ++k) {
+    const double radius = R * k / (kCurvePoints - 1);
+    flow.x.push_back(1e3 * radius);
+    flow.y.push_back(analytic::pipe_speed_ms(r.law, R, r.reference_gradient_Pa_m, radius) /
+                     r.piston_speed_ms);
+  }
+  profile.series = {flow, rings};
+  if (r.plug_radius_m > 0 && analytic::yield_stress_Pa(r.law) > 0) {
+    Series plug = plot::series(SeriesStyle::vertical_lines, Colour::grey, "plug's edge");
+    plug.x = {1e3 * r.plug_radius_m};
+    profile.series.push_back(plug);
+  }
+  figure.panels = {pressure, profile};
   return figure;
 }
 

@@ -13,6 +13,7 @@
 #include "concal/fit/plateaus.hpp"
 #include "concal/fit/raw_log.hpp"
 #include "concal/plot/figure.hpp"
+#include "concal/virtual_rheometer/pump.hpp"
 #include "concal/virtual_rheometer/slump.hpp"
 #include "concal/virtual_rheometer/slump_spec.hpp"
 #include "concal/virtual_rheometer/vane.hpp"
@@ -63,6 +64,11 @@ plot::Figure result_figure(const nlohmann::json& result, const fit::RawLog* log)
 // and Reiner–Riwlin torques of the same law, (c) how the paste turns at mid-height of the blades
 // (u_θ/(ω r_tip) against the radius) at each step's end, the plug where it stays near the blades'.
 plot::Figure vane_figure(const std::string& title, const virtual_rheometer::VaneResult& result);
+
+// `concal simulate-pump --plot`: (a) the piston's pressure against time beside the steady flow's
+// G·L for the column left, the steady part shaded; (b) the paste's axial speed across the pipe half
+// way along the column at the stroke's end beside the steady flow's, the plug's edge marked.
+plot::Figure pump_figure(const std::string& title, const virtual_rheometer::PumpResult& result);
 
 // `concal calibrate --plot`: (a) the misfit of each evaluation in the order run, a series per
 // fidelity; then per measured quantity, what each evaluation simulated against the measured

@@ -6,8 +6,10 @@
 
 #include "commands.hpp"
 #include "concal/analytic/files.hpp"
+#include "concal/plot/render.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/virtual_rheometer/pump.hpp"
+#include "plots.hpp"
 #include "report.hpp"
 
 namespace concal::cli {
@@ -56,6 +58,9 @@ void add_pump_command(CLI::App& app, PumpArgs& a, std::function<int()>& run) {
                   "Write the pressure over the stroke (CSV, atomically): time_s, piston_travel_m, "
                   "column_m, pressure_Pa, paste_gradient_Pa_m");
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
+  cmd->add_option("--plot", a.plot_out,
+                  "Draw the piston's pressure over the stroke and the speed across the pipe, "
+                  "beside the steady flow's (.svg, .png or .pdf)");
   cmd->add_option("--out", s.out_dir, "Folder for VTK frames (with --vtk-every-s)");
   cmd->add_option("--vtk-every-s", s.vtk_every_s, "Seconds between VTK frames (with --out)")
       ->check(positive_number());
@@ -142,7 +147,9 @@ std::string relative(double value, double reference) {
 
 int run_pump(const PumpArgs& a) {
   check_paths({{"--rheology", a.law.rheology_json}},
-              {{"--series", a.series_out}, {"--json", a.json_out}}, {{"--out", a.spec.out_dir}});
+              {{"--series", a.series_out}, {"--json", a.json_out}, {"--plot", a.plot_out}},
+              {{"--out", a.spec.out_dir}});
+  if (!a.plot_out.empty()) plot::check_plot_path("--plot", a.plot_out);
   virtual_rheometer::PumpSpec spec = a.spec;
   set_law(a.law, &spec);
   spec.wall =
@@ -182,8 +189,10 @@ int run_pump(const PumpArgs& a) {
     fmt::print("    Buckingham-Reiner (tau_y, mu_p)      {:9.1f} Pa/m\n",
                *r.buckingham_reiner_gradient_Pa_m);
   }
-  fmt::print("  plug (within 2 % of the axis' speed): {:.1f} mm, steady flow {:.1f} mm\n",
-             1e3 * r.plug_radius_m, 1e3 * r.reference_plug_edge_m);
+  if (analytic::yield_stress_Pa(r.law) > 0) {
+    fmt::print("  plug (within 2 % of the axis' speed): {:.1f} mm, steady flow {:.1f} mm\n",
+               1e3 * r.plug_radius_m, 1e3 * r.reference_plug_edge_m);
+  }
   fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
              r.cg_iterations);
   for (const auto& [phase, seconds] : r.phase_seconds) {
@@ -193,6 +202,14 @@ int run_pump(const PumpArgs& a) {
   if (!a.series_out.empty())
     write_file_atomically(a.series_out, virtual_rheometer::pump_series_csv(r));
   if (!a.json_out.empty()) write_file_atomically(a.json_out, pump_json(r).dump(2) + "\n");
+  if (!a.plot_out.empty()) {
+    plot::render(
+        pump_figure(fmt::format("concal simulate-pump: {} ({}), {:.3g} mm pipe, dp {:.3g} mm",
+                                analytic::to_string(r.law.kind), r.law_note,
+                                1e3 * r.pipe_diameter_m, 1e3 * r.dp_m),
+                    r),
+        a.plot_out);
+  }
   if (r.failed) {
     fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
     return 2;
