@@ -81,10 +81,7 @@ json finite_or_null(double v) {
 }
 
 json pump_json(const virtual_rheometer::PumpResult& r) {
-  int count = 0;
-  const auto params = analytic::named_parameters(r.law, &count);
-  json law = {{"model", analytic::to_string(r.law.kind)}, {"source", r.law_note}};
-  for (int k = 0; k < count; ++k) law[std::string(params[k].key)] = params[k].value;
+  const json law = law_json(r.law, r.law_note);
   json profile = json::array();
   for (const auto& ring : r.profile) {
     if (ring.particles == 0) continue;
@@ -168,23 +165,26 @@ int run_pump(const PumpArgs& a) {
   const auto r = virtual_rheometer::run_pump(spec, backend);
   fmt::print(
       "{}: {} particles ({} left by the open end), {} steps, {:.1f} s wall on {}; {}\n"
-      "  flow {:.4g} m³/h; piston pressure: peak {:.2f} kPa at {:.2f} s, {:.2f} kPa at the end\n"
-      "  steady from {:.2f} s ({} samples):\n"
-      "    piston's pressure / (G L)            {:9.3f}       (G: the steady flow's, L: the "
-      "column)\n"
-      "    gradient from the piston's pressure  {:9.1f} Pa/m  ({} of the steady flow's)\n"
-      "    gradient of the paste's pressure     {:9.1f} Pa/m  ({})\n"
-      "    steady pipe flow of the law          {:9.1f} Pa/m  (wall stress {:.1f} Pa)\n",
-      r.failed              ? "STOPPED"
-      : r.interrupted       ? "INTERRUPTED"
-      : r.wall_time_limited ? "CUT SHORT"
-                            : "done",
-      r.particles, r.removed_particles, r.steps_taken, r.wall_s, r.backend, r.stop_reason,
-      3600 * r.flow_m3s, 1e-3 * r.peak_pressure_Pa, r.peak_time_s, 1e-3 * r.final_pressure_Pa,
-      r.steady_from_s, r.steady_samples, r.piston_pressure_over_steady_flow, r.piston_gradient_Pa_m,
-      relative(r.piston_gradient_Pa_m, r.reference_gradient_Pa_m), r.paste_gradient_Pa_m,
-      relative(r.paste_gradient_Pa_m, r.reference_gradient_Pa_m), r.reference_gradient_Pa_m,
-      r.reference_wall_stress_Pa);
+      "  flow {:.4g} m³/h; piston pressure: peak {:.2f} kPa at {:.2f} s, {:.2f} kPa at the end\n",
+      scene_run_status(r), r.particles, r.removed_particles, r.steps_taken, r.wall_s, r.backend,
+      r.stop_reason, 3600 * r.flow_m3s, 1e-3 * r.peak_pressure_Pa, r.peak_time_s,
+      1e-3 * r.final_pressure_Pa);
+  if (r.steady_samples > 0) {
+    fmt::print(
+        "  steady from {:.2f} s ({} samples):\n"
+        "    piston's pressure / (G L)            {:9.3f}       (G: the steady flow's, L: the "
+        "column)\n"
+        "    gradient from the piston's pressure  {:9.1f} Pa/m  ({} of the steady flow's)\n"
+        "    gradient of the paste's pressure     {:9.1f} Pa/m  ({})\n",
+        r.steady_from_s, r.steady_samples, r.piston_pressure_over_steady_flow,
+        r.piston_gradient_Pa_m, relative(r.piston_gradient_Pa_m, r.reference_gradient_Pa_m),
+        r.paste_gradient_Pa_m, relative(r.paste_gradient_Pa_m, r.reference_gradient_Pa_m));
+  } else {
+    fmt::print("  no steady part: the run ended before {:.2f} s, where it starts\n",
+               r.steady_from_s);
+  }
+  fmt::print("    steady pipe flow of the law          {:9.1f} Pa/m  (wall stress {:.1f} Pa)\n",
+             r.reference_gradient_Pa_m, r.reference_wall_stress_Pa);
   if (r.buckingham_reiner_gradient_Pa_m) {
     fmt::print("    Buckingham-Reiner (tau_y, mu_p)      {:9.1f} Pa/m\n",
                *r.buckingham_reiner_gradient_Pa_m);
@@ -193,12 +193,7 @@ int run_pump(const PumpArgs& a) {
     fmt::print("  plug (within 2 % of the axis' speed): {:.1f} mm, steady flow {:.1f} mm\n",
                1e3 * r.plug_radius_m, 1e3 * r.reference_plug_edge_m);
   }
-  fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
-             r.cg_iterations);
-  for (const auto& [phase, seconds] : r.phase_seconds) {
-    fmt::print("  {:<24} {:8.2f} s\n", phase, seconds);
-  }
-  for (const auto& e : r.events) fmt::print("  {}\n", e);
+  print_scene_run_tail(r);
   if (!a.series_out.empty())
     write_file_atomically(a.series_out, virtual_rheometer::pump_series_csv(r));
   if (!a.json_out.empty()) write_file_atomically(a.json_out, pump_json(r).dump(2) + "\n");
@@ -210,11 +205,7 @@ int run_pump(const PumpArgs& a) {
                     r),
         a.plot_out);
   }
-  if (r.failed) {
-    fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
-    return 2;
-  }
-  return 0;
+  return scene_run_exit(r);
 }
 
 }  // namespace concal::cli

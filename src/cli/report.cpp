@@ -348,4 +348,34 @@ nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& r) {
           {"wall_time_limited", r.wall_time_limited}};
 }
 
+nlohmann::json law_json(const analytic::RheologyLaw<double>& law, const std::string& source) {
+  int count = 0;
+  const auto params = analytic::named_parameters(law, &count);
+  nlohmann::json out = {{"model", analytic::to_string(law.kind)}, {"source", source}};
+  for (int k = 0; k < count; ++k) out[std::string(params[k].key)] = params[k].value;
+  return out;
+}
+
+const char* scene_run_status(const virtual_rheometer::SceneRun& r) {
+  return r.failed              ? "STOPPED"
+         : r.interrupted       ? "INTERRUPTED"
+         : r.wall_time_limited ? "CUT SHORT"
+                               : "done";
+}
+
+void print_scene_run_tail(const virtual_rheometer::SceneRun& r) {
+  fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
+             r.cg_iterations);
+  for (const auto& [phase, seconds] : r.phase_seconds) {
+    fmt::print("  {:<24} {:8.2f} s\n", phase, seconds);
+  }
+  for (const auto& e : r.events) fmt::print("  {}\n", e);
+}
+
+int scene_run_exit(const virtual_rheometer::SceneRun& r) {
+  if (!r.failed) return 0;
+  fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
+  return 2;
+}
+
 }  // namespace concal::cli

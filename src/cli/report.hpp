@@ -54,6 +54,19 @@ nlohmann::json fit_result_json(const FitOutputs& outputs, const fit::FitSetup& s
 // backend, stages, events and how it stopped.
 nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& run);
 
+// A simulated law as a virtual test's JSON gives it: its model, where it came from and its
+// parameters by their keys (tau_y_Pa, mu_p_Pas, ...).
+nlohmann::json law_json(const analytic::RheologyLaw<double>& law, const std::string& source);
+
+// How a virtual test's run ended, as its summary line starts: "done", or STOPPED (it failed),
+// INTERRUPTED or CUT SHORT (out of wall time).
+const char* scene_run_status(const virtual_rheometer::SceneRun& run);
+
+// What every virtual test prints after its measurements (the implicit solve's iterations, the
+// phases with --profile, the events) and its exit: the failure as the one error line and 2, else 0.
+void print_scene_run_tail(const virtual_rheometer::SceneRun& run);
+int scene_run_exit(const virtual_rheometer::SceneRun& run);
+
 // The command line that made a result (set once by main), shell-quoted where a word needs it:
 // every result file says how to make it again.
 void set_command_line(int argc, const char* const* argv);

@@ -72,10 +72,7 @@ namespace {
 
 json vane_json(const virtual_rheometer::VaneResult& r) {
   const auto& g = r.geometry;
-  int count = 0;
-  const auto params = analytic::named_parameters(r.law, &count);
-  json law = {{"model", analytic::to_string(r.law.kind)}, {"source", r.law_note}};
-  for (int k = 0; k < count; ++k) law[std::string(params[k].key)] = params[k].value;
+  const json law = law_json(r.law, r.law_note);
   json steps = json::array();
   for (const auto& s : r.steps) {
     json profile = json::array();
@@ -144,11 +141,7 @@ int run_vane(const VaneArgs& a) {
       "{}: {} particles, {} steps, {:.1f} s wall on {}; {}\n"
       "  {}\n"
       "  speed_rps  torque_Nm (sd)       six-region  Reiner-Riwlin  sheared_radius_mm (RR)\n",
-      r.failed              ? "STOPPED"
-      : r.interrupted       ? "INTERRUPTED"
-      : r.wall_time_limited ? "CUT SHORT"
-                            : "done",
-      r.particles, r.steps_taken, r.wall_s, r.backend, r.stop_reason,
+      scene_run_status(r), r.particles, r.steps_taken, r.wall_s, r.backend, r.stop_reason,
       r.periodic
           ? fmt::format("yield torque of the blades' cylinder (2 pi R^2 h tau_y): {:.4f} N·m",
                         r.nguyen_boger_yield_torque_Nm)
@@ -165,12 +158,7 @@ int run_vane(const VaneArgs& a) {
                    ? fmt::format("{:.1f}", 1e3 * *s.reiner_riwlin_sheared_radius_m)
                    : std::string("-"));
   }
-  fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
-             r.cg_iterations);
-  for (const auto& [phase, seconds] : r.phase_seconds) {
-    fmt::print("  {:<24} {:8.2f} s\n", phase, seconds);
-  }
-  for (const auto& e : r.events) fmt::print("  {}\n", e);
+  print_scene_run_tail(r);
   if (!a.log_out.empty()) write_file_atomically(a.log_out, virtual_rheometer::vane_log_csv(r));
   if (!a.json_out.empty()) write_file_atomically(a.json_out, vane_json(r).dump(2) + "\n");
   if (!a.plot_out.empty()) {
@@ -179,11 +167,7 @@ int run_vane(const VaneArgs& a) {
                              r),
                  a.plot_out);
   }
-  if (r.failed) {
-    fmt::print(stderr, "concal: error: the run failed: {}\n", r.failure);
-    return 2;
-  }
-  return 0;
+  return scene_run_exit(r);
 }
 
 }  // namespace concal::cli

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -29,13 +28,6 @@ constexpr double kPlugSpeedFraction = 0.02;
 // Slices for the paste's gradient keep this many pipe diameters from the piston and the open end,
 // where the flow turns from the piston's plug and into the free jet.
 constexpr double kEndClearanceDiameters = 1;
-
-std::size_t wall_index(const solver::Scene& scene, const char* name) {
-  for (std::size_t w = 0; w < scene.walls.size(); ++w) {
-    if (scene.walls[w].name == name) return w;
-  }
-  throw std::logic_error(fmt::format("the pump scene has no wall '{}'", name));
-}
 
 // The piston's motion as the body table evaluates it, for its travel over time.
 solver::BodyMotion piston_motion(const solver::Wall& piston) {
@@ -284,25 +276,20 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
         s.snapshot(), sample.piston_travel_m + clearance, L - clearance, r.dp_m);
     r.series.push_back(sample);
   });
-  solver::WallTimeLimit wall_limit(spec.max_wall_s);
-  solver::ProgressReporter progress(
-      spec.progress, [&](solver::Simulation& s, const solver::StepInfo& info) {
-        const PumpSample& last = r.series.back();
-        return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  travel {:.3f} m  {:.2f} kPa",
-                           s.time_s(), s.steps(), info.dt_s, last.piston_travel_m,
-                           1e-3 * last.pressure_Pa);
-      });
+  SceneRunOptions options;
+  options.out_dir = spec.out_dir;
+  options.vtk_every_s = spec.vtk_every_s;
+  options.pvd_name = "pump.pvd";
+  options.max_wall_s = spec.max_wall_s;
+  options.progress = spec.progress;
+  options.detail = [&](solver::Simulation& s, const solver::StepInfo& info) {
+    const PumpSample& last = r.series.back();
+    return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  travel {:.3f} m  {:.2f} kPa",
+                       s.time_s(), s.steps(), info.dt_s, last.piston_travel_m,
+                       1e-3 * last.pressure_Pa);
+  };
   solver::StepTotals totals;
-  std::vector<solver::Observer*> observers{&totals, &sampler};
-  std::optional<solver::FrameWriter> frames_out;
-  if (!spec.out_dir.empty() && spec.vtk_every_s > 0) {
-    std::filesystem::create_directories(spec.out_dir);
-    frames_out.emplace(spec.out_dir, spec.vtk_every_s, "pump.pvd");
-    observers.push_back(&*frames_out);
-  }
-  observers.push_back(&wall_limit);
-  observers.push_back(&progress);
-  const solver::RunLoopResult loop = solver::run_loop(sim, observers);
+  const solver::RunLoopResult loop = run_scene(sim, sampler, options, &totals);
   record_stop(sim, loop, totals, "the stroke is not finished",
               fmt::format("the stroke's end, {:.3g} m at {:.3g} s", r.stroke_m, scene.end_time_s),
               &r);

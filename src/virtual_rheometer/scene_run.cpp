@@ -1,6 +1,34 @@
 #include "concal/virtual_rheometer/scene_run.hpp"
 
+#include <fmt/format.h>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+
 namespace concal::virtual_rheometer {
+
+std::size_t wall_index(const solver::Scene& scene, const char* name) {
+  for (std::size_t w = 0; w < scene.walls.size(); ++w) {
+    if (scene.walls[w].name == name) return w;
+  }
+  throw std::logic_error(fmt::format("the built-in scene has no wall '{}'", name));
+}
+
+solver::RunLoopResult run_scene(solver::Simulation& sim, solver::Observer& measurement,
+                                const SceneRunOptions& options, solver::StepTotals* totals) {
+  std::vector<solver::Observer*> observers{totals, &measurement};
+  std::optional<solver::FrameWriter> frames;
+  if (!options.out_dir.empty() && options.vtk_every_s > 0) {
+    std::filesystem::create_directories(options.out_dir);
+    frames.emplace(options.out_dir, options.vtk_every_s, options.pvd_name);
+    observers.push_back(&*frames);
+  }
+  solver::WallTimeLimit wall_limit(options.max_wall_s);
+  solver::ProgressReporter progress(options.progress, options.detail);
+  observers.push_back(&wall_limit);
+  observers.push_back(&progress);
+  return solver::run_loop(sim, observers);
+}
 
 void record_setup(solver::Simulation& sim, SceneRun* run) {
   run->particles = sim.engine().size();

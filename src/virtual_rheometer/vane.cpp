@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -30,13 +29,6 @@ constexpr double kLeastSpacingsAcross = 3;
 // the infinite vane the slowest step read +20 / +12 / +16 / +8 % against Reiner–Riwlin at 5 / 7 /
 // 10 / 14 spacings (docs/vane.md).
 constexpr double kResolvedGapSpacings = 14;
-
-std::size_t wall_index(const solver::Scene& scene, const char* name) {
-  for (std::size_t w = 0; w < scene.walls.size(); ++w) {
-    if (scene.walls[w].name == name) return w;
-  }
-  throw std::logic_error(fmt::format("the vane scene has no wall '{}'", name));
-}
 
 // The programme's speed at time t [rev/s], as the motion table gives the angular speed.
 double speed_rps_at(const std::vector<solver::MotionSample>& table, double t) {
@@ -269,24 +261,19 @@ VaneResult run_vane(const VaneSpec& spec, solver::Backend backend) {
       ++next_profile;
     }
   });
-  solver::WallTimeLimit wall_limit(spec.max_wall_s);
-  solver::ProgressReporter progress(
-      spec.progress, [&](solver::Simulation& s, const solver::StepInfo& info) {
-        const VaneSample& last = r.log.back();
-        return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  {:.3f} rev/s  torque {:.3f} N·m",
-                           s.time_s(), s.steps(), info.dt_s, last.speed_rps, last.torque_Nm);
-      });
+  SceneRunOptions options;
+  options.out_dir = spec.out_dir;
+  options.vtk_every_s = spec.vtk_every_s;
+  options.pvd_name = "vane.pvd";
+  options.max_wall_s = spec.max_wall_s;
+  options.progress = spec.progress;
+  options.detail = [&](solver::Simulation& s, const solver::StepInfo& info) {
+    const VaneSample& last = r.log.back();
+    return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  {:.3f} rev/s  torque {:.3f} N·m",
+                       s.time_s(), s.steps(), info.dt_s, last.speed_rps, last.torque_Nm);
+  };
   solver::StepTotals totals;
-  std::vector<solver::Observer*> observers{&totals, &sampler};
-  std::optional<solver::FrameWriter> frames_out;
-  if (!spec.out_dir.empty() && spec.vtk_every_s > 0) {
-    std::filesystem::create_directories(spec.out_dir);
-    frames_out.emplace(spec.out_dir, spec.vtk_every_s, "vane.pvd");
-    observers.push_back(&*frames_out);
-  }
-  observers.push_back(&wall_limit);
-  observers.push_back(&progress);
-  const solver::RunLoopResult loop = solver::run_loop(sim, observers);
+  const solver::RunLoopResult loop = run_scene(sim, sampler, options, &totals);
   record_stop(sim, loop, totals, "the programme is not finished",
               fmt::format("the programme's end, {:.3g} s", scene.end_time_s), &r);
   // At 5 spacings across the gap a Bingham paste's sheared layer held 3–4 particles: its torque

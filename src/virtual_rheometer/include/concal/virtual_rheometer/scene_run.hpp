@@ -3,6 +3,7 @@
 // carry it; `record_setup` and `record_stop` fill it from the simulation and the run loop.
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -30,6 +31,26 @@ struct SceneRun {
   bool interrupted = false;
   bool wall_time_limited = false;
 };
+
+// The wall of a built-in scene by its name (a missing one is the scene file's fault: logic_error).
+std::size_t wall_index(const solver::Scene& scene, const char* name);
+
+// How a virtual test runs besides its measurement: VTK frames into `out_dir` every `vtk_every_s`
+// (none when either is unset) under `pvd_name`, a wall-time limit (0: none) and the progress bar
+// with the test's own detail.
+struct SceneRunOptions {
+  std::string out_dir;
+  double vtk_every_s = 0;
+  std::string pvd_name;
+  double max_wall_s = 0;
+  bool progress = false;
+  solver::ProgressReporter::Detail detail;
+};
+
+// The run loop with the totals, the test's `measurement` (a sampler), the frames, the wall-time
+// limit and the progress bar, in that order; the totals come back through `totals`.
+solver::RunLoopResult run_scene(solver::Simulation& sim, solver::Observer& measurement,
+                                const SceneRunOptions& options, solver::StepTotals* totals);
 
 // The run's set-up as the simulation was built: particles, spacing, backend, stages.
 void record_setup(solver::Simulation& sim, SceneRun* run);
