@@ -127,10 +127,7 @@ namespace {
 // stress, which splits the integral.
 template <class F>
 double integrate_over_stress(const RheologyLaw<double>& law, F&& f, double from, double to) {
-  const bool yield_law = law.kind == ModelKind::bingham ||
-                         law.kind == ModelKind::herschel_bulkley ||
-                         law.kind == ModelKind::modified_bingham;
-  if (yield_law) from = std::max(from, yield_stress_Pa(law));
+  if (rests_below_yield(law)) from = std::max(from, yield_stress_Pa(law));
   if (!(to > from)) return 0.0;
   if (law.kind == ModelKind::bi_viscosity) {
     const double kink =

@@ -108,10 +108,7 @@ double rr_torque_Nm(const CoaxialGeometry& g, const RheologyLaw<double>& law, do
   const double r1 = g.inner_radius_m;
   // Yield laws do not turn below T = 2πH R1² τy, so ω(floor) = 0 ≤ ω target: the bracket's lower
   // end from the start. Its upper end is the first torque found to turn the cylinder too fast.
-  const bool yield_law = law.kind == ModelKind::bingham ||
-                         law.kind == ModelKind::herschel_bulkley ||
-                         law.kind == ModelKind::modified_bingham;
-  const double floor = yield_law ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
+  const double floor = rests_below_yield(law) ? yield_stress_Pa(law) * lever * r1 * r1 : 0.0;
   double lo = floor;
   double hi = std::numeric_limits<double>::infinity();
   // Newton on T from the guess (in a fit, the measured torque or the previous evaluation's root:

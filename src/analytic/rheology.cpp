@@ -204,6 +204,11 @@ double inverse_flow_curve(const Model& model, double tau) {
 
 }  // namespace
 
+bool rests_below_yield(const RheologyLaw<double>& law) {
+  return law.kind == ModelKind::bingham || law.kind == ModelKind::herschel_bulkley ||
+         law.kind == ModelKind::modified_bingham;
+}
+
 double shear_rate_at_stress_s(const RheologyLaw<double>& law, double tau_Pa) {
   return visit(law, [&](const auto& model) { return inverse_flow_curve(model, tau_Pa); });
 }

@@ -284,6 +284,10 @@ double get_parameter(const RheologyLaw<double>& law, std::string_view key);
 // Throws InvalidParameter with a message naming the model, key, value and the accepted range.
 void validate(const RheologyLaw<double>& law);
 
+// Whether the law does not flow at all below its yield stress (Bingham, Herschel–Bulkley, modified
+// Bingham): γ̇(τ) = 0 up to τy, a kink there. The regularised laws (HBP, bi-viscosity) creep.
+bool rests_below_yield(const RheologyLaw<double>& law);
+
 // γ̇(τ), the inverse flow curve: closed form where the law has one, a safeguarded Newton solve
 // for Papanastasiou; 0 where τ ≤ 0 or the law does not flow (τ ≤ τy of a yield law).
 double shear_rate_at_stress_s(const RheologyLaw<double>& law, double tau_Pa);
