@@ -159,12 +159,7 @@ PreparedPump prepare_pump(const PumpSpec& spec) {
   PreparedPump out;
   solver::Scene& scene = out.scene;
   scene = pump_scene();
-  out.law_note = "the built-in scene's law";
-  choose_law(&scene.material.law, &out.law_note, spec.law, spec.law_source, spec.model,
-             spec.inputs);
-  analytic::validate(scene.material.law);
-  if (spec.density_kgm3) scene.material.density_kgm3 = *spec.density_kgm3;
-  if (spec.dp_m) scene.particle_spacing_m = *spec.dp_m;
+  out.law_note = set_paste(spec, &scene);
   auto positive = [](double value, const char* option, const char* unit) {
     if (!(std::isfinite(value) && value > 0)) {
       throw InputError(fmt::format("{}: {} {} must be > 0", option, value, unit));

@@ -136,12 +136,7 @@ PreparedVane prepare_vane(const VaneSpec& spec) {
   PreparedVane out;
   solver::Scene& scene = out.scene;
   scene = vane_scene();
-  out.law_note = "the built-in scene's law";
-  choose_law(&scene.material.law, &out.law_note, spec.law, spec.law_source, spec.model,
-             spec.inputs);
-  analytic::validate(scene.material.law);
-  if (spec.density_kgm3) scene.material.density_kgm3 = *spec.density_kgm3;
-  if (spec.dp_m) scene.particle_spacing_m = *spec.dp_m;
+  out.law_note = set_paste(spec, &scene);
   if (!(spec.sample_hz > 0 && std::isfinite(spec.sample_hz))) {
     throw InputError(fmt::format("--sample-hz: {} must be > 0", spec.sample_hz));
   }

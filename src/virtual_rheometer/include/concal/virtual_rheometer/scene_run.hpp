@@ -10,6 +10,7 @@
 
 #include "concal/solver/run_loop.hpp"
 #include "concal/solver/simulation.hpp"
+#include "concal/virtual_rheometer/law_choice.hpp"
 
 namespace concal::virtual_rheometer {
 
@@ -31,6 +32,19 @@ struct SceneRun {
   bool interrupted = false;
   bool wall_time_limited = false;
 };
+
+// A built-in scene's paste from a test's spec (the vane's, the pump's): its law chosen as
+// law_choice.hpp says (the scene's unless the spec gives one) and validated, and the spec's density
+// and spacing where given. Returns where the law came from.
+template <class Spec>
+std::string set_paste(const Spec& spec, solver::Scene* scene) {
+  std::string note = "the built-in scene's law";
+  choose_law(&scene->material.law, &note, spec.law, spec.law_source, spec.model, spec.inputs);
+  analytic::validate(scene->material.law);
+  if (spec.density_kgm3) scene->material.density_kgm3 = *spec.density_kgm3;
+  if (spec.dp_m) scene->particle_spacing_m = *spec.dp_m;
+  return note;
+}
 
 // The wall of a built-in scene by its name (a missing one is the scene file's fault: logic_error).
 std::size_t wall_index(const solver::Scene& scene, const char* name);
