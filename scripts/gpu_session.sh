@@ -147,6 +147,9 @@ for part in $PARTS; do
         timeout ${SLUMP_TEST_TIMEOUT:-30} $G/test_slump --gtest_filter="*cuda*" 2>&1 |
           tee "$OUT/test_slump_gpu.log" | grep -E "^\[  |error" | grep -v "RUN"
       fi ;;
+    dem)  # the DEM's GPU tests (tests/test_dem.cpp: parity of the engine and its walls)
+      timeout ${DEM_TEST_TIMEOUT:-120} $G/test_dem --gtest_filter="${DEM_TEST_FILTER:-*Gpu*:*cuda*}" \
+        2>&1 | tee "$OUT/test_dem_gpu.log" | grep -E "^\[  |error" | grep -v "RUN" ;;
     calibration-tests)  # the calibration's GPU twin (tests/test_calibration.cpp, "*OnTheGpu")
       timeout ${CALIBRATION_TEST_TIMEOUT:-480} $G/test_calibration \
         --gtest_filter="${CALIBRATION_TEST_FILTER:-*OnTheGpu*}" 2>&1 |

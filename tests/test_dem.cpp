@@ -289,23 +289,35 @@ TEST(DemWalls, OverlapAndNormalOfEachShape) {
   EXPECT_NEAR(n[2], -1.0, 1e-12);
   const double corner[3] = {1.003, 1.004, 0.5};
   EXPECT_NEAR(dem_wall_overlap(box, corner, 0.01, n), 0.005, 1e-12);
+  // A disc (the piston: R 0.05 m, z from −0.04 to 0), met on its face, at its rim's edge and from
+  // inside nearer its side than its faces.
+  DemWall disc;
+  disc.kind = DemWallKind::disc;
+  disc.point_m[0] = 0.2;
+  disc.z_min_m = -0.04;
+  disc.radius_bottom_m = 0.05;
+  const double on_face[3] = {0.21, 0, 0.007};
+  EXPECT_NEAR(dem_wall_overlap(disc, on_face, 0.01, n), 0.003, 1e-12);
+  EXPECT_NEAR(n[2], -1.0, 1e-12);                            // towards the wall: down onto the face
+  const double at_edge[3] = {0.2 + 0.05 + 0.003, 0, 0.004};  // 5 mm from the rim's corner
+  EXPECT_NEAR(dem_wall_overlap(disc, at_edge, 0.01, n), 0.005, 1e-12);
+  EXPECT_NEAR(n[0], -0.6, 1e-12);
+  EXPECT_NEAR(n[2], -0.8, 1e-12);
+  const double in_rim[3] = {0.2, 0.048, -0.02};  // 2 mm inside the side, 20 mm from each face
+  EXPECT_NEAR(dem_wall_overlap(disc, in_rim, 0.01, n), 0.012, 1e-12);
+  EXPECT_NEAR(n[1], -1.0, 1e-12);
 }
 
-// A sphere thrown at a container's wall from inside rebounds from it with its restitution, and
-// stays inside.
-TEST(DemWalls, SphereReboundsFromTheInsideOfACylinder) {
+// A sphere of R 10 mm (gravel, e = 0.5) thrown from `centre` at `velocity` at one wall, after 10
+// ms: one bounce at 20 sub-steps per Rayleigh time, e within 1 % (docs/dem.md).
+DemBody bounce_off(const DemWall& wall, const double centre[3], const double velocity[3],
+                   Backend backend) {
   DemSetup s;
   s.materials = {gravel()};
   s.materials[0].restitution = 0.5;
-  DemWall cylinder;
-  cylinder.kind = DemWallKind::revolution;
-  cylinder.z_min_m = -0.1;
-  cylinder.z_max_m = 0.1;
-  cylinder.radius_bottom_m = cylinder.radius_top_m = 0.05;
-  s.walls = {cylinder};
-  const double c[3] = {0.035, 0, 0};
-  DemBody b = solid_sphere_body(0.01, 2600, c);
-  b.velocity_ms[0] = 1.0;
+  s.walls = {wall};
+  DemBody b = solid_sphere_body(0.01, 2600, centre);
+  for (int a = 0; a < 3; ++a) b.velocity_ms[a] = velocity[a];
   DemSphere sphere;
   sphere.radius_m = 0.01;
   add_body(s, b, {sphere});
@@ -313,12 +325,74 @@ TEST(DemWalls, SphereReboundsFromTheInsideOfACylinder) {
     s.domain_min_m[a] = -0.1;
     s.domain_max_m[a] = 0.1;
   }
-  s.rayleigh_fraction = 0.05;  // 20 sub-steps per Rayleigh time: e within 1 % (docs/dem.md)
-  auto dem = make_dem_engine(s, Backend::cpu);
-  for (int k = 0; k < 100; ++k) dem->advance(1e-4);  // 10 ms: one bounce, back towards the axis
-  const DemBody end = dem->bodies()[0];
+  s.rayleigh_fraction = 0.05;
+  auto dem = make_dem_engine(s, backend);
+  for (int k = 0; k < 100; ++k) dem->advance(1e-4);
+  return dem->bodies()[0];
+}
+
+// Thrown at a container's wall from inside, it rebounds with its restitution, back towards the
+// axis, and stays inside.
+TEST(DemWalls, SphereReboundsFromTheInsideOfACylinder) {
+  DemWall cylinder;
+  cylinder.kind = DemWallKind::revolution;
+  cylinder.z_min_m = -0.1;
+  cylinder.z_max_m = 0.1;
+  cylinder.radius_bottom_m = cylinder.radius_top_m = 0.05;
+  const double c[3] = {0.035, 0, 0}, v[3] = {1.0, 0, 0};
+  const DemBody end = bounce_off(cylinder, c, v, Backend::cpu);
   EXPECT_NEAR(end.velocity_ms[0], -0.5, 0.01);
   EXPECT_LT(end.position_m[0], 0.04);
+}
+
+// Falling at 1 m/s onto a piston's face (a disc wall, off-centre), it rebounds straight up at e
+// of that.
+DemBody bounce_on_a_piston(Backend backend) {
+  DemWall piston;
+  piston.kind = DemWallKind::disc;
+  piston.z_min_m = -0.04;
+  piston.radius_bottom_m = 0.06;
+  const double c[3] = {0.02, 0, 0.015}, v[3] = {0, 0, -1.0};
+  return bounce_off(piston, c, v, backend);
+}
+
+TEST(DemWalls, SphereReboundsFromAPistonsFace) {
+  const DemBody end = bounce_on_a_piston(Backend::cpu);
+  EXPECT_NEAR(end.velocity_ms[2], 0.5, 0.005);
+  EXPECT_NEAR(end.velocity_ms[0], 0.0, 1e-12);
+  EXPECT_GT(end.position_m[2], 0.01);  // above the face
+}
+
+TEST(DemWalls, SphereReboundsFromAPistonsFaceOnTheGpu) {
+  std::string why;
+  if (!gpu_here(&why)) GTEST_SKIP() << why;
+  const DemBody cpu = bounce_on_a_piston(Backend::cpu), gpu = bounce_on_a_piston(Backend::cuda);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(gpu.position_m[k], cpu.position_m[k], 1e-9) << k;
+}
+
+// Two spheres thrown at each other: with one taken out first (a piece that has left the domain)
+// the other passes through where it was, untouched, and the retired one stays still.
+TEST(Dem, ARetiredBodyTouchesNothingAndStays) {
+  DemSetup s;
+  s.materials = {gravel()};
+  for (double x : {-0.03, 0.03}) {
+    const double c[3] = {x, 0, 0};
+    DemBody b = solid_sphere_body(0.01, 2600, c);
+    b.velocity_ms[0] = x < 0 ? 1.0 : -1.0;
+    DemSphere sphere;
+    sphere.radius_m = 0.01;
+    add_body(s, b, {sphere});
+  }
+  auto dem = make_dem_engine(s, Backend::cpu);
+  dem->retire(1);
+  for (int k = 0; k < 60; ++k) dem->advance(1e-3);  // 60 ms: 6 cm, through the other's place
+  const auto bodies = dem->bodies();
+  EXPECT_NEAR(bodies[0].velocity_ms[0], 1.0, 1e-12);
+  EXPECT_NEAR(bodies[0].position_m[0], 0.03, 1e-9);
+  EXPECT_FALSE(bodies[1].present);
+  EXPECT_EQ(bodies[1].velocity_ms[0], 0.0);
+  EXPECT_NEAR(bodies[1].position_m[0], 0.03, 1e-12);
+  EXPECT_THROW(dem->retire(2), concal::InvalidParameter);
 }
 
 // ---- Aggregate in paste: the DEM bodies coupled to the SPH paste (Simulation). ----

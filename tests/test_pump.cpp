@@ -137,3 +137,40 @@ TEST(Pump, AStrokeLongerThanThePipeAllowsACoarseSpacingOrALayerWithoutViscosityI
 }
 
 }  // namespace
+
+// Two pieces of aggregate (R 15 mm, the paste's density) on the axis of the Bingham pipe above:
+// the plug (21.8 mm) holds the first, which travels with it at the steady flow's axis speed; the
+// second starts near the open end, leaves the pipe and the computation. Tolerance 10 %: at five
+// spacings across the radius the paste's speed profile sits within 5 % of the steady flow's in
+// the plug (measured −3.1 %); a piece carried at the mean speed (the piston's) would read 37 %
+// low, one held back by the wall's shear lower still.
+TEST(Pump, APieceInThePlugTravelsWithItAndOneAtTheOpenEndLeaves) {
+  vr::PumpSpec spec = small_pump("bingham");
+  spec.inputs.tau_y_Pa = 100;
+  for (double z : {0.1, 0.33}) {
+    concal::solver::Aggregate a;
+    a.center_m = {0, 0, z};
+    a.radius_m = 0.015;
+    a.density_kgm3 = 2300;
+    spec.pieces.push_back(a);
+  }
+  const vr::PumpResult r = vr::run_pump(spec, concal::solver::Backend::cpu);
+  ASSERT_FALSE(r.failed) << r.failure;
+  ASSERT_EQ(r.pieces.size(), 2u);
+  const vr::PumpPiece& carried = r.pieces[0];
+  const vr::PumpPiece& leaving = r.pieces[1];
+  std::printf(
+      "piece on the axis: %.3f of the piston's speed (steady flow %.3f), r %.1f mm; "
+      "the other left at %.2f s\n",
+      carried.speed_over_piston, carried.reference_speed_over_piston, 1e3 * carried.mean_r_m,
+      leaving.left_at_s);
+  EXPECT_EQ(r.pieces_left, 1);
+  EXPECT_GT(leaving.left_at_s, 0);
+  EXPECT_LT(carried.left_at_s, 0);
+  EXPECT_GT(carried.steady_samples, 10);
+  EXPECT_LT(carried.mean_r_m, 0.005);  // it stays on the axis
+  EXPECT_NEAR(carried.speed_over_piston, carried.reference_speed_over_piston,
+              0.1 * carried.reference_speed_over_piston);
+  // The piston still measures the paste's flow with a piece in it.
+  EXPECT_NEAR(r.piston_pressure_over_steady_flow, 1.0, kTolerance);
+}

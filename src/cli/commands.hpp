@@ -69,8 +69,7 @@ struct SlumpArgs {
   virtual_rheometer::SlumpSpec spec;
   LawArgs law;  // onto spec's law, model, inputs and density
   std::string plate, backend = "auto", json_out, plot_out;
-  std::string restart;     // simulate-slump: a checkpoint to continue
-  std::string aggregates;  // a grading file: coarse aggregate in the mould
+  std::string restart;  // simulate-slump: a checkpoint to continue
   bool quiet = false;
   bool uncertainty = false;  // simulate-slump: the corners of the fit's 95 % intervals
   int jobs = 0;              // ... run this many at once (0: all on CUDA, one on the CPU)

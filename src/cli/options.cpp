@@ -109,6 +109,28 @@ void add_rest_rule_options(CLI::App* cmd, double& rest_speed_ms, double& rest_ho
       ->capture_default_str();
 }
 
+void add_aggregate_options(CLI::App* cmd, virtual_rheometer::AggregateChoice& choice,
+                           const std::string& region) {
+  CLI::Option* file = cmd->add_option("--aggregates", choice.grading_file,
+                                      "Coarse aggregate from this grading file (sieves and % "
+                                      "passing; data/aggregates/), placed at random in " +
+                                          region + " (docs/dem.md)")
+                          ->check(CLI::ExistingFile);
+  cmd->add_option("--aggregate-fraction", choice.volume_fraction,
+                  "With --aggregates: its volume fraction of " + region + " (default 0.4)")
+      ->check(CLI::Range(0.01, 0.7))
+      ->needs(file);
+  cmd->add_option("--aggregate-seed", choice.seed,
+                  "With --aggregates: the placement's random seed (default 1)")
+      ->needs(file);
+}
+
+void read_aggregate_choice(virtual_rheometer::AggregateChoice* choice) {
+  if (!choice->grading_file.empty()) {
+    choice->grading = virtual_rheometer::read_grading(choice->grading_file);
+  }
+}
+
 std::string option_name(const std::string& key) {
   std::string option = "--" + key;
   std::replace(option.begin(), option.end(), '_', '-');

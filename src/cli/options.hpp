@@ -9,6 +9,7 @@
 #include "concal/analytic/rheology.hpp"
 #include "concal/analytic/vane.hpp"
 #include "concal/fit/plateaus.hpp"
+#include "concal/virtual_rheometer/aggregate_grading.hpp"
 #include "concal/virtual_rheometer/law_choice.hpp"
 
 namespace concal::cli {
@@ -38,6 +39,13 @@ CLI::Validator number_above(double bound);
 // The slump runs' rest rule: at rest once the fastest particle stays below `rest_speed_ms` for
 // `rest_hold_s` (--rest-speed-ms, --rest-hold-s).
 void add_rest_rule_options(CLI::App* cmd, double& rest_speed_ms, double& rest_hold_s);
+
+// Coarse aggregate in a scene's paste (--aggregates FILE, --aggregate-fraction, --aggregate-seed)
+// placed in `region` ("the mould", "the pipe"); the file is read by read_aggregate_choice.
+void add_aggregate_options(CLI::App* cmd, virtual_rheometer::AggregateChoice& choice,
+                           const std::string& region);
+// Reads the grading file the options name, if any (InputError "file:line: ..." when bad).
+void read_aggregate_choice(virtual_rheometer::AggregateChoice* choice);
 
 struct GeometryArgs {
   std::string file;  // --geometry FILE (TOML)

@@ -53,6 +53,7 @@ void add_pump_command(CLI::App& app, PumpArgs& a, std::function<int()>& run) {
                   "With --wall lubrication: the layer's viscosity [Pa·s] (a tribometer's viscous "
                   "constant times the layer's thickness)")
       ->check(positive_number());
+  add_aggregate_options(cmd, s.aggregate, "the pipe");
   cmd->add_option("--sample-hz", s.sample_hz, "Pressure samples per second")
       ->check(positive_number())
       ->capture_default_str();
@@ -67,7 +68,8 @@ void add_pump_command(CLI::App& app, PumpArgs& a, std::function<int()>& run) {
       ->capture_default_str();
   cmd->add_option("--series", a.series_out,
                   "Write the pressure over the stroke (CSV, atomically): time_s, piston_travel_m, "
-                  "column_m, pressure_Pa, paste_gradient_Pa_m");
+                  "column_m, pressure_Pa, paste_gradient_Pa_m (and with aggregate "
+                  "pieces_in_column, piece_radial_position)");
   cmd->add_option("--json", a.json_out, "Write the result as JSON (atomically)");
   cmd->add_option("--plot", a.plot_out,
                   "Draw the piston's pressure over the stroke and the speed across the pipe, "
@@ -91,7 +93,7 @@ json finite_or_null(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
 }
 
-json pump_json(const virtual_rheometer::PumpResult& r) {
+json pump_json(const virtual_rheometer::PumpResult& r, const virtual_rheometer::PumpSpec& spec) {
   const json law = law_json(r.law, r.law_note);
   json profile = json::array();
   for (const auto& ring : r.profile) {
@@ -108,7 +110,31 @@ json pump_json(const virtual_rheometer::PumpResult& r) {
                       {"piston_travel_m", s.piston_travel_m},
                       {"column_m", s.column_m},
                       {"pressure_Pa", s.pressure_Pa},
-                      {"paste_gradient_Pa_m", finite_or_null(s.paste_gradient_Pa_m)}});
+                      {"paste_gradient_Pa_m", finite_or_null(s.paste_gradient_Pa_m)},
+                      {"pieces_in_column", s.pieces_in_column},
+                      {"piece_radial_position", finite_or_null(s.piece_radial_position)}});
+  }
+  json aggregate = nullptr;
+  if (!r.pieces.empty()) {
+    json pieces = json::array();
+    for (const auto& p : r.pieces) {
+      pieces.push_back({{"radius_m", p.radius_m},
+                        {"start_r_m", p.start_r_m},
+                        {"start_z_m", p.start_z_m},
+                        {"end_r_m", p.end_r_m},
+                        {"end_z_m", p.end_z_m},
+                        {"left_at_s", p.left_at_s >= 0 ? json(p.left_at_s) : json(nullptr)},
+                        {"steady_samples", p.steady_samples},
+                        {"mean_r_m", p.mean_r_m},
+                        {"speed_over_piston", p.speed_over_piston},
+                        {"reference_speed_over_piston", p.reference_speed_over_piston}});
+    }
+    aggregate = {
+        {"placement", r.placement ? placement_json(*r.placement, spec.aggregate) : json(nullptr)},
+        {"pieces_left", r.pieces_left},
+        {"radial_position_start", finite_or_null(r.piece_radial_position_start)},
+        {"radial_position_steady", finite_or_null(r.piece_radial_position_steady)},
+        {"pieces", pieces}};
   }
   json out = {
       {"concal_version", CONCAL_VERSION},
@@ -145,6 +171,7 @@ json pump_json(const virtual_rheometer::PumpResult& r) {
       {"profile", profile},
       {"series", series},
       {"removed_particles", r.removed_particles},
+      {"aggregate", aggregate},
       {"warnings", r.warnings},
       {"command", command_line()}};
   out.update(scene_run_json(r));
@@ -166,6 +193,7 @@ int run_pump(const PumpArgs& a) {
   if (!a.plot_out.empty()) plot::check_plot_path("--plot", a.plot_out);
   virtual_rheometer::PumpSpec spec = a.spec;
   set_law(a.law, &spec);
+  read_aggregate_choice(&spec.aggregate);
   spec.wall = a.wall == "slip"          ? virtual_rheometer::PipeWall::slip
               : a.wall == "lubrication" ? virtual_rheometer::PipeWall::lubrication
                                         : virtual_rheometer::PipeWall::no_slip;
@@ -179,6 +207,7 @@ int run_pump(const PumpArgs& a) {
         analytic::to_string(prepared.scene.material.law.kind), prepared.law_note,
         prepared.scene.material.density_kgm3, spec.pipe_diameter_m, spec.pipe_length_or_default_m(),
         spec.piston_speed_ms, spec.stroke_m, prepared.scene.particle_spacing_m);
+    if (prepared.aggregate) print_placement(*prepared.aggregate, spec.aggregate, "the pipe");
   }
   const auto r = virtual_rheometer::run_pump(spec, backend);
   fmt::print(
@@ -220,11 +249,34 @@ int run_pump(const PumpArgs& a) {
     fmt::print("  plug (within 2 % of the axis' speed): {:.1f} mm, steady flow {:.1f} mm\n",
                1e3 * r.plug_radius_m, 1e3 * r.reference_plug_edge_m);
   }
+  if (!r.pieces.empty()) {
+    // The pieces in the steady part: how fast they travel against the steady flow at the
+    // distance from the axis they keep, and whether they gather towards it (seed Fig. 31).
+    double speed = 0, reference = 0;
+    int tracked = 0;
+    for (const auto& p : r.pieces) {
+      if (p.steady_samples == 0) continue;
+      speed += p.speed_over_piston;
+      reference += p.reference_speed_over_piston;
+      ++tracked;
+    }
+    fmt::print(
+        "  aggregate: {} pieces, {} left by the open end; r/(R − a) {:.3f} at the start, "
+        "{:.3f} over the steady part (2/3: spread evenly)\n",
+        r.pieces.size(), r.pieces_left, r.piece_radial_position_start,
+        r.piece_radial_position_steady);
+    if (tracked > 0) {
+      fmt::print(
+          "    mean axial speed {:.3f} of the piston's, the steady flow's at their radii "
+          "{:.3f} ({} pieces)\n",
+          speed / tracked, reference / tracked, tracked);
+    }
+  }
   for (const std::string& w : r.warnings) fmt::print("  warning: {}\n", w);
   print_scene_run_tail(r);
   if (!a.series_out.empty())
     write_file_atomically(a.series_out, virtual_rheometer::pump_series_csv(r));
-  if (!a.json_out.empty()) write_file_atomically(a.json_out, pump_json(r).dump(2) + "\n");
+  if (!a.json_out.empty()) write_file_atomically(a.json_out, pump_json(r, spec).dump(2) + "\n");
   if (!a.plot_out.empty()) {
     plot::render(
         pump_figure(fmt::format("concal simulate-pump: {} ({}), {:.3g} mm pipe, dp {:.3g} mm",

@@ -331,6 +331,44 @@ void print_fit_table(const fit::FitReport& report, const fit::FitSetup& setup) {
   }
 }
 
+void print_placement(const virtual_rheometer::Placement& p,
+                     const virtual_rheometer::AggregateChoice& choice, const std::string& region) {
+  fmt::print(
+      "aggregate ({}): {} stones, {:.1f} % of {} by volume (asked {:.1f} %; {:.1f} % in stones "
+      "under {} spacings of radius stays in the paste); seed {}\n",
+      choice.grading_file, p.pieces.size(), 100 * p.placed_fraction, region,
+      100 * p.target_fraction, 100 * p.fraction_in_paste, solver::kSmallestAggregateRadiusDp,
+      choice.seed);
+  for (const auto& c : p.classes) {
+    fmt::print(
+        "  {:5.2f}–{:5.2f} mm: {:5.1f} % of the aggregate by the curve, {:5.1f} % placed ({} "
+        "stones){}\n",
+        c.from_mm, c.to_mm, c.target_percent, c.placed_percent, c.pieces,
+        c.below_resolution ? ", below the resolution" : "");
+  }
+}
+
+nlohmann::json placement_json(const virtual_rheometer::Placement& p,
+                              const virtual_rheometer::AggregateChoice& choice) {
+  nlohmann::json classes = nlohmann::json::array();
+  for (const auto& c : p.classes) {
+    classes.push_back({{"from_mm", c.from_mm},
+                       {"to_mm", c.to_mm},
+                       {"target_percent", c.target_percent},
+                       {"placed_percent", c.placed_percent},
+                       {"stones", c.pieces},
+                       {"below_resolution", c.below_resolution}});
+  }
+  return {{"grading_file", choice.grading_file},
+          {"seed", choice.seed},
+          {"stones", p.pieces.size()},
+          {"target_volume_fraction", p.target_fraction},
+          {"placed_volume_fraction", p.placed_fraction},
+          {"volume_fraction_left_in_paste", p.fraction_in_paste},
+          {"region_volume_m3", p.region_volume_m3},
+          {"classes", classes}};
+}
+
 nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& r) {
   return {{"dp_m", r.dp_m},
           {"particles", r.particles},
@@ -340,6 +378,8 @@ nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& r) {
           {"backend", r.backend},
           {"viscosity_integration", r.viscosity_integration},
           {"stages", r.stages},
+          {"dem_sub_steps", r.dem_sub_steps},
+          {"phase_wall_s", r.phase_seconds},
           {"events", r.events},
           {"stop_reason", r.stop_reason},
           {"failed", r.failed},
@@ -366,6 +406,10 @@ const char* scene_run_status(const virtual_rheometer::SceneRun& r) {
 void print_scene_run_tail(const virtual_rheometer::SceneRun& r) {
   fmt::print("  implicit viscosity: {} Picard, {} CG iterations\n", r.picard_iterations,
              r.cg_iterations);
+  if (r.dem_sub_steps > 0) {
+    fmt::print("  aggregate: {} DEM sub-steps ({:.1f} per step)\n", r.dem_sub_steps,
+               double(r.dem_sub_steps) / double(std::max(1L, r.steps_taken)));
+  }
   for (const auto& [phase, seconds] : r.phase_seconds) {
     fmt::print("  {:<24} {:8.2f} s\n", phase, seconds);
   }

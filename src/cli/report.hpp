@@ -9,6 +9,7 @@
 #include "concal/fit/model_fit.hpp"
 #include "concal/fit/plateaus.hpp"
 #include "concal/fit/raw_log.hpp"
+#include "concal/virtual_rheometer/aggregate_grading.hpp"
 #include "concal/virtual_rheometer/scene_run.hpp"
 
 namespace concal::cli {
@@ -53,6 +54,13 @@ nlohmann::json fit_result_json(const FitOutputs& outputs, const fit::FitSetup& s
 // A virtual test's run as its JSON says it: spacing, particles, time and steps, wall time,
 // backend, stages, events and how it stopped.
 nlohmann::json scene_run_json(const virtual_rheometer::SceneRun& run);
+
+// What a grading's placement put in `region` ("the mould", "the pipe"), per sieve interval
+// against the curve: printed, and as a result's JSON "aggregate" object.
+void print_placement(const virtual_rheometer::Placement& p,
+                     const virtual_rheometer::AggregateChoice& choice, const std::string& region);
+nlohmann::json placement_json(const virtual_rheometer::Placement& p,
+                              const virtual_rheometer::AggregateChoice& choice);
 
 // A simulated law as a virtual test's JSON gives it: its model, where it came from and its
 // parameters by their keys (tau_y_Pa, mu_p_Pas, ...).

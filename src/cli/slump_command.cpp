@@ -50,15 +50,7 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
                   "foot) or slip (the paste slides on it)")
       ->check(CLI::IsMember({"no-slip", "slip"}));
   add_rest_rule_options(cmd, spec.run.rest_speed_ms, spec.run.rest_hold_s);
-  cmd->add_option("--aggregates", a.aggregates,
-                  "Coarse aggregate from this grading file (sieves and % passing; "
-                  "data/aggregates/), placed at random in the mould (docs/dem.md)")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--aggregate-fraction", spec.aggregate_fraction,
-                  "With --aggregates: its volume fraction of the mould (default 0.4)")
-      ->check(CLI::Range(0.01, 0.7));
-  cmd->add_option("--aggregate-seed", spec.aggregate_seed,
-                  "With --aggregates: the placement's random seed (default 1)");
+  add_aggregate_options(cmd, spec.aggregate, "the mould");
   cmd->add_flag("--to-arrest", spec.to_arrest,
                 "Judge the run at arrest, as the slump correlations do: on to 40 s (or --t-end-s) "
                 "without the rest rule, reporting the extrapolation to arrest");
@@ -80,43 +72,6 @@ void add_slump_options(CLI::App* cmd, SlumpArgs& a) {
                 "Time each phase of the step and print the breakdown (synchronises the GPU)");
 }
 
-// What the grading's placement put in the mould, per sieve interval against the curve.
-void print_placement(const virtual_rheometer::Placement& p, const virtual_rheometer::SlumpSpec& s) {
-  fmt::print(
-      "aggregate ({}): {} stones, {:.1f} % of the mould by volume (asked {:.1f} %; {:.1f} % in "
-      "stones under {} spacings of radius stays in the paste); seed {}\n",
-      s.grading_file, p.pieces.size(), 100 * p.placed_fraction, 100 * p.target_fraction,
-      100 * p.fraction_in_paste, solver::kSmallestAggregateRadiusDp, s.aggregate_seed);
-  for (const auto& c : p.classes) {
-    fmt::print(
-        "  {:5.2f}–{:5.2f} mm: {:5.1f} % of the aggregate by the curve, {:5.1f} % placed ({} "
-        "stones){}\n",
-        c.from_mm, c.to_mm, c.target_percent, c.placed_percent, c.pieces,
-        c.below_resolution ? ", below the resolution" : "");
-  }
-}
-
-// The placement as the result's JSON "aggregate" object.
-json placement_json(const virtual_rheometer::Placement& p, const virtual_rheometer::SlumpSpec& s) {
-  json classes = json::array();
-  for (const auto& c : p.classes) {
-    classes.push_back({{"from_mm", c.from_mm},
-                       {"to_mm", c.to_mm},
-                       {"target_percent", c.target_percent},
-                       {"placed_percent", c.placed_percent},
-                       {"stones", c.pieces},
-                       {"below_resolution", c.below_resolution}});
-  }
-  return {{"grading_file", s.grading_file},
-          {"seed", s.aggregate_seed},
-          {"stones", p.pieces.size()},
-          {"target_volume_fraction", p.target_fraction},
-          {"placed_volume_fraction", p.placed_fraction},
-          {"volume_fraction_left_in_paste", p.fraction_in_paste},
-          {"mould_volume_m3", p.region_volume_m3},
-          {"classes", classes}};
-}
-
 // The spec of the command line: its options, the fit it names read back, and messages that name
 // the options (--tau-y-Pa for tau_y_Pa).
 virtual_rheometer::SlumpSpec slump_spec(const SlumpArgs& a) {
@@ -126,10 +81,7 @@ virtual_rheometer::SlumpSpec slump_spec(const SlumpArgs& a) {
   virtual_rheometer::SlumpSpec spec = a.spec;
   set_law(a.law, &spec);
   if (!a.plate.empty()) spec.plate_slip = a.plate == "slip";
-  if (!a.aggregates.empty()) {
-    spec.grading = virtual_rheometer::read_grading(a.aggregates);
-    spec.grading_file = a.aggregates;
-  }
+  read_aggregate_choice(&spec.aggregate);
   spec.run.progress = !a.quiet;
   return spec;
 }
@@ -215,7 +167,7 @@ int run_slump(const SlumpArgs& a) {
                analytic::to_string(law.kind), note, params_text, scene.material.density_kgm3,
                scene.particle_spacing_m);
   }
-  if (prepared.aggregate) print_placement(*prepared.aggregate, spec);
+  if (prepared.aggregate) print_placement(*prepared.aggregate, spec.aggregate, "the mould");
   const auto r =
       virtual_rheometer::run_slump(scene, backend, prepared.run, restart ? &*restart : nullptr);
   const virtual_rheometer::SlumpTheory theory = virtual_rheometer::slump_theory(scene);
@@ -303,8 +255,8 @@ int run_slump(const SlumpArgs& a) {
               {"params", params_json},
               {"viscosity_integration", r.viscosity_integration},
               {"plate", virtual_rheometer::plate_condition(scene)},
-              {"aggregate",
-               prepared.aggregate ? placement_json(*prepared.aggregate, spec) : json(nullptr)},
+              {"aggregate", prepared.aggregate ? placement_json(*prepared.aggregate, spec.aggregate)
+                                               : json(nullptr)},
               {"to_arrest", spec.to_arrest},
               {"rest_speed_ms", spec.run.rest_speed_ms},
               {"rest_hold_s", spec.to_arrest ? json() : json(spec.run.rest_hold_s)},

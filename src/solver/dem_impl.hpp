@@ -54,6 +54,13 @@ CONCAL_HD inline void store_rigid_state(const RigidState& state, DemBody& body) 
   for (int a = 0; a < 4; ++a) body.orientation[a] = state.orientation[a];
 }
 
+// A sphere's centre from its body's pose (seed Eq. 19's x = c + R·x_body).
+CONCAL_HD inline void sphere_centre(const DemBody& body, const DemSphere& sphere, double* x) {
+  double r[3];
+  quaternion_rotate(body.orientation, sphere.offset_m, r);
+  for (int a = 0; a < 3; ++a) x[a] = body.position_m[a] + r[a];
+}
+
 // fn(j) for every sphere j in the 3×3×3 cells around position xi (sorted order, so j itself too).
 template <class Fn>
 CONCAL_HD void for_each_nearby(const DemGrid& grid, const std::int32_t* cell_start,
@@ -175,12 +182,27 @@ class DemImpl final : public DemEngine {
     }
     exec_.fill(overflow_, 0);
     // Where no contact can begin within the duration, one sub-step of all of it: the bodies fly
-    // under their loads and gravity alone (in paste, most SPH steps of most pieces).
-    if (steps > 1 && contact_free(duration_s)) {
+    // under their loads and gravity alone (in paste, most SPH steps of most pieces). Otherwise the
+    // sub-steps keep the first one's sorting into cells while the fastest surface's travel over
+    // the duration stays below r_max/4: a contact needs two centres within 2 r_max and the cells
+    // are at least 3 r_max, so a sphere's 27 cells hold every partner it can touch while each has
+    // moved less than r_max from where it was sorted (the margin of 4 covers a sphere that the
+    // contacts within the duration throw at up to twice the fastest speed there was).
+    double reach_m = INFINITY;
+    if (steps > 1 && contact_free(duration_s, &reach_m)) {
       sub_step(duration_s, true);
       steps = 1;
     } else {
-      for (int k = 0; k < steps; ++k) sub_step(dt);
+      const bool keep_cells = steps > 1 && reach_m < 0.25 * r_max_;
+      for (int k = 0; k < steps; ++k) {
+        if (k == 0 && steps > 1) {
+          sub_step(dt, true);  // contact_free placed and sorted them
+        } else if (keep_cells) {
+          sub_step(dt, true);  // the last sub-step's bodies pass placed the spheres
+        } else {
+          sub_step(dt);
+        }
+      }
     }
     std::vector<int> overflow;
     exec_.download(overflow_, 1, &overflow);
@@ -211,6 +233,19 @@ class DemImpl final : public DemEngine {
           rigid_body_kick(state, dv + 6 * b, drift_s);
           store_rigid_state(state, body);
         });
+  }
+
+  void retire(int body) override {
+    if (body < 0 || body >= n_bodies_) {
+      throw InvalidParameter(fmt::format("DEM: no body {} to retire ({} bodies)", body, n_bodies_));
+    }
+    std::vector<DemBody> all;
+    exec_.download(bodies_, n_bodies_, &all);
+    DemBody& b = all[static_cast<std::size_t>(body)];
+    b.free = false;
+    b.present = false;
+    for (int a = 0; a < 3; ++a) b.velocity_ms[a] = b.angular_velocity_rads[a] = 0;
+    exec_.upload(bodies_, all);
   }
 
   void set_walls(const std::vector<DemWall>& walls) override {
@@ -275,21 +310,17 @@ class DemImpl final : public DemEngine {
     const DemSphere* spheres = spheres_.data();
     double* x = positions_.data();
     std::uint32_t* keys = keys_.data();
-    const std::uint32_t* sorted_keys = sorted_keys_.data();
-    std::int32_t* cell_start = cell_start_.data();
-    std::int32_t* cell_end = cell_end_.data();
     exec_.label("dem place");
     exec_.for_each(
         n, CONCAL_LAMBDA(int i) {
-          const DemSphere& s = spheres[i];
-          const DemBody& b = bodies[s.body];
-          double r[3];
-          quaternion_rotate(b.orientation, s.offset_m, r);
-          for (int a = 0; a < 3; ++a) x[3 * i + a] = b.position_m[a] + r[a];
+          sphere_centre(bodies[spheres[i].body], spheres[i], x + 3 * i);
           keys[i] = static_cast<std::uint32_t>(grid.index(grid.coordinate(x[3 * i], 0),
                                                           grid.coordinate(x[3 * i + 1], 1),
                                                           grid.coordinate(x[3 * i + 2], 2)));
         });
+    const std::uint32_t* sorted_keys = sorted_keys_.data();
+    std::int32_t* cell_start = cell_start_.data();
+    std::int32_t* cell_end = cell_end_.data();
     int key_bits = 1;
     while ((1L << key_bits) < n_cells_) ++key_bits;
     exec_.sort_pairs(n, keys_.data(), sorted_keys_.data(), order_.data(), key_bits);
@@ -306,8 +337,9 @@ class DemImpl final : public DemEngine {
 
   // Whether no two spheres of different bodies, nor a sphere and a plane, can meet within the
   // duration: the smallest gap against twice the fastest surface's travel under its loads, with a
-  // margin of 1.5. Leaves the spheres placed and sorted.
-  bool contact_free(double duration_s) {
+  // margin of 1.5. Sets *reach_m to that travel of the fastest surface (a bound on how far any
+  // sphere moves) and leaves the spheres placed and sorted.
+  bool contact_free(double duration_s, double* reach_m) {
     place_and_sort();
     const int n = n_spheres_, nw = n_walls_;
     const DemGrid grid = grid_;
@@ -329,10 +361,11 @@ class DemImpl final : public DemEngine {
         n, CONCAL_LAMBDA(int i, float* out) {
           using std::sqrt;
           const DemSphere& si = spheres[i];
+          if (!bodies[si.body].present) return;
           const double* xi = x + 3 * i;
           double gap = far;
           for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
-            if (spheres[j].body == si.body) return;
+            if (spheres[j].body == si.body || !bodies[spheres[j].body].present) return;
             const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
             const double between =
                 sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - si.radius_m - spheres[j].radius_m;
@@ -370,6 +403,7 @@ class DemImpl final : public DemEngine {
         });
     const double smallest_gap = far - m[0];
     const double travel = 2 * (m[1] + wall_speed_ms_) * D;
+    *reach_m = m[1] * D;
     return smallest_gap > 1.5 * travel;
   }
 
@@ -399,6 +433,13 @@ class DemImpl final : public DemEngine {
           const double* xi = x + 3 * i;
           double force[3] = {0, 0, 0}, torque[3] = {0, 0, 0};
           int count = 0;
+          if (!bi.present) {
+            for (int k = 0; k < kDemContactSlots; ++k)
+              new_slots[i * kDemContactSlots + k].partner = -1;
+            counts[i] = 0;
+            for (int a = 0; a < 6; ++a) loads[6 * i + a] = 0;
+            return;
+          }
           // The pair's force on i at the contact point xc, from the surface point velocities.
           auto add = [&](int partner, const double normal[3], double overlap, double radius,
                          double mass, const double other_velocity[3], int other_material,
@@ -457,7 +498,7 @@ class DemImpl final : public DemEngine {
           const double inv_ii = inverse_inertia(bi);
           for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
             const DemSphere& sj = spheres[j];
-            if (sj.body == si.body) return;
+            if (sj.body == si.body || !bodies[sj.body].present) return;
             const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
             const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             const double reach = si.radius_m + sj.radius_m;
@@ -498,10 +539,12 @@ class DemImpl final : public DemEngine {
             loads[6 * i + 3 + a] = torque[a];
           }
         });
-    // Each body: its spheres' loads, the caller's, gravity; then Newton–Euler.
+    // Each body: its spheres' loads, the caller's, gravity; then Newton–Euler, and its spheres
+    // placed from the new pose for the next sub-step.
     const double g[3] = {gravity_[0], gravity_[1], gravity_[2]};
     double* body_loads = body_loads_.data();
     const double* extra = extra_loads_.data();
+    double* placed_x = positions_.data();
     exec_.label("dem bodies");
     exec_.for_each(
         nb, CONCAL_LAMBDA(int b) {
@@ -525,6 +568,9 @@ class DemImpl final : public DemEngine {
           RigidState state = rigid_state_of(body);
           rigid_body_step(state, body.mass_kg, body.inertia_kgm2, f, t, dt);
           store_rigid_state(state, body);
+          for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
+            sphere_centre(body, spheres[s], placed_x + 3 * s);
+          }
         });
     std::swap(slots_, next_slots_);
     time_s_ += dt;

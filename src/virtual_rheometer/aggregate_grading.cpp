@@ -260,4 +260,21 @@ Placement place_aggregate(const PlacementRequest& q) {
   return out;
 }
 
+std::optional<Placement> place_in_scene(const AggregateChoice& choice, const solver::Scene& scene,
+                                        const solver::Shape& region) {
+  if (!choice.grading) return std::nullopt;
+  PlacementRequest q;
+  q.grading = *choice.grading;
+  q.volume_fraction = choice.volume_fraction;
+  q.region = region;
+  q.min_radius_m = solver::kSmallestAggregateRadiusDp * scene.particle_spacing_m;
+  q.clearance_m = scene.particle_spacing_m;
+  q.seed = choice.seed;
+  try {
+    return place_aggregate(q);
+  } catch (const InvalidParameter& e) {
+    throw InputError(fmt::format("{}: {}", choice.grading_file, e.what()));
+  }
+}
+
 }  // namespace concal::virtual_rheometer

@@ -126,6 +126,45 @@ std::vector<PumpRing> speed_profile(const solver::ParticleArrays<double>& p, dou
 }
 
 // The outer edge of the first rings that move within kPlugSpeedFraction of the innermost's speed.
+// A piece's track while the run samples it: its PumpPiece and the steady part's sums.
+struct PieceTrack {
+  PumpPiece piece;
+  double r_sum_m = 0, speed_sum_ms = 0;
+};
+
+// The pieces at a sample: each present one's place (and, in the steady part while in the column,
+// its distance from the axis and axial speed summed), when each left, and the column's count and
+// mean r/(R − a) into the sample.
+void track_pieces(const solver::Simulation& s, const double axis[3], double R, double L,
+                  PumpSample& sample, bool steady, std::vector<PieceTrack>* tracks) {
+  const std::vector<solver::DemBody>& bodies = s.aggregates();
+  const double face_m = sample.piston_travel_m;
+  double position_sum = 0;
+  int in_column = 0;
+  for (std::size_t k = 0; k < bodies.size(); ++k) {
+    PieceTrack& t = (*tracks)[k];
+    const solver::DemBody& b = bodies[k];
+    if (!b.present) {
+      if (t.piece.left_at_s < 0) t.piece.left_at_s = sample.time_s;
+      continue;
+    }
+    const double r = std::hypot(b.position_m[0] - axis[0], b.position_m[1] - axis[1]);
+    t.piece.end_r_m = r;
+    t.piece.end_z_m = b.position_m[2];
+    if (b.position_m[2] < face_m || b.position_m[2] > L) continue;
+    ++in_column;
+    position_sum += r / (R - t.piece.radius_m);
+    if (steady) {
+      ++t.piece.steady_samples;
+      t.r_sum_m += r;
+      t.speed_sum_ms += b.velocity_ms[2];
+    }
+  }
+  sample.pieces_in_column = in_column;
+  sample.piece_radial_position =
+      in_column > 0 ? position_sum / in_column : std::numeric_limits<double>::quiet_NaN();
+}
+
 double plug_edge_m(const std::vector<PumpRing>& profile, double dp) {
   const PumpRing* axis = nullptr;
   for (const PumpRing& ring : profile) {
@@ -242,6 +281,11 @@ PreparedPump prepare_pump(const PumpSpec& spec) {
   scene.domain_min_m = {-half_m, -half_m, piston.shape.z_min_m - 2 * dp};
   // The open end: paste past it leaves the domain a spacing later and is removed.
   scene.domain_max_m = {half_m, half_m, L + dp};
+  // Aggregate fills the pipe's paste as it fills the line (a spacing from the wall and the
+  // piston); pieces leaving by the open end leave the computation as the paste does.
+  out.aggregate = place_in_scene(spec.aggregate, scene, paste);
+  if (out.aggregate) scene.aggregates = out.aggregate->pieces;
+  scene.aggregates.insert(scene.aggregates.end(), spec.pieces.begin(), spec.pieces.end());
   // c0 from the largest pressure the column needs, its compression p/(ρc0²) at 1 % (c0² = 100
   // p/ρ): the steady flow's gradient over the whole pipe, or the force that accelerates the column
   // to the piston's speed over the ramp, ρ L V/t_ramp (a plug sliding on a lubrication layer
@@ -294,36 +338,6 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
   const double area = kPi * R * R;
   r.flow_m3s = r.piston_speed_ms * area;
 
-  const std::size_t piston = wall_index(scene, "piston");
-  const solver::Wall& piston_wall = scene.walls[piston];
-  const auto frames = sim.body_frames();
-  solver::Sampler sampler(1.0 / spec.sample_hz, [&](solver::Simulation& s) {
-    const auto loads = s.measure_body_loads(frames);
-    PumpSample sample;
-    sample.time_s = s.time_s();
-    sample.piston_travel_m = piston_travel_m(piston_wall, sample.time_s);
-    sample.column_m = L - sample.piston_travel_m;
-    // The paste pushes the piston back (−z): the pressure the drive supplies is its opposite.
-    sample.pressure_Pa = -loads[piston].force_N[2] / area;
-    const double clearance = kEndClearanceDiameters * D;
-    sample.paste_gradient_Pa_m = paste_gradient_Pa_m(
-        s.snapshot(), sample.piston_travel_m + clearance, L - clearance, r.dp_m);
-    r.series.push_back(sample);
-  });
-  SceneRunOptions options = scene_run_options(spec, "pump.pvd");
-  options.detail = [&](solver::Simulation& s, const solver::StepInfo& info) {
-    const PumpSample& last = r.series.back();
-    return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  travel {:.3f} m  {:.2f} kPa",
-                       s.time_s(), s.steps(), info.dt_s, last.piston_travel_m,
-                       1e-3 * last.pressure_Pa);
-  };
-  solver::StepTotals totals;
-  const solver::RunLoopResult loop = run_scene(sim, sampler, options, &totals);
-  record_stop(sim, loop, totals, "the stroke is not finished",
-              fmt::format("the stroke's end, {:.3g} m at {:.3g} s", r.stroke_m, scene.end_time_s),
-              &r);
-  r.removed_particles = sim.removed_particles();
-
   // The steady pipe flow of the law as simulated, at the piston's flow rate.
   const analytic::LubricationLayer& layer = r.lubrication;
   r.reference_gradient_Pa_m =
@@ -344,13 +358,6 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
         analytic::pressure_gradient_for_flow_Pa_m(ideal, r.flow_m3s);
   }
 
-  for (const PumpSample& s : r.series) {
-    if (s.pressure_Pa > r.peak_pressure_Pa) {
-      r.peak_pressure_Pa = s.pressure_Pa;
-      r.peak_time_s = s.time_s;
-    }
-  }
-  if (!r.series.empty()) r.final_pressure_Pa = r.series.back().pressure_Pa;
   // Steady from the ramp's end plus the time the pipe's shear takes to cross its radius,
   // ρR²/μ with μ the law's apparent viscosity at the wall's stress, and at least a tenth of the
   // stroke's time.
@@ -359,6 +366,79 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
                                               : analytic::apparent_viscosity(r.law, 0.0);
   const double diffusion_s = r.density_kgm3 * R * R / wall_viscosity;
   r.steady_from_s = r.ramp_s + std::max(diffusion_s, 0.1 * r.stroke_m / r.piston_speed_ms);
+  const std::size_t piston = wall_index(scene, "piston");
+  const solver::Wall& piston_wall = scene.walls[piston];
+  const auto frames = sim.body_frames();
+  const double* axis = scene.walls[wall_index(scene, "pipe")].shape.center_m.data();
+  std::vector<PieceTrack> tracks(scene.aggregates.size());
+  for (std::size_t k = 0; k < tracks.size(); ++k) {
+    PumpPiece& p = tracks[k].piece;
+    const solver::Aggregate& a = scene.aggregates[k];
+    p.radius_m = a.radius_m;
+    p.start_r_m = p.end_r_m = std::hypot(a.center_m[0] - axis[0], a.center_m[1] - axis[1]);
+    p.start_z_m = p.end_z_m = a.center_m[2];
+  }
+  solver::Sampler sampler(1.0 / spec.sample_hz, [&](solver::Simulation& s) {
+    const auto loads = s.measure_body_loads(frames);
+    PumpSample sample;
+    sample.time_s = s.time_s();
+    sample.piston_travel_m = piston_travel_m(piston_wall, sample.time_s);
+    sample.column_m = L - sample.piston_travel_m;
+    // The paste pushes the piston back (−z): the pressure the drive supplies is its opposite.
+    sample.pressure_Pa = -loads[piston].force_N[2] / area;
+    const double clearance = kEndClearanceDiameters * D;
+    sample.paste_gradient_Pa_m = paste_gradient_Pa_m(
+        s.snapshot(), sample.piston_travel_m + clearance, L - clearance, r.dp_m);
+    track_pieces(s, axis, R, L, sample, sample.time_s >= r.steady_from_s, &tracks);
+    r.series.push_back(sample);
+  });
+  SceneRunOptions options = scene_run_options(spec, "pump.pvd");
+  options.detail = [&](solver::Simulation& s, const solver::StepInfo& info) {
+    const PumpSample& last = r.series.back();
+    return fmt::format("t = {:.2f} s  step {}  dt {:.2g} s  travel {:.3f} m  {:.2f} kPa",
+                       s.time_s(), s.steps(), info.dt_s, last.piston_travel_m,
+                       1e-3 * last.pressure_Pa);
+  };
+  solver::StepTotals totals;
+  const solver::RunLoopResult loop = run_scene(sim, sampler, options, &totals);
+  record_stop(sim, loop, totals, "the stroke is not finished",
+              fmt::format("the stroke's end, {:.3g} m at {:.3g} s", r.stroke_m, scene.end_time_s),
+              &r);
+  r.removed_particles = sim.removed_particles();
+  r.placement = prepared.aggregate;
+  for (PieceTrack& t : tracks) {
+    PumpPiece& p = t.piece;
+    if (p.left_at_s >= 0) ++r.pieces_left;
+    if (p.steady_samples > 0) {
+      p.mean_r_m = t.r_sum_m / p.steady_samples;
+      p.speed_over_piston = t.speed_sum_ms / p.steady_samples / r.piston_speed_ms;
+      p.reference_speed_over_piston =
+          analytic::pipe_speed_ms(r.law, R, r.reference_gradient_Pa_m, p.mean_r_m, layer) /
+          r.piston_speed_ms;
+    }
+    r.pieces.push_back(p);
+  }
+  if (!tracks.empty()) {
+    r.piece_radial_position_start = r.series.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                                     : r.series.front().piece_radial_position;
+    double sum = 0;
+    int count = 0;
+    for (const PumpSample& sample : r.series) {
+      if (sample.time_s < r.steady_from_s || !std::isfinite(sample.piece_radial_position)) continue;
+      sum += sample.piece_radial_position;
+      ++count;
+    }
+    r.piece_radial_position_steady =
+        count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
+  }
+
+  for (const PumpSample& s : r.series) {
+    if (s.pressure_Pa > r.peak_pressure_Pa) {
+      r.peak_pressure_Pa = s.pressure_Pa;
+      r.peak_time_s = s.time_s;
+    }
+  }
+  if (!r.series.empty()) r.final_pressure_Pa = r.series.back().pressure_Pa;
   std::vector<double> column, pressure;
   double gradient_sum = 0, ratio_sum = 0;
   int gradient_count = 0;
@@ -421,12 +501,17 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
 }
 
 std::string pump_series_csv(const PumpResult& r) {
-  std::string csv = "time_s,piston_travel_m,column_m,pressure_Pa,paste_gradient_Pa_m\n";
+  const bool aggregate = !r.pieces.empty();
+  auto number = [](double v) {
+    return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string();
+  };
+  std::string csv = "time_s,piston_travel_m,column_m,pressure_Pa,paste_gradient_Pa_m";
+  csv += aggregate ? ",pieces_in_column,piece_radial_position\n" : "\n";
   for (const PumpSample& s : r.series) {
-    csv += fmt::format(
-        "{:.4f},{:.5f},{:.5f},{:.6g},{}\n", s.time_s, s.piston_travel_m, s.column_m, s.pressure_Pa,
-        std::isfinite(s.paste_gradient_Pa_m) ? fmt::format("{:.6g}", s.paste_gradient_Pa_m)
-                                             : std::string());
+    csv += fmt::format("{:.4f},{:.5f},{:.5f},{:.6g},{}", s.time_s, s.piston_travel_m, s.column_m,
+                       s.pressure_Pa, number(s.paste_gradient_Pa_m));
+    csv += aggregate ? fmt::format(",{},{}\n", s.pieces_in_column, number(s.piece_radial_position))
+                     : "\n";
   }
   return csv;
 }

@@ -48,6 +48,7 @@ void record_stop(solver::Simulation& sim, const solver::RunLoopResult& loop,
   run->phase_seconds = sim.phase_seconds();
   run->picard_iterations = totals.picard_iterations;
   run->cg_iterations = totals.cg_iterations;
+  run->dem_sub_steps = sim.dem_sub_steps();
   switch (loop.stop.kind) {
     case solver::StopKind::failed:
       run->failed = true;

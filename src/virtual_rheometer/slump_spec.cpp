@@ -70,10 +70,10 @@ std::string slump_spec_key(const SlumpSpec& spec) {
       optional_text(spec.lift_speed_ms),
       spec.plate_slip ? (*spec.plate_slip ? "slip" : "no-slip") : "-", spec.to_arrest,
       spec.run.rest_speed_ms, spec.run.rest_hold_s);
-  if (spec.grading) {
+  if (const AggregateChoice& a = spec.aggregate; a.grading) {
     key += fmt::format("; aggregate {:x} fraction {:a} seed {}",
-                       std::hash<std::string>{}(read_file(spec.grading_file, "the grading file")),
-                       spec.aggregate_fraction, spec.aggregate_seed);
+                       std::hash<std::string>{}(read_file(a.grading_file, "the grading file")),
+                       a.volume_fraction, a.seed);
   }
   return key;
 }
@@ -114,24 +114,9 @@ PreparedSlump prepare_slump(const SlumpSpec& spec) {
   scene.end_time_s = end_time_s;
   if (spec.lift_speed_ms) set_lift_speed(scene, *spec.lift_speed_ms);
   if (spec.plate_slip) set_plate_slip(scene, *spec.plate_slip);
-  if (spec.grading) {
-    // The stones fill the paste's region (the mould); a piece needs kSmallestAggregateRadiusDp
-    // spacings of radius, so finer stones stay in the paste.
-    PlacementRequest q;
-    q.grading = *spec.grading;
-    q.volume_fraction = spec.aggregate_fraction;
-    q.region = scene.fluid.front();
-    q.min_radius_m = solver::kSmallestAggregateRadiusDp * scene.particle_spacing_m;
-    // A spacing between stones and from the mould and plate: paste starts in every gap.
-    q.clearance_m = scene.particle_spacing_m;
-    q.seed = spec.aggregate_seed;
-    try {
-      out.aggregate = place_aggregate(q);
-    } catch (const InvalidParameter& e) {
-      throw InputError(fmt::format("{}: {}", spec.grading_file, e.what()));
-    }
-    scene.aggregates = out.aggregate->pieces;
-  }
+  // The stones fill the paste's region (the mould).
+  out.aggregate = place_in_scene(spec.aggregate, scene, scene.fluid.front());
+  if (out.aggregate) scene.aggregates = out.aggregate->pieces;
   solver::validate(scene);
   out.run = spec.run;
   // The rest rule fires while a yield-stress paste still creeps towards its arrested shape

@@ -77,6 +77,10 @@ void validate(const DemSetup& s) {
       check(std::abs(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] - 1) < 1e-9,
             fmt::format("wall {}: normal is not a unit vector", k));
     }
+    if (w.kind == DemWallKind::disc) {
+      check(w.z_max_m > w.z_min_m && w.radius_bottom_m > 0,
+            fmt::format("wall {}: a disc needs z_max_m > z_min_m and a radius > 0", k));
+    }
     if (w.kind == DemWallKind::revolution) {
       check(w.z_max_m > w.z_min_m && w.radius_bottom_m >= 0 && w.radius_top_m >= 0,
             fmt::format("wall {}: a surface of revolution needs z_max_m > z_min_m and radii >= 0",

@@ -481,15 +481,6 @@ void validate(const Scene& s) {
                       "which needs dimension = 3; leave rings out in 2-D",
                       w.name));
     }
-    // The DEM's wall surfaces are planes, boxes and surfaces of revolution seen from inside; a
-    // piston's disc would be met as the shell of its radius.
-    if (w.shape.kind == ShapeKind::disc && !s.aggregates.empty()) {
-      fail(
-          fmt::format("wall '{}': a disc wall and [[aggregate]] pieces together are not "
-                      "supported (the pieces' contacts have no disc surface); leave out the "
-                      "aggregate or the disc",
-                      w.name));
-    }
   }
   for (std::size_t k = 0; k < s.aggregates.size(); ++k) {
     const double r = s.aggregates[k].radius_m;

@@ -497,9 +497,10 @@ void Simulation::build_dem(Backend backend) {
       dw.min_m[a] = sh.min_m[i];
       dw.max_m[a] = sh.max_m[i];
     }
-    dw.kind = sh.kind == ShapeKind::plane ? DemWallKind::plane
-              : sh.kind == ShapeKind::box ? DemWallKind::box
-                                          : DemWallKind::revolution;
+    dw.kind = sh.kind == ShapeKind::plane  ? DemWallKind::plane
+              : sh.kind == ShapeKind::box  ? DemWallKind::box
+              : sh.kind == ShapeKind::disc ? DemWallKind::disc
+                                           : DemWallKind::revolution;
     dw.z_min_m = sh.z_min_m;
     dw.z_max_m = sh.z_max_m;
     dw.radius_bottom_m = sh.radius_bottom_m;
@@ -597,11 +598,6 @@ void Simulation::advance_aggregates(double duration_s, bool with_viscous) {
     for (std::size_t i = 0; i < loads.size(); ++i) loads[i] += aggregate_viscous_loads_[i];
   }
   dem_sub_steps_ += dem_->advance(duration_s, loads);
-}
-
-void Simulation::move_aggregates(double duration_s) {
-  advance_aggregates(duration_s, true);
-  place_aggregates(duration_s);
 }
 
 std::vector<CoupledBody> Simulation::coupled_bodies() const {
@@ -1072,6 +1068,36 @@ void Simulation::remove_clear_walls() {
   }
 }
 
+void Simulation::remove_departed_aggregates() {
+  // A piece wholly outside the domain across a face that is not periodic has left it, as paste
+  // leaving there does (wrap_and_remove): its particles and its DEM body leave the computation.
+  for (std::size_t k = 0; k < aggregate_poses_.size(); ++k) {
+    DemBody& pose = aggregate_poses_[k];
+    if (!pose.present) continue;
+    const double r = scene_.aggregates[k].radius_m;
+    bool outside = false;
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double c = pose.position_m[a];
+      outside = outside || (!scene_.periodic[a] &&
+                            (c - r > scene_.domain_max_m[a] || c + r < scene_.domain_min_m[a]));
+    }
+    if (!outside) continue;
+    const int piece = static_cast<int>(k);
+    const int count = engine_->remove_body(aggregate_body(piece));
+    dem_->retire(piece);
+    pose.present = pose.free = false;
+    for (int a = 0; a < 3; ++a) pose.velocity_ms[a] = pose.angular_velocity_rads[a] = 0;
+    aggregate_start_poses_[k] = pose;
+    for (std::size_t a = 0; a < 6; ++a) {
+      aggregate_loads_[6 * k + a] = aggregate_viscous_loads_[6 * k + a] =
+          aggregate_viscous_change_[6 * k + a] = 0;
+    }
+    std::erase(coupled_pieces_, piece);
+    ++departed_aggregates_;
+    if (count > 0) forces_current_ = false;  // the removal re-sorted the particles
+  }
+}
+
 void Simulation::wrap_and_remove() {
   const int removed = engine_->wrap_and_remove();
   // A removal compacts the particles (a re-sort), and the forces are not carried along.
@@ -1085,6 +1111,7 @@ bool Simulation::check_state() {
   // A piece's particles move rigidly about its centre without the periodic wrap's image: one
   // reaching a periodic boundary would be torn apart, so the run stops there and says so.
   for (std::size_t k = 0; k < aggregate_poses_.size(); ++k) {
+    if (!aggregate_poses_[k].present) continue;
     for (int a = 0; a < 3; ++a) {
       const auto axis = static_cast<std::size_t>(a);
       if (!scene_.periodic[axis]) continue;
@@ -1140,7 +1167,7 @@ StepInfo Simulation::step() {
   // step stays second order; DualSPHysics' symplectic scheme evaluates twice).
   if (scene_.solver.force_evaluations_per_step != 1 || !forces_current_) {
     interact();
-    if (dem_) timed("aggregate", [&] { update_aggregate_loads(); });
+    if (dem_) timed("aggregate loads", [&] { update_aggregate_loads(); });
   }
   forces_current_ = false;
   const double h = physics_.kernel.h;
@@ -1177,21 +1204,22 @@ StepInfo Simulation::step() {
   if (dem_) {
     // The pieces to mid-step with the start-of-step loads (the paste's predictor), from a state
     // the corrector returns to.
-    timed("aggregate", [&] {
+    timed("aggregate DEM", [&] {
       dem_->save_state();
       aggregate_start_poses_ = aggregate_poses_;
-      move_aggregates(half);
+      advance_aggregates(half, true);
     });
+    timed("aggregate placement", [&] { place_aggregates(half); });
   }
   timed("integration", [&] { wrap_and_remove(); });
   interact();  // re-sorts; the start-of-step state travels with its particles
   forces_current_ = true;
-  if (dem_) timed("aggregate", [&] { update_aggregate_loads(); });
+  if (dem_) timed("aggregate loads", [&] { update_aggregate_loads(); });
   timed("integration", [&] { E.corrector(dt); });
   if (coupled_aggregates()) {
     // The pieces' whole step from its start with the mid-step loads but the paste's viscous
     // one, whose impulse the solve below finds with the paste's (U* → U).
-    timed("aggregate", [&] {
+    timed("aggregate DEM", [&] {
       dem_->restore_state();
       advance_aggregates(dt, false);
     });
@@ -1220,18 +1248,20 @@ StepInfo Simulation::step() {
     engine_->move_bodies(time_s_ + half, half);
   });
   if (coupled_aggregates()) {
-    timed("aggregate", [&] { place_aggregates(dt); });
+    timed("aggregate placement", [&] { place_aggregates(dt); });
   } else if (dem_) {
     // The whole step again from its start with the mid-step loads (the paste's corrector).
-    timed("aggregate", [&] {
+    timed("aggregate DEM", [&] {
       dem_->restore_state();
-      move_aggregates(dt);
+      advance_aggregates(dt, true);
     });
+    timed("aggregate placement", [&] { place_aggregates(dt); });
   }
   timed("integration", [&] { wrap_and_remove(); });
   time_s_ += dt;
   ++steps_;
   if (!removable_walls_.empty()) remove_clear_walls();
+  if (dem_) remove_departed_aggregates();
   bool good = true;
   timed("state check", [&] { good = check_state(); });
   if (!good) {

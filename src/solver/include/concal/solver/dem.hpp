@@ -39,6 +39,7 @@ struct DemBody {
   int sphere_begin = 0;
   int sphere_count = 0;
   bool free = true;
+  bool present = true;  // false once taken out (DemEngine::retire): no contacts, no motion
 };
 
 struct DemSphere {
@@ -87,6 +88,9 @@ class DemEngine {
   // Adds (Δv, Δω) per body (6 each, world frame; bodies that are not free are left alone) and
   // moves each pose by drift_s of it (stages/rigid_motion.hpp, rigid_body_kick).
   virtual void kick(const std::vector<double>& velocity_change, double drift_s) = 0;
+  // Takes the body out of the computation for good (a piece that has left the domain): its
+  // spheres touch nothing and it no longer moves.
+  virtual void retire(int body) = 0;
   // The walls' current state (offsets, velocities, which are still there), as many as the setup's.
   virtual void set_walls(const std::vector<DemWall>& walls) = 0;
   // Keeps the bodies and contact histories (on the device), and returns to what was kept: the

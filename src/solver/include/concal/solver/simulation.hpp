@@ -141,9 +141,11 @@ class Simulation {
   double kinetic_energy_J();
 
   // Coarse aggregate (docs/dem.md): each piece's pose and velocity now, in scene().aggregates'
-  // order (empty without aggregates), the DEM sub-steps taken so far, and each piece's body id in
-  // the body table (after the walls').
+  // order (empty without aggregates; `present` false once it has left the domain), the pieces
+  // that left, the DEM sub-steps taken so far, and each piece's body id in the body table (after
+  // the walls').
   const std::vector<DemBody>& aggregates() const { return aggregate_poses_; }
+  int departed_aggregates() const { return departed_aggregates_; }
   long dem_sub_steps() const { return dem_sub_steps_; }
   int aggregate_body(int piece) const { return static_cast<int>(scene_.walls.size()) + piece; }
 
@@ -162,6 +164,7 @@ class Simulation {
   bool law_is_newtonian() const { return physics_.law.kind == analytic::ModelKind::newtonian; }
   void wrap_and_remove();
   void remove_clear_walls();
+  void remove_departed_aggregates();
   bool check_state();
   void sync_to_engine();
   template <class Fn>
@@ -175,10 +178,9 @@ class Simulation {
   void check_aggregate_coupling() const;  // InputError where the explicit coupling is unstable
   void update_aggregate_loads();
   // The DEM over a duration under the paste's loads (and the last solve's viscous ones when
-  // `with_viscous`), then the pieces' particles to the DEM's poses; move_aggregates does both.
+  // `with_viscous`); then the pieces' particles to the DEM's poses.
   void advance_aggregates(double duration_s, bool with_viscous);
   void place_aggregates(double duration_s);
-  void move_aggregates(double duration_s);
   // With implicit viscosity the free pieces are unknowns of its solve (stages/
   // implicit_viscosity.hpp): their rows from the DEM's state after the corrector (U*), and the
   // solve's velocities given back to the DEM as a kick.
@@ -229,6 +231,7 @@ class Simulation {
   std::vector<int> coupled_pieces_;
   std::vector<DemBody> aggregate_poses_, aggregate_start_poses_;  // where their particles are
   long dem_sub_steps_ = 0;
+  int departed_aggregates_ = 0;
   std::vector<DemWall> dem_walls_;
   std::vector<int> dem_wall_of_;                 // each DEM wall's index in scene().walls
   std::vector<LoadFrame> body_frames_at_start_;  // where the walls' poses started

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,8 @@ struct Grading {
 };
 
 // The file's text (TOML: name, source, sieves_mm, passing_percent, density_kgm3 and optionally
-// youngs_modulus_Pa, poisson_ratio, restitution, friction, rolling_friction); throws InputError "file:line: ...".
+// youngs_modulus_Pa, poisson_ratio, restitution, friction, rolling_friction); throws InputError
+// "file:line: ...".
 Grading parse_grading(const std::string& text, const std::string& source);
 Grading read_grading(const std::string& path);
 
@@ -57,5 +59,21 @@ struct Placement {
 // Random sequential addition, largest stones first, diameters uniform within each sieve interval
 // until the interval's share of the target volume is reached (or no position is found).
 Placement place_aggregate(const PlacementRequest& request);
+
+// Coarse aggregate as a scene command asks for it (--aggregates FILE --aggregate-fraction F
+// --aggregate-seed N): none without a grading.
+struct AggregateChoice {
+  std::optional<Grading> grading;
+  std::string grading_file;  // for the output, the run key and the errors
+  double volume_fraction = 0.4;
+  std::uint64_t seed = 1;
+};
+
+// The stones of the choice in the scene's paste region at the scene's spacing: pieces of at
+// least kSmallestAggregateRadiusDp spacings of radius (finer stones stay in the paste), a spacing
+// apart and from the region's surface, so that paste starts in every gap; none without a grading.
+// Throws InputError naming the grading file.
+std::optional<Placement> place_in_scene(const AggregateChoice& choice, const solver::Scene& scene,
+                                        const solver::Shape& region);
 
 }  // namespace concal::virtual_rheometer

@@ -15,6 +15,7 @@
 #include "concal/analytic/rheology.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/scene.hpp"
+#include "concal/virtual_rheometer/aggregate_grading.hpp"
 #include "concal/virtual_rheometer/law_choice.hpp"
 #include "concal/virtual_rheometer/scene_run.hpp"
 
@@ -51,6 +52,11 @@ struct PumpSpec {
   // simulations find (Choi et al. 2013; Jo et al. 2012; Deng et al. 2024: 1.2–2.6 mm); its
   // viscosity has no default (it is the mix's: Kaplan's viscous constant μ_l/δ, from a tribometer).
   analytic::LubricationLayer lubrication{0.002, 0};
+  // Coarse aggregate from a grading curve placed at random in the pipe's paste (--aggregates;
+  // aggregate_grading.hpp), and pieces placed by the caller beside it (solver::Aggregate: centre
+  // on the pipe's axis frame, z from the piston's face).
+  AggregateChoice aggregate;
+  std::vector<solver::Aggregate> pieces;
   double sample_hz = 20;   // samples of the piston's pressure and the paste's per second
   std::string out_dir;     // VTK frames; empty: none
   double vtk_every_s = 0;  // 0: no frames
@@ -64,6 +70,7 @@ struct PumpSpec {
 struct PreparedPump {
   solver::Scene scene;
   std::string law_note;
+  std::optional<Placement> aggregate;  // the grading's placed stones
 };
 
 // The spec's scene: the built-in one with the pipe's shapes, the piston's motion and the run's
@@ -81,6 +88,25 @@ struct PumpSample {
   // the mean pressure of slices one spacing thick, a diameter from the piston and from the end);
   // NaN where that leaves fewer than 4 slices.
   double paste_gradient_Pa_m = 0;
+  // With aggregate: the pieces in the column (between the piston's face and the pipe's end) and
+  // their mean distance from the axis over the farthest they can be, r/(R − a): 0 on the axis, 1
+  // touching the wall, 2/3 for pieces spread evenly over the section they can reach (NaN: none).
+  int pieces_in_column = 0;
+  double piece_radial_position = 0;
+};
+
+// One piece of aggregate over the stroke: where it started and ended (or left the pipe), and its
+// mean axial speed over the steady part while in the column, against the steady flow's at the
+// mean distance from the axis it kept.
+struct PumpPiece {
+  double radius_m = 0;
+  double start_r_m = 0, start_z_m = 0;  // distance from the axis; along it from the piston's start
+  double end_r_m = 0, end_z_m = 0;      // at the end, or where it left the domain
+  double left_at_s = -1;                // when it left by the open end (−1: it stayed)
+  int steady_samples = 0;
+  double mean_r_m = 0;  // over those samples
+  double speed_over_piston = 0;
+  double reference_speed_over_piston = 0;  // the steady flow's at mean_r_m
 };
 
 // The paste across the pipe half way along its column, in rings of one spacing: the mean axial
@@ -131,13 +157,21 @@ struct PumpResult : SceneRun {
   double plug_radius_m = 0;
   double reference_plug_edge_m = 0;
   std::vector<PumpRing> profile;
-  int removed_particles = 0;          // the paste that left by the pipe's open end
+  int removed_particles = 0;  // the paste that left by the pipe's open end
+  // With aggregate: the placement (with a grading), each piece's track, how many left by the open
+  // end, and the pieces' radial position (PumpSample) at the start and averaged over the
+  // steady part.
+  std::optional<Placement> placement;
+  std::vector<PumpPiece> pieces;
+  int pieces_left = 0;
+  double piece_radial_position_start = 0, piece_radial_position_steady = 0;
   std::vector<std::string> warnings;  // what the numbers above cannot be trusted for, and why
 };
 
 PumpResult run_pump(const PumpSpec& spec, solver::Backend backend);
 
-// The series as CSV: time_s,piston_travel_m,column_m,pressure_Pa,paste_gradient_Pa_m.
+// The series as CSV: time_s,piston_travel_m,column_m,pressure_Pa,paste_gradient_Pa_m, and with
+// aggregate pieces_in_column,piece_radial_position (r/(R − a), dimensionless).
 std::string pump_series_csv(const PumpResult& r);
 
 }  // namespace concal::virtual_rheometer

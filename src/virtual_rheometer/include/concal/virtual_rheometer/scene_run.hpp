@@ -27,6 +27,7 @@ struct SceneRun {
   std::vector<std::string> events;
   std::map<std::string, double> phase_seconds;  // with profiling on
   long picard_iterations = 0, cg_iterations = 0;
+  long dem_sub_steps = 0;  // with aggregate: the DEM's sub-steps over the run (docs/dem.md)
   std::string stop_reason;
   bool failed = false;
   std::string failure;

@@ -38,10 +38,7 @@ struct SlumpSpec {
   SlumpSettings run;  // output, the rest rule, the wall-time limit
   // Coarse aggregate from a grading curve placed in the mould to a volume fraction (seeded;
   // aggregate_grading.hpp, docs/dem.md); none: paste only.
-  std::optional<Grading> grading;
-  std::string grading_file;  // for the output and the run key
-  double aggregate_fraction = 0.4;
-  std::uint64_t aggregate_seed = 1;
+  AggregateChoice aggregate;
 };
 
 struct PreparedSlump {
