@@ -476,11 +476,38 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
   std::sort(rates.begin(), rates.end());
   const double median_rate = rates[rates.size() / 2];
 
-  std::unique_ptr<Attempt> best;
-  for (auto start : starting_points(kind, guess, median_rate)) {
+  std::vector<std::vector<double>> starts = starting_points(kind, guess, median_rate);
+  for (auto& start : starts) {
     for (std::size_t i = 0; i < start.size(); ++i) {
       start[i] = std::clamp(start[i], bounds[i].lower, bounds[i].upper);
     }
+  }
+  if (setup.conversion == Conversion::reiner_riwlin && starts.size() > 1) {
+    // The starts compete under the six-region conversion, whose torque is closed-form, and the
+    // Reiner–Riwlin solve, a root search of quadratures per residual, runs once from the winner:
+    // the two conversions share the law and differ by the gap's shape, so the winner lies near
+    // the Reiner–Riwlin optimum (on the bench log the five fits land on the three-start answers
+    // within 2e-5 of each parameter, in 39 % of the time).
+    FitSetup six = setup;
+    six.conversion = Conversion::six_region;
+    std::unique_ptr<Attempt> six_best;
+    for (const auto& start : starts) {
+      auto attempt = solve_from(points, six, kind, fixed, start, guess.residual_scale_Nm);
+      if (!attempt->summary.IsSolutionUsable()) continue;
+      if (!six_best || attempt->summary.final_cost < six_best->summary.final_cost) {
+        six_best = std::move(attempt);
+      }
+    }
+    if (six_best) {
+      std::vector<double> p = six_best->p;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        p[i] = std::clamp(p[i], bounds[i].lower, bounds[i].upper);
+      }
+      starts = {p};
+    }
+  }
+  std::unique_ptr<Attempt> best;
+  for (auto start : starts) {
     auto attempt = solve_from(points, setup, kind, fixed, start, guess.residual_scale_Nm);
     if (!attempt->summary.IsSolutionUsable()) continue;
     if (!best || attempt->summary.final_cost < best->summary.final_cost) best = std::move(attempt);
