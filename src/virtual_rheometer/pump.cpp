@@ -125,7 +125,6 @@ std::vector<PumpRing> speed_profile(const solver::ParticleArrays<double>& p, dou
   return out;
 }
 
-// The outer edge of the first rings that move within kPlugSpeedFraction of the innermost's speed.
 // A piece's track while the run samples it: its PumpPiece and the steady part's sums.
 struct PieceTrack {
   PumpPiece piece;
@@ -165,6 +164,7 @@ void track_pieces(const solver::Simulation& s, const double axis[3], double R, d
       in_column > 0 ? position_sum / in_column : std::numeric_limits<double>::quiet_NaN();
 }
 
+// The outer edge of the first rings that move within kPlugSpeedFraction of the innermost's speed.
 double plug_edge_m(const std::vector<PumpRing>& profile, double dp) {
   const PumpRing* axis = nullptr;
   for (const PumpRing& ring : profile) {
@@ -406,9 +406,12 @@ PumpResult run_pump(const PumpSpec& spec, solver::Backend backend) {
               &r);
   r.removed_particles = sim.removed_particles();
   r.placement = prepared.aggregate;
-  for (PieceTrack& t : tracks) {
-    PumpPiece& p = t.piece;
-    if (p.left_at_s >= 0) ++r.pieces_left;
+  r.pieces_left = sim.departed_aggregates();
+  for (std::size_t k = 0; k < tracks.size(); ++k) {
+    PumpPiece& p = tracks[k].piece;
+    const PieceTrack& t = tracks[k];
+    // One that left after the last sample left by the run's end.
+    if (!sim.aggregates()[k].present && p.left_at_s < 0) p.left_at_s = r.final_time_s;
     if (p.steady_samples > 0) {
       p.mean_r_m = t.r_sum_m / p.steady_samples;
       p.speed_over_piston = t.speed_sum_ms / p.steady_samples / r.piston_speed_ms;
