@@ -193,15 +193,10 @@ class DemImpl final : public DemEngine {
       sub_step(duration_s, true);
       steps = 1;
     } else {
-      const bool keep_cells = steps > 1 && reach_m < 0.25 * r_max_;
-      for (int k = 0; k < steps; ++k) {
-        if (k == 0 && steps > 1) {
-          sub_step(dt, true);  // contact_free placed and sorted them
-        } else if (keep_cells) {
-          sub_step(dt, true);  // the last sub-step's bodies pass placed the spheres
-        } else {
-          sub_step(dt);
-        }
+      if (steps > 1 && reach_m < 0.25 * r_max_) {
+        sub_steps(dt, steps);  // on the cells contact_free sorted them into
+      } else {
+        for (int k = 0; k < steps; ++k) sub_step(dt, k == 0 && steps > 1);
       }
     }
     std::vector<int> overflow;
@@ -409,6 +404,14 @@ class DemImpl final : public DemEngine {
 
   void sub_step(double dt, bool placed = false) {
     if (!placed) place_and_sort();
+    sub_steps(dt, 1);
+  }
+
+  // `repeats` sub-steps of dt on the spheres' current cells (placed and sorted): per sub-step the
+  // contacts, then the bodies, which place their spheres for the next; one launch on the GPU for
+  // all of them where the spheres and bodies fit one thread block (exec repeat_phases). The
+  // contact histories alternate between the two slot buffers from sub-step to sub-step.
+  void sub_steps(double dt, int repeats) {
     const int n = n_spheres_, nb = n_bodies_, nw = n_walls_, nm = n_materials_;
     const DemGrid grid = grid_;
     DemBody* bodies = bodies_.data();
@@ -421,159 +424,155 @@ class DemImpl final : public DemEngine {
     const std::int32_t* cell_end = cell_end_.data();
     double* loads = sphere_loads_.data();
     int* counts = counts_.data();
-    const DemSlot* old_slots = slots_.data();
-    DemSlot* new_slots = next_slots_.data();
+    DemSlot* slots_now = slots_.data();
+    DemSlot* slots_next = next_slots_.data();
     int* overflow = overflow_.data();
     // Every contact of sphere i: its force and torque about its body's centre, and the history.
-    exec_.label("dem contacts");
-    exec_.for_each(
-        n, CONCAL_LAMBDA(int i) {
-          const DemSphere& si = spheres[i];
-          const DemBody& bi = bodies[si.body];
-          const double* xi = x + 3 * i;
-          double force[3] = {0, 0, 0}, torque[3] = {0, 0, 0};
-          int count = 0;
-          if (!bi.present) {
-            for (int k = 0; k < kDemContactSlots; ++k)
-              new_slots[i * kDemContactSlots + k].partner = -1;
-            counts[i] = 0;
-            for (int a = 0; a < 6; ++a) loads[6 * i + a] = 0;
-            return;
+    const auto contacts = CONCAL_LAMBDA(int i, int r) {
+      const DemSlot* old_slots = r % 2 == 0 ? slots_now : slots_next;
+      DemSlot* new_slots = r % 2 == 0 ? slots_next : slots_now;
+      const DemSphere& si = spheres[i];
+      const DemBody& bi = bodies[si.body];
+      const double* xi = x + 3 * i;
+      double force[3] = {0, 0, 0}, torque[3] = {0, 0, 0};
+      int count = 0;
+      if (!bi.present) {
+        for (int k = 0; k < kDemContactSlots; ++k) new_slots[i * kDemContactSlots + k].partner = -1;
+        counts[i] = 0;
+        for (int a = 0; a < 6; ++a) loads[6 * i + a] = 0;
+        return;
+      }
+      // The pair's force on i at the contact point xc, from the surface point velocities.
+      auto add = [&](int partner, const double normal[3], double overlap, double radius,
+                     double mass, const double other_velocity[3], int other_material,
+                     const double other_spin[3], double inertia) {
+        double xc[3], arm[3];
+        for (int a = 0; a < 3; ++a) {
+          xc[a] = xi[a] + (si.radius_m - 0.5 * overlap) * normal[a];
+          arm[a] = xc[a] - bi.position_m[a];
+        }
+        DemPair pair;
+        for (int a = 0; a < 3; ++a) pair.normal[a] = normal[a];
+        rigid_point_velocity(bi.velocity_ms, bi.angular_velocity_rads, arm, pair.relative_velocity);
+        for (int a = 0; a < 3; ++a) pair.relative_velocity[a] -= other_velocity[a];
+        pair.overlap_m = overlap;
+        pair.effective_radius_m = radius;
+        pair.effective_mass_kg = mass;
+        pair.law = laws[si.material * nm + other_material];
+        double spring[3] = {0, 0, 0};
+        for (int k = 0; k < kDemContactSlots; ++k) {
+          const DemSlot& old = old_slots[i * kDemContactSlots + k];
+          if (old.partner < 0) break;
+          if (old.partner == partner) {
+            for (int a = 0; a < 3; ++a) spring[a] = old.spring_m[a];
+            break;
           }
-          // The pair's force on i at the contact point xc, from the surface point velocities.
-          auto add = [&](int partner, const double normal[3], double overlap, double radius,
-                         double mass, const double other_velocity[3], int other_material,
-                         const double other_spin[3], double inertia) {
-            double xc[3], arm[3];
-            for (int a = 0; a < 3; ++a) {
-              xc[a] = xi[a] + (si.radius_m - 0.5 * overlap) * normal[a];
-              arm[a] = xc[a] - bi.position_m[a];
-            }
-            DemPair pair;
-            for (int a = 0; a < 3; ++a) pair.normal[a] = normal[a];
-            rigid_point_velocity(bi.velocity_ms, bi.angular_velocity_rads, arm,
-                                 pair.relative_velocity);
-            for (int a = 0; a < 3; ++a) pair.relative_velocity[a] -= other_velocity[a];
-            pair.overlap_m = overlap;
-            pair.effective_radius_m = radius;
-            pair.effective_mass_kg = mass;
-            pair.law = laws[si.material * nm + other_material];
-            double spring[3] = {0, 0, 0};
-            for (int k = 0; k < kDemContactSlots; ++k) {
-              const DemSlot& old = old_slots[i * kDemContactSlots + k];
-              if (old.partner < 0) break;
-              if (old.partner == partner) {
-                for (int a = 0; a < 3; ++a) spring[a] = old.spring_m[a];
-                break;
-              }
-            }
-            double f[3];
-            const double f_n = dem_contact_force(pair, dt, spring, f);
-            for (int a = 0; a < 3; ++a) force[a] += f[a];
-            torque[0] += arm[1] * f[2] - arm[2] * f[1];
-            torque[1] += arm[2] * f[0] - arm[0] * f[2];
-            torque[2] += arm[0] * f[1] - arm[1] * f[0];
-            const double relative_spin[3] = {bi.angular_velocity_rads[0] - other_spin[0],
-                                             bi.angular_velocity_rads[1] - other_spin[1],
-                                             bi.angular_velocity_rads[2] - other_spin[2]};
-            dem_rolling_torque(pair.law.rolling_friction, radius, f_n, relative_spin, inertia, dt,
-                               torque);
-            if (count < kDemContactSlots) {
-              DemSlot& slot = new_slots[i * kDemContactSlots + count];
-              slot.partner = partner;
-              for (int a = 0; a < 3; ++a) slot.spring_m[a] = spring[a];
-            } else {
-              overflow[0] = 1;
-            }
-            ++count;
-          };
-          const double inv_mi = bi.free ? 1.0 / bi.mass_kg : 0.0;
-          // The smallest principal moment: the rolling torque's limit (dem_rolling_torque).
-          auto inverse_inertia = [](const DemBody& b) {
-            using std::fmin;
-            return b.free
-                       ? 1.0 / fmin(b.inertia_kgm2[0], fmin(b.inertia_kgm2[1], b.inertia_kgm2[2]))
-                       : 0.0;
-          };
-          const double inv_ii = inverse_inertia(bi);
-          for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
-            const DemSphere& sj = spheres[j];
-            if (sj.body == si.body || !bodies[sj.body].present) return;
-            const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
-            const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            const double reach = si.radius_m + sj.radius_m;
-            if (dist2 >= reach * reach || dist2 == 0) return;
-            using std::sqrt;
-            const double dist = sqrt(dist2);
-            const double normal[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
-            const DemBody& bj = bodies[sj.body];
-            // j's surface velocity at the contact point.
-            double arm[3], vj[3];
-            for (int a = 0; a < 3; ++a) {
-              arm[a] = xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
-            }
-            rigid_point_velocity(bj.velocity_ms, bj.angular_velocity_rads, arm, vj);
-            const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
-            const double mass = 1.0 / (inv_mi + inv_mj);
-            add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m),
-                mass, vj, sj.material, bj.angular_velocity_rads,
-                1.0 / (inv_ii + inverse_inertia(bj)));
-          });
-          for (int k = 0; k < nw; ++k) {
-            const DemWall& w = walls[k];
-            if (!w.active) continue;
-            double normal[3];
-            const double overlap = dem_wall_overlap(w, xi, si.radius_m, normal);
-            if (overlap <= 0) continue;
-            // A wall is flat or curves more gently than the sphere: R* is the sphere's.
-            const double still[3] = {0, 0, 0};  // walls translate
-            add(n + k, normal, overlap, si.radius_m, 1.0 / inv_mi, w.velocity_ms, w.material, still,
-                1.0 / inv_ii);
-          }
-          for (int k = count; k < kDemContactSlots; ++k) {
-            new_slots[i * kDemContactSlots + k].partner = -1;
-          }
-          counts[i] = count < kDemContactSlots ? count : kDemContactSlots;
-          for (int a = 0; a < 3; ++a) {
-            loads[6 * i + a] = force[a];
-            loads[6 * i + 3 + a] = torque[a];
-          }
-        });
+        }
+        double f[3];
+        const double f_n = dem_contact_force(pair, dt, spring, f);
+        for (int a = 0; a < 3; ++a) force[a] += f[a];
+        torque[0] += arm[1] * f[2] - arm[2] * f[1];
+        torque[1] += arm[2] * f[0] - arm[0] * f[2];
+        torque[2] += arm[0] * f[1] - arm[1] * f[0];
+        const double relative_spin[3] = {bi.angular_velocity_rads[0] - other_spin[0],
+                                         bi.angular_velocity_rads[1] - other_spin[1],
+                                         bi.angular_velocity_rads[2] - other_spin[2]};
+        dem_rolling_torque(pair.law.rolling_friction, radius, f_n, relative_spin, inertia, dt,
+                           torque);
+        if (count < kDemContactSlots) {
+          DemSlot& slot = new_slots[i * kDemContactSlots + count];
+          slot.partner = partner;
+          for (int a = 0; a < 3; ++a) slot.spring_m[a] = spring[a];
+        } else {
+          overflow[0] = 1;
+        }
+        ++count;
+      };
+      const double inv_mi = bi.free ? 1.0 / bi.mass_kg : 0.0;
+      // The smallest principal moment: the rolling torque's limit (dem_rolling_torque).
+      auto inverse_inertia = [](const DemBody& b) {
+        using std::fmin;
+        return b.free ? 1.0 / fmin(b.inertia_kgm2[0], fmin(b.inertia_kgm2[1], b.inertia_kgm2[2]))
+                      : 0.0;
+      };
+      const double inv_ii = inverse_inertia(bi);
+      for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
+        const DemSphere& sj = spheres[j];
+        if (sj.body == si.body || !bodies[sj.body].present) return;
+        const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
+        const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        const double reach = si.radius_m + sj.radius_m;
+        if (dist2 >= reach * reach || dist2 == 0) return;
+        using std::sqrt;
+        const double dist = sqrt(dist2);
+        const double normal[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+        const DemBody& bj = bodies[sj.body];
+        // j's surface velocity at the contact point.
+        double arm[3], vj[3];
+        for (int a = 0; a < 3; ++a) {
+          arm[a] = xi[a] + (si.radius_m - 0.5 * (reach - dist)) * normal[a] - bj.position_m[a];
+        }
+        rigid_point_velocity(bj.velocity_ms, bj.angular_velocity_rads, arm, vj);
+        const double inv_mj = bj.free ? 1.0 / bj.mass_kg : 0.0;
+        const double mass = 1.0 / (inv_mi + inv_mj);
+        add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m), mass,
+            vj, sj.material, bj.angular_velocity_rads, 1.0 / (inv_ii + inverse_inertia(bj)));
+      });
+      for (int k = 0; k < nw; ++k) {
+        const DemWall& w = walls[k];
+        if (!w.active) continue;
+        double normal[3];
+        const double overlap = dem_wall_overlap(w, xi, si.radius_m, normal);
+        if (overlap <= 0) continue;
+        // A wall is flat or curves more gently than the sphere: R* is the sphere's.
+        const double still[3] = {0, 0, 0};  // walls translate
+        add(n + k, normal, overlap, si.radius_m, 1.0 / inv_mi, w.velocity_ms, w.material, still,
+            1.0 / inv_ii);
+      }
+      for (int k = count; k < kDemContactSlots; ++k) {
+        new_slots[i * kDemContactSlots + k].partner = -1;
+      }
+      counts[i] = count < kDemContactSlots ? count : kDemContactSlots;
+      for (int a = 0; a < 3; ++a) {
+        loads[6 * i + a] = force[a];
+        loads[6 * i + 3 + a] = torque[a];
+      }
+    };
     // Each body: its spheres' loads, the caller's, gravity; then Newton–Euler, and its spheres
     // placed from the new pose for the next sub-step.
     const double g[3] = {gravity_[0], gravity_[1], gravity_[2]};
     double* body_loads = body_loads_.data();
     const double* extra = extra_loads_.data();
     double* placed_x = positions_.data();
-    exec_.label("dem bodies");
-    exec_.for_each(
-        nb, CONCAL_LAMBDA(int b) {
-          DemBody& body = bodies[b];
-          double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
-          for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
-            for (int a = 0; a < 3; ++a) {
-              f[a] += loads[6 * s + a];
-              t[a] += loads[6 * s + 3 + a];
-            }
-          }
-          for (int a = 0; a < 3; ++a) {
-            body_loads[6 * b + a] = f[a];
-            body_loads[6 * b + 3 + a] = t[a];
-          }
-          if (!body.free) return;
-          for (int a = 0; a < 3; ++a) {
-            f[a] += extra[6 * b + a] + body.mass_kg * g[a];
-            t[a] += extra[6 * b + 3 + a];
-          }
-          RigidState state = rigid_state_of(body);
-          rigid_body_step(state, body.mass_kg, body.inertia_kgm2, f, t, dt);
-          store_rigid_state(state, body);
-          for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
-            sphere_centre(body, spheres[s], placed_x + 3 * s);
-          }
-        });
-    std::swap(slots_, next_slots_);
-    time_s_ += dt;
+    const auto move = CONCAL_LAMBDA(int b, int) {
+      DemBody& body = bodies[b];
+      double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+      for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
+        for (int a = 0; a < 3; ++a) {
+          f[a] += loads[6 * s + a];
+          t[a] += loads[6 * s + 3 + a];
+        }
+      }
+      for (int a = 0; a < 3; ++a) {
+        body_loads[6 * b + a] = f[a];
+        body_loads[6 * b + 3 + a] = t[a];
+      }
+      if (!body.free) return;
+      for (int a = 0; a < 3; ++a) {
+        f[a] += extra[6 * b + a] + body.mass_kg * g[a];
+        t[a] += extra[6 * b + 3 + a];
+      }
+      RigidState state = rigid_state_of(body);
+      rigid_body_step(state, body.mass_kg, body.inertia_kgm2, f, t, dt);
+      store_rigid_state(state, body);
+      for (int s = body.sphere_begin; s < body.sphere_begin + body.sphere_count; ++s) {
+        sphere_centre(body, spheres[s], placed_x + 3 * s);
+      }
+    };
+    exec_.label("dem sub-steps");
+    exec_.repeat_phases(n, nb, repeats, contacts, move);
+    if (repeats % 2 == 1) std::swap(slots_, next_slots_);
+    time_s_ += repeats * dt;
   }
 
   template <class T>

@@ -90,6 +90,24 @@ __global__ void for_each_lanes_kernel(int n, int lanes, F f) {
   if (i < n) f(i, lanes_of_thread(t, lanes));
 }
 
+// All the repeats of two phases in one block: its threads stride over each phase and wait for one
+// another between them (global writes before __syncthreads() are seen by the whole block after).
+template <class F, class G>
+__global__ void repeat_phases_kernel(int n1, int n2, int repeats, F f, G g) {
+  for (int r = 0; r < repeats; ++r) {
+    for (int i = threadIdx.x; i < n1; i += blockDim.x) f(i, r);
+    __syncthreads();
+    for (int j = threadIdx.x; j < n2; j += blockDim.x) g(j, r);
+    __syncthreads();
+  }
+}
+
+template <class F>
+__global__ void for_each_repeat_kernel(int n, int r, F f) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) f(i, r);
+}
+
 template <class T>
 __global__ void fill_kernel(int n, T* out, T value) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
@@ -271,6 +289,27 @@ struct CudaExec {
     detail::for_each_kernel<<<blocks(n, kThreads), kThreads, 0, stream>>>(n, fn);
     after_launch();
   }
+  // One block of kThreads strides over both phases for every repeat where neither phase has more
+  // than kOneBlockItems items (a few small DEM sub-steps cost their launches, not their work);
+  // above it, a launch per phase and repeat.
+  static constexpr int kOneBlockItems = 4 * kThreads;
+  template <class F, class G>
+  void repeat_phases(int n1, int n2, int repeats, F f, G g) const {
+    if (repeats <= 0) return;
+    if (n1 <= kOneBlockItems && n2 <= kOneBlockItems) {
+      detail::repeat_phases_kernel<<<1, kThreads, 0, stream>>>(n1, n2, repeats, f, g);
+      after_launch();
+      return;
+    }
+    for (int r = 0; r < repeats; ++r) {
+      if (n1 > 0)
+        detail::for_each_repeat_kernel<<<blocks(n1, kThreads), kThreads, 0, stream>>>(n1, r, f);
+      if (n2 > 0)
+        detail::for_each_repeat_kernel<<<blocks(n2, kThreads), kThreads, 0, stream>>>(n2, r, g);
+      after_launch();
+    }
+  }
+
   template <class Fn>
   void for_each_lanes(int n, int lanes, Fn fn) const {
     if (n <= 0) return;

@@ -11,6 +11,9 @@
 //   sums_by_key<K>(n, keys, fn)  keys × K sums: fn(i, double out[K]) returns particle i's key in
 //                          [0, keys) (−1: none) and writes its K terms (per-body loads)
 //   sort_pairs(...)        sort (key, index) pairs by key (stable on the CPU, radix on the GPU)
+//   repeat_phases(n1, n2, repeats, f, g)  for r in [0, repeats): f(i, r) for i in [0, n1), then
+//                          g(j, r) for j in [0, n2), each phase finished before the next (the
+//                          GPU runs all of it in one thread block, one launch, where both fit)
 // CpuExec runs them with OpenMP; CudaExec (cuda/exec.cuh) launches the same lambdas in kernels.
 // Lambdas handed to these are written CONCAL_LAMBDA(int i) { ... }: host-and-device lambdas under
 // nvcc (--extended-lambda), plain ones elsewhere.
@@ -61,6 +64,14 @@ struct CpuExec {
   }
 
   long resident_threads() const { return 0; }
+
+  template <class F, class G>
+  void repeat_phases(int n1, int n2, int repeats, F&& f, G&& g) const {
+    for (int r = 0; r < repeats; ++r) {
+      parallel_for(n1, [&](int i) { f(i, r); });
+      parallel_for(n2, [&](int j) { g(j, r); });
+    }
+  }
 
   template <class Fn>
   void for_each_lanes(int n, int /*lanes*/, Fn&& fn) const {
