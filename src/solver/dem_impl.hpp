@@ -1,9 +1,10 @@
 // The DEM engine, written once over the exec seam (exec.hpp) like the SPH engine: CpuExec in
-// cpu/dem.cpp, CudaExec in cuda/dem.cu. A sub-step: the spheres placed from their bodies' poses,
-// sorted into a grid of their own (cells of the largest diameter, a 3×3×3 stencil), every contact
-// of a sphere computed by that sphere (each pair twice, once from each side: no atomics, and the
-// two halves are equal and opposite to round-off), each body's loads summed over its spheres, and
-// the bodies moved.
+// cpu/dem.cpp, CudaExec in cuda/dem.cu. Per SPH step: the spheres placed from their bodies'
+// poses, sorted into a grid of their own (cells of the largest diameter, a 3×3×3 stencil), and
+// each sphere's candidates listed, the spheres and walls it can reach within the step. A sub-step:
+// every contact of a sphere among its candidates computed by that sphere (each pair twice, once
+// from each side: no atomics, and the two halves are equal and opposite to round-off), each body's
+// loads summed over its spheres, and the bodies moved.
 #pragma once
 
 #include <fmt/format.h>
@@ -83,6 +84,11 @@ CONCAL_HD void for_each_nearby(const DemGrid& grid, const std::int32_t* cell_sta
   }
 }
 
+// Spheres and walls one sphere may list as the partners it can reach within an SPH step: twice
+// its history slots, as a gap of up to the step's reach counts (more is an error, kept apart from
+// the slots' so the message names which).
+inline constexpr int kDemCandidates = 2 * kDemContactSlots;
+
 // The contact history of one sphere: partner (a sphere index, or sphere count + plane index; −1
 // empty) and the tangential spring.
 struct DemSlot {
@@ -152,6 +158,9 @@ class DemImpl final : public DemEngine {
     cell_end_.resize(static_cast<std::size_t>(n_cells_));
     sphere_loads_.resize(6 * n);
     counts_.resize(n);
+    candidates_.resize(n * kDemCandidates);
+    candidate_counts_.resize(n);
+    exec_.fill(candidate_counts_, 0);
     const std::vector<DemSlot> empty(n * kDemContactSlots, DemSlot{-1, {0, 0, 0}});
     exec_.upload(slots_, empty);
     exec_.upload(next_slots_, empty);
@@ -188,13 +197,18 @@ class DemImpl final : public DemEngine {
     // are at least 3 r_max, so a sphere's 27 cells hold every partner it can touch while each has
     // moved less than r_max from where it was sorted (the margin of 4 covers a sphere that the
     // contacts within the duration throw at up to twice the fastest speed there was).
-    double reach_m = INFINITY;
-    if (steps > 1 && contact_free(duration_s, &reach_m)) {
+    // The kept sub-steps list each sphere's candidates once: the partners within the gap that two
+    // surfaces can close over the duration (both at twice the fastest speed, as above), at least
+    // 5 % of r_max for round-off, at most r_max (all of them within the 27 cells).
+    double reach_m = INFINITY, closing_m = INFINITY;
+    if (steps > 1 && contact_free(duration_s, &reach_m, &closing_m)) {
       sub_step(duration_s, true);
       steps = 1;
     } else {
       if (steps > 1 && reach_m < 0.25 * r_max_) {
-        sub_steps(dt, steps);  // on the cells contact_free sorted them into
+        // on the cells contact_free sorted them into
+        list_candidates(std::min(r_max_, std::max(2 * closing_m, 0.05 * r_max_)));
+        sub_steps(dt, steps);
       } else {
         for (int k = 0; k < steps; ++k) sub_step(dt, k == 0 && steps > 1);
       }
@@ -203,10 +217,11 @@ class DemImpl final : public DemEngine {
     exec_.download(overflow_, 1, &overflow);
     if (overflow[0] != 0) {
       throw InputError(fmt::format(
-          "DEM: a sphere touched more than {} others at once near t = {:.6g} s (spheres packed "
+          "DEM: a sphere {} more than {} others at once near t = {:.6g} s (spheres packed "
           "far inside each other: check the aggregate placement, or use fewer, larger spheres "
           "per clump)",
-          kDemContactSlots, time_s_));
+          overflow[0] == 1 ? "touched" : "came within a step's reach of",
+          overflow[0] == 1 ? kDemContactSlots : kDemCandidates, time_s_));
     }
     return steps;
   }
@@ -333,8 +348,9 @@ class DemImpl final : public DemEngine {
   // Whether no two spheres of different bodies, nor a sphere and a plane, can meet within the
   // duration: the smallest gap against twice the fastest surface's travel under its loads, with a
   // margin of 1.5. Sets *reach_m to that travel of the fastest surface (a bound on how far any
-  // sphere moves) and leaves the spheres placed and sorted.
-  bool contact_free(double duration_s, double* reach_m) {
+  // sphere moves) and *closing_m to the gap two surfaces can close at that speed, and leaves the
+  // spheres placed and sorted.
+  bool contact_free(double duration_s, double* reach_m, double* closing_m) {
     place_and_sort();
     const int n = n_spheres_, nw = n_walls_;
     const DemGrid grid = grid_;
@@ -399,29 +415,78 @@ class DemImpl final : public DemEngine {
     const double smallest_gap = far - m[0];
     const double travel = 2 * (m[1] + wall_speed_ms_) * D;
     *reach_m = m[1] * D;
+    *closing_m = travel;
     return smallest_gap > 1.5 * travel;
   }
 
+  // Each sphere's candidates (placed and sorted): the spheres of other bodies and the active
+  // walls within a gap of margin_m (at most r_max: the 27 cells hold them all), in the order a
+  // scan of the cells and then the walls meets them.
+  void list_candidates(double margin_m) {
+    const int n = n_spheres_, nw = n_walls_;
+    const DemGrid grid = grid_;
+    const DemBody* bodies = bodies_.data();
+    const DemSphere* spheres = spheres_.data();
+    const DemWall* walls = walls_.data();
+    const double* x = positions_.data();
+    const std::int32_t* order = order_.data();
+    const std::int32_t* cell_start = cell_start_.data();
+    const std::int32_t* cell_end = cell_end_.data();
+    std::int32_t* candidates = candidates_.data();
+    int* candidate_counts = candidate_counts_.data();
+    int* overflow = overflow_.data();
+    exec_.label("dem candidates");
+    exec_.for_each(
+        n, CONCAL_LAMBDA(int i) {
+          const DemSphere& si = spheres[i];
+          int count = 0;
+          auto keep = [&](int partner) {
+            if (count < kDemCandidates) {
+              candidates[i * kDemCandidates + count] = partner;
+            } else {
+              overflow[0] = 2;
+            }
+            ++count;
+          };
+          if (bodies[si.body].present) {
+            const double* xi = x + 3 * i;
+            for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
+              const DemSphere& sj = spheres[j];
+              if (sj.body == si.body || !bodies[sj.body].present) return;
+              const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
+              const double reach = si.radius_m + sj.radius_m + margin_m;
+              if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) keep(j);
+            });
+            for (int k = 0; k < nw; ++k) {
+              if (!walls[k].active) continue;
+              double normal[3];
+              if (dem_wall_overlap(walls[k], xi, si.radius_m, normal) > -margin_m) keep(n + k);
+            }
+          }
+          candidate_counts[i] = count < kDemCandidates ? count : kDemCandidates;
+        });
+  }
+
+  // One sub-step of dt from the spheres' positions: sorted, listed with the contacts they have now.
   void sub_step(double dt, bool placed = false) {
     if (!placed) place_and_sort();
+    list_candidates(0);
     sub_steps(dt, 1);
   }
 
-  // `repeats` sub-steps of dt on the spheres' current cells (placed and sorted): per sub-step the
+  // `repeats` sub-steps of dt on the spheres' candidates (list_candidates): per sub-step the
   // contacts, then the bodies, which place their spheres for the next; one launch on the GPU for
   // all of them where the spheres and bodies fit one thread block (exec repeat_phases). The
   // contact histories alternate between the two slot buffers from sub-step to sub-step.
   void sub_steps(double dt, int repeats) {
-    const int n = n_spheres_, nb = n_bodies_, nw = n_walls_, nm = n_materials_;
-    const DemGrid grid = grid_;
+    const int n = n_spheres_, nb = n_bodies_, nm = n_materials_;
     DemBody* bodies = bodies_.data();
     const DemSphere* spheres = spheres_.data();
     const DemWall* walls = walls_.data();
     const DemPairLaw* laws = laws_.data();
     const double* x = positions_.data();
-    const std::int32_t* order = order_.data();
-    const std::int32_t* cell_start = cell_start_.data();
-    const std::int32_t* cell_end = cell_end_.data();
+    const std::int32_t* candidates = candidates_.data();
+    const int* candidate_counts = candidate_counts_.data();
     double* loads = sphere_loads_.data();
     int* counts = counts_.data();
     DemSlot* slots_now = slots_.data();
@@ -496,9 +561,9 @@ class DemImpl final : public DemEngine {
                       : 0.0;
       };
       const double inv_ii = inverse_inertia(bi);
-      for_each_nearby(grid, cell_start, cell_end, order, xi, [&](int j) {
+      // A sphere of another body (its candidates are only those) touching i.
+      auto touch_sphere = [&](int j) {
         const DemSphere& sj = spheres[j];
-        if (sj.body == si.body || !bodies[sj.body].present) return;
         const double d[3] = {x[3 * j] - xi[0], x[3 * j + 1] - xi[1], x[3 * j + 2] - xi[2]};
         const double dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         const double reach = si.radius_m + sj.radius_m;
@@ -517,17 +582,24 @@ class DemImpl final : public DemEngine {
         const double mass = 1.0 / (inv_mi + inv_mj);
         add(j, normal, reach - dist, analytic::effective_radius_m(si.radius_m, sj.radius_m), mass,
             vj, sj.material, bj.angular_velocity_rads, 1.0 / (inv_ii + inverse_inertia(bj)));
-      });
-      for (int k = 0; k < nw; ++k) {
+      };
+      auto touch_wall = [&](int k) {
         const DemWall& w = walls[k];
-        if (!w.active) continue;
         double normal[3];
         const double overlap = dem_wall_overlap(w, xi, si.radius_m, normal);
-        if (overlap <= 0) continue;
+        if (overlap <= 0) return;
         // A wall is flat or curves more gently than the sphere: R* is the sphere's.
         const double still[3] = {0, 0, 0};  // walls translate
         add(n + k, normal, overlap, si.radius_m, 1.0 / inv_mi, w.velocity_ms, w.material, still,
             1.0 / inv_ii);
+      };
+      for (int c = 0; c < candidate_counts[i]; ++c) {
+        const int partner = candidates[i * kDemCandidates + c];
+        if (partner < n) {
+          touch_sphere(partner);
+        } else {
+          touch_wall(partner - n);
+        }
       }
       for (int k = count; k < kDemContactSlots; ++k) {
         new_slots[i * kDemContactSlots + k].partner = -1;
@@ -610,7 +682,8 @@ class DemImpl final : public DemEngine {
   typename Exec::template Buffer<std::uint32_t> keys_, sorted_keys_;
   typename Exec::template Buffer<std::int32_t> order_, cell_start_, cell_end_;
   typename Exec::template Buffer<double> sphere_loads_, body_loads_, extra_loads_, kicks_;
-  typename Exec::template Buffer<int> counts_, overflow_;
+  typename Exec::template Buffer<std::int32_t> candidates_;
+  typename Exec::template Buffer<int> counts_, candidate_counts_, overflow_;
   typename Exec::template Buffer<DemSlot> slots_, next_slots_, saved_slots_;
   typename Exec::template Buffer<DemBody> saved_bodies_;
 };
