@@ -102,6 +102,33 @@ TEST(Fit, RecoversExactParametersFromNoiseFreeData) {
   }
 }
 
+TEST(Fit, AnOptimumOnABoundIsReachedThere) {
+  // A concave torque curve (a Bingham line bent down at the fast plateaus) asks modified Bingham
+  // for c < 0, so its optimum sits on the bound c = 0, where the law is Bingham: the fit must land
+  // on the Bingham fit of the same points. 1e-7 of each parameter: both converge to LM's 1e-14
+  // (1e-10 for Reiner–Riwlin's root search) on a problem conditioned ~1e4. A solve that lets each
+  // step be cut back onto the bound crawls along it and stops up to 20 % away (τy 353 for 437).
+  for (Conversion conversion : {Conversion::six_region, Conversion::reiner_riwlin}) {
+    FitSetup setup;
+    setup.conversion = conversion;
+    auto points = points_from(setup, law(ModelKind::bingham, 400, 40), kPaperSpeeds);
+    for (auto& p : points) p.torque_Nm *= 1.0 - 0.05 * (p.speed_rps / 0.55) * (p.speed_rps / 0.55);
+    const auto report =
+        fit_models(points, {ModelKind::bingham, ModelKind::modified_bingham}, setup);
+    ASSERT_EQ(report.fits.size(), 2u);
+    const ModelFit& bingham = report.fits[0];
+    const ModelFit& modified = report.fits[1];
+    EXPECT_TRUE(modified.converged) << modified.message;
+    EXPECT_TRUE(param(modified, "c_Pas2").at_bound);
+    EXPECT_EQ(param(modified, "c_Pas2").value, 0.0);
+    for (const char* key : {"tau_y_Pa", "mu_p_Pas"}) {
+      EXPECT_NEAR(param(modified, key).value, param(bingham, key).value,
+                  1e-7 * param(bingham, key).value)
+          << to_string(conversion) << " " << key;
+    }
+  }
+}
+
 TEST(Fit, IndependentForwardModelAgrees) {
   // Torques from the test's own transcription of seed Eq. 39: recovered to 1e-6.
   std::vector<PlateauPoint> points;

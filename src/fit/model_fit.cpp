@@ -207,6 +207,35 @@ ceres::CostFunction* make_cost(const FitSetup& setup, ModelKind kind, const Fixe
                                   point.speed_rps, point.torque_Nm);
 }
 
+// A solve's iterations in all, and in each pass between which parameters on a bound are held or
+// released (solve_from).
+constexpr int kMaxIterations = 500;
+constexpr int kPassIterations = 10;
+
+// Which parameters sit on one of their bounds.
+std::vector<int> on_a_bound(const std::vector<double>& p,
+                            const std::vector<FreeParameter>& bounds) {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p[i] <= bounds[i].lower || p[i] >= bounds[i].upper) out.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+// Whether the cost's gradient points out of the box at each held parameter: moving it off its
+// bound would raise the cost, so the bound is where it belongs.
+bool held_by_the_gradient(ceres::Problem& problem, const std::vector<double>& p,
+                          const std::vector<int>& held, const std::vector<FreeParameter>& bounds) {
+  double cost = 0;
+  std::vector<double> gradient;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, &gradient, nullptr);
+  for (int i : held) {
+    const bool at_lower = p[i] <= bounds[i].lower;
+    if (at_lower ? gradient[i] < 0 : gradient[i] > 0) return false;
+  }
+  return true;
+}
+
 struct Attempt {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<double> p;  // owned storage of the parameter block
@@ -236,16 +265,45 @@ std::unique_ptr<Attempt> solve_from(const std::vector<PlateauPoint>& points, con
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 500;
   // Automatic derivatives are exact, so LM may run to 1e-14. Reiner–Riwlin's fits stop at 1e-10:
-  // on the bench log they print the same parameters as at 1e-14, which takes 12 % longer (each
+  // on the bench log they print the same parameters as at 1e-14, which takes twice as long (each
   // evaluation is a root search).
   const bool root_search = setup.conversion == Conversion::reiner_riwlin;
   options.function_tolerance = root_search ? 1e-10 : 1e-14;
   options.parameter_tolerance = root_search ? 1e-10 : 1e-14;
   options.gradient_tolerance = root_search ? 1e-12 : 1e-16;
   options.num_threads = 1;
-  ceres::Solve(options, attempt->problem.get(), &attempt->summary);
+  // Levenberg–Marquardt projects each step onto the bounds, so a fit whose optimum lies on one
+  // (n at 3, c or μp at 0: the bench log's Herschel–Bulkley, HBP and modified Bingham) crawls along
+  // it, each step a fraction of what the model predicts. The solve runs in passes: parameters
+  // that start on a bound, or sit on one after a pass that has not converged, are held there for
+  // the next pass while the rest converge; a converged pass releases them unless the gradient
+  // holds them on the bound (the optimum's condition there), and the next pass runs with all of
+  // them free. Each pass starts from the trust region the last one ended with.
+  auto on_bound = [&] {
+    std::vector<int> out = on_a_bound(attempt->p, bounds);
+    if (static_cast<int>(out.size()) == n) out.clear();
+    return out;
+  };
+  std::vector<int> held = on_bound();
+  options.max_num_iterations = kPassIterations;
+  for (int pass = 0; pass < kMaxIterations / kPassIterations; ++pass) {
+    attempt->problem->SetManifold(p, held.empty() ? nullptr : new ceres::SubsetManifold(n, held));
+    ceres::Solve(options, attempt->problem.get(), &attempt->summary);
+    attempt->problem->SetManifold(p, nullptr);
+    if (!attempt->summary.iterations.empty()) {
+      options.initial_trust_region_radius = attempt->summary.iterations.back().trust_region_radius;
+    }
+    if (attempt->summary.termination_type == ceres::NO_CONVERGENCE) {
+      held = on_bound();
+      continue;
+    }
+    if (attempt->summary.termination_type != ceres::CONVERGENCE || held.empty() ||
+        held_by_the_gradient(*attempt->problem, attempt->p, held, bounds)) {
+      break;
+    }
+    held.clear();
+  }
   return attempt;
 }
 
@@ -438,8 +496,9 @@ double automatic_critical_rate_s(const std::vector<PlateauPoint>& points, const 
   return rate;
 }
 
+// `herschel_bulkley`: that law's fit of the same log where there is one, HBP's one start (below).
 ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const FitSetup& setup,
-                 const BinghamGuess& guess) {
+                 const BinghamGuess& guess, const ModelFit* herschel_bulkley) {
   ModelFit fit;
   fit.model = kind;
   fit.points = static_cast<int>(points.size());
@@ -477,6 +536,13 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
   const double median_rate = rates[rates.size() / 2];
 
   std::vector<std::vector<double>> starts = starting_points(kind, guess, median_rate);
+  if (kind == ModelKind::hbp && herschel_bulkley) {
+    // HBP is Herschel–Bulkley with a regularisation held within 1 % of it at the slowest plateau
+    // (automatic_m_s), so the Herschel–Bulkley optimum is a start next to HBP's: one solve instead
+    // of three starts (whose Papanastasiou torques cost an exponential and a power per node).
+    starts = {{herschel_bulkley->params[0].value, herschel_bulkley->params[1].value,
+               herschel_bulkley->params[2].value}};
+  }
   for (auto& start : starts) {
     for (std::size_t i = 0; i < start.size(); ++i) {
       start[i] = std::clamp(start[i], bounds[i].lower, bounds[i].upper);
@@ -486,8 +552,8 @@ ModelFit fit_one(const std::vector<PlateauPoint>& points, ModelKind kind, const 
     // The starts compete under the six-region conversion, whose torque is closed-form, and the
     // Reiner–Riwlin solve, a root search of quadratures per residual, runs once from the winner:
     // the two conversions share the law and differ by the gap's shape, so the winner lies near
-    // the Reiner–Riwlin optimum (on the bench log the five fits land on the three-start answers
-    // within 2e-5 of each parameter, in 39 % of the time).
+    // the Reiner–Riwlin optimum (on the bench log the five fits land on the answers of a
+    // Reiner–Riwlin solve from every start within 2e-6 of each parameter, in 13 % of the time).
     FitSetup six = setup;
     six.conversion = Conversion::six_region;
     std::unique_ptr<Attempt> six_best;
@@ -779,7 +845,8 @@ FitReport fit_models(const std::vector<PlateauPoint>& points, const std::vector<
                       analytic::to_string(kind), needed, points.size()));
       continue;
     }
-    report.fits.push_back(fit_one(points, kind, setup, guess));
+    report.fits.push_back(
+        fit_one(points, kind, setup, guess, find_fit(report.fits, ModelKind::herschel_bulkley)));
     if (!report.fits.back().converged) {
       report.warnings.push_back(fmt::format("{} fit did not converge: {}",
                                             analytic::to_string(kind), report.fits.back().message));
