@@ -237,6 +237,60 @@ TEST_P(CheckpointOn, ARestoredSimulationTakesTheSameStepsBitForBit) {
   }
 }
 
+// With aggregate the DEM's bodies and contact histories and the pieces' loads travel too: two
+// stones in the slump's paste, one resting on the plate (a contact with a history from the first
+// step) and one falling onto it, the pieces coupled into the implicit solve.
+TEST_P(CheckpointOn, ARestoredSimulationWithAggregateTakesTheSameStepsBitForBit) {
+  if (GetParam() == Backend::cuda) {
+    // On an H100 the restarted run's pieces differed from the writing run's in their last bits
+    // while every particle field agreed: the paste's loads on a piece are summed on the card with
+    // atomics in arrival order (CudaExec::sums_by_key), which a piece's double-precision DEM sees.
+    GTEST_SKIP() << "the GPU's per-body sums are not bitwise repeatable (docs/reliability.md)";
+  }
+  Scene scene = load_scene(CONCAL_SOURCE_DIR "/data/scenes/slump.toml");
+  scene.particle_spacing_m = 0.02;
+  Aggregate resting;
+  resting.name = "resting";
+  resting.radius_m = 0.035;
+  resting.center_m = {0.0, 0.0, 0.0349};
+  Aggregate falling = resting;
+  falling.name = "falling";
+  falling.radius_m = 0.03;
+  falling.center_m = {0.005, 0.0, 0.1};
+  falling.velocity_ms = {0.0, 0.0, -0.5};
+  scene.aggregates = {resting, falling};
+  Simulation a(scene, GetParam());
+  for (int i = 0; i < 15; ++i) a.step();
+  ASSERT_TRUE(a.failure().empty()) << a.failure();
+  const std::string file =
+      (fs::temp_directory_path() / ("concal_checkpoint_" + std::to_string(::getpid()))).string();
+  write_checkpoint(file, a.checkpoint());
+  for (int i = 0; i < 15; ++i) a.step();
+  EXPECT_GT(a.dem_sub_steps(), 30) << "the stones should touch: the DEM sub-steps";
+
+  Simulation b(scene, GetParam());
+  b.restore(read_checkpoint(file));
+  fs::remove(file);
+  for (int i = 0; i < 15; ++i) b.step();
+  ASSERT_TRUE(b.failure().empty()) << b.failure();
+  EXPECT_EQ(a.time_s(), b.time_s());
+  EXPECT_EQ(a.dem_sub_steps(), b.dem_sub_steps());
+  EXPECT_EQ(differing_fields(a.snapshot(), b.snapshot()), std::vector<std::string>{});
+  ASSERT_EQ(a.aggregates().size(), b.aggregates().size());
+  // Field by field: the struct's padding is not state.
+  auto same = [](const double* x, const double* y, std::size_t n) {
+    return std::memcmp(x, y, n * sizeof(double)) == 0;
+  };
+  for (std::size_t k = 0; k < a.aggregates().size(); ++k) {
+    const DemBody &p = a.aggregates()[k], &q = b.aggregates()[k];
+    EXPECT_TRUE(same(p.position_m, q.position_m, 3)) << "piece " << k;
+    EXPECT_TRUE(same(p.orientation, q.orientation, 4)) << "piece " << k;
+    EXPECT_TRUE(same(p.velocity_ms, q.velocity_ms, 3)) << "piece " << k;
+    EXPECT_TRUE(same(p.angular_velocity_rads, q.angular_velocity_rads, 3)) << "piece " << k;
+    EXPECT_EQ(p.present, q.present);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, CheckpointOn,
                          testing::Values(Backend::cpu, Backend::cpu_float, Backend::cuda),
                          [](const testing::TestParamInfo<Backend>& param) {

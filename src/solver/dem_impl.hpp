@@ -278,6 +278,36 @@ class DemImpl final : public DemEngine {
     time_s_ = saved_time_s_;
   }
 
+  DemState state() const override {
+    DemState s;
+    s.time_s = time_s_;
+    exec_.download(bodies_, n_bodies_, &s.bodies);
+    std::vector<DemSlot> slots;
+    exec_.download(slots_, n_spheres_ * kDemContactSlots, &slots);
+    for (const DemSlot& slot : slots) {
+      s.slot_partners.push_back(slot.partner);
+      s.slot_springs_m.insert(s.slot_springs_m.end(), slot.spring_m, slot.spring_m + 3);
+    }
+    return s;
+  }
+  void resume(const DemState& s) override {
+    const auto slots = static_cast<std::size_t>(n_spheres_ * kDemContactSlots);
+    if (s.bodies.size() != static_cast<std::size_t>(n_bodies_) || s.slot_partners.size() != slots ||
+        s.slot_springs_m.size() != 3 * slots) {
+      throw InputError(fmt::format(
+          "the checkpoint's aggregate holds {} bodies and {} contact slots, the scene's {} and {}",
+          s.bodies.size(), s.slot_partners.size(), n_bodies_, slots));
+    }
+    std::vector<DemSlot> all(slots);
+    for (std::size_t k = 0; k < slots; ++k) {
+      all[k].partner = s.slot_partners[k];
+      for (int a = 0; a < 3; ++a) all[k].spring_m[a] = s.slot_springs_m[3 * k + a];
+    }
+    exec_.upload(bodies_, s.bodies);
+    exec_.upload(slots_, all);
+    time_s_ = s.time_s;
+  }
+
   std::vector<double> contact_loads() const override {
     std::vector<double> out;
     exec_.download(body_loads_, 6 * n_bodies_, &out);

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <cstring>
+#include <type_traits>
+#include <vector>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/analytic/files.hpp"
@@ -11,7 +13,8 @@ namespace concal::solver {
 namespace {
 
 // The file's first bytes; the version changes with whatever a checkpoint holds.
-constexpr char kMagic[] = "concal checkpoint 2\n";  // 2: free bodies in the body table
+// 2: free bodies in the body table; 3: the aggregate's state
+constexpr char kMagic[] = "concal checkpoint 3\n";
 
 }  // namespace
 
@@ -63,6 +66,28 @@ std::string StateReader::text() {
   return s;
 }
 
+// The aggregate's fields in the file's order, for writing and reading alike.
+template <class Aggregate, class Fn>
+void for_each_aggregate_field(Aggregate& g, Fn&& fn) {
+  fn(g.dem.time_s);
+  fn(g.dem.bodies);
+  fn(g.dem.slot_partners);
+  fn(g.dem.slot_springs_m);
+  fn(g.poses);
+  fn(g.loads);
+  fn(g.viscous_loads);
+  fn(g.viscous_change);
+  fn(g.coupled_pieces);
+  fn(g.removed_walls);
+  fn(g.dem_sub_steps);
+  fn(g.departed);
+}
+
+template <class T>
+struct IsVector : std::false_type {};
+template <class T>
+struct IsVector<std::vector<T>> : std::true_type {};
+
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
   StateWriter w;
   w.put(c.run_key);
@@ -81,6 +106,13 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
   w.put(c.engine.wall_ghosts);
   w.put_array(c.engine.body_poses);
   w.put_array(c.engine.body_steps);
+  for_each_aggregate_field(c.aggregate, [&](const auto& v) {
+    if constexpr (IsVector<std::decay_t<decltype(v)>>::value) {
+      w.put_array(v);
+    } else {
+      w.put(v);
+    }
+  });
   w.put(long(c.observers.size()));
   for (const auto& o : c.observers) w.put(o);
   write_file_atomically(path, std::string(kMagic) + w.bytes());
@@ -130,6 +162,18 @@ Checkpoint parse_checkpoint(const std::string& file, const std::string& path) {
   c.engine.wall_ghosts = r.boolean();
   c.engine.body_poses = r.array<BodyPose>();
   c.engine.body_steps = r.array<BodyStep>();
+  for_each_aggregate_field(c.aggregate, [&](auto& v) {
+    using T = std::decay_t<decltype(v)>;
+    if constexpr (IsVector<T>::value) {
+      v = r.array<typename T::value_type>();
+    } else if constexpr (std::is_same_v<T, double>) {
+      v = r.real();
+    } else if constexpr (std::is_same_v<T, long>) {
+      v = r.integer();
+    } else {
+      v = r.int32();
+    }
+  });
   const long observers = r.integer();
   for (long i = 0; i < observers; ++i) c.observers.push_back(r.text());
   if (!r.done() || !same) {

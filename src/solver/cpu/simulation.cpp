@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
@@ -756,13 +757,25 @@ std::vector<BodyLoad> Simulation::measure_body_loads(const std::vector<LoadFrame
   return loads;
 }
 
+// What a checkpoint keeps of the pieces besides the DEM's state, as members and as the
+// checkpoint's fields in the same order.
+auto Simulation::aggregate_state() {
+  return std::tie(aggregate_poses_, aggregate_loads_, aggregate_viscous_loads_,
+                  aggregate_viscous_change_, coupled_pieces_, removed_walls_, dem_sub_steps_,
+                  departed_aggregates_);
+}
+template <class Aggregate>
+auto aggregate_carry(Aggregate& g) {
+  return std::tie(g.poses, g.loads, g.viscous_loads, g.viscous_change, g.coupled_pieces,
+                  g.removed_walls, g.dem_sub_steps, g.departed);
+}
+
 Checkpoint Simulation::checkpoint() {
-  if (dem_) {
-    throw InputError(
-        "checkpoints of scenes with aggregate are not supported yet (the DEM state is not in "
-        "them); run without --checkpoint-every-s");
-  }
   Checkpoint c;
+  if (dem_) {
+    c.aggregate.dem = dem_->state();
+    aggregate_carry(c.aggregate) = aggregate_state();
+  }
   c.time_s = time_s_;
   c.steps = steps_;
   c.force_evaluations = force_evaluations_;
@@ -781,6 +794,18 @@ void Simulation::restore(const Checkpoint& c) {
   if (c.engine.body_poses.size() != bodies || c.engine.body_steps.size() != bodies) {
     throw InputError(fmt::format("the checkpoint holds {} bodies, the scene {}",
                                  c.engine.body_poses.size(), bodies));
+  }
+  const Checkpoint::Aggregate& g = c.aggregate;
+  if (g.poses.size() != aggregate_poses_.size() || g.loads.size() != aggregate_loads_.size() ||
+      g.viscous_loads.size() != aggregate_viscous_loads_.size() ||
+      g.viscous_change.size() != aggregate_viscous_change_.size()) {
+    throw InputError(fmt::format("the checkpoint holds {} aggregate pieces, the scene {}",
+                                 g.poses.size(), aggregate_poses_.size()));
+  }
+  if (dem_) {
+    dem_->resume(g.dem);
+    aggregate_state() = aggregate_carry(g);
+    aggregate_start_poses_ = aggregate_poses_;
   }
   particles_ = c.particles;
   engine_->resume(particles_, c.engine);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "concal/solver/dem.hpp"
 #include "concal/solver/engine.hpp"
 #include "concal/solver/particles.hpp"
 
@@ -31,6 +32,17 @@ struct Checkpoint {
   std::vector<std::string> wall_events;
   ParticleArrays<double> particles;
   EngineCarry engine;
+  // With aggregate (docs/dem.md): the DEM's state, and the pieces as the simulation holds them
+  // between steps (poses, the paste's last loads, the coupled solve's last viscous load and
+  // velocity change, which pieces it couples) and the walls that have left; empty without.
+  struct Aggregate {
+    DemState dem;
+    std::vector<DemBody> poses;
+    std::vector<double> loads, viscous_loads, viscous_change;
+    std::vector<int> coupled_pieces, removed_walls;
+    long dem_sub_steps = 0;
+    int departed = 0;
+  } aggregate;
   std::vector<std::string> observers;  // each observer's saved_state(), in the run's order
   std::string source;                  // the file it was read from, for messages (not written)
 };

@@ -76,6 +76,16 @@ struct DemStepStats {
 // Contacts one sphere can hold at once (its history slots); more is an error, not a dropped pair.
 inline constexpr int kDemContactSlots = 24;
 
+// The engine's state between SPH steps: the time, the bodies, and each sphere's contact histories
+// (kDemContactSlots per sphere: the partner, −1 for none, and the tangential spring's 3
+// components).
+struct DemState {
+  double time_s = 0;
+  std::vector<DemBody> bodies;
+  std::vector<int> slot_partners;
+  std::vector<double> slot_springs_m;
+};
+
 class DemEngine {
  public:
   virtual ~DemEngine() = default;
@@ -98,6 +108,9 @@ class DemEngine {
   // loads, as the paste's own corrector does.
   virtual void save_state() = 0;
   virtual void restore_state() = 0;
+  // What the engine carries from one SPH step to the next, for a checkpoint, and back.
+  virtual DemState state() const = 0;
+  virtual void resume(const DemState& state) = 0;
   // The contacts' force [N] and torque about the centre of mass [N·m] on each body in the last
   // sub-step, 6 per body (world frame).
   virtual std::vector<double> contact_loads() const = 0;

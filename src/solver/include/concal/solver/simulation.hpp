@@ -165,6 +165,7 @@ class Simulation {
   void wrap_and_remove();
   void remove_clear_walls();
   void remove_departed_aggregates();
+  auto aggregate_state();  // the pieces' members a checkpoint keeps, tied (simulation.cpp)
   bool check_state();
   void sync_to_engine();
   template <class Fn>
