@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(cmake g++ make pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libcli11-dev libfmt-dev
           libgtest-dev libgmock-dev nlohmann-json3-dev libtomlplusplus-dev libboost-dev
-          libplplot-dev plplot-driver-cairo libpugixml-dev)
+          libplplot-dev plplot-driver-cairo libpugixml-dev libqhull-dev)
 # The test command also wants a headless browser, for the report's test (it skips without one).
 read -r -a extra <<< "${CONCAL_EXTRA_PACKAGES:-}"
 packages+=("${extra[@]}")

@@ -17,7 +17,7 @@ endfunction()
 
 concal_add_test(test_analytic unit
   test_rheology.cpp test_vane.cpp test_reiner_riwlin.cpp test_slump_theory.cpp test_arrest.cpp
-  test_thin_layer.cpp test_hertz.cpp test_pipe_flow.cpp test_stokes_drag.cpp
+  test_thin_layer.cpp test_hertz.cpp test_pipe_flow.cpp test_stokes_drag.cpp test_stone.cpp
   LIBS concal_analytic Ceres::ceres)
 
 concal_add_test(test_fit validation

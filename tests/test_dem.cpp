@@ -11,6 +11,7 @@
 #include <string>
 
 #include "concal/analytic/errors.hpp"
+#include "concal/analytic/stone.hpp"
 #include "concal/solver/dem.hpp"
 #include "concal/solver/device.hpp"
 #include "concal/solver/run_loop.hpp"
@@ -104,6 +105,24 @@ bool gpu_here(std::string* why) {
 // Contacts are equal and opposite at one point: Σ m v and the total angular momentum stay as they
 // were to round-off (1e-12 of Σ m|v|, and of it times the cloud's size for the angular part)
 // through a few thousand collisions with friction and damping.
+namespace {
+
+// The setup's first body after `seconds` over the plane z = 0 (the default wall) in a 0.2 m box,
+// and the contacts of the last sub-step.
+std::pair<DemBody, int> settled_on_the_plane(DemSetup s, double seconds) {
+  s.walls.push_back({});
+  for (int k = 0; k < 3; ++k) {
+    s.domain_min_m[k] = -0.1;
+    s.domain_max_m[k] = 0.1;
+  }
+  auto dem = make_dem_engine(s, Backend::cpu);
+  const int steps = static_cast<int>(std::lround(seconds / 1e-3));
+  for (int k = 0; k < steps; ++k) dem->advance(1e-3);
+  return {dem->bodies()[0], dem->stats().contacts};
+}
+
+}  // namespace
+
 TEST(Dem, ConservesMomentumThroughCollisions) {
   const DemSetup s = converging_cloud();
   auto dem = make_dem_engine(s, Backend::cpu);
@@ -145,21 +164,66 @@ TEST(Dem, ClumpComesToRestLyingOnThePlane) {
   a.offset_m[0] = -half;
   c.offset_m[0] = half;
   add_body(s, b, {a, c});
-  s.walls.push_back({});
-  for (int k = 0; k < 3; ++k) {
-    s.domain_min_m[k] = -0.1;
-    s.domain_max_m[k] = 0.1;
-  }
-  auto dem = make_dem_engine(s, Backend::cpu);
-  for (int k = 0; k < 600; ++k) dem->advance(1e-3);  // 0.6 s
-  const DemBody end = dem->bodies()[0];
+  const auto [end, contacts] = settled_on_the_plane(s, 0.6);
   double axis[3];
   const double x_axis[3] = {1, 0, 0};
   quaternion_rotate(end.orientation, x_axis, axis);
   EXPECT_NEAR(end.position_m[2], r, 1e-6);
   EXPECT_NEAR(axis[2], 0.0, 1e-3);
   EXPECT_LT(std::hypot(end.velocity_ms[0], end.velocity_ms[1], end.velocity_ms[2]), 1e-3);
-  EXPECT_EQ(dem->stats().contacts, 2);
+  EXPECT_EQ(contacts, 2);
+}
+
+// A fitted ellipsoid (a clump of up to 16 spheres, 20 mm intermediate, I/L 0.6, S/I 0.7) dropped
+// tilted onto a plane comes to rest on its flat side, as an ellipsoid does: its short principal
+// axis within 15° of the vertical (the clump's flat side is bumpy, three of its spheres carry
+// it: 9.7° measured) and its centre of mass as high as its lowest sphere reaches below it in the
+// pose it rests in, less the static Hertz overlap (F/k_n)^{2/3} of this soft material (7.8 µm
+// measured with its weight on a few spheres of ~3 mm; 15 µm allowed), at the short half-side's
+// height to the box's 5 %. The material is soft (E = 1e8 Pa)
+// for sub-steps 20× longer; rolling friction (μ_r = 0.1) stands for the damping of rocking that a
+// clump rolling on smooth spheres lacks (without it the stone rocked on for seconds).
+TEST(Dem, AnEllipsoidalClumpComesToRestOnItsFlatSide) {
+  const concal::analytic::Clump c = concal::analytic::sized(
+      concal::analytic::ellipsoid_clump(concal::analytic::semi_axes_for(0.6, 0.7)), 0.02);
+  DemSetup s;
+  DemMaterial m = gravel();
+  m.solid = {1e8, 0.25};
+  m.rolling_friction = 0.1;
+  s.materials = {m};
+  s.gravity_ms2[2] = -9.81;
+  DemBody b;
+  b.mass_kg = m.density_kgm3 * c.volume_m3;
+  for (int a = 0; a < 3; ++a) b.inertia_kgm2[a] = m.density_kgm3 * c.inertia_m5[std::size_t(a)];
+  // 35° about (1, 1, 0)/√2: neither axis starts vertical.
+  const double half = 0.5 * 35 * std::numbers::pi / 180;
+  b.orientation[0] = std::cos(half);
+  b.orientation[1] = b.orientation[2] = std::sin(half) / std::sqrt(2.0);
+  b.position_m[2] = 0.03;
+  std::vector<DemSphere> spheres;
+  for (const auto& sp : c.spheres) {
+    DemSphere d;
+    d.radius_m = sp.radius_m;
+    for (int a = 0; a < 3; ++a) d.offset_m[a] = sp.center_m[std::size_t(a)];
+    spheres.push_back(d);
+  }
+  add_body(s, b, spheres);
+  const DemBody end = settled_on_the_plane(s, 1.0).first;
+  double short_axis[3];
+  const double z_axis[3] = {0, 0, 1};
+  quaternion_rotate(end.orientation, z_axis, short_axis);
+  EXPECT_GT(std::abs(short_axis[2]), std::cos(15 * std::numbers::pi / 180)) << short_axis[2];
+  double reach = 0;
+  for (const auto& sp : c.spheres) {
+    double world[3];
+    const double offset[3] = {sp.center_m[0], sp.center_m[1], sp.center_m[2]};
+    quaternion_rotate(end.orientation, offset, world);
+    reach = std::max(reach, sp.radius_m - world[2]);
+  }
+  EXPECT_NEAR(end.position_m[2], reach, 1.5e-5);
+  EXPECT_LT(end.position_m[2], reach);
+  EXPECT_NEAR(end.position_m[2], 0.5 * c.extent_m[2], 0.05 * c.extent_m[2]);
+  EXPECT_LT(std::hypot(end.velocity_ms[0], end.velocity_ms[1], end.velocity_ms[2]), 1e-3);
 }
 
 // A sphere rolling on a plane (1 m/s, ω = v/R) with rolling friction μ_r = 0.1 slows at
@@ -542,6 +606,69 @@ TEST(Aggregate, CoupledSolveKeepsMomentumAtAStiffGrip) {
   }
   EXPECT_NEAR(sim.aggregates()[0].velocity_ms[0], common, 0.001);
   EXPECT_GT(slowest, common - 0.001) << "the sphere overshot the common velocity";
+}
+
+// The same for a clump: an ellipsoid of 30 mm intermediate dimension (I/L 0.7, S/I 0.8, its half
+// size three spacings), turned 30° about x, of the liquid's density: its vertical load is ρ g V
+// of the clump's own volume (the tolerance as for the sphere's), it stays put, and it does not
+// spin up (a torque-free body at rest; the start's ringing is all that moves it). Returns the
+// body at the end, and the mean load over the second half.
+namespace {
+
+std::pair<DemBody, double> neutrally_buoyant_ellipsoid(Backend backend, double* volume_m3) {
+  Scene s = sphere_in_liquid("gravity_ms2 = [0.0, 0.0, -9.81]", kBase,
+                             "shape = \"ellipsoid\"\ncenter_m = [0.04, 0.04, 0.04]\n"
+                             "size_m = 0.03\nelongation = 0.7\nflatness = 0.8\n"
+                             "turn_axis = [1.0, 0.0, 0.0]\nturn_deg = 30.0\n"
+                             "density_kgm3 = 1000.0\n",
+                             0.2);
+  s.periodic = {true, true, false};
+  EXPECT_GE(s.aggregates[0].clump.spheres.size(), 2u);
+  *volume_m3 = s.aggregates[0].volume_m3();
+  Simulation sim(s, backend);
+  double sum = 0;
+  int samples = 0;
+  auto watch = OnEachStep::watching([&](Simulation& run, const StepInfo&) {
+    if (run.time_s() < 0.1) return;
+    sum += run.measure_body_loads()[std::size_t(run.aggregate_body(0))].force_N[2];
+    ++samples;
+  });
+  const auto summary = sim.run({}, {&watch});
+  EXPECT_FALSE(summary.failed) << summary.failure;
+  return {sim.aggregates()[0], sum / std::max(samples, 1)};
+}
+
+void expect_it_stays(const DemBody& b, double load_N, double volume_m3) {
+  const double archimedes = 1000 * 9.81 * volume_m3;
+  std::printf("ellipsoid: load %.5g N against rho g V %.5g N (%+.2f %%)\n", load_N, archimedes,
+              100 * (load_N / archimedes - 1));
+  EXPECT_NEAR(load_N, archimedes, 0.02 * archimedes);
+  const double moved =
+      std::hypot(b.position_m[0] - 0.04, b.position_m[1] - 0.04, b.position_m[2] - 0.04);
+  EXPECT_LT(moved, 0.05 * 0.015);
+  EXPECT_LT(std::hypot(b.velocity_ms[0], b.velocity_ms[1], b.velocity_ms[2]), 0.01);
+  EXPECT_LT(std::hypot(b.angular_velocity_rads[0], b.angular_velocity_rads[1],
+                       b.angular_velocity_rads[2]),
+            0.1);
+}
+
+}  // namespace
+
+TEST(Aggregate, NeutrallyBuoyantEllipsoidCarriesItsBuoyancyAndStays) {
+  double volume = 0;
+  const auto [body, load] = neutrally_buoyant_ellipsoid(Backend::cpu, &volume);
+  expect_it_stays(body, load, volume);
+}
+
+// The same on the GPU (float): the same checks, and its load within 0.5 % of the CPU's.
+TEST(Aggregate, NeutrallyBuoyantEllipsoidStaysOnTheGpu) {
+  std::string why;
+  if (!gpu_here(&why)) GTEST_SKIP() << why;
+  double volume = 0;
+  const auto [body, load] = neutrally_buoyant_ellipsoid(Backend::cuda, &volume);
+  expect_it_stays(body, load, volume);
+  const auto cpu = neutrally_buoyant_ellipsoid(Backend::cpu, &volume);
+  EXPECT_NEAR(load, cpu.second, 0.005 * std::abs(cpu.second));
 }
 
 // A piece thrown towards a periodic boundary stops the run there with a message naming it (its

@@ -33,6 +33,16 @@ double volume(double r) {
   return 4.0 / 3.0 * std::numbers::pi * r * r * r;
 }
 
+// The grading text is refused with a message holding `expected`.
+void expect_refused(const std::string& text, const std::string& expected) {
+  try {
+    parse_grading(text, "g.toml");
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const concal::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 
 TEST(Grading, TheSampleFileReads) {
@@ -46,12 +56,7 @@ TEST(Grading, TheSampleFileReads) {
 TEST(Grading, BadCurvesAreRefusedWithTheirLine) {
   const std::string head = "name = \"x\"\ndensity_kgm3 = 2600.0\n";
   auto says = [&](const std::string& body, const std::string& expected) {
-    try {
-      parse_grading(head + body, "g.toml");
-      ADD_FAILURE() << "accepted: " << body;
-    } catch (const concal::InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
-    }
+    expect_refused(head + body, expected);
   };
   says("sieves_mm = [9.5, 4.75]\npassing_percent = [0.0, 100.0]\n", "g.toml:3: sieves_mm must be");
   says("sieves_mm = [4.75, 9.5]\npassing_percent = [0.0, 90.0]\n", "g.toml:4: passing_percent");
@@ -86,6 +91,63 @@ TEST(Grading, PlacementReachesTheFractionWithoutOverlapInTheCurvesProportions) {
     const double largest_share = 100 * volume(0.5e-3 * c.to_mm) / target_volume;
     EXPECT_NEAR(c.placed_percent, c.target_percent, largest_share) << c.from_mm;
   }
+}
+
+// Crushed stone as random polyhedra (clumps of spheres): the same checks sphere by sphere of the
+// clumps, in a box of 100 mm, the volume counted as the clumps' (at 25 % to leave the elongated
+// stones room), and each stone's clump a template scaled to its sieve size and turned.
+TEST(Grading, PolyhedraArePlacedWithoutOverlapSphereBySphere) {
+  PlacementRequest q = in_a_box(0.25, 5);
+  q.region.max_m = {0.1, 0.1, 0.1};
+  q.grading =
+      read_grading(std::string(CONCAL_SOURCE_DIR) + "/data/aggregates/astm_c33_no67_crushed.toml");
+  ASSERT_EQ(q.grading.templates.size(), 8u);
+  const Placement p = place_aggregate(q);
+  EXPECT_NEAR(p.placed_fraction, 0.25, 0.01);
+  double placed_volume = 0;
+  std::vector<std::vector<concal::analytic::ClumpSphere>> spheres;
+  for (const auto& a : p.pieces) {
+    ASSERT_EQ(a.shape, concal::solver::StoneKind::polyhedron);
+    EXPECT_GE(a.clump.spheres.size(), 2u);
+    EXPECT_NEAR(a.clump.intermediate_m(), a.size_m, 1e-12);
+    placed_volume += a.volume_m3();
+    spheres.push_back(a.world_spheres());
+    for (const auto& s : spheres.back()) {
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_GE(s.center_m[std::size_t(k)] - s.radius_m, 0.0005 - 1e-12);
+        EXPECT_LE(s.center_m[std::size_t(k)] + s.radius_m, 0.1 - 0.0005 + 1e-12);
+      }
+    }
+  }
+  EXPECT_NEAR(placed_volume / 0.001, p.placed_fraction, 1e-12);
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      for (const auto& a : spheres[i]) {
+        for (const auto& b : spheres[j]) {
+          const double d = std::hypot(a.center_m[0] - b.center_m[0], a.center_m[1] - b.center_m[1],
+                                      a.center_m[2] - b.center_m[2]);
+          ASSERT_GE(d, a.radius_m + b.radius_m + 0.0005 - 1e-12) << i << " " << j;
+        }
+      }
+    }
+  }
+}
+
+TEST(Grading, AShapeNeedsItsKeysAndOnlyThose) {
+  const std::string head =
+      "name = \"g\"\nsieves_mm = [4.75, 9.5]\npassing_percent = [0.0, 100.0]\n"
+      "density_kgm3 = 2600.0\n";
+  auto says = [&](const std::string& body, const std::string& expected) {
+    expect_refused(head + body, expected);
+  };
+  says("vertices = 12\n", "g.toml:5: vertices applies to a shape other than a sphere");
+  says("shape = \"stl\"\n", "needs stl_files");
+  says("shape = \"cube\"\n", "shape must be");
+  says("shape = \"polyhedron\"\nelongation = 0.0\n", "elongation must be a number in");
+  const Grading e = parse_grading(head + "shape = \"ellipsoid\"\nelongation = 0.5\n", "g.toml");
+  ASSERT_EQ(e.templates.size(), 1u);
+  EXPECT_NEAR(e.templates[0].intermediate_m(), 1.0, 1e-12);
+  EXPECT_NEAR(e.templates[0].extent_m[0], 2.0, 0.2);  // L = I / 0.5, less the fit's rounding
 }
 
 TEST(Grading, TheSameSeedGivesTheSamePlacement) {

@@ -156,6 +156,13 @@ TEST(SceneSchema, EveryKeyParsesWithItsExampleAndLandsInTheScene) {
         }
         if (k.key == "motion") text.wall.erase("motion"), text.motion = {{"type", "\"fixed\""}};
       } else if (section.name == "aggregate") {  // a 3-D scene fine enough for its radius
+        // The example scan is data/aggregates' (the schema's file name has no folder), in mm: at
+        // twice its size it is three spacings across.
+        if (keys.count("stl_file")) {
+          keys["stl_file"] =
+              "\"" + std::string(CONCAL_SOURCE_DIR) + "/data/aggregates/crushed_stone.stl\"";
+          if (!keys.count("stl_unit_m") && !keys.count("size_m")) keys["stl_unit_m"] = "0.002";
+        }
         text.aggregate = keys;
         text.tables["simulation"]["dimension"] = "3";
         text.tables["simulation"]["particle_spacing_m"] = "0.005";

@@ -64,9 +64,9 @@ TEST(Slump, TheAggregateSpreadSharesTheStonesBetweenCentreAndRim) {
   p.add(solver::ParticleKind::boundary, {base.x_m, base.y_m, -0.01}, 1000, 1, 0);
   const double R = std::cbrt(3e-4 / (4 * std::numbers::pi));
   const std::vector<virtual_rheometer::Stone> stones = {
-      {{base.x_m + 0.01, base.y_m, 0.02}, R},
-      {{base.x_m, base.y_m + 0.075, 0.02}, R},  // on the centre's edge: the rim's
-      {{base.x_m - 0.11, base.y_m, 0.02}, R}};
+      {{base.x_m + 0.01, base.y_m, 0.02}, R, 1e-4},
+      {{base.x_m, base.y_m + 0.075, 0.02}, R, 1e-4},  // on the centre's edge: the rim's
+      {{base.x_m - 0.11, base.y_m, 0.02}, R, 1e-4}};
   const auto a = virtual_rheometer::aggregate_spread(p, stones, 0.15, base);
   EXPECT_EQ(a.stones, 3);
   EXPECT_NEAR(a.centre_radius_mm, 75.0, 1e-9);

@@ -119,12 +119,23 @@ class DemImpl final : public DemEngine {
         law.rolling_friction = 0.5 * (ma.rolling_friction + mb.rolling_friction);
       }
     }
+    // The sub-step: a fraction of the Rayleigh time of each sphere, which for a sphere stands
+    // for its contact's duration (t_c ∝ m*^{2/5} R*^{-1/5}: ∝ R for a sphere). A clump's sphere
+    // carries its body's mass, so its contacts last at least as long as those of a sphere of
+    // half the body's radius (an eighth of its mass, below the quarter a lever arm leaves of a
+    // stone of aspect up to 3 struck at its end; its own smaller radius lengthens them): the
+    // larger of the two radii sets its step, and a stone's smallest spheres do not shorten it.
     double r_max = 0, dt = INFINITY;
     for (const DemSphere& s : setup.spheres) {
       r_max = std::max(r_max, s.radius_m);
       const DemMaterial& m = setup.materials[static_cast<std::size_t>(s.material)];
-      dt = std::min(dt, setup.rayleigh_fraction *
-                            analytic::rayleigh_time_s(s.radius_m, m.density_kgm3, m.solid));
+      const DemBody& body = setup.bodies[static_cast<std::size_t>(s.body)];
+      const double body_radius =
+          std::cbrt(3 * body.mass_kg / (4 * 3.141592653589793 * m.density_kgm3));
+      const double radius =
+          body.sphere_count > 1 ? std::max(s.radius_m, 0.5 * body_radius) : s.radius_m;
+      dt = std::min(
+          dt, setup.rayleigh_fraction * analytic::rayleigh_time_s(radius, m.density_kgm3, m.solid));
     }
     dt_ = dt;
     // Cells of 1.5 largest diameters, fewer (larger) where the box would need more than 2^24: a

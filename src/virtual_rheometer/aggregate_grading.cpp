@@ -34,6 +34,39 @@ std::vector<double> numbers(const toml::node& node, const std::string& source, c
   return out;
 }
 
+// The grading's stone templates, each of unit intermediate dimension.
+template <class LineOf>
+void build_templates(Grading& g, const std::string& source, LineOf line_of) {
+  using solver::StoneKind;
+  const solver::Aggregate& m = g.material;
+  if (g.shape == StoneKind::stl && g.stl_files.empty()) {
+    fail(source, line_of("shape"), "shape = \"stl\" needs stl_files (the scans, one per template)");
+  }
+  if (g.shape != StoneKind::stl && !g.stl_files.empty()) {
+    fail(source, line_of("stl_files"), "stl_files apply to shape = \"stl\"");
+  }
+  try {
+    if (g.shape == StoneKind::ellipsoid) {
+      g.templates = {analytic::sized(
+          analytic::ellipsoid_clump(analytic::semi_axes_for(m.elongation, m.flatness)), 1.0)};
+    } else if (g.shape == StoneKind::polyhedron) {
+      for (int k = 1; k <= g.template_count; ++k) {
+        g.templates.push_back(analytic::sized(
+            analytic::polyhedron_clump(analytic::semi_axes_for(m.elongation, m.flatness),
+                                       m.vertices, static_cast<std::uint64_t>(k)),
+            1.0));
+      }
+    } else if (g.shape == StoneKind::stl) {
+      for (const std::string& file : g.stl_files) {
+        g.templates.push_back(
+            analytic::sized(analytic::mesh_clump(analytic::read_stl(file, 1.0)), 1.0));
+      }
+    }
+  } catch (const InvalidParameter& e) {
+    fail(source, line_of("shape"), e.what());
+  }
+}
+
 }  // namespace
 
 Grading parse_grading(const std::string& text, const std::string& source) {
@@ -50,10 +83,50 @@ Grading parse_grading(const std::string& text, const std::string& source) {
                              {"restitution", &g.material.restitution, 0.05, 1},
                              {"friction", &g.material.friction, 0, 10},
                              {"rolling_friction", &g.material.rolling_friction, 0, 1}};
+  const Number shape_numbers[] = {{"elongation", &g.material.elongation, 0.05, 1},
+                                  {"flatness", &g.material.flatness, 0.05, 1}};
   for (auto&& [key_view, node] : table) {
     const std::string key(key_view.str());
     const auto line = static_cast<long>(node.source().begin.line);
-    if (key == "name" || key == "source") {
+    const Number* shape_number = nullptr;
+    for (const Number& n : shape_numbers) shape_number = key == n.key ? &n : shape_number;
+    if (key == "shape") {
+      const auto s = node.value<std::string>();
+      if (!s || (*s != "sphere" && *s != "ellipsoid" && *s != "polyhedron" && *s != "stl")) {
+        fail(source, line, "shape must be \"sphere\", \"ellipsoid\", \"polyhedron\" or \"stl\"");
+      }
+      using solver::StoneKind;
+      g.shape = *s == "ellipsoid"    ? StoneKind::ellipsoid
+                : *s == "polyhedron" ? StoneKind::polyhedron
+                : *s == "stl"        ? StoneKind::stl
+                                     : StoneKind::sphere;
+    } else if (shape_number) {
+      const auto v = node.value<double>();
+      if (!v || !(*v >= shape_number->min && *v <= shape_number->max)) {
+        fail(source, line,
+             fmt::format("{} must be a number in [{}, {}]", key, shape_number->min,
+                         shape_number->max));
+      }
+      *shape_number->target = *v;
+    } else if (key == "vertices" || key == "templates") {
+      const auto v = node.value<std::int64_t>();
+      const std::int64_t lo = key == "vertices" ? 6 : 1, hi = key == "vertices" ? 200 : 64;
+      if (!v || *v < lo || *v > hi) {
+        fail(source, line, fmt::format("{} must be a whole number in [{}, {}]", key, lo, hi));
+      }
+      (key == "vertices" ? g.material.vertices : g.template_count) = static_cast<int>(*v);
+    } else if (key == "stl_files") {
+      const toml::array* files = node.as_array();
+      if (!files || files->empty()) fail(source, line, "stl_files must be a list of file names");
+      for (const auto& f : *files) {
+        const auto name = f.value<std::string>();
+        if (!name) fail(source, line, "stl_files must hold file names");
+        const auto slash = source.find_last_of('/');
+        g.stl_files.push_back(name->front() == '/' || slash == std::string::npos
+                                  ? *name
+                                  : source.substr(0, slash + 1) + *name);
+      }
+    } else if (key == "name" || key == "source") {
       const auto s = node.value<std::string>();
       if (!s) fail(source, line, key + " must be text");
       (key == "name" ? g.name : g.source) = *s;
@@ -68,7 +141,8 @@ Grading parse_grading(const std::string& text, const std::string& source) {
         fail(source, line,
              fmt::format("unknown key '{}'; known keys: name, source, sieves_mm, passing_percent, "
                          "density_kgm3, youngs_modulus_Pa, poisson_ratio, restitution, friction, "
-                         "rolling_friction",
+                         "rolling_friction, shape, elongation, flatness, vertices, templates, "
+                         "stl_files",
                          key));
       }
       const auto v = node.value<double>();
@@ -111,6 +185,13 @@ Grading parse_grading(const std::string& text, const std::string& source) {
                      "coarse aggregate) and end at 100; it runs from {} to {}",
                      p.front(), p.back()));
   }
+  if (g.shape == solver::StoneKind::sphere) {
+    for (const char* key : {"elongation", "flatness", "vertices", "templates"}) {
+      if (table.contains(key))
+        fail(source, line_of(key), fmt::format("{} applies to a shape other than a sphere", key));
+    }
+  }
+  build_templates(g, source, line_of);
   return g;
 }
 
@@ -179,9 +260,18 @@ Placement place_aggregate(const PlacementRequest& q) {
   auto uniform = [&](double a, double b) {
     return std::uniform_real_distribution<double>(a, b)(rng);
   };
-  // The placed stones in a hash grid of cells of the largest diameter.
-  const double cell = q.grading.sieves_mm.back() * 1e-3 + 2 * q.clearance_m;
+  // The placed stones' spheres in a hash grid of cells of the largest sphere's diameter.
+  double widest = 1.0;  // a clump's largest sphere, as a fraction of its intermediate dimension
+  if (!q.grading.templates.empty()) {
+    widest = 0;
+    for (const auto& t : q.grading.templates) {
+      for (const auto& sp : t.spheres)
+        widest = std::max(widest, 2 * sp.radius_m / t.intermediate_m());
+    }
+  }
+  const double cell = widest * q.grading.sieves_mm.back() * 1e-3 + 2 * q.clearance_m;
   std::unordered_map<long long, std::vector<int>> grid;
+  std::vector<analytic::ClumpSphere> placed;
   auto key = [&](int i, int j, int k) {
     return (static_cast<long long>(i) * 73856093) ^ (static_cast<long long>(j) * 19349663) ^
            (static_cast<long long>(k) * 83492791);
@@ -189,7 +279,8 @@ Placement place_aggregate(const PlacementRequest& q) {
   auto cell_of = [&](double v, int a) {
     return static_cast<int>(std::floor((v - lo[std::size_t(a)]) / cell));
   };
-  auto free_at = [&](const double c[3], double r) {
+  auto free_at = [&](const analytic::ClumpSphere& s) {
+    const auto& c = s.center_m;
     const int ci = cell_of(c[0], 0), cj = cell_of(c[1], 1), ck = cell_of(c[2], 2);
     for (int i = ci - 1; i <= ci + 1; ++i) {
       for (int j = cj - 1; j <= cj + 1; ++j) {
@@ -197,15 +288,23 @@ Placement place_aggregate(const PlacementRequest& q) {
           const auto it = grid.find(key(i, j, k));
           if (it == grid.end()) continue;
           for (int other : it->second) {
-            const auto& p = out.pieces[std::size_t(other)];
+            const auto& p = placed[std::size_t(other)];
             const double d =
                 std::hypot(c[0] - p.center_m[0], c[1] - p.center_m[1], c[2] - p.center_m[2]);
-            if (d < r + p.radius_m + q.clearance_m) return false;
+            if (d < s.radius_m + p.radius_m + q.clearance_m) return false;
           }
         }
       }
     }
     return true;
+  };
+  // A uniformly random orientation: a normalised 4-D Gaussian (Shoemake's uniform quaternion).
+  std::normal_distribution<double> gauss(0, 1);
+  auto random_turn = [&] {
+    std::array<double, 4> t{gauss(rng), gauss(rng), gauss(rng), gauss(rng)};
+    const double n = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + t[3] * t[3]);
+    for (double& c : t) c /= n;
+    return t;
   };
   double placed_volume = 0;
   const auto& d = q.grading.sieves_mm;
@@ -232,18 +331,40 @@ Placement place_aggregate(const PlacementRequest& q) {
     bool full = false;
     while (!full && class_volume < class_target) {
       const double r = uniform(std::max(r_lo, q.min_radius_m), r_hi);
-      const double v = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+      // The stone: a sphere of the drawn diameter, or a template scaled to it and turned.
+      const bool sphere = q.grading.templates.empty();
+      const std::size_t which = sphere ? 0
+                                       : std::uniform_int_distribution<std::size_t>(
+                                             0, q.grading.templates.size() - 1)(rng);
+      const analytic::Clump clump =
+          sphere ? analytic::sphere_clump(r) : analytic::scaled(q.grading.templates[which], 2 * r);
+      const double v = clump.volume_m3;
       if (class_volume + 0.5 * v > class_target) break;  // the nearest count to the target
       full = true;
       for (int attempt = 0; attempt < q.attempts; ++attempt) {
-        const double c[3] = {uniform(lo[0], hi[0]), uniform(lo[1], hi[1]), uniform(lo[2], hi[2])};
-        if (!fits(q.region, c, r, q.clearance_m) || !free_at(c, r)) continue;
         solver::Aggregate piece = q.grading.material;
+        piece.center_m = {uniform(lo[0], hi[0]), uniform(lo[1], hi[1]), uniform(lo[2], hi[2])};
+        if (!sphere) {
+          piece.shape = q.grading.shape;
+          piece.clump = clump;
+          piece.size_m = 2 * r;
+          piece.orientation = random_turn();
+        }
+        piece.radius_m = clump.bounding_radius_m;
+        const auto spheres = piece.world_spheres();
+        bool ok = true;
+        for (const auto& sp : spheres) {
+          const double c[3] = {sp.center_m[0], sp.center_m[1], sp.center_m[2]};
+          ok = ok && fits(q.region, c, sp.radius_m, q.clearance_m) && free_at(sp);
+        }
+        if (!ok) continue;
         piece.name = fmt::format("stone{}", out.pieces.size());
-        piece.center_m = {c[0], c[1], c[2]};
-        piece.radius_m = r;
-        grid[key(cell_of(c[0], 0), cell_of(c[1], 1), cell_of(c[2], 2))].push_back(
-            static_cast<int>(out.pieces.size()));
+        for (const auto& sp : spheres) {
+          grid[key(cell_of(sp.center_m[0], 0), cell_of(sp.center_m[1], 1),
+                   cell_of(sp.center_m[2], 2))]
+              .push_back(static_cast<int>(placed.size()));
+          placed.push_back(sp);
+        }
         out.pieces.push_back(piece);
         class_volume += v;
         ++cls.pieces;

@@ -157,7 +157,7 @@ AggregateSpread aggregate_spread(const solver::ParticleArrays<double>& P,
   double outermost = 0;
   for (const Stone& s : stones) {
     const double r = std::hypot(s.center_m[0] - base.x_m, s.center_m[1] - base.y_m);
-    stone[r < inner ? 0 : 1] += 4.0 / 3.0 * std::numbers::pi * std::pow(s.radius_m, 3);
+    stone[r < inner ? 0 : 1] += s.volume_m3;
     outermost = std::max(outermost, r + s.radius_m);
   }
   auto share = [](double s, double p) { return s + p > 0 ? s / (s + p) : 0.0; };
@@ -405,6 +405,7 @@ SlumpResult run_slump(const solver::Scene& scene, solver::Backend backend,
       Stone s;
       for (int a = 0; a < 3; ++a) s.center_m[a] = bodies[k].position_m[a];
       s.radius_m = scene.aggregates[k].radius_m;
+      s.volume_m3 = scene.aggregates[k].volume_m3();
       stones.push_back(s);
     }
     r.final_aggregate = aggregate_spread(sim.snapshot(), stones, 0.5e-3 * r.final.spread_mm, base);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -15,6 +16,15 @@
 #include "concal/solver/scene_schema.hpp"
 
 namespace concal::solver {
+
+std::vector<analytic::ClumpSphere> Aggregate::world_spheres() const {
+  std::vector<analytic::ClumpSphere> out;
+  for (const auto& sp : body_clump().spheres) {
+    const analytic::Point3 r = analytic::rotated(orientation, sp.center_m);
+    out.push_back({{center_m[0] + r[0], center_m[1] + r[1], center_m[2] + r[2]}, sp.radius_m});
+  }
+  return out;
+}
 
 double Shape::radius_at(double z) const {
   if (kind == ShapeKind::cylinder || kind == ShapeKind::vane || kind == ShapeKind::disc) {
@@ -348,6 +358,43 @@ void check_material(const SectionReader& t, Material& m) {
   }
 }
 
+// A stone that is not a sphere becomes its clump (analytic/stone.hpp), sized to size_m (an STL
+// scan without size_m keeps its own), turned by turn_deg about turn_axis from its shape's frame.
+void check_aggregate(const SectionReader& t, Aggregate& a, const std::string& source) {
+  if (a.shape == StoneKind::sphere) return;
+  try {
+    if (a.shape == StoneKind::ellipsoid) {
+      a.clump = analytic::ellipsoid_clump(analytic::semi_axes_for(a.elongation, a.flatness));
+    } else if (a.shape == StoneKind::polyhedron) {
+      a.clump = analytic::polyhedron_clump(analytic::semi_axes_for(a.elongation, a.flatness),
+                                           a.vertices, static_cast<std::uint64_t>(a.shape_seed));
+    } else {
+      const auto slash = source.find_last_of('/');
+      const std::string path =
+          a.stl_file.empty() || a.stl_file.front() == '/' || slash == std::string::npos
+              ? a.stl_file
+              : source.substr(0, slash + 1) + a.stl_file;
+      a.clump = analytic::mesh_clump(analytic::read_stl(path, a.stl_unit_m));
+    }
+  } catch (const InvalidParameter& e) {
+    t.fail("shape", e.what());
+  } catch (const InputError& e) {
+    t.fail("stl_file", e.what());
+  }
+  const bool own_size = a.shape == StoneKind::stl && !t.given("size_m");
+  if (!own_size) a.clump = analytic::sized(a.clump, a.size_m);
+  a.size_m = a.clump.intermediate_m();
+  a.radius_m = a.clump.bounding_radius_m;
+  const double norm = std::sqrt(a.turn_axis[0] * a.turn_axis[0] + a.turn_axis[1] * a.turn_axis[1] +
+                                a.turn_axis[2] * a.turn_axis[2]);
+  if (!(norm > 0)) t.fail("turn_axis", "must not be zero");
+  const double half = 0.5 * a.turn_deg * std::numbers::pi / 180;
+  const std::array<double, 4> turn{std::cos(half), std::sin(half) * a.turn_axis[0] / norm,
+                                   std::sin(half) * a.turn_axis[1] / norm,
+                                   std::sin(half) * a.turn_axis[2] / norm};
+  a.orientation = analytic::quaternion_product(turn, a.clump.principal_to_shape);
+}
+
 }  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& source) {
@@ -443,6 +490,7 @@ Scene parse_scene(const std::string& text, const std::string& source) {
     Aggregate piece;
     piece.name = fmt::format("aggregate{}", index);
     reader.read(&piece);
+    check_aggregate(reader, piece, source);
     scene.aggregates.push_back(piece);
   });
   try {
@@ -483,28 +531,33 @@ void validate(const Scene& s) {
     }
   }
   for (std::size_t k = 0; k < s.aggregates.size(); ++k) {
-    const double r = s.aggregates[k].radius_m;
+    const Aggregate& a = s.aggregates[k];
+    const double r = a.shape == StoneKind::sphere ? a.radius_m : 0.5 * a.size_m;
     const double smallest = kSmallestAggregateRadiusDp * s.particle_spacing_m;
     if (r < smallest) {
       fail(
-          fmt::format("aggregate[{}]: radius_m {} m is under {} particle spacings ({} m); use a "
-                      "finer particle spacing",
-                      k, r, kSmallestAggregateRadiusDp, smallest));
+          fmt::format("aggregate[{}]: {} {} m is under {} particle spacings ({} m); use a finer "
+                      "particle spacing",
+                      k, a.shape == StoneKind::sphere ? "radius_m" : "half its size_m", r,
+                      kSmallestAggregateRadiusDp, smallest));
     }
     if (s.dimension != 3) fail(fmt::format("aggregate[{}]: aggregate needs a 3-D scene", k));
-    const Vec& c = s.aggregates[k].center_m;
-    for (int d = 0; d < 3; ++d) {
-      const auto i = std::size_t(d);
-      if (c[i] - r < s.domain_min_m[i] || c[i] + r > s.domain_max_m[i]) {
-        fail(
-            fmt::format("aggregate[{}]: the sphere (centre [{}, {}, {}], radius {} m) reaches "
-                        "out of the domain",
-                        k, c[0], c[1], c[2], r));
+    for (const auto& sp : a.world_spheres()) {
+      const auto& c = sp.center_m;
+      for (int d = 0; d < 3; ++d) {
+        const auto i = std::size_t(d);
+        if (c[i] - sp.radius_m < s.domain_min_m[i] || c[i] + sp.radius_m > s.domain_max_m[i]) {
+          fail(
+              fmt::format("aggregate[{}]: the stone (centre [{}, {}, {}], reaching {} m) "
+                          "reaches out of the domain",
+                          k, a.center_m[0], a.center_m[1], a.center_m[2], a.radius_m));
+        }
       }
     }
   }
   // Pieces that start inside each other would meet with the whole overlap's Hertz force at once.
-  // Sorted along x, each is compared with those that can reach it.
+  // Sorted along x, each is compared with those whose bounding spheres can reach it, sphere by
+  // sphere of their clumps.
   std::vector<std::size_t> by_x(s.aggregates.size());
   for (std::size_t k = 0; k < by_x.size(); ++k) by_x[k] = k;
   std::sort(by_x.begin(), by_x.end(), [&](std::size_t a, std::size_t b) {
@@ -516,13 +569,19 @@ void validate(const Scene& s) {
     for (std::size_t v = u + 1; v < by_x.size(); ++v) {
       const Aggregate& b = s.aggregates[by_x[v]];
       if (b.center_m[0] - b.radius_m > a.center_m[0] + a.radius_m) break;
-      const double d = std::hypot(a.center_m[0] - b.center_m[0], a.center_m[1] - b.center_m[1],
-                                  a.center_m[2] - b.center_m[2]);
-      if (d < a.radius_m + b.radius_m) {
-        fail(fmt::format(
-            "aggregate[{}] and aggregate[{}] overlap by {:.3g} m at the start; move "
-            "them apart",
-            std::min(by_x[u], by_x[v]), std::max(by_x[u], by_x[v]), a.radius_m + b.radius_m - d));
+      double overlap = 0;
+      for (const auto& p : a.world_spheres()) {
+        for (const auto& q : b.world_spheres()) {
+          const double d = std::hypot(p.center_m[0] - q.center_m[0], p.center_m[1] - q.center_m[1],
+                                      p.center_m[2] - q.center_m[2]);
+          overlap = std::max(overlap, p.radius_m + q.radius_m - d);
+        }
+      }
+      if (overlap > 0) {
+        fail(
+            fmt::format("aggregate[{}] and aggregate[{}] overlap by {:.3g} m at the start; move "
+                        "them apart",
+                        std::min(by_x[u], by_x[v]), std::max(by_x[u], by_x[v]), overlap));
       }
     }
   }

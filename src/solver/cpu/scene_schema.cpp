@@ -141,6 +141,25 @@ ShapeKind shape_kind(const std::string& s) {
                          : ShapeKind::box;
 }
 
+const char* stone_name(StoneKind k) {
+  switch (k) {
+    case StoneKind::ellipsoid:
+      return "ellipsoid";
+    case StoneKind::polyhedron:
+      return "polyhedron";
+    case StoneKind::stl:
+      return "stl";
+    default:
+      return "sphere";
+  }
+}
+StoneKind stone_kind(const std::string& s) {
+  return s == "ellipsoid"    ? StoneKind::ellipsoid
+         : s == "polyhedron" ? StoneKind::polyhedron
+         : s == "stl"        ? StoneKind::stl
+                             : StoneKind::sphere;
+}
+
 // The keys of a shape (a fluid region or a wall), bound through `shape` to the object's Shape.
 template <class T, class ShapeRef>
 std::vector<KeySpec> shape_keys(ShapeRef shape, bool wall) {
@@ -672,10 +691,12 @@ std::vector<SectionSpec> build_schema() {
   wall.keys.push_back(std::move(motion_key));
   schema.push_back(std::move(wall));
 
+  const auto sphere = KeyCondition::when("shape", {"sphere"});
+  const auto clump = KeyCondition::when("shape", {"ellipsoid", "polyhedron", "stl"});
   SectionSpec aggregate{"aggregate",
                         true,
                         false,
-                        "a piece of coarse aggregate: a rigid sphere the paste carries, in contact "
+                        "a piece of coarse aggregate: a rigid stone the paste carries, in contact "
                         "with the others and the walls (Hertz; docs/dem.md) ([[aggregate]], "
                         "3-D)",
                         {}};
@@ -685,18 +706,85 @@ std::vector<SectionSpec> build_schema() {
           [](const Aggregate&) { return std::string("aggregate<index>"); })
           .help("the name results use")
           .example("\"stone\""),
+      choice<Aggregate>(
+          "shape", {"sphere", "ellipsoid", "polyhedron", "stl"},
+          [](auto& a) -> auto& { return a.shape; }, stone_kind, stone_name)
+          .help("a sphere, or a clump of spheres fitted in an ellipsoid, a random convex "
+                "polyhedron or an STL scan (docs/dem.md)")
+          .example("\"polyhedron\""),
       vec3<Aggregate>(
           "center_m", [](auto& a) -> auto& { return a.center_m; })
           .unit("m")
           .required()
-          .help("the sphere's centre at the start")
+          .help("the sphere's centre (a clump's centre of mass) at the start")
           .example("[0.1, 0.1, 0.1]"),
       number<Aggregate>(
           "radius_m", [](auto& a) -> auto& { return a.radius_m; })
           .unit("m")
           .range(above(0))
+          .applies(sphere)
           .help("its radius (at least 1.5 particle spacings)")
           .example("0.012"),
+      number<Aggregate>(
+          "size_m", [](auto& a) -> auto& { return a.size_m; })
+          .unit("m")
+          .range(above(0))
+          .applies(clump)
+          .required(KeyCondition::when("shape", {"ellipsoid", "polyhedron"}))
+          .help("its intermediate dimension, the size a sieve sorts it by (at least 3 particle "
+                "spacings); an STL scan without it keeps its own size")
+          .example("0.016"),
+      number<Aggregate>(
+          "elongation", [](auto& a) -> auto& { return a.elongation; })
+          .range({0, 1, true, false})
+          .applies(KeyCondition::when("shape", {"ellipsoid", "polyhedron"}))
+          .help("intermediate over long dimension, I/L (Zingg)")
+          .example("0.6"),
+      number<Aggregate>(
+          "flatness", [](auto& a) -> auto& { return a.flatness; })
+          .range({0, 1, true, false})
+          .applies(KeyCondition::when("shape", {"ellipsoid", "polyhedron"}))
+          .help("short over intermediate dimension, S/I (Zingg)")
+          .example("0.8"),
+      integer<Aggregate>(
+          "vertices", [](auto& a) -> auto& { return a.vertices; })
+          .range(between(6, 200))
+          .applies(KeyCondition::when("shape", {"polyhedron"}))
+          .help("the polyhedron's corners: the convex hull of this many random points on the "
+                "ellipsoid of its proportions")
+          .example("16"),
+      integer<Aggregate>(
+          "shape_seed", [](auto& a) -> auto& { return a.shape_seed; })
+          .range(at_least(0))
+          .applies(KeyCondition::when("shape", {"polyhedron"}))
+          .help("the polyhedron's random draw (the same seed, the same stone)")
+          .example("7"),
+      key<Aggregate>(
+          "stl_file", KeyType::text, [](Aggregate& a, const KeyValue& v) { a.stl_file = v.text; },
+          [](const Aggregate& a) { return a.stl_file.empty() ? std::string("none") : a.stl_file; })
+          .applies(KeyCondition::when("shape", {"stl"}))
+          .required(KeyCondition::when("shape", {"stl"}))
+          .help("a closed, consistently oriented surface, ASCII or binary, relative to the scene "
+                "file")
+          .example("\"crushed_stone.stl\""),
+      number<Aggregate>(
+          "stl_unit_m", [](auto& a) -> auto& { return a.stl_unit_m; })
+          .unit("m")
+          .range(above(0))
+          .applies(KeyCondition::when("shape", {"stl"}))
+          .help("metres per unit of the STL file's coordinates")
+          .example("0.002"),
+      vec3<Aggregate>(
+          "turn_axis", [](auto& a) -> auto& { return a.turn_axis; })
+          .applies(clump)
+          .help("the axis of its turn from its shape's frame (long axis along x, short along z)")
+          .example("[1.0, 0.0, 0.0]"),
+      number<Aggregate>(
+          "turn_deg", [](auto& a) -> auto& { return a.turn_deg; })
+          .unit("°")
+          .applies(clump)
+          .help("the angle of that turn")
+          .example("30.0"),
       vec3<Aggregate>(
           "velocity_ms", [](auto& a) -> auto& { return a.velocity_ms; })
           .unit("m/s")

@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <tuple>
+#include <unordered_map>
 
 #include "concal/analytic/errors.hpp"
 #include "concal/solver/device.hpp"
@@ -267,6 +268,51 @@ std::vector<Vec> sphere_points(const Vec& c, double radius_m, double dp) {
   return out;
 }
 
+// A clump's boundary particles: each sphere's shells (sphere_points) where the union is no deeper
+// than the shell (a point another sphere buries further is inside the stone, not in its layer),
+// thinned to half a spacing where two spheres' shells cross.
+std::vector<Vec> clump_points(const std::vector<analytic::ClumpSphere>& spheres, double dp) {
+  std::vector<Vec> out;
+  std::unordered_map<long long, std::vector<int>> cells;
+  auto cell_key = [&](long long i, long long j, long long k) {
+    return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791);
+  };
+  const double min_gap = 0.5 * dp;
+  for (std::size_t s = 0; s < spheres.size(); ++s) {
+    const Vec c{spheres[s].center_m[0], spheres[s].center_m[1], spheres[s].center_m[2]};
+    const double r = spheres[s].radius_m;
+    for (const Vec& p : sphere_points(c, r, dp)) {
+      const double own = r - std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+      double deepest = own;
+      for (const auto& o : spheres) {
+        const auto& q = o.center_m;
+        deepest = std::max(deepest, o.radius_m - std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]));
+      }
+      if (deepest > own + 0.5 * dp) continue;
+      const long long ci = std::llround(std::floor(p[0] / min_gap)),
+                      cj = std::llround(std::floor(p[1] / min_gap)),
+                      ck = std::llround(std::floor(p[2] / min_gap));
+      bool crowded = false;
+      for (long long i = ci - 1; i <= ci + 1 && !crowded; ++i) {
+        for (long long j = cj - 1; j <= cj + 1 && !crowded; ++j) {
+          for (long long k = ck - 1; k <= ck + 1 && !crowded; ++k) {
+            const auto it = cells.find(cell_key(i, j, k));
+            if (it == cells.end()) continue;
+            for (int other : it->second) {
+              const Vec& q = out[std::size_t(other)];
+              if (std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]) < min_gap) crowded = true;
+            }
+          }
+        }
+      }
+      if (crowded) continue;
+      cells[cell_key(ci, cj, ck)].push_back(static_cast<int>(out.size()));
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
 // The lattice points of a box at spacing dp (an upper bound of the particles a shape inside it
 // gives), as a double: a scene at dp 1e-6 m would overflow any integer count.
 double lattice_points(const Vec& lo, const Vec& hi, double dp, int dimension) {
@@ -467,20 +513,32 @@ void Simulation::build_dem(Backend backend) {
     d.materials.push_back(m);
     return static_cast<int>(d.materials.size() - 1);
   };
+  // Each piece is a body of its clump's spheres (a sphere: one), its principal frame turned to
+  // the world by its orientation.
   for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
     const Aggregate& a = scene_.aggregates[k];
-    const double c[3] = {a.center_m[0], a.center_m[1], a.center_m[2]};
-    DemBody b = solid_sphere_body(a.radius_m, a.density_kgm3, c);
-    for (int i = 0; i < 3; ++i) b.velocity_ms[i] = a.held ? 0.0 : a.velocity_ms[std::size_t(i)];
+    const analytic::Clump clump = a.body_clump();
+    DemBody b;
+    b.mass_kg = a.density_kgm3 * clump.volume_m3;
+    for (int i = 0; i < 3; ++i) {
+      b.inertia_kgm2[i] = a.density_kgm3 * clump.inertia_m5[std::size_t(i)];
+      b.position_m[i] = a.center_m[std::size_t(i)];
+      b.velocity_ms[i] = a.held ? 0.0 : a.velocity_ms[std::size_t(i)];
+    }
+    for (int i = 0; i < 4; ++i) b.orientation[i] = a.orientation[std::size_t(i)];
     b.free = !a.held;
-    b.sphere_begin = static_cast<int>(k);
-    b.sphere_count = 1;
-    DemSphere sphere;
-    sphere.body = static_cast<int>(k);
-    sphere.radius_m = a.radius_m;
-    sphere.material = material_of(a, false);
+    b.sphere_begin = static_cast<int>(d.spheres.size());
+    b.sphere_count = static_cast<int>(clump.spheres.size());
+    const int material = material_of(a, false);
+    for (const auto& sp : clump.spheres) {
+      DemSphere sphere;
+      sphere.body = static_cast<int>(k);
+      sphere.radius_m = sp.radius_m;
+      for (int i = 0; i < 3; ++i) sphere.offset_m[i] = sp.center_m[std::size_t(i)];
+      sphere.material = material;
+      d.spheres.push_back(sphere);
+    }
     d.bodies.push_back(b);
-    d.spheres.push_back(sphere);
   }
   // Every wall but a turning one (the vane's blades meet the pieces through the paste) is a DEM
   // wall at its shape's nominal surface, moved with its body (update_dem_walls).
@@ -537,9 +595,11 @@ void Simulation::check_aggregate_coupling() const {
   for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
     const Aggregate& a = scene_.aggregates[k];
     if (a.held) continue;
-    const double mass_kg =
-        a.density_kgm3 * 4.0 / 3.0 * std::numbers::pi * a.radius_m * a.radius_m * a.radius_m;
-    const double grip = 6 * std::numbers::pi * eta_Pas * a.radius_m * dt_s / mass_kg;
+    // A clump's grip as its volume's sphere's.
+    const double volume_m3 = a.volume_m3();
+    const double mass_kg = a.density_kgm3 * volume_m3;
+    const double radius_m = std::cbrt(3 * volume_m3 / (4 * std::numbers::pi));
+    const double grip = 6 * std::numbers::pi * eta_Pas * radius_m * dt_s / mass_kg;
     if (grip > 1) {
       throw InputError(fmt::format(
           "aggregate[{}] ('{}'): the paste's viscosity at rest ({:.3g} Pa·s) grips it over a "
@@ -566,7 +626,7 @@ void Simulation::update_aggregate_loads() {
     const BodyLoad& l = loads[body];
     const double drag =
         eta.empty() ? 0.0
-                    : spin_drag_Nms(eta[body], sphere_spin_drag_m3(scene_.aggregates[k].radius_m));
+                    : spin_drag_Nms(eta[body], body_spin_drag_m3(scene_.aggregates[k].volume_m3()));
     for (int a = 0; a < 3; ++a) {
       aggregate_loads_[6 * k + std::size_t(a)] = l.force_N[a];
       aggregate_loads_[6 * k + 3 + std::size_t(a)] =
@@ -610,7 +670,7 @@ std::vector<CoupledBody> Simulation::coupled_bodies() const {
     const DemBody& here = aggregate_poses_[piece];  // where the particles are (mid-step)
     CoupledBody c;
     c.body = aggregate_body(k);
-    c.spin_drag_m3 = sphere_spin_drag_m3(scene_.aggregates[piece].radius_m);
+    c.spin_drag_m3 = body_spin_drag_m3(scene_.aggregates[piece].volume_m3());
     c.mass = analytic::world_rigid_mass(u.mass_kg, u.inertia_kgm2, here.orientation);
     for (int a = 0; a < 3; ++a) {
       c.centre_m[a] = here.position_m[a];
@@ -918,17 +978,21 @@ void Simulation::build_particles() {
   // Each piece of aggregate: its boundary particles on shells (sphere_points), and no paste
   // within half a spacing outside it.
   const int first_piece = static_cast<int>(wall_points.size());
+  std::vector<analytic::ClumpSphere> piece_spheres;
   for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
     const Aggregate& a = scene_.aggregates[k];
-    for (const Vec& p : sphere_points(a.center_m, a.radius_m, dp)) {
+    const auto spheres = a.world_spheres();
+    for (const Vec& p : spheres.size() == 1 ? sphere_points(a.center_m, a.radius_m, dp)
+                                            : clump_points(spheres, dp)) {
       wall_points.push_back(p);
       wall_of.push_back(aggregate_body(static_cast<int>(k)));
     }
+    piece_spheres.insert(piece_spheres.end(), spheres.begin(), spheres.end());
   }
   auto inside_aggregate = [&](const Vec& p) {
-    for (const Aggregate& a : scene_.aggregates) {
-      const double d = std::hypot(p[0] - a.center_m[0], p[1] - a.center_m[1], p[2] - a.center_m[2]);
-      if (d < a.radius_m + 0.5 * dp) return true;
+    for (const auto& sp : piece_spheres) {
+      const auto& c = sp.center_m;
+      if (std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < sp.radius_m + 0.5 * dp) return true;
     }
     return false;
   };

@@ -14,6 +14,7 @@
 
 #include "concal/analytic/lubrication.hpp"
 #include "concal/analytic/rheology.hpp"
+#include "concal/analytic/stone.hpp"
 #include "concal/solver/bodies.hpp"
 
 namespace concal::solver {
@@ -87,18 +88,23 @@ struct Wall {
   std::optional<WallPressure> pressure;
 };
 
-// A piece of coarse aggregate: a rigid sphere carried by the paste and in contact with the other
+// A piece of coarse aggregate: a rigid stone carried by the paste and in contact with the other
 // pieces and the walls (docs/dem.md). Its particles are boundary particles of a body of its
 // own; its motion comes from the DEM engine under the paste's loads, gravity and its contacts.
-// The smallest piece, in particle spacings of radius: its particles lie on shells a spacing apart
-// inside its surface (Simulation::build_particles), at 1.5 spacings one shell of 15 and a centre;
-// below that the paste would see a lump rather than a sphere.
+// The smallest piece, in particle spacings of radius (half its intermediate dimension, for a stone
+// that is not a sphere): its particles lie on shells a spacing apart inside its surface
+// (Simulation::build_particles), at 1.5 spacings one shell of 15 and a centre; below that the
+// paste would see a lump rather than a stone.
 inline constexpr double kSmallestAggregateRadiusDp = 1.5;
+
+// The shapes a stone may have: a sphere, or a clump of spheres fitted in an ellipsoid, a random
+// convex polyhedron or an STL mesh (analytic/stone.hpp).
+enum class StoneKind { sphere, ellipsoid, polyhedron, stl };
 
 struct Aggregate {
   std::string name;
-  Vec center_m{0, 0, 0};
-  double radius_m = 0.01;
+  Vec center_m{0, 0, 0};   // a sphere's centre; a clump's centre of mass
+  double radius_m = 0.01;  // a sphere's; a clump's bounding radius (set from its clump)
   Vec velocity_ms{0, 0, 0};
   bool held = false;  // kept where it is (its loads are measured; a fixed sphere's drag)
   double density_kgm3 = 2600;
@@ -107,6 +113,27 @@ struct Aggregate {
   double restitution = 0.5;
   double friction = 0.5;
   double rolling_friction = 0;  // rolling resistance μ_r (stages/dem_contact.hpp)
+  // A stone that is not a sphere: what it is fitted to (the scene's keys), and the fit.
+  StoneKind shape = StoneKind::sphere;
+  double size_m = 0.02;     // intermediate dimension (the sieve size)
+  double elongation = 0.7;  // I/L
+  double flatness = 0.7;    // S/I
+  int vertices = 20;        // a polyhedron's random points on its ellipsoid
+  long shape_seed = 1;
+  std::string stl_file;      // relative to the scene file
+  double stl_unit_m = 1e-3;  // metres per STL unit (scans are in mm)
+  Vec turn_axis{0, 0, 1};    // the stone's turn from its shape's frame, about this axis
+  double turn_deg = 0;
+  analytic::Clump clump;  // the fit's spheres in the principal frame; none for a sphere
+  std::array<double, 4> orientation{1, 0, 0, 0};  // principal frame → world (w, x, y, z)
+
+  // Its clump: the fit, or a sphere's one sphere.
+  analytic::Clump body_clump() const {
+    return clump.spheres.empty() ? analytic::sphere_clump(radius_m) : clump;
+  }
+  double volume_m3() const { return body_clump().volume_m3; }
+  // The clump's spheres in the world at the start.
+  std::vector<analytic::ClumpSphere> world_spheres() const;
 };
 
 struct Material {

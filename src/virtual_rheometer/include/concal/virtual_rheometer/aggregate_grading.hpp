@@ -21,10 +21,19 @@ struct Grading {
   std::vector<double> sieves_mm;        // increasing
   std::vector<double> passing_percent;  // cumulative by mass, 0 at the first sieve, 100 at the last
   solver::Aggregate material;           // density and contact keys (centre and radius unused)
+  // The stones' shape: spheres, or clumps fitted in ellipsoids, random convex polyhedra or STL
+  // scans of the given proportions (solver::Aggregate's keys), drawn from `templates` of unit
+  // intermediate dimension (the polyhedra's seeds 1, 2, ...; one per STL file), each stone a
+  // template scaled to its size and turned at random.
+  solver::StoneKind shape = solver::StoneKind::sphere;
+  int template_count = 8;
+  std::vector<std::string> stl_files;
+  std::vector<analytic::Clump> templates;
 };
 
 // The file's text (TOML: name, source, sieves_mm, passing_percent, density_kgm3 and optionally
-// youngs_modulus_Pa, poisson_ratio, restitution, friction, rolling_friction); throws InputError
+// youngs_modulus_Pa, poisson_ratio, restitution, friction, rolling_friction, and the shape: shape,
+// elongation, flatness, vertices, templates, stl_files relative to the file); throws InputError
 // "file:line: ...".
 Grading parse_grading(const std::string& text, const std::string& source);
 Grading read_grading(const std::string& path);

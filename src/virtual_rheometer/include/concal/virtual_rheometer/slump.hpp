@@ -131,7 +131,8 @@ std::vector<ProfilePoint> height_profile(const solver::ParticleArrays<double>& p
 // volume m/ρ.
 struct Stone {
   double center_m[3] = {0, 0, 0};
-  double radius_m = 0;
+  double radius_m = 0;  // the reach from its centre (a clump's bounding radius)
+  double volume_m3 = 0;
 };
 struct AggregateSpread {
   int stones = 0;               // present at the end

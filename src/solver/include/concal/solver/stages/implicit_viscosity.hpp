@@ -314,10 +314,10 @@ CONCAL_HD int coupled_body_terms(int k, const ParticleView<Real>& p, const GridV
 inline double spin_drag_Nms(double surface_viscosity_Pas, double spin_drag_m3) {
   return surface_viscosity_Pas * spin_drag_m3;
 }
-// K of a sphere of radius R: ∮ (r·n I − n rᵀ) dA = (8π/3) R³ I.
-inline double sphere_spin_drag_m3(double radius_m) {
-  constexpr double kPi = 3.141592653589793;  // (std::numbers is not in nvcc's dialect)
-  return 8.0 * kPi / 3.0 * radius_m * radius_m * radius_m;
+// K = ∮ (r·n I − n rᵀ) dA = 3V I − V I = 2V I for any closed surface of volume V (the divergence
+// theorem on ∇·r = 3 and ∂_i r_j = δ_ij): a sphere's (8π/3) R³, a clump's the same of its volume.
+inline double body_spin_drag_m3(double volume_m3) {
+  return 2.0 * volume_m3;
 }
 
 // Coupled body particle i's entry of a per-particle vector from its body's 6 (J_i U = V + ω × r_i):
