@@ -976,7 +976,10 @@ void Simulation::build_particles() {
     });
   }
   // Each piece of aggregate: its boundary particles on shells (sphere_points), and no paste
-  // within half a spacing outside it.
+  // within half a spacing outside it. A clump's sphere under 0.75 spacings of radius has no
+  // particles (its shell would lie within a quarter spacing of its centre): the paste is kept out
+  // only where particles hold it, so such a sphere (a rounded corner's) is the DEM's alone, and no
+  // empty pocket opens in the paste around it.
   const int first_piece = static_cast<int>(wall_points.size());
   std::vector<analytic::ClumpSphere> piece_spheres;
   for (std::size_t k = 0; k < scene_.aggregates.size(); ++k) {
@@ -987,7 +990,9 @@ void Simulation::build_particles() {
       wall_points.push_back(p);
       wall_of.push_back(aggregate_body(static_cast<int>(k)));
     }
-    piece_spheres.insert(piece_spheres.end(), spheres.begin(), spheres.end());
+    for (const auto& sp : spheres) {
+      if (sp.radius_m >= 0.75 * dp) piece_spheres.push_back(sp);
+    }
   }
   auto inside_aggregate = [&](const Vec& p) {
     for (const auto& sp : piece_spheres) {
